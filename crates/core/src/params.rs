@@ -1,0 +1,329 @@
+//! Validated parameters of the model (seed, section 2) and of the time grid.
+
+use crate::error::{ErrorKind, ParamError, check};
+
+/// The control port of Eq. (ModMicro): the term γ (u_n − p_n).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Control {
+    /// Uncontrolled: γ = 0 (seed, section 3.1).
+    None,
+    /// Open loop: u_n ≡ x (seed, section 3.2).
+    OpenLoop {
+        /// γ, the relaxation rate (> 0).
+        gamma: f64,
+        /// x, the control speed (finite).
+        speed: f64,
+    },
+    /// Closed loop: u_n = f(Δq_n) = (Δq_n − ℓ)/T (seed, section 3.3).
+    ClosedLoop {
+        /// γ, the relaxation rate (> 0).
+        gamma: f64,
+        /// T, the time gap (> 0).
+        time_gap: f64,
+        /// ℓ, the vehicle length (≥ 0).
+        vehicle_length: f64,
+    },
+}
+
+impl Control {
+    /// The open-loop control, validated: γ > 0, x finite.
+    pub fn open_loop(gamma: f64, speed: f64) -> Result<Self, ParamError> {
+        let gamma = check("control.gamma (γ)", gamma, "> 0 for open-loop control", |g| g > 0.0)?;
+        let speed = check("control.speed (x)", speed, "a real number", |_| true)?;
+        Ok(Control::OpenLoop { gamma, speed })
+    }
+
+    /// The closed-loop control, validated: γ > 0, T > 0, ℓ ≥ 0.
+    pub fn closed_loop(gamma: f64, time_gap: f64, vehicle_length: f64) -> Result<Self, ParamError> {
+        let gamma = check("control.gamma (γ)", gamma, "> 0 for closed-loop control", |g| g > 0.0)?;
+        let time_gap = check("control.time_gap (T)", time_gap, "> 0", |t| t > 0.0)?;
+        let vehicle_length =
+            check("control.vehicle_length (ℓ)", vehicle_length, ">= 0", |l| l >= 0.0)?;
+        Ok(Control::ClosedLoop { gamma, time_gap, vehicle_length })
+    }
+
+    /// γ, the relaxation rate (0 without control).
+    pub fn gamma(&self) -> f64 {
+        match *self {
+            Control::None => 0.0,
+            Control::OpenLoop { gamma, .. } | Control::ClosedLoop { gamma, .. } => gamma,
+        }
+    }
+
+    /// The scenario name of the control kind: `none`, `open-loop` or `closed-loop`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Control::None => "none",
+            Control::OpenLoop { .. } => "open-loop",
+            Control::ClosedLoop { .. } => "closed-loop",
+        }
+    }
+}
+
+/// The model of Eq. (ModMicro) with U(x) = (αx)²/2 on a ring, validated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Model {
+    vehicles: usize,
+    length: f64,
+    alpha: f64,
+    beta: f64,
+    sigma: f64,
+    control: Control,
+}
+
+/// The coefficients of the drift, affine in (Δq, p) for every control:
+/// a_n = c0 + c_gap Δq_n − γ p_n + β (p_{n+1} − 2 p_n + p_{n−1}) + α² (Δq_n − Δq_{n−1}).
+///
+/// `none`: c0 = c_gap = γ = 0; `open-loop`: c0 = γx, c_gap = 0;
+/// `closed-loop`: c0 = −γℓ/T, c_gap = γ/T.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drift {
+    /// The constant term c0.
+    pub c0: f64,
+    /// The coefficient of the own gap from the control, c_gap.
+    pub c_gap: f64,
+    /// γ.
+    pub gamma: f64,
+    /// β.
+    pub beta: f64,
+    /// α².
+    pub alpha2: f64,
+}
+
+impl Model {
+    /// Validates N ≥ 2, L > 0, α ≥ 0, β ≥ 0, σ ≥ 0 (all finite); `control` is validated by its
+    /// own constructors.
+    pub fn new(
+        vehicles: usize,
+        length: f64,
+        alpha: f64,
+        beta: f64,
+        sigma: f64,
+        control: Control,
+    ) -> Result<Self, ParamError> {
+        if vehicles < 2 {
+            return Err(ParamError::new(
+                ErrorKind::OutOfRange,
+                "road.vehicles (N)",
+                vehicles,
+                "an integer >= 2",
+            ));
+        }
+        let length = check("road.length (L)", length, "> 0", |l| l > 0.0)?;
+        let alpha = check("model.alpha (α)", alpha, ">= 0", |a| a >= 0.0)?;
+        let beta = check("model.beta (β)", beta, ">= 0", |b| b >= 0.0)?;
+        let sigma = check("model.sigma (σ)", sigma, ">= 0", |s| s >= 0.0)?;
+        Ok(Model { vehicles, length, alpha, beta, sigma, control })
+    }
+
+    /// N, the number of vehicles.
+    pub fn vehicles(&self) -> usize {
+        self.vehicles
+    }
+    /// L, the length of the ring.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+    /// α, the strength of the potential U(x) = (αx)²/2.
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+    /// β, the speed-alignment rate.
+    pub fn beta(&self) -> f64 {
+        self.beta
+    }
+    /// σ, the noise volatility.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+    /// The control port.
+    pub fn control(&self) -> Control {
+        self.control
+    }
+    /// γ (0 without control).
+    pub fn gamma(&self) -> f64 {
+        self.control.gamma()
+    }
+    /// L/N, the gap of the uniform flow.
+    pub fn mean_gap(&self) -> f64 {
+        self.length / self.vehicles as f64
+    }
+
+    /// The speed of the uniform flow: x (open loop), (L/N − ℓ)/T (closed loop), 0 (none).
+    pub fn uniform_speed(&self) -> f64 {
+        match self.control {
+            Control::None => 0.0,
+            Control::OpenLoop { speed, .. } => speed,
+            Control::ClosedLoop { time_gap, vehicle_length, .. } => {
+                (self.mean_gap() - vehicle_length) / time_gap
+            }
+        }
+    }
+
+    /// The drift coefficients of the hot loop.
+    pub fn drift(&self) -> Drift {
+        let (c0, c_gap) = match self.control {
+            Control::None => (0.0, 0.0),
+            Control::OpenLoop { gamma, speed } => (gamma * speed, 0.0),
+            Control::ClosedLoop { gamma, time_gap, vehicle_length } => {
+                (-gamma * vehicle_length / time_gap, gamma / time_gap)
+            }
+        };
+        Drift { c0, c_gap, gamma: self.gamma(), beta: self.beta, alpha2: self.alpha * self.alpha }
+    }
+}
+
+/// The time grid: step δt, a horizon of `steps` steps, a record every `record_every` steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeGrid {
+    dt: f64,
+    steps: u64,
+    record_every: u64,
+}
+
+/// The relative tolerance for "a whole number of steps".
+const WHOLE: f64 = 1e-9;
+
+fn whole_steps(x: f64, dt: f64) -> Option<u64> {
+    let n = x / dt;
+    let k = n.round();
+    ((n - k).abs() <= WHOLE * k.max(1.0) && k >= 1.0 && k < u32::MAX as f64).then_some(k as u64)
+}
+
+impl TimeGrid {
+    /// Validates δt > 0, a horizon that is a whole number of steps (≥ 1 step, < 2³² steps) and a
+    /// record interval that is a whole number of steps (≥ 1) dividing the horizon.
+    pub fn new(dt: f64, horizon: f64, record_every: f64) -> Result<Self, ParamError> {
+        let dt = check("time.dt (δt)", dt, "> 0", |d| d > 0.0)?;
+        let horizon = check("time.horizon", horizon, ">= time.dt", |h| h >= dt * (1.0 - WHOLE))?;
+        let steps = whole_steps(horizon, dt).ok_or_else(|| {
+            ParamError::new(
+                ErrorKind::NotWholeSteps,
+                "time.horizon",
+                horizon,
+                format!("a whole number (1 to 2^32 - 1) of steps of time.dt = {dt}"),
+            )
+        })?;
+        let record =
+            check("time.record_every", record_every, ">= time.dt", |r| r >= dt * (1.0 - WHOLE))?;
+        let record_every = whole_steps(record, dt).ok_or_else(|| {
+            ParamError::new(
+                ErrorKind::NotWholeSteps,
+                "time.record_every",
+                record,
+                format!("a whole number of steps of time.dt = {dt}"),
+            )
+        })?;
+        if steps % record_every != 0 {
+            return Err(ParamError::new(
+                ErrorKind::NotWholeSteps,
+                "time.record_every",
+                record,
+                format!("a divisor of time.horizon = {horizon} (in steps of {dt})"),
+            ));
+        }
+        Ok(TimeGrid { dt, steps, record_every })
+    }
+
+    /// δt.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// The number of steps to the horizon.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// The number of steps between records.
+    pub fn record_every(&self) -> u64 {
+        self.record_every
+    }
+    /// The number of record times, t = 0 included: steps / record_every + 1.
+    pub fn records(&self) -> usize {
+        (self.steps / self.record_every) as usize + 1
+    }
+    /// The time of step k, computed as k δt (never accumulated).
+    pub fn time(&self, step: u64) -> f64 {
+        step as f64 * self.dt
+    }
+    /// The time of record i: i · record_every · δt.
+    pub fn record_time(&self, record: usize) -> f64 {
+        self.time(record as u64 * self.record_every)
+    }
+    /// The horizon, steps · δt.
+    pub fn horizon(&self) -> f64 {
+        self.time(self.steps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(n: usize, l: f64, a: f64, b: f64, s: f64) -> Result<Model, ParamError> {
+        Model::new(n, l, a, b, s, Control::None)
+    }
+
+    #[test]
+    fn rejects_each_bad_model_parameter() {
+        let e = model(1, 10.0, 1.0, 1.0, 1.0).unwrap_err();
+        assert_eq!((e.key(), e.kind()), ("road.vehicles", ErrorKind::OutOfRange));
+        assert_eq!(e.to_string(), "road.vehicles (N) = 1: must be an integer >= 2");
+        let e = model(2, 0.0, 1.0, 1.0, 1.0).unwrap_err();
+        assert_eq!((e.key(), e.allowed()), ("road.length", "> 0"));
+        let e = model(2, f64::INFINITY, 1.0, 1.0, 1.0).unwrap_err();
+        assert_eq!((e.key(), e.kind()), ("road.length", ErrorKind::NotFinite));
+        assert_eq!(model(2, 1.0, -1.0, 1.0, 1.0).unwrap_err().key(), "model.alpha");
+        assert_eq!(model(2, 1.0, f64::NAN, 1.0, 1.0).unwrap_err().kind(), ErrorKind::NotFinite);
+        assert_eq!(model(2, 1.0, 1.0, -0.5, 1.0).unwrap_err().key(), "model.beta");
+        assert_eq!(model(2, 1.0, 1.0, 1.0, -1.0).unwrap_err().key(), "model.sigma");
+        assert!(model(2, 1.0, 0.0, 0.0, 0.0).is_ok(), "α = β = σ = 0 are allowed");
+    }
+
+    #[test]
+    fn rejects_each_bad_control_parameter() {
+        let e = Control::open_loop(0.0, 2.0).unwrap_err();
+        assert_eq!(e.to_string(), "control.gamma (γ) = 0: must be > 0 for open-loop control");
+        assert_eq!(Control::open_loop(1.0, f64::NAN).unwrap_err().key(), "control.speed");
+        assert_eq!(Control::closed_loop(-1.0, 1.0, 5.0).unwrap_err().key(), "control.gamma");
+        assert_eq!(Control::closed_loop(1.0, 0.0, 5.0).unwrap_err().key(), "control.time_gap");
+        assert_eq!(
+            Control::closed_loop(1.0, 1.0, -0.1).unwrap_err().key(),
+            "control.vehicle_length"
+        );
+        assert!(Control::closed_loop(1.0, 1.0, 0.0).is_ok());
+    }
+
+    #[test]
+    fn rejects_each_bad_time_parameter() {
+        assert_eq!(TimeGrid::new(0.0, 1.0, 0.1).unwrap_err().key(), "time.dt");
+        assert_eq!(TimeGrid::new(f64::NAN, 1.0, 0.1).unwrap_err().kind(), ErrorKind::NotFinite);
+        assert_eq!(TimeGrid::new(0.1, 0.05, 0.1).unwrap_err().key(), "time.horizon");
+        let e = TimeGrid::new(0.1, 1.05, 0.1).unwrap_err();
+        assert_eq!((e.key(), e.kind()), ("time.horizon", ErrorKind::NotWholeSteps));
+        let e = TimeGrid::new(0.1, 1.0, 0.15).unwrap_err();
+        assert_eq!((e.key(), e.kind()), ("time.record_every", ErrorKind::NotWholeSteps));
+        let e = TimeGrid::new(0.1, 1.0, 0.3).unwrap_err();
+        assert_eq!((e.key(), e.kind()), ("time.record_every", ErrorKind::NotWholeSteps));
+        assert_eq!(TimeGrid::new(0.1, 1.0, 0.05).unwrap_err().key(), "time.record_every");
+    }
+
+    #[test]
+    fn time_grid_of_the_paper() {
+        let g = TimeGrid::new(0.001, 250.0, 0.1).unwrap();
+        assert_eq!((g.steps(), g.record_every(), g.records()), (250_000, 100, 2501));
+        assert_eq!(g.record_time(2500), 250.0);
+        assert_eq!(g.record_time(3), 300.0 * 0.001);
+    }
+
+    #[test]
+    fn uniform_speed_and_drift_of_each_control() {
+        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        assert!((m.uniform_speed() - 2.05).abs() < 1e-15);
+        let d = m.drift();
+        // At the uniform flow the control term vanishes: c0 + c_gap L/N − γ (L/N − ℓ)/T = 0.
+        assert!((d.c0 + d.c_gap * m.mean_gap() - d.gamma * m.uniform_speed()).abs() < 1e-14);
+        let o = Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::open_loop(0.1, 2.05).unwrap());
+        assert_eq!(o.unwrap().uniform_speed(), 2.05);
+    }
+}
