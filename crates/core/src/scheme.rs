@@ -82,6 +82,7 @@ fn step_ring(s: &Scheme, gaps: &mut [f64], speeds: &mut [f64], xi: &[f64]) -> f6
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // the reference indexes as the seed's formulas do
 mod tests {
     use super::*;
     use crate::params::Control;
