@@ -170,7 +170,8 @@ mod tests {
     fn normals_of_different_replicas_steps_and_vehicles_are_uncorrelated() {
         const M: usize = 200_000;
         type Draw = (u32, u64, usize); // (replica, step, vehicle)
-        let pairs: [(&str, fn(usize) -> (Draw, Draw)); 4] = [
+        type Pair = fn(usize) -> (Draw, Draw);
+        let pairs: [(&str, Pair); 4] = [
             ("replica r, r+1", |i| ((2 * i as u32, 7, 3), (2 * i as u32 + 1, 7, 3))),
             ("step k, k+1", |i| ((1, 2 * i as u64, 0), (1, 2 * i as u64 + 1, 0))),
             ("vehicle n, n+1", |i| ((i as u32, 0, 4), (i as u32, 0, 5))),
