@@ -1,0 +1,1 @@
+//! Scenario files (TOML): loading, `--set` overrides and validation.
