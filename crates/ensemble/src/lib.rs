@@ -1,1 +1,27 @@
-//! placeholder
+//! phcf-ensemble: many independent replicas of the model on rayon, streaming statistics with
+//! a fixed-order merge, and the estimators of the limit laws and divergence rates.
+//!
+//! Replicas are grouped in blocks of [`BLOCK`] consecutive indices. Each block pushes its
+//! replicas, in order, into its own [`Moments`] per record time and observable; blocks are
+//! folded in replica order with Chan's formula. The streams depend only on (seed, replica,
+//! step), so the output is bit-identical for any thread count, and memory grows with record
+//! times × observables and the blocks in flight, not with the number of replicas.
+#![deny(missing_docs)]
+
+mod error;
+mod estimators;
+mod histogram;
+mod moments;
+mod predictions;
+mod runner;
+
+pub use error::{EnsembleError, ErrorKind};
+pub use estimators::{
+    Estimators, KS_BINS, KS_CRITICAL_001, Predictions, ReplicaTrace, SummaryRow, summary,
+};
+pub use histogram::{BINS, HALF_WIDTH, Histogram, normal_cdf};
+pub use moments::Moments;
+pub use runner::{
+    Accumulator, BLOCK, BlockRows, Ensemble, Hooks, NOBS, ReplicaRow, TrajectoryRow, run,
+    simulate_block,
+};

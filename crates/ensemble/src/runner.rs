@@ -1,0 +1,238 @@
+//! The replica runner: fixed blocks of consecutive replicas on rayon, folded in replica order.
+
+use crate::error::EnsembleError;
+use crate::estimators::{Estimators, Predictions, ReplicaTrace};
+use crate::moments::Moments;
+use phcf_core::{Model, OBSERVABLES, Observables, ReplicaStream, Scheme, State, TimeGrid};
+use rayon::prelude::*;
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Replicas per block. Part of the determinism contract: blocks are the unit of the ordered
+/// merge, so changing it changes the rounding of the statistics (not the streams).
+pub const BLOCK: u64 = 64;
+
+/// The number of observables per record time.
+pub const NOBS: usize = OBSERVABLES.len();
+
+/// What to run: a model on a time grid from the uniform start, `replicas` replicas of `seed`.
+#[derive(Debug, Clone)]
+pub struct Ensemble {
+    /// The model.
+    pub model: Model,
+    /// The time grid.
+    pub grid: TimeGrid,
+    /// The initial speed (None: the uniform-flow speed).
+    pub initial_speed: Option<f64>,
+    /// The seed of the counter-based streams.
+    pub seed: u64,
+    /// The number of replicas of the whole run (≥ 1).
+    pub replicas: u64,
+    /// The start of the window of the limit estimates, in model time (< horizon).
+    pub stationary_from: f64,
+    /// Keep the trajectories of replicas 0..trajectories.
+    pub trajectories: u64,
+    /// Keep every replica's observables at every record time.
+    pub per_replica: bool,
+}
+
+impl Ensemble {
+    /// The number of blocks of the whole run.
+    pub fn blocks(&self) -> u64 {
+        self.replicas.div_ceil(BLOCK)
+    }
+
+    /// The replicas of block `b`.
+    pub fn block_replicas(&self, b: u64) -> Range<u64> {
+        b * BLOCK..((b + 1) * BLOCK).min(self.replicas)
+    }
+
+    /// The first record in the estimation window (t ≥ stationary_from).
+    pub fn window_start(&self) -> usize {
+        (0..self.grid.records())
+            .find(|&i| self.grid.record_time(i) >= self.stationary_from)
+            .unwrap_or(self.grid.records() - 1)
+    }
+}
+
+/// One row of `trajectories.parquet`: a vehicle of a kept replica at a record time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryRow {
+    /// The replica.
+    pub replica: u64,
+    /// The record time.
+    pub t: f64,
+    /// The vehicle, 1..=N as in the seed.
+    pub vehicle: u32,
+    /// Its position on the ring, q_n mod L in [0, L).
+    pub position: f64,
+    /// Its speed p_n.
+    pub speed: f64,
+}
+
+/// One row of `replicas.parquet`: the observables of one replica at one record time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplicaRow {
+    /// The replica.
+    pub replica: u64,
+    /// The record time.
+    pub t: f64,
+    /// The observables in the order of [`OBSERVABLES`].
+    pub values: [f64; NOBS],
+}
+
+/// The rows a block hands to the writer, in replica order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BlockRows {
+    /// Trajectory rows of the kept replicas of the block.
+    pub trajectories: Vec<TrajectoryRow>,
+    /// Per-replica rows (when asked for).
+    pub replicas: Vec<ReplicaRow>,
+}
+
+/// The statistics of a run so far: the blocks `blocks.start..next` are folded in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Accumulator {
+    /// The blocks of this run (all of them, or a shard's).
+    pub blocks: Range<u64>,
+    /// The next block to fold in.
+    pub next: u64,
+    /// Moments per record time and observable, at index `record * NOBS + observable`.
+    pub timeseries: Vec<Moments>,
+    /// The accumulators of the estimators.
+    pub estimators: Estimators,
+}
+
+impl Accumulator {
+    /// An empty accumulator for the given blocks of `ens`.
+    pub fn new(ens: &Ensemble, predictions: &Predictions, blocks: Range<u64>) -> Self {
+        Accumulator {
+            next: blocks.start,
+            blocks,
+            timeseries: vec![Moments::default(); ens.grid.records() * NOBS],
+            estimators: Estimators::new(predictions),
+        }
+    }
+
+    /// True when every block has been folded in.
+    pub fn is_complete(&self) -> bool {
+        self.next >= self.blocks.end
+    }
+
+    /// Folds in the block that comes next in replica order.
+    pub fn merge(&mut self, block: &Accumulator) {
+        debug_assert_eq!(block.blocks.start, self.next);
+        for (a, b) in self.timeseries.iter_mut().zip(&block.timeseries) {
+            a.merge(b);
+        }
+        self.estimators.merge(&block.estimators);
+        self.next = block.blocks.end;
+    }
+
+    /// The moments of observable `obs` at record `record`.
+    pub fn at(&self, record: usize, obs: usize) -> &Moments {
+        &self.timeseries[record * NOBS + obs]
+    }
+}
+
+/// Hooks of a run: progress, cancellation and the rows of each block.
+pub struct Hooks<'a> {
+    /// Called with the number of replicas just finished (from any thread).
+    pub progress: &'a (dyn Fn(u64) + Sync),
+    /// When set, the run stops after the blocks in flight.
+    pub cancel: &'a AtomicBool,
+    /// Receives each block's rows, in block order (only when rows are asked for).
+    pub rows: &'a mut dyn FnMut(&BlockRows) -> Result<(), String>,
+}
+
+/// Runs the blocks of `acc` from `acc.next` on a pool of `threads` threads, folding them into
+/// `acc` in replica order, until all are done or `hooks.cancel` is set.
+pub fn run(
+    ens: &Ensemble,
+    predictions: &Predictions,
+    threads: usize,
+    acc: &mut Accumulator,
+    hooks: Hooks<'_>,
+) -> Result<(), EnsembleError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| EnsembleError::ThreadPool(e.to_string()))?;
+    let window = 8 * threads.max(1) as u64;
+    while !acc.is_complete() && !hooks.cancel.load(Ordering::Relaxed) {
+        let batch = acc.next..(acc.next + window).min(acc.blocks.end);
+        let results: Vec<(Accumulator, BlockRows)> = pool.install(|| {
+            batch
+                .into_par_iter()
+                .map(|b| simulate_block(ens, predictions, b, hooks.progress))
+                .collect()
+        });
+        for (block, rows) in &results {
+            if !rows.trajectories.is_empty() || !rows.replicas.is_empty() {
+                (hooks.rows)(rows).map_err(EnsembleError::Sink)?;
+            }
+            acc.merge(block);
+        }
+    }
+    Ok(())
+}
+
+/// Simulates block `b`: its replicas in order, pushing into the block's own accumulator.
+pub fn simulate_block(
+    ens: &Ensemble,
+    predictions: &Predictions,
+    b: u64,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Accumulator, BlockRows) {
+    let mut acc = Accumulator::new(ens, predictions, b..b + 1);
+    let mut rows = BlockRows::default();
+    let scheme = Scheme::new(&ens.model, ens.grid.dt());
+    let n = ens.model.vehicles();
+    let mut xi = vec![0.0; n];
+    let mut positions = Vec::with_capacity(n);
+    let window = ens.window_start();
+    for r in ens.block_replicas(b) {
+        let mut state = State::uniform(&ens.model, ens.initial_speed)
+            .expect("the initial speed is validated with the scenario");
+        let mut stream = ReplicaStream::new(ens.seed, r as u32);
+        let mut trace = ReplicaTrace::new(predictions, window);
+        for record in 0..ens.grid.records() {
+            if record > 0 {
+                for _ in 0..ens.grid.record_every() {
+                    stream.fill_step(&mut xi);
+                    scheme.step(&mut state, &xi);
+                }
+            }
+            let t = ens.grid.record_time(record);
+            if !state.is_finite() {
+                trace.diverged(t);
+                break;
+            }
+            let obs = Observables::of(&ens.model, &state).to_array();
+            for (k, &x) in obs.iter().enumerate() {
+                acc.timeseries[record * NOBS + k].push(x);
+            }
+            trace.record(record, t, &obs);
+            if ens.per_replica {
+                rows.replicas.push(ReplicaRow { replica: r, t, values: obs });
+            }
+            if r < ens.trajectories {
+                state.positions_into(&mut positions);
+                let l = ens.model.length();
+                for (v, (&q, &p)) in positions.iter().zip(state.speeds()).enumerate() {
+                    let position = q.rem_euclid(l);
+                    rows.trajectories.push(TrajectoryRow {
+                        replica: r,
+                        t,
+                        vehicle: v as u32 + 1,
+                        position,
+                        speed: p,
+                    });
+                }
+            }
+        }
+        trace.finish(&state, &mut acc.estimators);
+        progress(1);
+    }
+    (acc, rows)
+}
