@@ -1,6 +1,6 @@
 //! Fixed-bin histograms of the final-time distributions.
 
-use statrs::function::erf::erfc;
+use libm::erfc;
 
 /// Bins per histogram.
 pub const BINS: usize = 60;
@@ -99,7 +99,8 @@ mod tests {
         let mass: f64 = rows.iter().map(|r| r.4 * (r.1 - r.0)).sum();
         assert!((mass - (1.0 - 2.0 * normal_cdf(-6.0))).abs() < 1e-12);
         assert!(Histogram::new(0.0, 0.0).counts.is_empty());
-        // statrs' erfc is accurate to a few ulp; the 97.5% quantile to 16 digits.
-        assert!((normal_cdf(1.959963984540054) - 0.975).abs() < 1e-14);
+        // libm's erfc (musl) is accurate to about 1 ulp; the 97.5% quantile to 16 digits.
+        let q = normal_cdf(1.959963984540054);
+        assert!((q - 0.975).abs() < 1e-14, "Φ(1.96) = {q}");
     }
 }
