@@ -1,0 +1,8 @@
+//! Integration tests of the whole program, one binary with topic modules (as ripgrep).
+
+mod util;
+
+mod determinism;
+mod files;
+mod statistics;
+mod summary;

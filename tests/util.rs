@@ -1,0 +1,96 @@
+//! Helpers: run the `phcf` binary, read its Parquet back.
+
+use phcf_output::{Column, Table, read_table};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A fresh temporary folder for one test.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("phcf-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The shipped scenario file `name`.
+pub fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml"))
+}
+
+/// Runs `phcf` with `args`.
+pub fn phcf(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_phcf")).args(args).output().expect("phcf runs")
+}
+
+/// Runs `phcf` with `args` and asserts success.
+pub fn phcf_ok(args: &[&str]) -> Output {
+    let out = phcf(args);
+    assert!(out.status.success(), "phcf {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+/// Reads a Parquet file of a run folder.
+pub fn read(dir: &Path, file: &str) -> (Table, BTreeMap<String, String>) {
+    read_table(&dir.join(file)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(file).display()))
+}
+
+/// The f64 column `name`.
+pub fn f64s<'a>(t: &'a Table, name: &str) -> &'a [f64] {
+    match t.column(name) {
+        Some(Column::F64(v)) => v,
+        other => panic!("column {name}: {other:?}"),
+    }
+}
+
+/// The string column `name`.
+pub fn strs<'a>(t: &'a Table, name: &str) -> &'a [String] {
+    match t.column(name) {
+        Some(Column::Utf8(v)) => v,
+        other => panic!("column {name}: {other:?}"),
+    }
+}
+
+/// Every column of a table with floats as bit patterns, for bit-for-bit comparisons.
+pub fn bits(t: &Table) -> Vec<(String, Vec<u64>, Vec<String>)> {
+    t.columns
+        .iter()
+        .map(|(name, c)| {
+            let (nums, text): (Vec<u64>, Vec<String>) = match c {
+                Column::F64(v) => (v.iter().map(|x| x.to_bits()).collect(), vec![]),
+                Column::OptF64(v) => {
+                    (v.iter().map(|x| x.map_or(u64::MAX - 1, f64::to_bits)).collect(), vec![])
+                }
+                Column::U64(v) => (v.clone(), vec![]),
+                Column::U32(v) => (v.iter().map(|&x| u64::from(x)).collect(), vec![]),
+                Column::Utf8(v) => (vec![], v.clone()),
+            };
+            (name.clone(), nums, text)
+        })
+        .collect()
+}
+
+/// The rows of `timeseries` for `observable`: (t, count, mean, variance).
+pub fn series(t: &Table, observable: &str) -> Vec<(f64, u64, f64, f64)> {
+    let count = match t.column("count") {
+        Some(Column::U64(v)) => v,
+        other => panic!("count: {other:?}"),
+    };
+    let (ts, mean, var) = (f64s(t, "t"), f64s(t, "mean"), f64s(t, "variance"));
+    strs(t, "observable")
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| *o == observable)
+        .map(|(i, _)| (ts[i], count[i], mean[i], var[i]))
+        .collect()
+}
+
+/// The summary row `quantity`: (estimate, std_error, theory, z).
+pub fn quantity(t: &Table, quantity: &str) -> (f64, f64, Option<f64>, Option<f64>) {
+    let i = strs(t, "quantity").iter().position(|q| q == quantity).expect(quantity);
+    let opt = |name: &str| match t.column(name) {
+        Some(Column::OptF64(v)) => v[i],
+        other => panic!("{name}: {other:?}"),
+    };
+    (f64s(t, "estimate")[i], f64s(t, "std_error")[i], opt("theory"), opt("z"))
+}
