@@ -38,7 +38,7 @@ mod stream;
 pub use error::{ErrorKind, ParamError};
 pub use observables::{OBSERVABLES, Observables};
 pub use params::{Control, Drift, Model, TimeGrid};
-pub use philox::philox4x32_10;
+pub use philox::{philox4x32_10, philox4x32_10_lanes};
 pub use scheme::Scheme;
 pub use state::State;
 pub use stream::ReplicaStream;

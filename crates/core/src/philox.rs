@@ -35,6 +35,27 @@ pub fn philox4x32_10(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
     c
 }
 
+/// Four blocks of Philox4x32-10 at once, `LANES` independent counters under one key: the
+/// same values as four calls of [`philox4x32_10`], computed round by round across the lanes
+/// so the multiplications pipeline (and vectorise).
+#[inline]
+pub fn philox4x32_10_lanes<const LANES: usize>(
+    counters: [[u32; 4]; LANES],
+    key: [u32; 2],
+) -> [[u32; 4]; LANES] {
+    let mut c = counters;
+    let mut k = key;
+    for r in 0..10 {
+        if r > 0 {
+            k = [k[0].wrapping_add(W0), k[1].wrapping_add(W1)];
+        }
+        for lane in c.iter_mut() {
+            *lane = round(*lane, k);
+        }
+    }
+    c
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -53,6 +74,7 @@ mod tests {
         ];
         for (ctr, key, want) in cases {
             assert_eq!(philox4x32_10(ctr, key), want, "counter {ctr:08x?} key {key:08x?}");
+            assert_eq!(philox4x32_10_lanes([ctr; 3], key), [want; 3], "lanes");
         }
     }
 }

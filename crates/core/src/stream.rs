@@ -1,6 +1,6 @@
 //! The counter-based streams of standard normals: one per (seed, replica, step).
 
-use crate::philox::philox4x32_10;
+use crate::philox::philox4x32_10_lanes;
 use rand_core::{Infallible, TryRng};
 use rand_distr::{Distribution, StandardNormal};
 
@@ -22,9 +22,14 @@ pub struct ReplicaStream {
     replica: u32,
     step: u64,
     block: u32,
-    buf: [u64; 2],
+    buf: [u64; WORDS],
     used: usize,
 }
+
+/// Philox blocks computed per refill: consecutive blocks i..i+4 of the step, in order, so the
+/// stream is the same as block by block (unused words are dropped at the end of a step).
+const LANES: usize = 4;
+const WORDS: usize = 2 * LANES;
 
 impl ReplicaStream {
     /// The stream of `replica` under `seed`, positioned at step 0.
@@ -34,8 +39,8 @@ impl ReplicaStream {
             replica,
             step: 0,
             block: 0,
-            buf: [0; 2],
-            used: 2,
+            buf: [0; WORDS],
+            used: WORDS,
         };
         s.seek(0);
         s
@@ -46,7 +51,7 @@ impl ReplicaStream {
     pub fn seek(&mut self, step: u64) {
         self.step = step;
         self.block = 0;
-        self.used = 2;
+        self.used = WORDS;
     }
 
     /// The step the stream is positioned in.
@@ -65,12 +70,16 @@ impl ReplicaStream {
 
     #[inline(always)]
     fn word(&mut self) -> u64 {
-        if self.used == 2 {
-            let ctr = [self.block, self.step as u32, (self.step >> 32) as u32, self.replica];
-            let x = philox4x32_10(ctr, self.key);
-            self.buf =
-                [u64::from(x[1]) << 32 | u64::from(x[0]), u64::from(x[3]) << 32 | u64::from(x[2])];
-            self.block = self.block.wrapping_add(1);
+        if self.used == WORDS {
+            let (lo, hi) = (self.step as u32, (self.step >> 32) as u32);
+            let ctrs: [[u32; 4]; LANES] =
+                std::array::from_fn(|i| [self.block.wrapping_add(i as u32), lo, hi, self.replica]);
+            let x = philox4x32_10_lanes(ctrs, self.key);
+            for (i, b) in x.iter().enumerate() {
+                self.buf[2 * i] = u64::from(b[1]) << 32 | u64::from(b[0]);
+                self.buf[2 * i + 1] = u64::from(b[3]) << 32 | u64::from(b[2]);
+            }
+            self.block = self.block.wrapping_add(LANES as u32);
             self.used = 0;
         }
         let w = self.buf[self.used];
