@@ -2,7 +2,9 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
+mod convergence;
 mod fail;
+mod plot;
 mod run;
 mod scenario;
 mod tables;
@@ -64,15 +66,19 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
     },
+    /// Draw the seed's figures (space-time diagram, time series, limit law) from a run folder.
+    Plot(plot::PlotArgs),
+    /// Measure the weak error and order of the scheme against the continuous-time theory.
+    Convergence(convergence::ConvergenceArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum Format {
+pub(crate) enum Format {
     Table,
     Json,
 }
 
-fn load(path: &std::path::Path, sets: &[String]) -> Result<scenario::Scenario, Fail> {
+pub(crate) fn load(path: &std::path::Path, sets: &[String]) -> Result<scenario::Scenario, Fail> {
     scenario::load(path, sets).map_err(|e| bad_input(e.to_string()))
 }
 
@@ -108,6 +114,8 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 force,
             })
         }
+        Command::Plot(args) => plot::plot(args),
+        Command::Convergence(args) => convergence::convergence(args),
         Command::Theory { scenario, sets, format } => {
             let s = load(&scenario, &sets)?;
             let v = theory_cmd::theory_json(&s);
