@@ -8,6 +8,7 @@
 //! times × observables and the blocks in flight, not with the number of replicas.
 #![deny(missing_docs)]
 
+mod codec;
 mod error;
 mod estimators;
 mod histogram;
@@ -15,6 +16,7 @@ mod moments;
 mod predictions;
 mod runner;
 
+pub use codec::{CodecError, decode_accumulator, encode_accumulator};
 pub use error::{EnsembleError, ErrorKind};
 pub use estimators::{
     Estimators, KS_BINS, KS_CRITICAL_001, Predictions, ReplicaTrace, SummaryRow, summary,
@@ -22,6 +24,6 @@ pub use estimators::{
 pub use histogram::{BINS, HALF_WIDTH, Histogram, normal_cdf};
 pub use moments::Moments;
 pub use runner::{
-    Accumulator, BLOCK, BlockRows, Ensemble, Hooks, NOBS, ReplicaRow, TrajectoryRow, run,
-    simulate_block,
+    Accumulator, BLOCK, BlockRows, Ensemble, Hooks, NOBS, Observer, ReplicaRow, TrajectoryRow, run,
+    run_observed, simulate_block,
 };

@@ -154,25 +154,71 @@ pub fn run(
     acc: &mut Accumulator,
     hooks: Hooks<'_>,
 ) -> Result<(), EnsembleError> {
+    struct Rows<'a, 'b>(&'a mut (dyn FnMut(&BlockRows) -> Result<(), String> + 'b));
+    impl Observer for Rows<'_, '_> {
+        fn block(&mut self, _: &Accumulator, rows: &BlockRows) -> Result<(), String> {
+            if rows.trajectories.is_empty() && rows.replicas.is_empty() {
+                return Ok(());
+            }
+            (self.0)(rows)
+        }
+    }
+    run_observed(
+        ens,
+        predictions,
+        threads,
+        acc,
+        hooks.progress,
+        hooks.cancel,
+        &mut Rows(hooks.rows),
+    )
+}
+
+/// What a run tells its caller, in replica order, from the calling thread.
+pub trait Observer {
+    /// A block is done: its own statistics and rows, before it is folded in.
+    fn block(&mut self, block: &Accumulator, rows: &BlockRows) -> Result<(), String> {
+        let _ = (block, rows);
+        Ok(())
+    }
+    /// A batch of blocks has been folded into `acc` (a consistent point to checkpoint).
+    fn folded(&mut self, acc: &Accumulator) -> Result<(), String> {
+        let _ = acc;
+        Ok(())
+    }
+}
+
+/// [`run`] with an [`Observer`] of every block and of every consistent point.
+pub fn run_observed(
+    ens: &Ensemble,
+    predictions: &Predictions,
+    threads: usize,
+    acc: &mut Accumulator,
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+    observer: &mut dyn Observer,
+) -> Result<(), EnsembleError> {
+    if ens.replicas > u64::from(u32::MAX) {
+        return Err(EnsembleError::Invalid(format!(
+            "ensemble.replicas = {}: must be <= 2^32 - 1 (the stream counter)",
+            ens.replicas
+        )));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| EnsembleError::ThreadPool(e.to_string()))?;
     let window = 8 * threads.max(1) as u64;
-    while !acc.is_complete() && !hooks.cancel.load(Ordering::Relaxed) {
+    while !acc.is_complete() && !cancel.load(Ordering::Relaxed) {
         let batch = acc.next..(acc.next + window).min(acc.blocks.end);
         let results: Vec<(Accumulator, BlockRows)> = pool.install(|| {
-            batch
-                .into_par_iter()
-                .map(|b| simulate_block(ens, predictions, b, hooks.progress))
-                .collect()
+            batch.into_par_iter().map(|b| simulate_block(ens, predictions, b, progress)).collect()
         });
         for (block, rows) in &results {
-            if !rows.trajectories.is_empty() || !rows.replicas.is_empty() {
-                (hooks.rows)(rows).map_err(EnsembleError::Sink)?;
-            }
+            observer.block(block, rows).map_err(EnsembleError::Sink)?;
             acc.merge(block);
         }
+        observer.folded(acc).map_err(EnsembleError::Sink)?;
     }
     Ok(())
 }
@@ -204,11 +250,13 @@ pub fn simulate_block(
                 }
             }
             let t = ens.grid.record_time(record);
-            if !state.is_finite() {
+            let obs = Observables::of(&ens.model, &state).to_array();
+            // Diverged: the state, or an observable of it, is no longer finite. The replica
+            // stops contributing from this record time on.
+            if !state.is_finite() || obs.iter().any(|x| !x.is_finite()) {
                 trace.diverged(t);
                 break;
             }
-            let obs = Observables::of(&ens.model, &state).to_array();
             for (k, &x) in obs.iter().enumerate() {
                 acc.timeseries[record * NOBS + k].push(x);
             }
