@@ -1,0 +1,426 @@
+//! Transient moments from the uniform start (all gaps L/N, all speeds p0): the exact moments of
+//! the paper's scheme step by step, and of the continuous-time model at given times.
+
+use crate::lyapunov::{Increment, ou_increment};
+use crate::modes::{ModeMatrix, mode_drift, mode_noise};
+use crate::moments::Moments;
+use crate::scheme::{check_dt, scheme_noise, scheme_step};
+use phcf_core::{Model, TimeGrid};
+
+/// Expected observables at a sequence of times, one element per time.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Transient {
+    /// The times t.
+    pub times: Vec<f64>,
+    /// E[p̄(t)].
+    pub mean_speed: Vec<f64>,
+    /// Var[p̄(t)].
+    pub mean_speed_variance: Vec<f64>,
+    /// E\[V(t)\].
+    pub speed_variance: Vec<f64>,
+    /// E\[G(t)\].
+    pub gap_variance: Vec<f64>,
+    /// E\[H/N(t)\].
+    pub energy: Vec<f64>,
+    /// Var(p_1(t)) (the same for every vehicle).
+    pub vehicle_speed_variance: Vec<f64>,
+    /// Var(p_n(t) − p̄(t)).
+    pub relative_speed_variance: Vec<f64>,
+    /// Var(Δq_n(t)).
+    pub vehicle_gap_variance: Vec<f64>,
+}
+
+impl Transient {
+    fn push(&mut self, model: &Model, t: f64, m: &Moments) {
+        self.times.push(t);
+        self.mean_speed.push(m.mean_speed);
+        self.mean_speed_variance.push(m.mean_speed_variance);
+        self.speed_variance.push(m.speed_variance());
+        self.gap_variance.push(m.gap_variance());
+        self.energy.push(m.energy(model));
+        self.vehicle_speed_variance.push(m.vehicle_speed_variance());
+        self.relative_speed_variance.push(m.relative_speed_variance());
+        self.vehicle_gap_variance.push(m.vehicle_gap_variance());
+    }
+}
+
+/// The modes j = 1, …, ⌊N/2⌋ are computed; mode N − j is their exact conjugate, because
+/// M_{N−j} = conj(M_j), Q_{N−j} = conj(Q_j) (and B likewise) hold exactly in floating point
+/// (see `modes::wave`) and conjugation commutes with every arithmetic operation.
+fn half(n: usize) -> std::ops::RangeInclusive<usize> {
+    1..=n / 2
+}
+
+fn expand(n: usize, half: &[ModeMatrix]) -> Vec<ModeMatrix> {
+    (1..n)
+        .map(|j| if j <= n / 2 { half[j - 1] } else { half[n - j - 1].map(|z| z.conj()) })
+        .collect()
+}
+
+/// The exact moment recursion of the scheme from the uniform start.
+struct SchemeRecursion<'a> {
+    model: &'a Model,
+    dt: f64,
+    mean: f64,
+    var: f64,
+    maps: Vec<(ModeMatrix, ModeMatrix)>,
+    cov: Vec<ModeMatrix>,
+}
+
+impl<'a> SchemeRecursion<'a> {
+    fn new(model: &'a Model, dt: f64, p0: f64) -> Self {
+        check_dt(dt);
+        let n = model.vehicles();
+        let maps =
+            half(n).map(|j| (scheme_step(model, dt, j), scheme_noise(model, dt, j))).collect();
+        SchemeRecursion {
+            model,
+            dt,
+            mean: p0,
+            var: 0.0,
+            maps,
+            cov: vec![ModeMatrix::zeros(); n / 2],
+        }
+    }
+
+    /// p̄⁺ = p̄ + δt(c0 + c_gap L/N − γp̄) + σ√δt mean(ξ): m⁺ = m + δt(c0 + c_gap L/N − γm),
+    /// v⁺ = (1 − γδt)² v + σ²δt/N; every mode P⁺ = M_j P M_j* + Q_j.
+    fn step(&mut self) {
+        let d = self.model.drift();
+        let n = self.model.vehicles() as f64;
+        let s2 = self.model.sigma() * self.model.sigma();
+        let a = 1.0 - d.gamma * self.dt;
+        self.mean += self.dt * (d.c0 + d.c_gap * self.model.mean_gap() - d.gamma * self.mean);
+        self.var = a * a * self.var + s2 * self.dt / n;
+        for (p, (m, q)) in self.cov.iter_mut().zip(&self.maps) {
+            *p = m * *p * m.adjoint() + q;
+        }
+    }
+
+    fn moments(&self) -> Moments {
+        let n = self.model.vehicles();
+        Moments {
+            mean_speed: self.mean,
+            mean_speed_variance: self.var,
+            modes: expand(n, &self.cov),
+        }
+    }
+}
+
+/// The exact moments of the scheme after `steps` steps of δt from the uniform start at speed p0
+/// (e.g. `model.uniform_speed()`).
+///
+/// # Panics
+/// If δt is not finite and > 0.
+pub fn scheme_moments(model: &Model, dt: f64, steps: u64, p0: f64) -> Moments {
+    let mut r = SchemeRecursion::new(model, dt, p0);
+    for _ in 0..steps {
+        r.step();
+    }
+    r.moments()
+}
+
+/// The exact expected observables of the scheme at every record time of `grid` (t = 0
+/// included), from the uniform start at speed p0: the per-mode recursion P⁺ = M_j P M_j* + Q_j
+/// iterated every step (O(steps · N)), stable or not.
+pub fn scheme_transient(model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
+    let mut r = SchemeRecursion::new(model, grid.dt(), p0);
+    let mut out = Transient::default();
+    out.push(model, 0.0, &r.moments());
+    for record in 1..grid.records() {
+        for _ in 0..grid.record_every() {
+            r.step();
+        }
+        out.push(model, grid.record_time(record), &r.moments());
+    }
+    out
+}
+
+/// E[p̄(t)] and Var[p̄(t)] in continuous time: with r = c0 + c_gap L/N, E[p̄] = r/γ + (p0 − r/γ)e^{−γt}
+/// and Var[p̄] = σ²(1 − e^{−2γt})/(2γN) for γ > 0; E[p̄] = p0 and Var[p̄] = σ²t/N for γ = 0
+/// (seed, sections 3.1–3.2).
+fn mean_speed_law(model: &Model, t: f64, p0: f64) -> (f64, f64) {
+    let d = model.drift();
+    let n = model.vehicles() as f64;
+    let s2 = model.sigma() * model.sigma();
+    let r = d.c0 + d.c_gap * model.mean_gap();
+    if d.gamma > 0.0 {
+        let target = r / d.gamma;
+        let mean = target + (p0 - target) * (-d.gamma * t).exp();
+        (mean, -s2 * (-2.0 * d.gamma * t).exp_m1() / (2.0 * d.gamma * n))
+    } else {
+        (p0 + r * t, s2 * t / n)
+    }
+}
+
+/// Propagates the mode covariances of the continuous model from one time to the next, reusing
+/// the increment when the time step repeats.
+struct ContinuousPropagator<'a> {
+    model: &'a Model,
+    drifts: Vec<ModeMatrix>,
+    q: ModeMatrix,
+    cache: Option<(f64, Vec<Increment>)>,
+    t: f64,
+    cov: Vec<ModeMatrix>,
+}
+
+impl<'a> ContinuousPropagator<'a> {
+    fn new(model: &'a Model) -> Self {
+        let n = model.vehicles();
+        ContinuousPropagator {
+            model,
+            drifts: half(n).map(|j| mode_drift(model, j)).collect(),
+            q: mode_noise(model),
+            cache: None,
+            t: 0.0,
+            cov: vec![ModeMatrix::zeros(); n / 2],
+        }
+    }
+
+    /// P_j(t) = e^{B_j h} P_j(t − h) e^{B_j* h} + P_j(h), from the previous time if t is not
+    /// earlier, else from 0.
+    fn advance(&mut self, t: f64, p0: f64) -> Moments {
+        assert!(t >= 0.0 && t.is_finite(), "time t = {t} must be finite and >= 0");
+        if t < self.t {
+            self.t = 0.0;
+            self.cov.iter_mut().for_each(|p| *p = ModeMatrix::zeros());
+        }
+        let h = t - self.t;
+        if self.cache.as_ref().is_none_or(|(ch, _)| ch.to_bits() != h.to_bits()) {
+            let inc = self.drifts.iter().map(|b| ou_increment(b, &self.q, h)).collect();
+            self.cache = Some((h, inc));
+        }
+        let inc = &self.cache.as_ref().expect("just filled").1;
+        for (p, i) in self.cov.iter_mut().zip(inc) {
+            *p = i.exp * *p * i.exp.adjoint() + i.cov;
+        }
+        self.t = t;
+        let (mean_speed, mean_speed_variance) = mean_speed_law(self.model, t, p0);
+        let modes = expand(self.model.vehicles(), &self.cov);
+        Moments { mean_speed, mean_speed_variance, modes }
+    }
+}
+
+/// The exact moments of the continuous-time model at time t ≥ 0 from the uniform start at speed
+/// p0: each deviation mode has mean 0 and covariance P_j(t) = ∫_0^t e^{B_j s} Q e^{B_j* s} ds
+/// (Van Loan's integral, evaluated by scaling and squaring), Q = diag(0, σ²).
+///
+/// # Panics
+/// If t is not finite and ≥ 0.
+pub fn continuous_moments(model: &Model, t: f64, p0: f64) -> Moments {
+    ContinuousPropagator::new(model).advance(t, p0)
+}
+
+/// The exact expected observables of the continuous-time model at the given times (each finite
+/// and ≥ 0; nondecreasing times are propagated from one to the next), from the uniform start at
+/// speed p0. The reference for the scheme's weak error.
+///
+/// # Panics
+/// If a time is not finite and ≥ 0.
+pub fn continuous_transient(model: &Model, times: &[f64], p0: f64) -> Transient {
+    let mut prop = ContinuousPropagator::new(model);
+    let mut out = Transient::default();
+    for &t in times {
+        let m = prop.advance(t, p0);
+        out.push(model, t, &m);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{dense, scheme_stationary, stationary};
+    use nalgebra::DMatrix;
+    use phcf_core::Control;
+
+    fn models(n: usize) -> Vec<Model> {
+        let l = 7.05 * n as f64;
+        let c = |g, t, ell| Control::closed_loop(g, t, ell).unwrap();
+        vec![
+            Model::new(n, l, 0.8, 0.6, 1.1, Control::None).unwrap(),
+            Model::new(n, l, 0.5, 1.0, 0.9, Control::open_loop(0.3, 2.05).unwrap()).unwrap(),
+            Model::new(n, l, 1.0, 0.5, 1.3, c(1.0, 1.0, 5.0)).unwrap(),
+            Model::new(n, l, 0.3, 0.2, 1.0, c(1.5, 0.8, 5.0)).unwrap(),
+        ]
+    }
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-300)
+    }
+
+    /// E\[H/N\] of a dense mean and covariance.
+    fn dense_energy(m: &Model, mean: &nalgebra::DVector<f64>, p: &DMatrix<f64>) -> f64 {
+        let n = m.vehicles();
+        let (q, v) = (mean.rows(0, n), mean.rows(n, n));
+        let kin = p.view((n, n), (n, n)).trace() + v.norm_squared();
+        let pot = p.view((0, 0), (n, n)).trace() + q.norm_squared();
+        (0.5 * kin + 0.5 * m.drift().alpha2 * pot) / n as f64
+    }
+
+    #[test]
+    fn mode_recursion_equals_the_dense_recursion_step_by_step() {
+        for n in [4, 5] {
+            for m in models(n) {
+                let (dt, p0) = (0.05, 1.7);
+                let (dm, dq) = dense::scheme(&m, dt);
+                let mut p = DMatrix::zeros(2 * n, 2 * n);
+                let mut done = 0;
+                for steps in [1, 2, 7, 50] {
+                    while done < steps {
+                        p = &dm * p * dm.transpose() + &dq;
+                        done += 1;
+                    }
+                    let obs = dense::observe(&p);
+                    let mean = dense::scheme_mean(&m, dt, steps, p0);
+                    let mo = scheme_moments(&m, dt, steps as u64, p0);
+                    let what = format!("{m:?} after {steps} steps");
+                    assert!(close(obs.speed_variance, mo.speed_variance(), 1e-12), "{what}");
+                    assert!(close(obs.gap_variance, mo.gap_variance(), 1e-12), "{what}");
+                    assert!(close(obs.vehicle_speed_variance, mo.vehicle_speed_variance(), 1e-12));
+                    assert!(close(
+                        obs.relative_speed_variance,
+                        mo.relative_speed_variance(),
+                        1e-12
+                    ));
+                    assert!(close(obs.vehicle_gap_variance, mo.vehicle_gap_variance(), 1e-12));
+                    let pbar = mean.rows(n, n).sum() / n as f64;
+                    assert!(close(pbar, mo.mean_speed, 1e-13), "{what}");
+                    assert!(close(dense_energy(&m, &mean, &p), mo.energy(&m), 1e-12), "{what}");
+                    // Every gap keeps the mean L/N.
+                    assert!(mean.rows(0, n).iter().all(|&g| close(g, m.mean_gap(), 1e-13)));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn record_times_follow_the_grid() {
+        let m = &models(5)[2];
+        let grid = TimeGrid::new(0.01, 1.0, 0.25).unwrap();
+        let tr = scheme_transient(m, &grid, m.uniform_speed());
+        assert_eq!(tr.times, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(
+            (tr.speed_variance[0], tr.gap_variance[0], tr.mean_speed_variance[0]),
+            (0.0, 0.0, 0.0)
+        );
+        let mo = scheme_moments(m, 0.01, 75, m.uniform_speed());
+        assert_eq!(tr.speed_variance[3], mo.speed_variance());
+        assert_eq!(tr.energy[3], mo.energy(m));
+        for v in [
+            &tr.mean_speed,
+            &tr.vehicle_speed_variance,
+            &tr.relative_speed_variance,
+            &tr.vehicle_gap_variance,
+        ] {
+            assert_eq!(v.len(), 5);
+        }
+        // The uniform flow of the closed loop is an equilibrium of the mean.
+        assert!(tr.mean_speed.iter().all(|&v| close(v, m.uniform_speed(), 1e-13)));
+    }
+
+    #[test]
+    fn mean_speed_variance_of_section_3() {
+        let u = &models(20)[0];
+        let s2n = 1.1 * 1.1 / 20.0;
+        let grid = TimeGrid::new(0.001, 5.0, 0.5).unwrap();
+        let tr = scheme_transient(u, &grid, 0.3);
+        for (t, v) in tr.times.iter().zip(&tr.mean_speed_variance) {
+            assert!((v - s2n * t).abs() <= 1e-12 * s2n * t.max(1.0), "σ²t/N at t = {t}");
+        }
+        assert!(tr.mean_speed.iter().all(|&m| m == 0.3), "γ = 0: E[p̄] = p0");
+        let ct = continuous_transient(u, &[0.0, 1.0, 7.5], 0.3);
+        for (v, want) in ct.mean_speed_variance.iter().zip([0.0, s2n, 7.5 * s2n]) {
+            assert!((v - want).abs() <= 1e-15 * want);
+        }
+        let o = &models(20)[1];
+        let late = continuous_moments(o, 200.0, 0.0);
+        assert!(close(late.mean_speed_variance, 0.81 / (2.0 * 0.3 * 20.0), 1e-15));
+        assert!(close(late.mean_speed, 2.05, 1e-15));
+        let grid = TimeGrid::new(0.1, 300.0, 300.0).unwrap();
+        let tr = scheme_transient(o, &grid, 0.0);
+        let want = 0.81 / (20.0 * 0.3 * (2.0 - 0.03));
+        assert!(close(tr.mean_speed_variance[1], want, 1e-13));
+    }
+
+    #[test]
+    fn continuous_moments_match_the_dense_van_loan_exponential() {
+        for m in models(5) {
+            let (b, q) = (dense::b(&m), dense::noise(&m));
+            for t in [0.5, 2.0, 5.0] {
+                let obs = dense::observe(&dense::van_loan(&b, &q, t));
+                let mo = continuous_moments(&m, t, m.uniform_speed());
+                let what = format!("{m:?} at t = {t}");
+                assert!(close(obs.speed_variance, mo.speed_variance(), 1e-9), "{what}");
+                assert!(close(obs.gap_variance, mo.gap_variance(), 1e-9), "{what}");
+                assert!(close(obs.vehicle_speed_variance, mo.vehicle_speed_variance(), 1e-9));
+                assert!(close(obs.vehicle_gap_variance, mo.vehicle_gap_variance(), 1e-9));
+            }
+        }
+    }
+
+    #[test]
+    fn propagated_times_agree_with_direct_evaluation() {
+        let m = &models(6)[3];
+        let times = [0.0, 0.1, 0.2, 0.30000000000000004, 1.7, 0.4, 0.5];
+        let tr = continuous_transient(m, &times, 1.0);
+        for (k, &t) in times.iter().enumerate() {
+            let direct = continuous_moments(m, t, 1.0);
+            assert!(close(tr.speed_variance[k], direct.speed_variance(), 1e-12), "t = {t}");
+            assert!(close(tr.gap_variance[k], direct.gap_variance(), 1e-12), "t = {t}");
+            assert!(close(tr.energy[k], direct.energy(m), 1e-12), "t = {t}");
+        }
+    }
+
+    #[test]
+    fn scheme_moments_converge_to_the_continuous_ones_with_order_one() {
+        for m in models(8) {
+            let t = 3.0;
+            let exact = continuous_moments(&m, t, 1.2);
+            let err = |dt: f64| {
+                let s = scheme_moments(&m, dt, (t / dt).round() as u64, 1.2);
+                [
+                    s.speed_variance() - exact.speed_variance(),
+                    s.gap_variance() - exact.gap_variance(),
+                    s.energy(&m) - exact.energy(&m),
+                ]
+            };
+            let errs: Vec<_> = [0.02, 0.01, 0.005].into_iter().map(err).collect();
+            for k in 0..3 {
+                for w in errs.windows(2) {
+                    let ratio = w[0][k] / w[1][k];
+                    assert!((1.6..2.5).contains(&ratio), "{m:?}: {errs:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn long_runs_reach_the_stationary_laws() {
+        for m in &models(6)[1..3] {
+            let dt = 0.05;
+            let s = scheme_stationary(m, dt).moments().unwrap();
+            let late = scheme_moments(m, dt, 20_000, 0.0);
+            assert!(close(late.speed_variance(), s.speed_variance(), 1e-12));
+            assert!(close(late.energy(m), s.energy(m), 1e-12));
+            let c = stationary(m).moments().unwrap();
+            let late = continuous_moments(m, 1000.0, 0.0);
+            assert!(close(late.gap_variance(), c.gap_variance(), 1e-12));
+            assert!(close(late.energy(m), c.energy(m), 1e-12));
+        }
+    }
+
+    #[test]
+    fn unstable_modes_grow_at_twice_the_growth_rate() {
+        let fig3 =
+            Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap())
+                .unwrap();
+        let dt = 0.01;
+        let rate = crate::scheme_growth_rate(&fig3, dt);
+        // Late enough for E[V] ∝ e^{2rt} (rt ≫ 1): the slope of log E[V] from t = 2000 to 4000.
+        let a = scheme_moments(&fig3, dt, 200_000, 2.05);
+        let b = scheme_moments(&fig3, dt, 400_000, 2.05);
+        let slope = (b.speed_variance().ln() - a.speed_variance().ln()) / 2000.0;
+        assert!((slope - 2.0 * rate).abs() < 1e-6 * rate, "slope {slope} vs 2·{rate}");
+    }
+}
