@@ -12,6 +12,8 @@ pub enum Fail {
     Io(String),
     /// A failure of the run itself.
     Run(String),
+    /// Stopped by SIGINT or SIGTERM after writing a checkpoint.
+    Interrupted(String),
 }
 
 /// A bad-input failure.
@@ -25,6 +27,7 @@ impl Fail {
         match self {
             Fail::BadInput(_) => 2,
             Fail::Io(_) | Fail::Run(_) => 1,
+            Fail::Interrupted(_) => 130,
         }
     }
 }
@@ -34,7 +37,7 @@ impl fmt::Display for Fail {
         match self {
             Fail::BadInput(m) => write!(f, "{m}"),
             Fail::Io(m) => write!(f, "cannot write the results: {m}"),
-            Fail::Run(m) => write!(f, "{m}"),
+            Fail::Run(m) | Fail::Interrupted(m) => write!(f, "{m}"),
         }
     }
 }

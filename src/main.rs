@@ -7,9 +7,11 @@ mod fail;
 mod plot;
 mod run;
 mod scenario;
+mod shard;
 mod tables;
 mod theory_cmd;
 mod warnings;
+mod work;
 
 use fail::{Fail, bad_input};
 
@@ -25,8 +27,18 @@ struct Cli {
 enum Command {
     /// Run the replicas of a scenario and write Parquet statistics to an output folder.
     Run {
-        /// The scenario file (TOML).
-        scenario: PathBuf,
+        /// The scenario file (TOML); not with --resume.
+        #[arg(required_unless_present = "resume")]
+        scenario: Option<PathBuf>,
+        /// Continue the interrupted run in this output folder, from its checkpoint.
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "sets", "replicas", "seed", "trajectories", "per_replica", "shard", "force"])]
+        resume: Option<PathBuf>,
+        /// Run part I of N of the replicas (0 <= I < N), or `slurm` for the job-array task.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Seconds between checkpoints.
+        #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+        checkpoint_every: f64,
         /// Override `ensemble.replicas`.
         #[arg(long)]
         replicas: Option<u64>,
@@ -66,6 +78,18 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
     },
+    /// Merge the folders of the shards of one run into its result, bit-identical to one run.
+    Merge {
+        /// The shard folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an existing result in the output folder.
+        #[arg(long)]
+        force: bool,
+    },
     /// Draw the seed's figures (space-time diagram, time series, limit law) from a run folder.
     Plot(plot::PlotArgs),
     /// Measure the weak error and order of the scheme against the continuous-time theory.
@@ -86,6 +110,9 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
     match cli.command {
         Command::Run {
             scenario,
+            resume,
+            shard,
+            checkpoint_every,
             replicas,
             seed,
             out,
@@ -96,24 +123,59 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             quiet,
             force,
         } => {
-            sets.extend(replicas.map(|r| format!("ensemble.replicas={r}")));
-            sets.extend(seed.map(|s| format!("ensemble.seed={s}")));
-            let scenario = load(&scenario, &sets)?;
             let threads = match threads {
                 Some(0) => return Err(bad_input("--threads 0: must be >= 1")),
                 Some(t) => t,
                 None => std::thread::available_parallelism().map_or(1, |n| n.get()),
             };
-            run::run(run::RunArgs {
-                scenario,
-                out,
-                threads,
-                trajectories,
-                per_replica,
-                quiet,
-                force,
-            })
+            if !(checkpoint_every.is_finite() && checkpoint_every > 0.0) {
+                return Err(bad_input(format!(
+                    "--checkpoint-every {checkpoint_every}: must be a number of seconds > 0"
+                )));
+            }
+            let args = if let Some(dir) = resume {
+                let w = work::Work::of(&dir);
+                let (text, opts) = w.load()?;
+                let origin = format!("{}", w.path.join("run.toml").display());
+                let scenario =
+                    scenario::parse(&text, &origin, &[]).map_err(|e| bad_input(e.to_string()))?;
+                run::RunArgs {
+                    scenario,
+                    dir,
+                    threads,
+                    trajectories: opts.trajectories,
+                    per_replica: opts.per_replica,
+                    shard: shard::Shard::parse(&opts.shard)?,
+                    partial: opts.partial,
+                    checkpoint_every,
+                    resume: true,
+                    quiet,
+                }
+            } else {
+                let path = scenario.expect("clap requires SCENARIO without --resume");
+                sets.extend(replicas.map(|r| format!("ensemble.replicas={r}")));
+                sets.extend(seed.map(|s| format!("ensemble.seed={s}")));
+                let partial = shard.is_some();
+                let shard =
+                    shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::Shard::parse)?;
+                let scenario = load(&path, &sets)?;
+                let dir = run::output_folder(out, &scenario.name, force)?;
+                run::RunArgs {
+                    scenario,
+                    dir,
+                    threads,
+                    trajectories,
+                    per_replica,
+                    shard,
+                    partial,
+                    checkpoint_every,
+                    resume: false,
+                    quiet,
+                }
+            };
+            run::run(args)
         }
+        Command::Merge { dirs, out, force } => shard::merge(&dirs, &out, force),
         Command::Plot(args) => plot::plot(args),
         Command::Convergence(args) => convergence::convergence(args),
         Command::Theory { scenario, sets, format } => {

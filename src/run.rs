@@ -2,33 +2,45 @@
 
 use crate::fail::{Fail, bad_input};
 use crate::scenario::Scenario;
+use crate::shard::Shard;
 use crate::tables;
 use crate::warnings;
+use crate::work::{self, Work};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use phcf_core::OBSERVABLES;
-use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions, summary};
-use phcf_output::{Metadata, TableWriter, schema, write_table};
+use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Observer, Predictions, summary};
+use phcf_output::{Metadata, schema, write_table};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// What `phcf run` was asked, after parsing.
 pub struct RunArgs {
     /// The loaded scenario.
     pub scenario: Scenario,
-    /// The output folder (`runs/<name>` by default).
-    pub out: Option<PathBuf>,
+    /// The output folder.
+    pub dir: PathBuf,
     /// Worker threads.
     pub threads: usize,
     /// Keep the trajectories of replicas 0..K.
     pub trajectories: u64,
     /// Write `replicas.parquet`.
     pub per_replica: bool,
+    /// The part of the run (the whole run by default).
+    pub shard: Shard,
+    /// Keep every block's state in `partial.bin` for `phcf merge` (with `--shard`).
+    pub partial: bool,
+    /// Seconds between checkpoints.
+    pub checkpoint_every: f64,
+    /// Continue the interrupted run in `dir`.
+    pub resume: bool,
     /// No progress bar, no tables.
     pub quiet: bool,
-    /// Replace an existing result.
-    pub force: bool,
 }
+
+/// Set by SIGINT or SIGTERM: the run stops after the blocks in flight.
+static CANCEL: AtomicBool = AtomicBool::new(false);
 
 /// The folder the results go to, checked before any work: an existing result is never
 /// overwritten without `--force`, and a path that is a file is refused.
@@ -43,37 +55,15 @@ pub fn output_folder(out: Option<PathBuf>, name: &str, force: bool) -> Result<Pa
             dir.display()
         )));
     }
-    Ok(dir)
-}
-
-/// A sibling folder of `dir` to write into before the results are moved in place.
-fn staging(dir: &Path, tag: &str) -> Result<PathBuf, Fail> {
-    let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| {
-        bad_input(format!("--out {}: cannot create {}: {e}", dir.display(), parent.display()))
-    })?;
-    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or("run".into());
-    let stage = parent.join(format!(".{name}.{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&stage);
-    std::fs::create_dir(&stage).map_err(|e| {
-        bad_input(format!("--out {}: cannot write in {}: {e}", dir.display(), parent.display()))
-    })?;
-    Ok(stage)
-}
-
-/// Moves the staged results into `dir`: files of an older result in `dir` that this run did
-/// not write are removed with it, so the folder never mixes two runs.
-fn publish(stage: &Path, dir: &Path) -> Result<(), Fail> {
-    if dir.exists() {
-        let old = staging(dir, "old")?;
-        std::fs::remove_dir(&old).map_err(|e| Fail::Io(e.to_string()))?;
-        std::fs::rename(dir, &old).map_err(|e| Fail::Io(format!("{}: {e}", dir.display())))?;
-        std::fs::rename(stage, dir).map_err(|e| Fail::Io(format!("{}: {e}", dir.display())))?;
-        let _ = std::fs::remove_dir_all(&old);
-    } else {
-        std::fs::rename(stage, dir).map_err(|e| Fail::Io(format!("{}: {e}", dir.display())))?;
+    if Work::of(&dir).exists() && !force {
+        return Err(bad_input(format!(
+            "--out {}: holds an interrupted run; continue it with `phcf run --resume {}` or \
+             pass --force to start over",
+            dir.display(),
+            dir.display()
+        )));
     }
-    Ok(())
+    Ok(dir)
 }
 
 /// The metadata of every file of a run.
@@ -97,12 +87,12 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
         seed: s.seed,
         replicas: s.replicas,
         stationary_from: s.stationary_from,
-        trajectories,
+        trajectories: trajectories.min(s.replicas),
         per_replica,
     }
 }
 
-fn progress_bar(replicas: u64, quiet: bool) -> ProgressBar {
+fn progress_bar(replicas: u64, done: u64, quiet: bool) -> ProgressBar {
     let target = if quiet || !std::io::stderr().is_terminal() {
         ProgressDrawTarget::hidden()
     } else {
@@ -115,80 +105,144 @@ fn progress_bar(replicas: u64, quiet: bool) -> ProgressBar {
         )
         .expect("a valid template"),
     );
+    bar.set_position(done);
+    bar.reset_eta();
     bar
 }
 
-/// Runs the scenario and writes the output folder.
-pub fn run(args: RunArgs) -> Result<(), Fail> {
-    let s = &args.scenario;
-    let dir = output_folder(args.out.clone(), &s.name, args.force)?;
-    let ens = ensemble(s, args.trajectories.min(s.replicas), args.per_replica);
-    let predictions = Predictions::new(&ens);
-    for w in warnings::physical(s, &predictions) {
-        eprintln!("warning: {w}");
-    }
-    let stage = staging(&dir, "staging")?;
-    let result = run_into(&args, &ens, &predictions, &stage);
-    match result {
-        Ok(acc) => {
-            publish(&stage, &dir)?;
-            if !args.quiet {
-                report(&acc, &ens, &predictions, &dir);
-            }
-            Ok(())
-        }
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&stage);
-            Err(e)
-        }
+/// Stores the rows and (for shards) block states of each block, and checkpoints.
+struct Saver<'a> {
+    work: &'a Work,
+    keep_blocks: bool,
+    every: Duration,
+    last: Instant,
+    error: Option<Fail>,
+}
+
+impl Saver<'_> {
+    fn keep(&mut self, r: Result<(), Fail>) -> Result<(), String> {
+        r.map_err(|e| {
+            let msg = e.to_string();
+            self.error = Some(e);
+            msg
+        })
     }
 }
 
-fn run_into(
-    args: &RunArgs,
-    ens: &Ensemble,
-    predictions: &Predictions,
-    stage: &Path,
-) -> Result<Accumulator, Fail> {
-    let s = &args.scenario;
-    let meta = metadata(s, "0/1");
-    let out = |e: phcf_output::OutputError| Fail::Io(e.to_string());
-    let mut traj = (ens.trajectories > 0)
-        .then(|| {
-            TableWriter::create(&stage.join(schema::TRAJECTORIES_FILE), schema::TRAJECTORIES, &meta)
-        })
-        .transpose()
-        .map_err(out)?;
-    let mut reps = ens
-        .per_replica
-        .then(|| TableWriter::create(&stage.join(schema::REPLICAS_FILE), schema::REPLICAS, &meta))
-        .transpose()
-        .map_err(out)?;
-    let mut sink = |rows: &BlockRows| -> Result<(), String> {
-        if let Some(w) = traj.as_mut().filter(|_| !rows.trajectories.is_empty()) {
-            w.write_batch(&tables::trajectories(rows)).map_err(|e| e.to_string())?;
+impl Observer for Saver<'_> {
+    fn block(&mut self, block: &Accumulator, rows: &BlockRows) -> Result<(), String> {
+        let b = block.blocks.start;
+        let mut r = Ok(());
+        if !rows.trajectories.is_empty() {
+            r = r.and_then(|_| self.work.put_rows("traj", b, &tables::trajectories(rows)));
         }
-        if let Some(w) = reps.as_mut().filter(|_| !rows.replicas.is_empty()) {
-            w.write_batch(&tables::replicas(rows)).map_err(|e| e.to_string())?;
+        if !rows.replicas.is_empty() {
+            r = r.and_then(|_| self.work.put_rows("reps", b, &tables::replicas(rows)));
+        }
+        if self.keep_blocks {
+            r = r.and_then(|_| self.work.put_block(b, block));
+        }
+        self.keep(r)
+    }
+
+    fn folded(&mut self, acc: &Accumulator) -> Result<(), String> {
+        if self.last.elapsed() >= self.every && !acc.is_complete() {
+            self.last = Instant::now();
+            let r = self.work.checkpoint(acc);
+            return self.keep(r);
         }
         Ok(())
-    };
-    let bar = progress_bar(s.replicas, args.quiet);
+    }
+}
+
+/// Runs the scenario (or resumes it) and writes the output folder.
+pub fn run(args: RunArgs) -> Result<(), Fail> {
+    let s = &args.scenario;
+    let ens = ensemble(s, args.trajectories, args.per_replica);
+    let blocks = args.shard.blocks(ens.blocks())?;
+    let predictions = Predictions::new(&ens);
+    let work = Work::of(&args.dir);
+    let shard = args.shard.to_string();
+    let mut acc = Accumulator::new(&ens, &predictions, blocks.clone());
+    if args.resume {
+        if let Some(saved) = work.restore()? {
+            if saved.blocks != blocks || saved.timeseries.len() != acc.timeseries.len() {
+                return Err(bad_input(format!(
+                    "--resume {}: the checkpoint does not belong to this run",
+                    args.dir.display()
+                )));
+            }
+            acc = saved;
+        }
+    } else {
+        let options = work::Options {
+            trajectories: ens.trajectories,
+            per_replica: ens.per_replica,
+            shard: shard.clone(),
+            partial: args.partial,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        };
+        work.create(&s.resolved, &options)?;
+    }
+    for w in warnings::physical(s, &predictions) {
+        eprintln!("warning: {w}");
+    }
+    let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
+    let done = (acc.next - blocks.start) * phcf_ensemble::BLOCK;
+    let total = ens.block_replicas(blocks.end.max(1) - 1).end.min(s.replicas)
+        - ens.block_replicas(blocks.start).start;
+    let bar = progress_bar(total, done.min(total), args.quiet);
     let progress = |n: u64| bar.inc(n);
-    let cancel = AtomicBool::new(false);
-    let mut acc = Accumulator::new(ens, predictions, 0..ens.blocks());
-    let hooks = Hooks { progress: &progress, cancel: &cancel, rows: &mut sink };
-    phcf_ensemble::run(ens, predictions, args.threads, &mut acc, hooks)
-        .map_err(|e| Fail::Run(e.to_string()))?;
+    let mut saver = Saver {
+        work: &work,
+        keep_blocks: args.partial,
+        every: Duration::from_secs_f64(args.checkpoint_every),
+        last: Instant::now(),
+        error: None,
+    };
+    let result = phcf_ensemble::run_observed(
+        &ens,
+        &predictions,
+        args.threads,
+        &mut acc,
+        &progress,
+        &CANCEL,
+        &mut saver,
+    );
     bar.finish_and_clear();
-    if let Some(w) = traj {
-        w.finish().map_err(out)?;
+    if let Some(e) = saver.error.take() {
+        return Err(e);
     }
-    if let Some(w) = reps {
-        w.finish().map_err(out)?;
+    result.map_err(|e| Fail::Run(e.to_string()))?;
+    if !acc.is_complete() {
+        work.checkpoint(&acc)?;
+        return Err(Fail::Interrupted(format!(
+            "interrupted after {} of {} replicas; the checkpoint is in {}: continue with \
+             `phcf run --resume {}`",
+            (acc.next - blocks.start) * phcf_ensemble::BLOCK,
+            total,
+            args.dir.display(),
+            args.dir.display()
+        )));
     }
-    write_results(&acc, ens, predictions, stage, &meta)?;
-    Ok(acc)
+    let out = work.out()?;
+    let meta = metadata(s, &shard);
+    if ens.trajectories > 0 {
+        let f = out.join(schema::TRAJECTORIES_FILE);
+        work.gather_rows("traj", &f, schema::TRAJECTORIES, &meta)?;
+    }
+    if ens.per_replica {
+        work.gather_rows("reps", &out.join(schema::REPLICAS_FILE), schema::REPLICAS, &meta)?;
+    }
+    if args.partial {
+        work.gather_blocks(&out.join(work::PARTIAL_FILE))?;
+    }
+    write_results(&acc, &ens, &predictions, &out, &meta)?;
+    work.publish()?;
+    if !args.quiet {
+        report(&acc, &ens, &predictions, &args.dir);
+    }
+    Ok(())
 }
 
 /// Writes `timeseries.parquet`, `summary.parquet` and `histograms.parquet` into `dir`.

@@ -4,5 +4,6 @@ mod util;
 
 mod determinism;
 mod files;
+mod shards;
 mod statistics;
 mod summary;

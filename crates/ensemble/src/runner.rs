@@ -208,7 +208,9 @@ pub fn run_observed(
         .num_threads(threads)
         .build()
         .map_err(|e| EnsembleError::ThreadPool(e.to_string()))?;
-    let window = 8 * threads.max(1) as u64;
+    // Blocks cost the same, so a window of two per thread keeps the threads busy while the
+    // run stays responsive to `cancel` and checkpoints come often.
+    let window = 2 * threads.max(1) as u64;
     while !acc.is_complete() && !cancel.load(Ordering::Relaxed) {
         let batch = acc.next..(acc.next + window).min(acc.blocks.end);
         let results: Vec<(Accumulator, BlockRows)> = pool.install(|| {

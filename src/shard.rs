@@ -1,0 +1,185 @@
+//! Shards of a run (`--shard I/N`) and their exact merge (`phcf merge`).
+//!
+//! Shard I of N runs the blocks ⌊I·B/N⌋ .. ⌊(I+1)·B/N⌋ of the B = ⌈R/64⌉ blocks of the run
+//! and keeps the state of every block in `partial.bin`; the merge folds the blocks of all
+//! shards in replica order, exactly as a single run does, so its files are bit-identical.
+
+use crate::fail::{Fail, bad_input};
+use crate::run::{ensemble, metadata, write_results};
+use crate::scenario::{self, Scenario};
+use crate::work::{self, PARTIAL_FILE};
+use phcf_ensemble::{Accumulator, Predictions, decode_accumulator};
+use phcf_output::{read_metadata, schema};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// One part of a run: index I of N, 0 ≤ I < N.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// I.
+    pub index: u64,
+    /// N.
+    pub count: u64,
+}
+
+impl Shard {
+    /// The whole run.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `I/N` (0 ≤ I < N) or `slurm` (SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN of
+    /// SLURM_ARRAY_TASK_COUNT).
+    pub fn parse(text: &str) -> Result<Shard, Fail> {
+        let bad = |why: &str| bad_input(format!("--shard {text}: {why}"));
+        if text == "slurm" {
+            let var =
+                |name: &str| -> Result<Option<u64>, Fail> {
+                    match std::env::var(name) {
+                        Err(_) => Ok(None),
+                        Ok(v) => v.trim().parse().map(Some).map_err(|_| {
+                            bad(&format!("{name} = {v:?} is not a non-negative integer"))
+                        }),
+                    }
+                };
+            let id = var("SLURM_ARRAY_TASK_ID")?.ok_or_else(|| {
+                bad("SLURM_ARRAY_TASK_ID is not set (not inside a Slurm job array?)")
+            })?;
+            let count = var("SLURM_ARRAY_TASK_COUNT")?
+                .ok_or_else(|| bad("SLURM_ARRAY_TASK_COUNT is not set"))?;
+            let min = var("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let index = id.checked_sub(min).ok_or_else(|| bad("task id below the array's min"))?;
+            return Shard::new(index, count).map_err(|why| bad(&why));
+        }
+        let (i, n) =
+            text.split_once('/').ok_or_else(|| bad("must be I/N with 0 <= I < N, or `slurm`"))?;
+        let parse = |x: &str| x.trim().parse::<u64>().ok();
+        match (parse(i), parse(n)) {
+            (Some(i), Some(n)) => Shard::new(i, n).map_err(|why| bad(&why)),
+            _ => Err(bad("must be I/N with integers 0 <= I < N, or `slurm`")),
+        }
+    }
+
+    fn new(index: u64, count: u64) -> Result<Shard, String> {
+        if count == 0 || index >= count {
+            return Err(format!("I = {index}, N = {count}: must have N >= 1 and 0 <= I < N"));
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Its blocks among `blocks` blocks; an error when N exceeds the number of blocks.
+    pub fn blocks(&self, blocks: u64) -> Result<Range<u64>, Fail> {
+        if self.count > blocks {
+            return Err(bad_input(format!(
+                "--shard {self}: N = {} exceeds the {blocks} blocks of 64 replicas of this run",
+                self.count
+            )));
+        }
+        let edge = |i: u64| (u128::from(i) * u128::from(blocks) / u128::from(self.count)) as u64;
+        Ok(edge(self.index)..edge(self.index + 1))
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+struct Part {
+    dir: PathBuf,
+    blocks: Vec<Accumulator>,
+}
+
+fn read_part(dir: &Path) -> Result<(Part, std::collections::BTreeMap<String, String>), Fail> {
+    let name = dir.display();
+    let meta = read_metadata(&dir.join(schema::TIMESERIES_FILE))
+        .map_err(|e| bad_input(format!("{name}: not a finished shard folder: {e}")))?;
+    let bytes = std::fs::read(dir.join(PARTIAL_FILE))
+        .map_err(|e| bad_input(format!("{name}: no {PARTIAL_FILE} (run with --shard I/N): {e}")))?;
+    let mut rest = &bytes[..];
+    let mut blocks = Vec::new();
+    while !rest.is_empty() {
+        let (acc, tail) = decode_accumulator(rest)
+            .map_err(|e| bad_input(format!("{name}/{PARTIAL_FILE}: {e}")))?;
+        blocks.push(acc);
+        rest = tail;
+    }
+    Ok((Part { dir: dir.to_path_buf(), blocks }, meta))
+}
+
+/// `phcf merge DIR… --out OUT`: checks the shards and writes the merged result.
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
+    if dirs.is_empty() {
+        return Err(bad_input("phcf merge: give the shard folders to merge"));
+    }
+    let out_dir = crate::run::output_folder(Some(out.to_path_buf()), "", force)?;
+    let mut parts = Vec::new();
+    let mut first: Option<(PathBuf, std::collections::BTreeMap<String, String>)> = None;
+    for dir in dirs {
+        let (part, meta) = read_part(dir)?;
+        if let Some((d0, m0)) = &first {
+            for key in ["phcf.version", "phcf.scenario", "phcf.seed", "phcf.replicas"] {
+                if meta.get(key) != m0.get(key) {
+                    return Err(bad_input(format!(
+                        "phcf merge: {} has another {key} than {}",
+                        dir.display(),
+                        d0.display()
+                    )));
+                }
+            }
+        } else {
+            first = Some((dir.clone(), meta));
+        }
+        parts.push(part);
+    }
+    let (d0, meta) = first.expect("at least one shard");
+    let text = meta.get("phcf.scenario").cloned().unwrap_or_default();
+    let origin = format!("{}: phcf.scenario", d0.display());
+    let s: Scenario = scenario::parse(&text, &origin, &[]).map_err(|e| bad_input(e.to_string()))?;
+    let ens = ensemble(&s, 0, false);
+    // Every block exactly once, named by shard.
+    let mut owner: Vec<Option<usize>> = vec![None; ens.blocks() as usize];
+    for (k, p) in parts.iter().enumerate() {
+        for b in &p.blocks {
+            let i = b.blocks.start;
+            let slot = owner.get_mut(i as usize).ok_or_else(|| {
+                bad_input(format!("phcf merge: {} holds block {i}, past the run", p.dir.display()))
+            })?;
+            if let Some(other) = *slot {
+                return Err(bad_input(format!(
+                    "phcf merge: {} and {} both hold block {i} (replicas {}..{}): overlapping shards",
+                    parts[other].dir.display(),
+                    p.dir.display(),
+                    ens.block_replicas(i).start,
+                    ens.block_replicas(i).end
+                )));
+            }
+            *slot = Some(k);
+        }
+    }
+    if let Some(i) = owner.iter().position(Option::is_none) {
+        let end = owner[i..].iter().position(Option::is_some).map_or(owner.len(), |n| i + n);
+        return Err(bad_input(format!(
+            "phcf merge: no shard holds blocks {i}..{end} (replicas {}..{}): a shard is missing",
+            ens.block_replicas(i as u64).start,
+            ens.block_replicas(end as u64 - 1).end
+        )));
+    }
+    let predictions = Predictions::new(&ens);
+    let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
+    let mut by_block: Vec<&Accumulator> = parts.iter().flat_map(|p| &p.blocks).collect();
+    by_block.sort_by_key(|b| b.blocks.start);
+    for b in by_block {
+        acc.merge(b);
+    }
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| bad_input(format!("--out {}: cannot create: {e}", out_dir.display())))?;
+    let w = work::Work::of(&out_dir);
+    let stage = {
+        std::fs::create_dir_all(&w.path).map_err(|e| Fail::Io(e.to_string()))?;
+        w.out()?
+    };
+    write_results(&acc, &ens, &predictions, &stage, &metadata(&s, "0/1"))?;
+    w.publish()?;
+    println!("merged {} shards ({} replicas) into {}", parts.len(), s.replicas, out_dir.display());
+    Ok(())
+}
