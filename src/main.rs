@@ -191,6 +191,13 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
 }
 
 fn main() {
+    // Die quietly on a closed pipe (`phcf theory … | head`) as command-line tools do, rather
+    // than panicking in println!.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     if let Err(e) = main_inner(cli) {
         eprintln!("phcf: {e}");

@@ -24,6 +24,6 @@ pub use estimators::{
 pub use histogram::{BINS, HALF_WIDTH, Histogram, normal_cdf};
 pub use moments::Moments;
 pub use runner::{
-    Accumulator, BLOCK, BlockRows, Ensemble, Hooks, NOBS, Observer, ReplicaRow, TrajectoryRow, run,
-    run_observed, simulate_block,
+    Accumulator, BLOCK, BlockRows, DIVERGED, Ensemble, Hooks, NOBS, Observer, ReplicaRow,
+    TrajectoryRow, run, run_observed, simulate_block,
 };

@@ -12,6 +12,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// merge, so changing it changes the rounding of the statistics (not the streams).
 pub const BLOCK: u64 = 64;
 
+/// The magnitude of an observable past which its replica counts as diverged: the squares of
+/// the deviations in the ensemble's moments stay finite below it.
+pub const DIVERGED: f64 = 1e150;
+
 /// The number of observables per record time.
 pub const NOBS: usize = OBSERVABLES.len();
 
@@ -253,9 +257,10 @@ pub fn simulate_block(
             }
             let t = ens.grid.record_time(record);
             let obs = Observables::of(&ens.model, &state).to_array();
-            // Diverged: the state, or an observable of it, is no longer finite. The replica
-            // stops contributing from this record time on.
-            if !state.is_finite() || obs.iter().any(|x| !x.is_finite()) {
+            // Diverged: the state is no longer finite, or an observable is beyond DIVERGED,
+            // where the ensemble's sums of squares would overflow. The replica stops
+            // contributing from this record time on.
+            if !state.is_finite() || obs.iter().any(|x| x.is_nan() || x.abs() > DIVERGED) {
                 trace.diverged(t);
                 break;
             }
