@@ -94,3 +94,51 @@ fn missing_overlapping_and_mismatched_shards_are_refused() {
     let out = phcf(&["merge", &s(&p0), &s(&q1), &s(&p2), "--out", merged.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&out.stderr).contains(&s(&q1)));
 }
+
+/// The shipped job-array scripts, run as Slurm would (one process per task, with the
+/// SLURM_ARRAY_* variables), give the single run's files.
+#[test]
+fn slurm_array_scripts_reproduce_the_single_run() {
+    let dir = temp_dir("slurm");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let single = dir.join("single");
+    let sc = scenario("closed-loop");
+    let common =
+        ["--set", "time.dt=0.01", "--set", "time.horizon=4", "--set", "analysis.stationary_from=2"];
+    let mut args = vec!["run", sc.to_str().unwrap(), "--replicas", "400", "--seed", "8", "--quiet"];
+    args.extend(common);
+    args.extend(["--out", single.to_str().unwrap()]);
+    phcf_ok(&args);
+    // The scripts take no --set: give them a scenario file with the same resolved values.
+    let text = std::fs::read_to_string(&sc).unwrap();
+    let text = text
+        .replace("dt = 0.001", "dt = 0.01")
+        .replace("horizon = 250.0", "horizon = 4.0")
+        .replace("stationary_from = 100.0", "stationary_from = 2.0");
+    let small = dir.join("small.toml");
+    std::fs::write(&small, text).unwrap();
+    let out = dir.join("array");
+    for task in 0..3 {
+        let status = std::process::Command::new("bash")
+            .arg(root.join("scripts/slurm/run_array.sbatch"))
+            .args([small.to_str().unwrap(), out.to_str().unwrap(), "400", "8"])
+            .env("PHCF", env!("CARGO_BIN_EXE_phcf"))
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("SLURM_ARRAY_TASK_MIN", "0")
+            .status()
+            .unwrap();
+        assert!(status.success(), "task {task}");
+    }
+    let status = std::process::Command::new("bash")
+        .arg(root.join("scripts/slurm/merge.sbatch"))
+        .args([out.to_str().unwrap(), "3"])
+        .env("PHCF", env!("CARGO_BIN_EXE_phcf"))
+        .status()
+        .unwrap();
+    assert!(status.success());
+    for f in FILES {
+        let merged = bits(&read(&out.join("merged"), f).0);
+        assert!(bits(&read(&single, f).0) == merged, "{f} differs from the single run");
+    }
+}
