@@ -52,6 +52,7 @@ use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
 use phcf_output::{Column, Metadata, Table, write_table};
 use phcf_theory::{continuous_moments, scheme_transient};
 use std::collections::BTreeMap;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
@@ -235,11 +236,18 @@ fn index(name: &str) -> usize {
     OBSERVABLES.iter().position(|o| *o == name).expect("a known observable")
 }
 
+/// The grid of one step: from 0 to T, recording only at 0 and T.
+fn grid(dt: f64, t: f64) -> Result<TimeGrid, Fail> {
+    TimeGrid::new(dt, t, t).map_err(|_| {
+        bad_input(format!(
+            "--dt {dt}: --time {t} must be a whole number (1 to 2^32 - 1) of steps of it"
+        ))
+    })
+}
+
 /// Runs the ensemble of `s` at step `dt` to time `t` and returns its two rows.
 fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[Row; 2], Fail> {
-    let grid = TimeGrid::new(dt, t, t).map_err(|e| {
-        bad_input(format!("--dt {dt} with --time {t}: {e} (T must be a whole number of steps)"))
-    })?;
+    let grid = grid(dt, t)?;
     let ens = Ensemble {
         model: s.model,
         grid,
@@ -344,11 +352,18 @@ fn print(s: &Scenario, t: f64, rows: &[Row], fits: &[Fit], path: &std::path::Pat
     }
     println!("\nweak order p of |error| ≈ C δt^p (log-log least squares):");
     for f in fits {
-        println!(
-            "  {:<20} scheme (exact, no Monte-Carlo noise): p = {:.4} ± {:.4}   Monte Carlo: p = \
-             {:.4} ± {:.4} ({} steps)",
-            f.quantity, f.scheme.order, f.scheme.std_error, f.mc.order, f.mc.std_error, f.mc.points
-        );
+        let scheme = if f.scheme.points == 0 {
+            "exact for this quantity (no bias)".to_string()
+        } else {
+            format!("p = {:.4} ± {:.4}", f.scheme.order, f.scheme.std_error)
+        };
+        let mc = if f.mc.points < 2 {
+            format!("none ({} steps with |error| ≥ {MIN_ERROR_SE} SE)", f.mc.points)
+        } else {
+            format!("p = {:.4} ± {:.4} ({} steps)", f.mc.order, f.mc.std_error, f.mc.points)
+        };
+        println!("  {:<20} scheme (exact values, no Monte-Carlo noise): {scheme}", f.quantity);
+        println!("  {:<20} Monte Carlo (estimates, SE of the slope):     {mc}", "");
     }
     if rows.iter().any(|r| r.error().abs() < MIN_ERROR_SE * r.std_error) {
         println!(
@@ -390,9 +405,7 @@ pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
         if args.dt[..i].contains(&dt) {
             return Err(bad_input(format!("--dt {dt}: given twice")));
         }
-        TimeGrid::new(dt, t, t).map_err(|e| {
-            bad_input(format!("--dt {dt} with --time {t}: {e} (T must be a whole number of steps)"))
-        })?;
+        grid(dt, t)?;
     }
     let seed_end = s.seed.checked_add(args.dt.len() as u64);
     if seed_end.is_none() {
@@ -409,8 +422,21 @@ pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
         return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
     }
     let mut rows = Vec::new();
+    let tty = std::io::stderr().is_terminal();
     for (i, &dt) in args.dt.iter().enumerate() {
-        rows.extend(measure(&s, dt, t, s.seed + i as u64, threads)?);
+        if tty {
+            eprintln!("δt = {dt}: {} replicas × {} steps …", s.replicas, (t / dt).round());
+        }
+        let pair = measure(&s, dt, t, s.seed + i as u64, threads)?;
+        if pair[0].count < s.replicas {
+            eprintln!(
+                "warning: δt = {dt}: {} of {} replicas diverged before T = {t}; the estimates \
+                 use the others",
+                s.replicas - pair[0].count,
+                s.replicas
+            );
+        }
+        rows.extend(pair);
     }
     rows.sort_by(|a, b| {
         let qa = QUANTITIES.iter().position(|q| *q == a.quantity);

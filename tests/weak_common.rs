@@ -8,7 +8,8 @@
 //!   (the central limit theorem; the replicas are i.i.d. with finite variance);
 //! - the sample variance s² of a Gaussian quantity (p̄ is exactly Gaussian: the scheme is
 //!   linear with Gaussian increments): (R − 1)s²/v ~ χ²_{R−1}, turned into a standard normal by
-//!   the Wilson–Hilferty transform, whose tail error at R ≥ 1000 is below 1% of α;
+//!   the Wilson–Hilferty transform; for R ≥ 1000 and |z| ≤ 4.9 the exact χ² tails are 0–1.1%
+//!   smaller than the normal tails (checked with mpmath), so the stated α is conservative;
 //! - a Kolmogorov–Smirnov distance: the Dvoretzky–Kiefer–Wolfowitz–Massart inequality
 //!   P(D_R > ε) ≤ 2e^{−2Rε²}, valid for every R (no asymptotics).
 

@@ -97,3 +97,29 @@ fn fitted_weak_order_of_the_papers_scheme_is_one() {
     assert!((p - 1.0).abs() <= z * p_se + (p_w - 1.0).abs(), "order {p} ± {p_se} is not 1");
     assert!(p_se < 0.1, "the fit is too noisy to tell an order: SE {p_se}");
 }
+
+/// Bad input exits with code 2 and one line on stderr, before any work.
+#[test]
+fn convergence_rejects_bad_steps() {
+    let path = scenario("uncontrolled");
+    let sc = path.to_str().unwrap();
+    let dir = temp_dir("weak-order-bad");
+    let out = dir.join("c");
+    for (args, needle) in [
+        (vec!["--dt", "0.03,0.01", "--time", "2"], "--dt 0.03: --time 2 must be a whole number"),
+        (vec!["--dt", "0.1"], "at least two steps"),
+        (vec!["--dt", "0.1,0.1"], "given twice"),
+        (vec!["--dt", "0.1,-0.05"], "must be finite and > 0"),
+        (vec!["--time", "0"], "--time 0: must be finite and > 0"),
+        (vec!["--replicas", "3"], "must be >= 4"),
+        (vec!["--threads", "0"], "--threads 0"),
+    ] {
+        let mut all = vec!["convergence", sc, "--out", out.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        let o = phcf(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle) && err.lines().count() == 1, "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?}: nothing is written");
+    }
+}
