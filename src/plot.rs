@@ -106,7 +106,8 @@ pub fn plot(args: PlotArgs) -> Result<(), Fail> {
             )));
         }
     }
-    let theory = run.theory();
+    // The exact moments of the scheme, step by step to the horizon: only when drawn.
+    let theory = (wants(Figure::Timeseries) || wants(Figure::Histogram)).then(|| run.theory());
     let spacetime =
         wants(Figure::Spacetime).then(|| Trajectories::read(&run, replica)).transpose()?;
     let series = wants(Figure::Timeseries).then(|| Series::read(&run, replica)).transpose()?;
@@ -121,12 +122,12 @@ pub fn plot(args: PlotArgs) -> Result<(), Fail> {
         let fig = SpaceTime { run: &run, tr };
         written.extend(save(&out, Figure::Spacetime, SPACETIME_SIZE, &fig)?);
     }
-    if let Some(s) = &series {
-        let fig = TimeSeries { run: &run, s, theory: &theory };
+    if let (Some(s), Some(theory)) = (&series, &theory) {
+        let fig = TimeSeries { run: &run, s, theory };
         written.extend(save(&out, Figure::Timeseries, TIMESERIES_SIZE, &fig)?);
     }
-    if let Some(h) = &hists {
-        let fig = LimitLaws { run: &run, h, theory: &theory };
+    if let (Some(h), Some(theory)) = (&hists, &theory) {
+        let fig = LimitLaws { run: &run, h, theory };
         written.extend(save(&out, Figure::Histogram, HISTOGRAM_SIZE, &fig)?);
     }
     for path in written {
