@@ -28,7 +28,9 @@
 //!   standard error 1/√(Σ w_i (x_i − x̄_w)²) of the slope, x = log δt. The delta method needs
 //!   |e_i| ≫ SE_i: a step whose |error| is below 2 SE is left out of this fit (marked `*`), and
 //!   the fit is NaN with fewer than two steps left. Then more replicas, a larger T or larger
-//!   steps are needed.
+//!   steps are needed. Beside it, the same weighted fit applied to the exact biases: that is
+//!   what the Monte-Carlo order estimates (within its SE); it exceeds the OLS order when the
+//!   O(δt²) term curves log|e|, because the weights favour the coarse steps.
 //!
 //! A quantity the scheme computes exactly (Var[p̄] without control: the drift telescopes and
 //! Var[p̄(kδt)] = σ²kδt/N for every δt) has no bias; its exact fit is NaN.
@@ -43,7 +45,7 @@
 //! when the simulation is right). The file carries the run metadata (`phcf.scenario` is the
 //! resolved scenario before `--dt` and `--time`) plus `phcf.convergence.time`,
 //! `phcf.convergence.dt` and, per quantity q, `phcf.convergence.<q>.order_scheme`,
-//! `.order_scheme_se`, `.order_mc` and `.order_mc_se`.
+//! `.order_scheme_se`, `.order_mc`, `.order_mc_se` and `.order_scheme_weighted`.
 
 use crate::fail::{Fail, bad_input};
 use crate::scenario::{self, Scenario};
@@ -184,15 +186,20 @@ pub fn scheme_order(rows: &[&Row]) -> Order {
 }
 
 /// The Monte-Carlo order: WLS of log|error| on log δt with weights (error/SE)², over the steps
-/// whose |error| ≥ [`MIN_ERROR_SE`] SE.
-pub fn mc_order(rows: &[&Row]) -> Order {
+/// whose |error| ≥ [`MIN_ERROR_SE`] SE; and the same weighted fit to the exact biases of those
+/// steps, the value the Monte-Carlo order estimates (by the delta method it is ≈ normal about
+/// it with the returned SE; it differs from the exact OLS order when log|bias| is curved, since
+/// the weights favour the coarse steps).
+pub fn mc_order(rows: &[&Row]) -> (Order, f64) {
     let used: Vec<&&Row> =
         rows.iter().filter(|r| r.error().abs() >= MIN_ERROR_SE * r.std_error).collect();
     let x: Vec<f64> = used.iter().map(|r| r.dt.ln()).collect();
     let y: Vec<f64> = used.iter().map(|r| r.error().abs().ln()).collect();
     let w: Vec<f64> = used.iter().map(|r| (r.error() / r.std_error).powi(2)).collect();
     let (p, se) = weighted_slope(&x, &y, &w);
-    Order { order: p, std_error: se, points: used.len() }
+    let exact: Vec<f64> = used.iter().map(|r| r.bias().abs().ln()).collect();
+    let (p_exact, _) = weighted_slope(&x, &exact, &w);
+    (Order { order: p, std_error: se, points: used.len() }, p_exact)
 }
 
 /// The fits of one quantity.
@@ -200,10 +207,12 @@ pub fn mc_order(rows: &[&Row]) -> Order {
 pub struct Fit {
     /// The quantity.
     pub quantity: &'static str,
-    /// From the exact scheme values.
+    /// From the exact scheme values (OLS).
     pub scheme: Order,
-    /// From the Monte-Carlo estimates.
+    /// From the Monte-Carlo estimates (WLS).
     pub mc: Order,
+    /// The WLS of the Monte-Carlo fit applied to the exact biases: what `mc` estimates.
+    pub scheme_weighted: f64,
 }
 
 /// The fits of every quantity of `rows`.
@@ -212,7 +221,8 @@ pub fn fits(rows: &[Row]) -> Vec<Fit> {
         .iter()
         .map(|&q| {
             let mine: Vec<&Row> = rows.iter().filter(|r| r.quantity == q).collect();
-            Fit { quantity: q, scheme: scheme_order(&mine), mc: mc_order(&mine) }
+            let (mc, scheme_weighted) = mc_order(&mine);
+            Fit { quantity: q, scheme: scheme_order(&mine), mc, scheme_weighted }
         })
         .collect()
 }
@@ -360,7 +370,10 @@ fn print(s: &Scenario, t: f64, rows: &[Row], fits: &[Fit], path: &std::path::Pat
         let mc = if f.mc.points < 2 {
             format!("none ({} steps with |error| ≥ {MIN_ERROR_SE} SE)", f.mc.points)
         } else {
-            format!("p = {:.4} ± {:.4} ({} steps)", f.mc.order, f.mc.std_error, f.mc.points)
+            format!(
+                "p = {:.4} ± {:.4} ({} steps; the same weighted fit to the exact biases: {:.4})",
+                f.mc.order, f.mc.std_error, f.mc.points, f.scheme_weighted
+            )
         };
         println!("  {:<20} scheme (exact values, no Monte-Carlo noise): {scheme}", f.quantity);
         println!("  {:<20} Monte Carlo (estimates, SE of the slope):     {mc}", "");
@@ -454,6 +467,7 @@ pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
         extra.insert(key("order_scheme_se"), f.scheme.std_error.to_string());
         extra.insert(key("order_mc"), f.mc.order.to_string());
         extra.insert(key("order_mc_se"), f.mc.std_error.to_string());
+        extra.insert(key("order_scheme_weighted"), f.scheme_weighted.to_string());
     }
     let meta = Metadata {
         version: env!("CARGO_PKG_VERSION").to_string(),
@@ -512,13 +526,14 @@ mod tests {
         let refs: Vec<&Row> = rows.iter().collect();
         let s = scheme_order(&refs);
         assert!(s.order > 1.0 && s.order < 1.1, "{s:?}");
-        let m = mc_order(&refs);
+        let (m, mw) = mc_order(&refs);
+        assert!((m.order - mw).abs() < 1e-12, "estimates equal to the scheme: {m:?} {mw}");
         assert_eq!(m.points, 4);
         assert!(m.order > 1.0 && m.order < 1.1 && m.std_error > 0.0, "{m:?}");
         // A step within 2 SE of the continuous value is left out.
         let noisy =
             [row(0.1, 1.2, 0.01, 1.2), row(0.05, 1.1, 0.01, 1.1), row(0.025, 1.01, 0.01, 1.05)];
-        let m = mc_order(&noisy.iter().collect::<Vec<_>>());
+        let (m, _) = mc_order(&noisy.iter().collect::<Vec<_>>());
         assert_eq!(m.points, 2);
         // No bias at all: no exact order.
         let exact = [row(0.1, 1.0, 0.01, 1.0), row(0.05, 1.0, 0.01, 1.0)];

@@ -92,6 +92,9 @@ fn fitted_weak_order_of_the_papers_scheme_is_one() {
     let p_w =
         x.iter().zip(&y).zip(&w).map(|((x, y), w)| w * (x - xm) * (y - ym)).sum::<f64>() / sxx;
     assert!((p_se - 1.0 / sxx.sqrt()).abs() < 1e-9 * p_se, "SE {p_se}");
+    let p_w_file: f64 =
+        meta["phcf.convergence.speed_variance.order_scheme_weighted"].parse().unwrap();
+    assert!((p_w_file - p_w).abs() < 1e-9, "{p_w_file} vs {p_w}");
     let z = z5;
     assert!((p - p_w).abs() <= z * p_se, "Monte-Carlo order {p} ± {p_se} vs exact weighted {p_w}");
     assert!((p - 1.0).abs() <= z * p_se + (p_w - 1.0).abs(), "order {p} ± {p_se} is not 1");
