@@ -28,14 +28,20 @@
 #![deny(missing_docs)]
 
 mod error;
+mod group;
+mod isa;
 mod observables;
 mod params;
 mod philox;
 mod scheme;
+mod simd;
 mod state;
 mod stream;
+mod ziggurat;
 
 pub use error::{ErrorKind, ParamError};
+pub use group::{LANES, ReplicaGroup};
+pub use isa::Isa;
 pub use observables::{OBSERVABLES, Observables};
 pub use params::{Control, Drift, Model, TimeGrid};
 pub use philox::{philox4x32_10, philox4x32_10_lanes};

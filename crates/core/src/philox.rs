@@ -56,6 +56,146 @@ pub fn philox4x32_10_lanes<const LANES: usize>(
     c
 }
 
+/// The low 32 bits of a 64-bit lane.
+const LO: u64 = 0xffff_ffff;
+
+/// Philox4x32-10 of `L` counters held as columns: `c[j][l]` is word j of counter l, in the low
+/// 32 bits of a 64-bit lane. Returns the stream words of each counter, `(w0, w1)` with
+/// `w0 = x1·2³² + x0`, `w1 = x3·2³² + x2` (see [`crate::ReplicaStream`]).
+///
+/// The same values as [`philox4x32_10`]: each 32×32→64-bit product is one 64-bit
+/// multiplication of zero-extended words, which LLVM maps to `pmuludq` lane by lane (four at
+/// once under AVX2). The high halves of the lanes are left holding garbage between rounds:
+/// the products only read the low halves, and the output masks them off.
+#[allow(clippy::needless_range_loop)] // lanes index several columns
+#[inline(always)]
+pub(crate) fn philox_columns<const L: usize>(
+    mut c: [[u64; L]; 4],
+    key: [u32; 2],
+) -> ([u64; L], [u64; L]) {
+    let mut k = key;
+    for r in 0..10 {
+        if r > 0 {
+            k = [k[0].wrapping_add(W0), k[1].wrapping_add(W1)];
+        }
+        let (k0, k1) = (u64::from(k[0]), u64::from(k[1]));
+        for l in 0..L {
+            // round(): [hi1 ^ c1 ^ k0, lo1, hi0 ^ c3 ^ k1, lo0].
+            let p0 = u64::from(M0) * (c[0][l] & LO);
+            let p1 = u64::from(M1) * (c[2][l] & LO);
+            c[0][l] = (p1 >> 32) ^ c[1][l] ^ k0;
+            c[1][l] = p1;
+            c[2][l] = (p0 >> 32) ^ c[3][l] ^ k1;
+            c[3][l] = p0;
+        }
+    }
+    let w0 = std::array::from_fn(|l| c[1][l] << 32 | (c[0][l] & LO));
+    let w1 = std::array::from_fn(|l| c[3][l] << 32 | (c[2][l] & LO));
+    (w0, w1)
+}
+
+/// The round keys of Philox4x32-10 under `key`: round r uses (k0 + r·W0, k1 + r·W1) mod 2³².
+#[inline]
+pub(crate) fn round_keys(key: [u32; 2]) -> [[u64; 2]; 10] {
+    std::array::from_fn(|r| {
+        let r = r as u32;
+        [
+            u64::from(key[0].wrapping_add(r.wrapping_mul(W0))),
+            u64::from(key[1].wrapping_add(r.wrapping_mul(W1))),
+        ]
+    })
+}
+
+/// Philox4x32-10 with `std::arch` vectors of 64-bit lanes, each holding one counter's 32-bit
+/// word in its low half (as [`philox_columns`]): SSE2 (2 counters per vector, the x86-64
+/// baseline) and AVX2 (4 per vector, behind runtime detection). `K` vectors go through each
+/// round together so that the multiplications pipeline.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod x86 {
+    use super::{M0, M1};
+    use std::arch::x86_64::*;
+
+    /// Ten rounds on `K` vectors of 4 counters: `c[j][v]` is word j of the counters of vector v.
+    #[allow(clippy::needless_range_loop)] // lanes index several columns
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) fn rounds_avx2<const K: usize>(c: &mut [[__m256i; K]; 4], keys: &[[u64; 2]; 10]) {
+        let m0 = _mm256_set1_epi64x(i64::from(M0));
+        let m1 = _mm256_set1_epi64x(i64::from(M1));
+        let mut round = |k: &[u64; 2]| {
+            let k0 = _mm256_set1_epi64x(k[0] as i64);
+            let k1 = _mm256_set1_epi64x(k[1] as i64);
+            for v in 0..K {
+                // round(): [hi1 ^ c1 ^ k0, lo1, hi0 ^ c3 ^ k1, lo0].
+                let p0 = _mm256_mul_epu32(m0, c[0][v]);
+                let p1 = _mm256_mul_epu32(m1, c[2][v]);
+                // hi into the low half: a shuffle and a shift, which issue on different
+                // pipes (the high halves are don't-care).
+                let hi1 = _mm256_shuffle_epi32::<0b11_11_01_01>(p1);
+                let hi0 = _mm256_srli_epi64::<32>(p0);
+                c[0][v] = _mm256_xor_si256(_mm256_xor_si256(hi1, c[1][v]), k0);
+                c[1][v] = p1;
+                c[2][v] = _mm256_xor_si256(_mm256_xor_si256(hi0, c[3][v]), k1);
+                c[3][v] = p0;
+            }
+        };
+        // Ten rounds, unrolled (a loop keeps register copies and a counter per round).
+        let [k0, k1, k2, k3, k4, k5, k6, k7, k8, k9] = keys;
+        round(k0);
+        round(k1);
+        round(k2);
+        round(k3);
+        round(k4);
+        round(k5);
+        round(k6);
+        round(k7);
+        round(k8);
+        round(k9);
+    }
+
+    /// The words (w0, w1) of 4 counters after [`rounds_avx2`]: w0 = x1·2³² + x0, w1 = x3·2³² + x2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) fn words_avx2(c: [__m256i; 4]) -> (__m256i, __m256i) {
+        let w0 = _mm256_blend_epi32::<0b1010_1010>(c[0], _mm256_slli_epi64::<32>(c[1]));
+        let w1 = _mm256_blend_epi32::<0b1010_1010>(c[2], _mm256_slli_epi64::<32>(c[3]));
+        (w0, w1)
+    }
+
+    /// Ten rounds on `K` vectors of 2 counters (SSE2).
+    #[allow(clippy::needless_range_loop)] // lanes index several columns
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    pub(crate) fn rounds_sse2<const K: usize>(c: &mut [[__m128i; K]; 4], keys: &[[u64; 2]; 10]) {
+        let m0 = _mm_set1_epi64x(i64::from(M0));
+        let m1 = _mm_set1_epi64x(i64::from(M1));
+        for k in keys {
+            let k0 = _mm_set1_epi64x(k[0] as i64);
+            let k1 = _mm_set1_epi64x(k[1] as i64);
+            for v in 0..K {
+                let p0 = _mm_mul_epu32(m0, c[0][v]);
+                let p1 = _mm_mul_epu32(m1, c[2][v]);
+                let hi1 = _mm_srli_epi64::<32>(p1);
+                let hi0 = _mm_srli_epi64::<32>(p0);
+                c[0][v] = _mm_xor_si128(_mm_xor_si128(hi1, c[1][v]), k0);
+                c[1][v] = p1;
+                c[2][v] = _mm_xor_si128(_mm_xor_si128(hi0, c[3][v]), k1);
+                c[3][v] = p0;
+            }
+        }
+    }
+
+    /// The words (w0, w1) of 2 counters after [`rounds_sse2`].
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    pub(crate) fn words_sse2(c: [__m128i; 4]) -> (__m128i, __m128i) {
+        let lo = _mm_set1_epi64x(0xffff_ffff);
+        let w0 = _mm_or_si128(_mm_and_si128(c[0], lo), _mm_slli_epi64::<32>(c[1]));
+        let w1 = _mm_or_si128(_mm_and_si128(c[2], lo), _mm_slli_epi64::<32>(c[3]));
+        (w0, w1)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -75,6 +215,105 @@ mod tests {
         for (ctr, key, want) in cases {
             assert_eq!(philox4x32_10(ctr, key), want, "counter {ctr:08x?} key {key:08x?}");
             assert_eq!(philox4x32_10_lanes([ctr; 3], key), [want; 3], "lanes");
+            let col = |j: usize| [u64::from(ctr[j]); 5];
+            let (w0, w1) = philox_columns([col(0), col(1), col(2), col(3)], key);
+            let words = (
+                u64::from(want[1]) << 32 | u64::from(want[0]),
+                u64::from(want[3]) << 32 | u64::from(want[2]),
+            );
+            assert_eq!((w0, w1), ([words.0; 5], [words.1; 5]), "columns");
+        }
+    }
+
+    /// The SSE2 and AVX2 rounds give each counter's block, lane by lane.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_rounds_match_block_by_block() {
+        use std::arch::x86_64::*;
+        let ctrs: [[u32; 4]; 8] = std::array::from_fn(|l| {
+            let l = l as u32;
+            [l.wrapping_mul(0x9E37_79B9), 3 * l + 1, u32::MAX - l, l << 28 | 5]
+        });
+        let key = [0xdead_beef, 0x0123_4567];
+        let keys = round_keys(key);
+        let want: Vec<(u64, u64)> = ctrs
+            .iter()
+            .map(|c| {
+                let x = philox4x32_10(*c, key);
+                (u64::from(x[1]) << 32 | u64::from(x[0]), u64::from(x[3]) << 32 | u64::from(x[2]))
+            })
+            .collect();
+        let lanes = |v: &[u64]| v.iter().map(|&x| x as i64).collect::<Vec<_>>();
+        // SSE2: 4 vectors of 2 counters.
+        // SAFETY: an all-zero vector is a valid __m128i.
+        let mut c: [[__m128i; 4]; 4] = unsafe { std::mem::zeroed() };
+        for (j, col) in c.iter_mut().enumerate() {
+            for (v, x) in col.iter_mut().enumerate() {
+                let l = lanes(&[u64::from(ctrs[2 * v][j]), u64::from(ctrs[2 * v + 1][j])]);
+                // SAFETY: SSE2 is part of the x86-64 baseline.
+                *x = unsafe { _mm_set_epi64x(l[1], l[0]) };
+            }
+        }
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        unsafe { x86::rounds_sse2(&mut c, &keys) };
+        for (v, want) in want.chunks(2).enumerate() {
+            // SAFETY: as above.
+            let (w0, w1) = unsafe { x86::words_sse2([c[0][v], c[1][v], c[2][v], c[3][v]]) };
+            // SAFETY: a vector of two 64-bit lanes is two u64.
+            let (a, b) = unsafe {
+                (
+                    std::mem::transmute::<__m128i, [u64; 2]>(w0),
+                    std::mem::transmute::<__m128i, [u64; 2]>(w1),
+                )
+            };
+            assert_eq!([(a[0], b[0]), (a[1], b[1])], want, "sse2");
+        }
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx2(ctrs: &[[u32; 4]; 8], keys: &[[u64; 2]; 10]) -> Vec<(u64, u64)> {
+            let mut c: [[__m256i; 2]; 4] = [[_mm256_setzero_si256(); 2]; 4];
+            for (j, col) in c.iter_mut().enumerate() {
+                for (v, x) in col.iter_mut().enumerate() {
+                    let w = |l: usize| i64::from(ctrs[4 * v + l][j]);
+                    *x = _mm256_set_epi64x(w(3), w(2), w(1), w(0));
+                }
+            }
+            x86::rounds_avx2(&mut c, keys);
+            let mut out = Vec::new();
+            #[allow(clippy::needless_range_loop)] // v indexes the four columns
+            for v in 0..2 {
+                let (w0, w1) = x86::words_avx2([c[0][v], c[1][v], c[2][v], c[3][v]]);
+                // SAFETY: a vector of four 64-bit lanes is four u64.
+                let (a, b) = unsafe {
+                    (
+                        std::mem::transmute::<__m256i, [u64; 4]>(w0),
+                        std::mem::transmute::<__m256i, [u64; 4]>(w1),
+                    )
+                };
+                out.extend((0..4).map(|l| (a[l], b[l])));
+            }
+            out
+        }
+        // SAFETY: AVX2 was detected above.
+        assert_eq!(unsafe { avx2(&ctrs, &keys) }, want, "avx2");
+    }
+
+    /// Columns of distinct counters give each counter's block, lane by lane.
+    #[test]
+    fn columns_match_block_by_block() {
+        let ctrs: [[u32; 4]; 9] = std::array::from_fn(|l| {
+            let l = l as u32;
+            [l.wrapping_mul(0x9E37_79B9), 3 * l + 1, u32::MAX - l, l << 28 | 5]
+        });
+        let key = [0xdead_beef, 0x0123_4567];
+        let col = |j: usize| std::array::from_fn(|l| u64::from(ctrs[l][j]));
+        let (w0, w1) = philox_columns::<9>([col(0), col(1), col(2), col(3)], key);
+        for (l, ctr) in ctrs.iter().enumerate() {
+            let x = philox4x32_10(*ctr, key);
+            assert_eq!(w0[l], u64::from(x[1]) << 32 | u64::from(x[0]), "w0 of lane {l}");
+            assert_eq!(w1[l], u64::from(x[3]) << 32 | u64::from(x[2]), "w1 of lane {l}");
         }
     }
 }

@@ -2,6 +2,7 @@
 //! Euler–Maruyama for the speeds, then the positions with the new speeds.
 
 use crate::params::{Drift, Model};
+use crate::simd::Real;
 use crate::state::State;
 
 /// One step of the seed's scheme for a model and a step δt:
@@ -46,39 +47,80 @@ impl Scheme {
     }
 }
 
+/// The coefficients of the scheme as values of `V` (scalars, or vectors of lanes).
+#[derive(Clone, Copy)]
+pub(crate) struct Coefs<V> {
+    c0: V,
+    c_gap: V,
+    gamma: V,
+    beta: V,
+    alpha2: V,
+    two: V,
+    /// δt.
+    pub(crate) dt: V,
+    noise: V,
+}
+
+impl<V: Real> Coefs<V> {
+    #[inline(always)]
+    pub(crate) fn of(s: &Scheme) -> Self {
+        let Drift { c0, c_gap, gamma, beta, alpha2 } = s.d;
+        Coefs {
+            c0: V::splat(c0),
+            c_gap: V::splat(c_gap),
+            gamma: V::splat(gamma),
+            beta: V::splat(beta),
+            alpha2: V::splat(alpha2),
+            two: V::splat(2.0),
+            dt: V::splat(s.dt),
+            noise: V::splat(s.noise),
+        }
+    }
+
+    /// The new speed p⁺ = p + δt a + σ√δt ξ of a vehicle with gap g = Δq_n, the gap behind
+    /// g_prev = Δq_{n−1}, the speeds p_{n−1}, p_n, p_{n+1} and the normal ξ, with
+    /// a = c0 + c_gap g − γ p + β (p_{n+1} − 2 p + p_{n−1}) + α² (g − g_prev):
+    /// one expression, in one order of operations, for every kernel, so that they round alike.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn speed(&self, g: V, g_prev: V, p_prev: V, p: V, p_next: V, xi: V) -> V {
+        let a = self.c0 + self.c_gap * g - self.gamma * p
+            + self.beta * (p_next - self.two * p + p_prev)
+            + self.alpha2 * (g - g_prev);
+        p + self.dt * a + self.noise * xi
+    }
+
+    /// The new gap Δq⁺_n = Δq_n + δt (p⁺_{n+1} − p⁺_n).
+    #[inline(always)]
+    pub(crate) fn gap(&self, g: V, p_new: V, p_next_new: V) -> V {
+        g + self.dt * (p_next_new - p_new)
+    }
+}
+
 /// The kernel over one ring; returns δt p⁺_1, the displacement of vehicle 1.
 ///
-/// The ring boundary is peeled off (vehicle 1 reads p_N and Δq_N, vehicle N reads p_1), so the
-/// interior loop has no branch and no modular index.
+/// The speeds first, from the old state, then the gaps from the new speeds. The ring
+/// boundary is peeled off (vehicle 1 reads p_N and Δq_N, vehicle N reads p_1, gap N reads
+/// p⁺_1), so the interior loops have no branch and no modular index.
 #[inline]
 fn step_ring(s: &Scheme, gaps: &mut [f64], speeds: &mut [f64], xi: &[f64]) -> f64 {
     let n = speeds.len();
     assert!(n >= 2 && gaps.len() == n && xi.len() == n);
-    let Drift { c0, c_gap, gamma, beta, alpha2 } = s.d;
-    let (dt, noise) = (s.dt, s.noise);
-    let accel = |g: f64, g_prev: f64, p_prev: f64, p: f64, p_next: f64| {
-        c0 + c_gap * g - gamma * p + beta * (p_next - 2.0 * p + p_prev) + alpha2 * (g - g_prev)
-    };
-
-    // Speeds: explicit Euler–Maruyama with the old state (p_prev carries the old p_{n−1}).
+    let k = Coefs::<f64>::of(s);
     let p_first = speeds[0];
     let mut p_prev = speeds[n - 1];
     let mut g_prev = gaps[n - 1];
     for i in 0..n - 1 {
         let (p, g) = (speeds[i], gaps[i]);
-        speeds[i] = p + dt * accel(g, g_prev, p_prev, p, speeds[i + 1]) + noise * xi[i];
-        p_prev = p;
-        g_prev = g;
+        speeds[i] = k.speed(g, g_prev, p_prev, p, speeds[i + 1], xi[i]);
+        (p_prev, g_prev) = (p, g);
     }
-    let (p, g) = (speeds[n - 1], gaps[n - 1]);
-    speeds[n - 1] = p + dt * accel(g, g_prev, p_prev, p, p_first) + noise * xi[n - 1];
-
-    // Positions with the new speeds: Δq⁺_n = Δq_n + δt (p⁺_{n+1} − p⁺_n).
+    speeds[n - 1] = k.speed(gaps[n - 1], g_prev, p_prev, speeds[n - 1], p_first, xi[n - 1]);
     for i in 0..n - 1 {
-        gaps[i] += dt * (speeds[i + 1] - speeds[i]);
+        gaps[i] = k.gap(gaps[i], speeds[i], speeds[i + 1]);
     }
-    gaps[n - 1] += dt * (speeds[0] - speeds[n - 1]);
-    dt * speeds[0]
+    gaps[n - 1] = k.gap(gaps[n - 1], speeds[n - 1], speeds[0]);
+    k.dt * speeds[0]
 }
 
 #[cfg(test)]

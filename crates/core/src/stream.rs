@@ -1,8 +1,9 @@
 //! The counter-based streams of standard normals: one per (seed, replica, step).
 
-use crate::philox::philox4x32_10_lanes;
+use crate::isa::Isa;
+use crate::philox::{self, philox_columns, round_keys};
+use crate::ziggurat;
 use rand_core::{Infallible, TryRng};
-use rand_distr::{Distribution, StandardNormal};
 
 /// The random stream of one replica, seekable to any step.
 ///
@@ -16,34 +17,55 @@ use rand_distr::{Distribution, StandardNormal};
 ///   consumes one 64-bit word per attempt. So the increments ξ^k of replica r are a pure
 ///   function of (seed, r, k): the same for any thread count, block size or shard split, and a
 ///   resumed run continues the exact stream.
+///
+/// # How it is computed (not part of the contract)
+/// [`ReplicaStream::fill_step`] computes the ⌈n/2⌉ blocks a step of n normals needs in one go,
+/// several counters per vector ([`Isa`]), and takes the ziggurat's common case inline; the
+/// rare draws that need more words continue block by block. Unused words are dropped at the
+/// end of a step. The values are those of the contract whatever the batching.
 #[derive(Debug, Clone)]
 pub struct ReplicaStream {
     key: [u32; 2],
+    /// The round keys of `key`.
+    keys: [[u64; 2]; 10],
     replica: u32,
     step: u64,
+    /// The next block of the step to compute.
     block: u32,
-    buf: [u64; WORDS],
+    buf: [u64; CAP],
+    /// Words in `buf`, and words of them used.
+    len: usize,
     used: usize,
+    isa: Isa,
 }
 
-/// Philox blocks computed per refill: consecutive blocks i..i+4 of the step, in order, so the
-/// stream is the same as block by block (unused words are dropped at the end of a step).
-const LANES: usize = 4;
-const WORDS: usize = 2 * LANES;
+/// Words buffered at most: 16 blocks per refill.
+const CAP: usize = 32;
 
 impl ReplicaStream {
-    /// The stream of `replica` under `seed`, positioned at step 0.
+    /// The stream of `replica` under `seed`, positioned at step 0, computed with [`Isa::best`].
     pub fn new(seed: u64, replica: u32) -> Self {
-        let mut s = ReplicaStream {
-            key: [seed as u32, (seed >> 32) as u32],
+        let key = [seed as u32, (seed >> 32) as u32];
+        ReplicaStream {
+            key,
+            keys: round_keys(key),
             replica,
             step: 0,
             block: 0,
-            buf: [0; WORDS],
-            used: WORDS,
-        };
-        s.seek(0);
-        s
+            buf: [0; CAP],
+            len: 0,
+            used: 0,
+            isa: Isa::best(),
+        }
+    }
+
+    /// Computes the stream with `isa` (the values do not change).
+    ///
+    /// # Panics
+    /// If this machine does not support `isa`.
+    pub fn set_isa(&mut self, isa: Isa) {
+        assert!(isa.is_supported(), "{} is not supported on this machine", isa.name());
+        self.isa = isa;
     }
 
     /// Positions the stream at the first draw of step `step`.
@@ -51,7 +73,8 @@ impl ReplicaStream {
     pub fn seek(&mut self, step: u64) {
         self.step = step;
         self.block = 0;
-        self.used = WORDS;
+        self.len = 0;
+        self.used = 0;
     }
 
     /// The step the stream is positioned in.
@@ -62,27 +85,185 @@ impl ReplicaStream {
     /// Fills `out` with the standard normals of the current step, then moves to the next step.
     #[inline]
     pub fn fill_step(&mut self, out: &mut [f64]) {
-        for x in out.iter_mut() {
-            *x = StandardNormal.sample(self);
+        let n = out.len();
+        // The cursor lives in registers; it is written back around the (rare) calls that
+        // move it, so the loop carries no dependency through memory.
+        let (mut used, mut len) = (self.used, self.len);
+        for (j, x) in out.iter_mut().enumerate() {
+            if used >= len {
+                self.refill((n - j).div_ceil(2));
+                (used, len) = (0, self.len);
+            }
+            // `used < len <= CAP`: the mask only spares the bounds check.
+            let w = self.buf[used & (CAP - 1)];
+            used += 1;
+            *x = match ziggurat::fast(w) {
+                (x, true) => x,
+                _ => {
+                    self.used = used;
+                    let x = ziggurat::slow(w, self);
+                    (used, len) = (self.used, self.len);
+                    x
+                }
+            };
         }
         self.seek(self.step + 1);
     }
 
-    #[inline(always)]
-    fn word(&mut self) -> u64 {
-        if self.used == WORDS {
-            let (lo, hi) = (self.step as u32, (self.step >> 32) as u32);
-            let ctrs: [[u32; 4]; LANES] =
-                std::array::from_fn(|i| [self.block.wrapping_add(i as u32), lo, hi, self.replica]);
-            let x = philox4x32_10_lanes(ctrs, self.key);
-            for (i, b) in x.iter().enumerate() {
-                self.buf[2 * i] = u64::from(b[1]) << 32 | u64::from(b[0]);
-                self.buf[2 * i + 1] = u64::from(b[3]) << 32 | u64::from(b[2]);
+    /// Computes the next `blocks` blocks of the step (1 to CAP/2) into the buffer.
+    #[inline(never)]
+    fn refill(&mut self, blocks: usize) {
+        let blocks = blocks.clamp(1, CAP / 2);
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+                // SAFETY: AVX2 was detected on this machine just above.
+                unsafe { self.refill_avx2(blocks) }
             }
-            self.block = self.block.wrapping_add(LANES as u32);
-            self.used = 0;
+            // SAFETY: SSE2 is part of the x86-64 baseline.
+            #[cfg(target_arch = "x86_64")]
+            _ => unsafe { self.refill_sse2(blocks) },
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => self.refill_columns(blocks),
         }
-        let w = self.buf[self.used];
+        self.block = self.block.wrapping_add(blocks as u32);
+        self.len = 2 * blocks;
+        self.used = 0;
+    }
+
+    /// The fixed words of this step's counters: (k mod 2³², k >> 32, r).
+    #[inline(always)]
+    fn counter_words(&self) -> [u64; 3] {
+        [u64::from(self.step as u32), u64::from((self.step >> 32) as u32), u64::from(self.replica)]
+    }
+
+    /// [`Self::refill`] with AVX2: 8 blocks per pass (two vectors of 4), then 4, then an SSE2
+    /// pair; at most one block more than asked is computed, and it fits the buffer.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn refill_avx2(&mut self, blocks: usize) {
+        use std::arch::x86_64::*;
+        #[allow(clippy::needless_range_loop)] // lanes index several columns
+        #[target_feature(enable = "avx2")]
+        fn pass<const K: usize>(s: &mut ReplicaStream, at: usize) {
+            let [lo, hi, r] = s.counter_words().map(|w| _mm256_set1_epi64x(w as i64));
+            let first = _mm256_set1_epi64x(i64::from(s.block.wrapping_add(at as u32)));
+            let mut c = [[lo; K], [lo; K], [hi; K], [r; K]];
+            for (v, c0) in c[0].iter_mut().enumerate() {
+                let i = 4 * v as i64;
+                let lanes = _mm256_set_epi64x(i + 3, i + 2, i + 1, i);
+                // Block indices wrap mod 2³² like the counter (the high halves are ignored).
+                *c0 = _mm256_add_epi64(first, lanes);
+            }
+            philox::x86::rounds_avx2(&mut c, &s.keys);
+            for v in 0..K {
+                let (w0, w1) = philox::x86::words_avx2([c[0][v], c[1][v], c[2][v], c[3][v]]);
+                let (a, b) = (_mm256_unpacklo_epi64(w0, w1), _mm256_unpackhi_epi64(w0, w1));
+                let dst = &mut s.buf[2 * (at + 4 * v)..2 * (at + 4 * v) + 8];
+                // SAFETY: `dst` holds 8 words, written unaligned.
+                unsafe {
+                    let p = dst.as_mut_ptr().cast::<__m256i>();
+                    _mm256_storeu_si256(p, _mm256_permute2x128_si256::<0x20>(a, b));
+                    _mm256_storeu_si256(p.add(1), _mm256_permute2x128_si256::<0x31>(a, b));
+                }
+            }
+        }
+        let mut at = 0;
+        while at < blocks {
+            at += match blocks - at {
+                8.. => {
+                    pass::<2>(self, at);
+                    8
+                }
+                3.. => {
+                    pass::<1>(self, at);
+                    4
+                }
+                _ => {
+                    self.pass_sse2::<1>(at);
+                    2
+                }
+            };
+        }
+    }
+
+    /// [`Self::refill`] with SSE2: 4 blocks per pass (two vectors of 2), then a pair.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "sse2")]
+    fn refill_sse2(&mut self, blocks: usize) {
+        let mut at = 0;
+        while at < blocks {
+            at += match blocks - at {
+                3.. => {
+                    self.pass_sse2::<2>(at);
+                    4
+                }
+                _ => {
+                    self.pass_sse2::<1>(at);
+                    2
+                }
+            };
+        }
+    }
+
+    /// Blocks `at ..+ 2K` of the refill with SSE2, into words `2·at ..`.
+    #[allow(clippy::needless_range_loop)] // lanes index several columns
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    fn pass_sse2<const K: usize>(&mut self, at: usize) {
+        use std::arch::x86_64::*;
+        let [lo, hi, r] = self.counter_words().map(|w| _mm_set1_epi64x(w as i64));
+        let first = _mm_set1_epi64x(i64::from(self.block.wrapping_add(at as u32)));
+        let mut c = [[lo; K], [lo; K], [hi; K], [r; K]];
+        for (v, c0) in c[0].iter_mut().enumerate() {
+            let i = 2 * v as i64;
+            *c0 = _mm_add_epi64(first, _mm_set_epi64x(i + 1, i));
+        }
+        philox::x86::rounds_sse2(&mut c, &self.keys);
+        for v in 0..K {
+            let (w0, w1) = philox::x86::words_sse2([c[0][v], c[1][v], c[2][v], c[3][v]]);
+            let dst = &mut self.buf[2 * (at + 2 * v)..2 * (at + 2 * v) + 4];
+            // SAFETY: `dst` holds 4 words, written unaligned.
+            unsafe {
+                let p = dst.as_mut_ptr().cast::<__m128i>();
+                _mm_storeu_si128(p, _mm_unpacklo_epi64(w0, w1));
+                _mm_storeu_si128(p.add(1), _mm_unpackhi_epi64(w0, w1));
+            }
+        }
+    }
+
+    /// [`Self::refill`] in portable Rust (targets other than x86-64), 4 blocks per pass.
+    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+    fn refill_columns(&mut self, blocks: usize) {
+        let mut at = 0;
+        while at < blocks {
+            let first = self.block.wrapping_add(at as u32);
+            let [lo, hi, r] = self.counter_words();
+            let c = [
+                std::array::from_fn(|l| u64::from(first.wrapping_add(l as u32))),
+                [lo; 4],
+                [hi; 4],
+                [r; 4],
+            ];
+            let (w0, w1) = philox_columns::<4>(c, self.key);
+            for l in 0..4 {
+                let i = 2 * (at + l);
+                if i < CAP {
+                    self.buf[i] = w0[l];
+                    self.buf[i + 1] = w1[l];
+                }
+            }
+            at += 4;
+        }
+    }
+
+    #[inline]
+    fn word(&mut self) -> u64 {
+        if self.used >= self.len {
+            self.refill(1);
+        }
+        let w = self.buf[self.used & (CAP - 1)];
         self.used += 1;
         w
     }
@@ -134,6 +315,59 @@ mod tests {
     /// −2.4477404878815823, −0.9410130433401065, 0.4562304714815142, −1.5402103796102449.
     const PINNED: [u64; 4] =
         [13836066277229354801, 13830023148382726784, 4601890337443342772, 13832987346919107589];
+
+    /// The contract computed the obvious way: block after block, rand_distr's sampler.
+    struct Contract {
+        key: [u32; 2],
+        ctr: [u32; 4],
+        spare: Option<u64>,
+    }
+
+    impl TryRng for Contract {
+        type Error = Infallible;
+        fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+            self.try_next_u64().map(|w| w as u32)
+        }
+        fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+            if let Some(w) = self.spare.take() {
+                return Ok(w);
+            }
+            let x = crate::philox::philox4x32_10(self.ctr, self.key);
+            self.ctr[0] += 1;
+            self.spare = Some(u64::from(x[3]) << 32 | u64::from(x[2]));
+            Ok(u64::from(x[1]) << 32 | u64::from(x[0]))
+        }
+        fn try_fill_bytes(&mut self, _: &mut [u8]) -> Result<(), Infallible> {
+            unimplemented!()
+        }
+    }
+
+    fn contract(seed: u64, replica: u32, step: u64, n: usize) -> Vec<f64> {
+        use rand_distr::{Distribution, StandardNormal};
+        let ctr = [0, step as u32, (step >> 32) as u32, replica];
+        let mut c = Contract { key: [seed as u32, (seed >> 32) as u32], ctr, spare: None };
+        (0..n).map(|_| StandardNormal.sample(&mut c)).collect()
+    }
+
+    /// The batched stream is the contract, bit for bit, for every instruction set and step
+    /// lengths across the buffer's sizes (1 to 70 normals: one refill, several, odd ends).
+    #[test]
+    fn batched_stream_is_the_contract_for_every_isa() {
+        for isa in [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()) {
+            for n in 1..=70 {
+                let replica = 3 * n as u32;
+                let mut s = ReplicaStream::new(0x1234_5678_9abc, replica);
+                s.set_isa(isa);
+                let mut out = vec![0.0; n];
+                for step in 0..400 {
+                    s.fill_step(&mut out);
+                    let want = contract(0x1234_5678_9abc, replica, step, n);
+                    let same = out.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "{}: n {n}, step {step}", isa.name());
+                }
+            }
+        }
+    }
 
     #[test]
     fn steps_are_a_pure_function_of_seed_replica_step() {

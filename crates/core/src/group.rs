@@ -1,0 +1,501 @@
+//! Several replicas advanced together, one per SIMD lane: the multi-replica kernel.
+
+use crate::error::ParamError;
+use crate::isa::Isa;
+use crate::params::Model;
+use crate::philox::{philox_columns, philox4x32_10, round_keys};
+use crate::scheme::{Coefs, Scheme};
+use crate::simd::Real;
+use crate::state::State;
+use crate::ziggurat;
+use rand_core::{Infallible, TryRng};
+
+/// The replicas of a [`ReplicaGroup`] (its SIMD width: two AVX2 vectors of f64).
+pub const LANES: usize = 8;
+
+type Lanes = [f64; LANES];
+
+/// Up to [`LANES`] replicas with consecutive indices, stored as structure of arrays across
+/// replicas (`speeds[n][lane]`), advanced together by the seed's scheme.
+///
+/// Each step computes the Philox blocks of every lane at once (one vector lane per replica),
+/// draws the normals by the ziggurat's common case across lanes, redoes in scalar code the
+/// rare lanes where a draw needs more words, and then runs the kernel of [`Scheme`] across
+/// lanes. The normals are those of [`crate::ReplicaStream`] for the same (seed, replica,
+/// step), and the kernel performs the same IEEE-754 operations in the same order as
+/// [`Scheme::step`], so **every lane is bit-identical to the replica run alone**, whatever the
+/// [`Isa`].
+///
+/// ```
+/// use phcf_core::{Control, Model, ReplicaGroup, ReplicaStream, Scheme, State};
+///
+/// let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0)?)?;
+/// let scheme = Scheme::new(&model, 0.001);
+/// let mut group = ReplicaGroup::new(&model, None, 42, 100, 8)?; // seed 42, replicas 100..108
+/// group.advance(&scheme, 1000);
+///
+/// let mut alone = State::uniform(&model, None)?; // replica 103 on its own
+/// let mut stream = ReplicaStream::new(42, 103);
+/// let mut xi = vec![0.0; 20];
+/// for _ in 0..1000 {
+///     stream.fill_step(&mut xi);
+///     scheme.step(&mut alone, &xi);
+/// }
+/// assert_eq!(group.state(3), alone);
+/// # Ok::<(), phcf_core::ParamError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ReplicaGroup {
+    lanes: usize,
+    key: [u32; 2],
+    keys: [[u64; 2]; 10],
+    replicas: [u32; LANES],
+    step: u64,
+    gaps: Vec<Lanes>,
+    speeds: Vec<Lanes>,
+    lead: Lanes,
+    /// The words of the current step: row 2b + i holds word i of block b of every lane.
+    words: Vec<[u64; LANES]>,
+    xi: Vec<Lanes>,
+    /// Bit l of `passed[j]`: word j of lane l passed the ziggurat's first test.
+    passed: Vec<u8>,
+    isa: Isa,
+}
+
+impl ReplicaGroup {
+    /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) at the uniform
+    /// start of [`State::uniform`] with `initial_speed`, at step 0, computed with [`Isa::best`].
+    ///
+    /// # Errors
+    /// If `initial_speed` is not finite.
+    ///
+    /// # Panics
+    /// If `lanes` is not in 1..=[`LANES`] or the replica indices pass 2³² − 1.
+    pub fn new(
+        model: &Model,
+        initial_speed: Option<f64>,
+        seed: u64,
+        first: u32,
+        lanes: usize,
+    ) -> Result<Self, ParamError> {
+        assert!((1..=LANES).contains(&lanes), "a group has 1 to {LANES} lanes, not {lanes}");
+        assert!(first.checked_add(lanes as u32 - 1).is_some(), "replica indices are < 2^32");
+        let start = State::uniform(model, initial_speed)?;
+        let n = model.vehicles();
+        let key = [seed as u32, (seed >> 32) as u32];
+        Ok(ReplicaGroup {
+            lanes,
+            key,
+            keys: round_keys(key),
+            // Lanes past `lanes` run the streams of the next indices; their results are unused.
+            replicas: std::array::from_fn(|l| first.wrapping_add(l as u32)),
+            step: 0,
+            gaps: start.gaps.iter().map(|&g| [g; LANES]).collect(),
+            speeds: start.speeds.iter().map(|&p| [p; LANES]).collect(),
+            lead: [start.lead; LANES],
+            words: vec![[0; LANES]; 2 * n.div_ceil(2)],
+            xi: vec![[0.0; LANES]; n],
+            passed: vec![0; n],
+            isa: Isa::best(),
+        })
+    }
+
+    /// The number of replicas in the group.
+    pub fn lanes(&self) -> usize {
+        self.lanes
+    }
+
+    /// The replica of lane `lane`.
+    pub fn replica(&self, lane: usize) -> u32 {
+        assert!(lane < self.lanes, "lane {lane} of a group of {}", self.lanes);
+        self.replicas[lane]
+    }
+
+    /// The number of steps done.
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+
+    /// The instruction set the group is computed with.
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Computes the group with `isa` (the values do not change).
+    ///
+    /// # Panics
+    /// If this machine does not support `isa`.
+    pub fn set_isa(&mut self, isa: Isa) {
+        assert!(isa.is_supported(), "{} is not supported on this machine", isa.name());
+        self.isa = isa;
+    }
+
+    /// The state of lane `lane`, into `state` (its buffers are reused).
+    pub fn state_into(&self, lane: usize, state: &mut State) {
+        assert!(lane < self.lanes, "lane {lane} of a group of {}", self.lanes);
+        state.gaps.clear();
+        state.gaps.extend(self.gaps.iter().map(|g| g[lane]));
+        state.speeds.clear();
+        state.speeds.extend(self.speeds.iter().map(|p| p[lane]));
+        state.lead = self.lead[lane];
+    }
+
+    /// The state of lane `lane`.
+    pub fn state(&self, lane: usize) -> State {
+        let mut s = State { gaps: Vec::new(), speeds: Vec::new(), lead: 0.0 };
+        self.state_into(lane, &mut s);
+        s
+    }
+
+    /// Advances every lane by `steps` steps of `scheme` (the scheme of the group's model).
+    pub fn advance(&mut self, scheme: &Scheme, steps: u64) {
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+                // SAFETY: AVX2 was detected on this machine just above.
+                unsafe { advance_avx2(self, scheme, steps) }
+            }
+            // SAFETY: SSE2 is part of the x86-64 baseline.
+            #[cfg(target_arch = "x86_64")]
+            _ => unsafe { advance_sse2(self, scheme, steps) },
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => self.advance_with::<f64>(scheme, steps, Self::words_columns, Self::normals),
+        }
+    }
+
+    /// The steps, with `words` computing the Philox words of the current step.
+    #[inline(always)]
+    fn advance_with<V: Real>(
+        &mut self,
+        scheme: &Scheme,
+        steps: u64,
+        words: impl Fn(&mut Self),
+        normals: impl Fn(&mut Self),
+    ) {
+        for _ in 0..steps {
+            words(self);
+            normals(self);
+            self.kernel::<V>(scheme);
+            self.step += 1;
+        }
+    }
+
+    /// The counter words of block `b` of every lane at the current step, as 64-bit columns.
+    #[inline(always)]
+    fn counters(&self, b: u32) -> [[u64; LANES]; 4] {
+        let (lo, hi) = (u64::from(self.step as u32), u64::from((self.step >> 32) as u32));
+        [[u64::from(b); LANES], [lo; LANES], [hi; LANES], self.replicas.map(u64::from)]
+    }
+
+    /// The words of the current step in portable Rust (targets other than x86-64).
+    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+    fn words_columns(&mut self) {
+        for b in 0..self.words.len() / 2 {
+            let (w0, w1) = philox_columns(self.counters(b as u32), self.key);
+            self.words[2 * b] = w0;
+            self.words[2 * b + 1] = w1;
+        }
+    }
+
+    /// The normals of the current step into `xi`: the ziggurat's common case across lanes
+    /// (`passed[j]` has bit l set when word j of lane l gave its normal at once), then the
+    /// lanes where some draw needs more words, redone from that draw on.
+    #[inline(always)]
+    fn normals(&mut self) {
+        let n = self.xi.len();
+        let mut all = u8::MAX;
+        for ((x, w), passed) in self.xi.iter_mut().zip(&self.words[..n]).zip(&mut self.passed) {
+            let mut bits = 0u8;
+            for l in 0..LANES {
+                let (v, ok) = ziggurat::fast(w[l]);
+                x[l] = v;
+                bits |= u8::from(ok) << l;
+            }
+            *passed = bits;
+            all &= bits;
+        }
+        self.redo_rejected(all);
+    }
+
+    /// Redoes the lanes whose bit is clear in `all`.
+    #[inline(always)]
+    fn redo_rejected(&mut self, all: u8) {
+        let live = (1u16 << self.lanes) - 1;
+        let mut redo = !all as u16 & live;
+        while redo != 0 {
+            let lane = redo.trailing_zeros() as usize;
+            self.redo_lane(lane);
+            redo &= redo - 1;
+        }
+    }
+
+    /// Redraws the normals of `lane` from its first rejected word on, exactly as
+    /// [`crate::ReplicaStream`] does: draw j reads the words from its first one on, so its
+    /// first word is never before word j, and the common-case results already in `xi` are
+    /// moved down in place; the other draws go through rand_distr word by word.
+    #[cold]
+    #[inline(never)]
+    fn redo_lane(&mut self, lane: usize) {
+        let n = self.xi.len();
+        let passed = |j: usize| self.passed[j] >> lane & 1 == 1;
+        let first = (0..n).find(|&j| !passed(j)).unwrap_or(n);
+        let mut src = LaneWords {
+            words: &self.words,
+            lane,
+            pos: first,
+            spare: None,
+            next_block: (self.words.len() / 2) as u32,
+            ctr: [self.step as u32, (self.step >> 32) as u32, self.replicas[lane]],
+            key: self.key,
+        };
+        for j in first..n {
+            let pos = src.pos;
+            self.xi[j][lane] = if pos < n && passed(pos) {
+                src.pos += 1;
+                self.xi[pos][lane]
+            } else {
+                ziggurat::sample(&mut src)
+            };
+        }
+    }
+
+    /// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals in
+    /// `xi`: the pass of `step_ring` in the scheme, with the same operations lane by lane.
+    #[inline(always)]
+    fn kernel<V: Real>(&mut self, scheme: &Scheme) {
+        let k = Coefs::<V>::of(scheme);
+        let n = self.speeds.len();
+        let (speeds, gaps, xi) = (&mut self.speeds[..n], &mut self.gaps[..n], &self.xi[..n]);
+        for h in (0..LANES).step_by(V::WIDTH) {
+            let ld = |row: &Lanes| V::load(&row[h..]);
+            let st = |row: &mut Lanes, v: V| v.store(&mut row[h..]);
+            let p_first = ld(&speeds[0]);
+            let g_last = ld(&gaps[n - 1]);
+            let g0 = ld(&gaps[0]);
+            let new_first =
+                k.speed(g0, g_last, ld(&speeds[n - 1]), p_first, ld(&speeds[1]), ld(&xi[0]));
+            st(&mut speeds[0], new_first);
+            let (mut p_prev, mut g_prev, mut new_prev) = (p_first, g0, new_first);
+            for i in 1..n - 1 {
+                let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
+                let new = k.speed(g, g_prev, p_prev, p, ld(&speeds[i + 1]), ld(&xi[i]));
+                st(&mut speeds[i], new);
+                st(&mut gaps[i - 1], k.gap(g_prev, new_prev, new));
+                (p_prev, g_prev, new_prev) = (p, g, new);
+            }
+            let p_last = ld(&speeds[n - 1]);
+            let new_last = k.speed(g_last, g_prev, p_prev, p_last, p_first, ld(&xi[n - 1]));
+            st(&mut speeds[n - 1], new_last);
+            st(&mut gaps[n - 2], k.gap(g_prev, new_prev, new_last));
+            st(&mut gaps[n - 1], k.gap(g_last, new_last, new_first));
+            let lead = V::load(&self.lead[h..]) + k.dt * new_first;
+            lead.store(&mut self.lead[h..]);
+        }
+    }
+}
+
+/// The AVX2 steps: Philox four lanes per vector, the rest compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn advance_avx2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+    use crate::philox::x86::{rounds_avx2, words_avx2};
+    use crate::simd::x86::F64x4;
+    use std::arch::x86_64::*;
+    #[target_feature(enable = "avx2")]
+    fn words(g: &mut ReplicaGroup) {
+        let [lo, hi, r] = g.counters(0)[1..].try_into().unwrap();
+        let [lo, hi] = [lo[0], hi[0]].map(|w| _mm256_set1_epi64x(w as i64));
+        // SAFETY: `r` holds 8 words; the two loads read 0..4 and 4..8.
+        let r = unsafe { [0, 4].map(|v| _mm256_loadu_si256(r[v..v + 4].as_ptr().cast())) };
+        for b in 0..g.words.len() / 2 {
+            let c0 = _mm256_set1_epi64x(b as i64);
+            let mut v = [[c0; 2], [lo; 2], [hi; 2], r];
+            rounds_avx2(&mut v, &g.keys);
+            for k in 0..2 {
+                let (w0, w1) = words_avx2([v[0][k], v[1][k], v[2][k], v[3][k]]);
+                let (row0, row1) = g.words[2 * b..2 * b + 2].split_at_mut(1);
+                // SAFETY: the rows hold LANES = 8 words; 4k..4k+4 is in bounds.
+                unsafe {
+                    _mm256_storeu_si256(row0[0][4 * k..4 * k + 4].as_mut_ptr().cast(), w0);
+                    _mm256_storeu_si256(row1[0][4 * k..4 * k + 4].as_mut_ptr().cast(), w1);
+                }
+            }
+        }
+    }
+    g.advance_with::<F64x4>(scheme, steps, |g| words(g), |g| g.normals());
+}
+
+/// The baseline x86-64 steps: Philox two lanes per SSE2 vector.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+fn advance_sse2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+    use crate::philox::x86::{rounds_sse2, words_sse2};
+    use crate::simd::x86::F64x2;
+    use std::arch::x86_64::*;
+    #[target_feature(enable = "sse2")]
+    fn words(g: &mut ReplicaGroup) {
+        let [lo, hi, r] = g.counters(0)[1..].try_into().unwrap();
+        let [lo, hi] = [lo[0], hi[0]].map(|w| _mm_set1_epi64x(w as i64));
+        // SAFETY: `r` holds 8 words; the loads read 0..2, 2..4, 4..6 and 6..8.
+        let r = unsafe { [0, 2, 4, 6].map(|v| _mm_loadu_si128(r[v..v + 2].as_ptr().cast())) };
+        for b in 0..g.words.len() / 2 {
+            let c0 = _mm_set1_epi64x(b as i64);
+            let mut v = [[c0; 4], [lo; 4], [hi; 4], r];
+            rounds_sse2(&mut v, &g.keys);
+            for k in 0..4 {
+                let (w0, w1) = words_sse2([v[0][k], v[1][k], v[2][k], v[3][k]]);
+                let (row0, row1) = g.words[2 * b..2 * b + 2].split_at_mut(1);
+                // SAFETY: the rows hold LANES = 8 words; 2k..2k+2 is in bounds.
+                unsafe {
+                    _mm_storeu_si128(row0[0][2 * k..2 * k + 2].as_mut_ptr().cast(), w0);
+                    _mm_storeu_si128(row1[0][2 * k..2 * k + 2].as_mut_ptr().cast(), w1);
+                }
+            }
+        }
+    }
+    g.advance_with::<F64x2>(scheme, steps, |g| words(g), |g| g.normals());
+}
+
+/// The words of one lane's step after its precomputed blocks, block by block (the stream
+/// contract of [`crate::ReplicaStream`]).
+struct LaneWords<'a> {
+    words: &'a [[u64; LANES]],
+    lane: usize,
+    pos: usize,
+    spare: Option<u64>,
+    next_block: u32,
+    /// (k mod 2³², k >> 32, r).
+    ctr: [u32; 3],
+    key: [u32; 2],
+}
+
+impl TryRng for LaneWords<'_> {
+    type Error = Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+        self.try_next_u64().map(|w| w as u32)
+    }
+
+    #[inline]
+    fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+        if let Some(w) = self.words.get(self.pos) {
+            self.pos += 1;
+            return Ok(w[self.lane]);
+        }
+        if let Some(w) = self.spare.take() {
+            return Ok(w);
+        }
+        let [lo, hi, r] = self.ctr;
+        let x = philox4x32_10([self.next_block, lo, hi, r], self.key);
+        self.next_block = self.next_block.wrapping_add(1);
+        self.spare = Some(u64::from(x[3]) << 32 | u64::from(x[2]));
+        Ok(u64::from(x[1]) << 32 | u64::from(x[0]))
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
+        for chunk in dst.chunks_mut(8) {
+            let Ok(w) = self.try_next_u64();
+            chunk.copy_from_slice(&w.to_le_bytes()[..chunk.len()]);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Control;
+    use crate::stream::ReplicaStream;
+
+    fn isas() -> Vec<Isa> {
+        [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()).collect()
+    }
+
+    fn models(n: usize) -> Vec<Model> {
+        let controls = [
+            Control::None,
+            Control::open_loop(0.3, 1.7).unwrap(),
+            Control::closed_loop(1.0, 1.0, 5.0).unwrap(),
+        ];
+        controls
+            .into_iter()
+            .map(|c| Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, c).unwrap())
+            .collect()
+    }
+
+    /// Every lane equals its replica run alone (ReplicaStream + Scheme::step) bit for bit, at
+    /// every step, for every control, instruction set, lane count and odd and even N. The
+    /// contract asks for relative agreement within 1e-12 per step; the kernels agree exactly.
+    #[test]
+    fn every_lane_is_its_replica_alone_bit_for_bit() {
+        for isa in isas() {
+            for (n, lanes) in [(20, 8), (7, 5), (2, 1), (33, 8)] {
+                for model in models(n) {
+                    let scheme = Scheme::new(&model, 0.01);
+                    let mut group = ReplicaGroup::new(&model, None, 99, 1000, lanes).unwrap();
+                    group.set_isa(isa);
+                    let mut alone: Vec<(State, ReplicaStream)> = (0..lanes)
+                        .map(|l| {
+                            (
+                                State::uniform(&model, None).unwrap(),
+                                ReplicaStream::new(99, 1000 + l as u32),
+                            )
+                        })
+                        .collect();
+                    let mut xi = vec![0.0; n];
+                    for step in 0..2000 {
+                        group.advance(&scheme, 1);
+                        for (l, (state, stream)) in alone.iter_mut().enumerate() {
+                            stream.fill_step(&mut xi);
+                            scheme.step(state, &xi);
+                            let got = group.state(l);
+                            let same = got
+                                .gaps
+                                .iter()
+                                .zip(&state.gaps)
+                                .all(|(a, b)| a.to_bits() == b.to_bits())
+                                && got
+                                    .speeds
+                                    .iter()
+                                    .zip(&state.speeds)
+                                    .all(|(a, b)| a.to_bits() == b.to_bits())
+                                && got.lead.to_bits() == state.lead.to_bits();
+                            assert!(
+                                same,
+                                "{} {} N={n} lane {l}: step {step} differs",
+                                isa.name(),
+                                model.control().kind()
+                            );
+                        }
+                    }
+                    assert_eq!(group.steps_done(), 2000);
+                }
+            }
+        }
+    }
+
+    /// Long runs in one call agree with step-by-step calls, and the instruction sets agree.
+    #[test]
+    fn instruction_sets_and_batching_agree() {
+        let model = models(20).pop().unwrap();
+        let scheme = Scheme::new(&model, 0.001);
+        let runs: Vec<ReplicaGroup> = isas()
+            .into_iter()
+            .flat_map(|isa| {
+                let mut a = ReplicaGroup::new(&model, Some(1.5), 7, 0, 8).unwrap();
+                a.set_isa(isa);
+                let mut b = a.clone();
+                a.advance(&scheme, 5000);
+                for _ in 0..50 {
+                    b.advance(&scheme, 100);
+                }
+                [a, b]
+            })
+            .collect();
+        for r in &runs[1..] {
+            assert_eq!(r.speeds, runs[0].speeds);
+            assert_eq!(r.gaps, runs[0].gaps);
+            assert_eq!(r.lead, runs[0].lead);
+        }
+    }
+}
