@@ -1,13 +1,152 @@
-//! Kernel benchmarks: one replica of the seed's closed-loop scenario (N = 20) over 10⁴ steps,
-//! and the counter-based normals alone. Throughput is reported in elements: vehicle-steps for
-//! the replica, normals for the generator.
+//! Benchmarks of issue 6, all on the seed's closed-loop scenario (Figure 3: N = 20, L = 141,
+//! α = 0.5, β = 1, σ = 1, γ = 1, T = 1, ℓ = 5, δt = 0.001). Throughput is in elements:
+//! vehicle-steps for runs and steps, normals for the generators, blocks for Philox.
+//!
+//! - `run/*_threads_{1,2}`: the whole ensemble run through `phcf_ensemble::run` (streams,
+//!   scheme, observables every 100 steps, the ordered merge), 512 replicas × 2000 steps, with
+//!   the kernel of the process (`PHCF_KERNEL` = `scalar`, `portable` or `avx2`; default: the
+//!   replica groups on the best instruction set).
+//! - `generator/*`: the counter-based normals alone, per replica (`ReplicaStream`) and per
+//!   group of 8 replicas (`ReplicaGroup::normals`), and Philox4x32-10 block by block.
+//! - `step/*`: one step of a block of 64 replicas without the generator (fixed normals).
+//! - `replica/*`: one replica, and one group of 8, over 10⁴ steps with the generator.
+//!
+//! `cargo bench --bench kernels` runs them; BENCHMARKS.md holds the figures.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use phcf_core::{Control, Model, ReplicaStream, Scheme, State};
+use phcf_core::{
+    Control, Isa, LANES, Model, ReplicaGroup, ReplicaStream, Scheme, State, TimeGrid, philox4x32_10,
+};
+use phcf_ensemble::{Accumulator, Ensemble, Hooks, Predictions};
 use std::hint::black_box;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+const N: usize = 20;
 
 fn closed_loop() -> Model {
     let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-    Model::new(20, 141.0, 0.5, 1.0, 1.0, control).unwrap()
+    Model::new(N, 141.0, 0.5, 1.0, 1.0, control).unwrap()
+}
+
+fn isas() -> Vec<Isa> {
+    [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()).collect()
+}
+
+fn ensemble(replicas: u64, horizon: f64) -> Ensemble {
+    Ensemble {
+        model: closed_loop(),
+        grid: TimeGrid::new(0.001, horizon, 0.1).unwrap(),
+        initial_speed: None,
+        seed: 1,
+        replicas,
+        stationary_from: horizon / 2.0,
+        trajectories: 0,
+        per_replica: false,
+    }
+}
+
+fn run(c: &mut Criterion) {
+    let ens = ensemble(512, 2.0);
+    let predictions = Predictions::new(&ens);
+    let kernel = std::env::var("PHCF_KERNEL").unwrap_or_else(|_| "auto".into());
+    let mut g = c.benchmark_group("run");
+    g.sample_size(10).measurement_time(Duration::from_secs(15));
+    g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+    for threads in [1, 2] {
+        g.bench_function(format!("closed_loop_512x2000_{kernel}_threads_{threads}"), |b| {
+            b.iter(|| {
+                let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
+                let cancel = AtomicBool::new(false);
+                let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
+                phcf_ensemble::run(&ens, &predictions, threads, &mut acc, hooks).unwrap();
+                black_box(acc.timeseries[acc.timeseries.len() - 1])
+            })
+        });
+    }
+    g.finish();
+}
+
+fn generator(c: &mut Criterion) {
+    let mut g = c.benchmark_group("generator");
+    g.throughput(Throughput::Elements(N as u64 * 1000));
+    for isa in isas() {
+        g.bench_function(format!("replica_normals_20x1000_steps_{}", isa.name()), |b| {
+            let mut stream = ReplicaStream::new(1, 0);
+            stream.set_isa(isa);
+            let mut xi = [0.0; N];
+            b.iter(|| {
+                for _ in 0..1000 {
+                    stream.fill_step(&mut xi);
+                }
+                black_box(xi)
+            })
+        });
+    }
+    g.throughput(Throughput::Elements((N * LANES) as u64 * 1000));
+    for isa in isas() {
+        g.bench_function(format!("group_normals_8x20x1000_steps_{}", isa.name()), |b| {
+            let mut group = ReplicaGroup::new(&closed_loop(), None, 1, 0, LANES).unwrap();
+            group.set_isa(isa);
+            let mut step = 0;
+            b.iter(|| {
+                for _ in 0..1000 {
+                    black_box(group.normals(step));
+                    step += 1;
+                }
+            })
+        });
+    }
+    g.throughput(Throughput::Elements(1000));
+    g.bench_function("philox_scalar_blocks_1000", |b| {
+        let mut k = 0u32;
+        b.iter(|| {
+            let mut acc = 0u32;
+            for i in 0..1000u32 {
+                let x = philox4x32_10([i, k, 0, 7], [1, 0]);
+                acc ^= x[0] ^ x[1] ^ x[2] ^ x[3];
+            }
+            k = k.wrapping_add(1);
+            black_box(acc)
+        })
+    });
+    g.finish();
+}
+
+fn step(c: &mut Criterion) {
+    let model = closed_loop();
+    let scheme = Scheme::new(&model, 0.001);
+    let mut g = c.benchmark_group("step");
+    g.throughput(Throughput::Elements(64 * N as u64));
+    let xi: Vec<f64> = (0..N).map(|n| 0.01 * (n as f64 - 9.5)).collect();
+    g.bench_function("block_of_64_no_rng_scalar", |b| {
+        let mut states: Vec<State> =
+            (0..64).map(|_| State::uniform(&model, None).unwrap()).collect();
+        b.iter(|| {
+            for s in states.iter_mut() {
+                scheme.step(s, black_box(&xi));
+            }
+        });
+        black_box(&states);
+    });
+    let rows: Vec<[f64; LANES]> = xi.iter().map(|&x| [x; LANES]).collect();
+    for isa in isas() {
+        g.bench_function(format!("block_of_64_no_rng_group_{}", isa.name()), |b| {
+            let mut groups: Vec<ReplicaGroup> = (0..64 / LANES as u32)
+                .map(|k| {
+                    let mut g = ReplicaGroup::new(&model, None, 1, 8 * k, LANES).unwrap();
+                    g.set_isa(isa);
+                    g
+                })
+                .collect();
+            b.iter(|| {
+                for group in groups.iter_mut() {
+                    group.step_with(&scheme, black_box(&rows));
+                }
+            });
+            black_box(&groups);
+        });
+    }
+    g.finish();
 }
 
 fn replica(c: &mut Criterion) {
@@ -15,12 +154,12 @@ fn replica(c: &mut Criterion) {
     let scheme = Scheme::new(&model, 0.001);
     let steps = 10_000u64;
     let mut g = c.benchmark_group("replica");
-    g.throughput(Throughput::Elements(steps * 20));
+    g.throughput(Throughput::Elements(steps * N as u64));
     g.bench_function("closed_loop_n20_1e4_steps", |b| {
         b.iter(|| {
             let mut state = State::uniform(&model, None).unwrap();
             let mut stream = ReplicaStream::new(1, 0);
-            let mut xi = [0.0; 20];
+            let mut xi = [0.0; N];
             for _ in 0..steps {
                 stream.fill_step(&mut xi);
                 scheme.step(&mut state, &xi);
@@ -28,34 +167,19 @@ fn replica(c: &mut Criterion) {
             black_box(state)
         })
     });
-    g.bench_function("closed_loop_n20_1e4_steps_no_rng", |b| {
-        let xi = [0.01; 20];
-        b.iter(|| {
-            let mut state = State::uniform(&model, None).unwrap();
-            for _ in 0..steps {
-                scheme.step(&mut state, black_box(&xi));
-            }
-            black_box(state)
-        })
-    });
+    g.throughput(Throughput::Elements(steps * (N * LANES) as u64));
+    for isa in isas() {
+        g.bench_function(format!("group_of_8_closed_loop_n20_1e4_steps_{}", isa.name()), |b| {
+            b.iter(|| {
+                let mut group = ReplicaGroup::new(&model, None, 1, 0, LANES).unwrap();
+                group.set_isa(isa);
+                group.advance(&scheme, steps);
+                black_box(group.state(0))
+            })
+        });
+    }
     g.finish();
 }
 
-fn generator(c: &mut Criterion) {
-    let mut g = c.benchmark_group("generator");
-    g.throughput(Throughput::Elements(20 * 1000));
-    g.bench_function("normals_20x1000_steps", |b| {
-        let mut stream = ReplicaStream::new(1, 0);
-        let mut xi = [0.0; 20];
-        b.iter(|| {
-            for _ in 0..1000 {
-                stream.fill_step(&mut xi);
-            }
-            black_box(xi)
-        })
-    });
-    g.finish();
-}
-
-criterion_group!(benches, replica, generator);
+criterion_group!(benches, run, generator, step, replica);
 criterion_main!(benches);

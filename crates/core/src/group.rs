@@ -153,30 +153,65 @@ impl ReplicaGroup {
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
                 // SAFETY: AVX2 was detected on this machine just above.
-                unsafe { advance_avx2(self, scheme, steps) }
+                unsafe { x86::advance_avx2(self, scheme, steps) }
             }
             // SAFETY: SSE2 is part of the x86-64 baseline.
             #[cfg(target_arch = "x86_64")]
-            _ => unsafe { advance_sse2(self, scheme, steps) },
+            _ => unsafe { x86::advance_sse2(self, scheme, steps) },
             #[cfg(not(target_arch = "x86_64"))]
-            _ => self.advance_with::<f64>(scheme, steps, Self::words_columns, Self::normals),
+            _ => {
+                let k = Coefs::<f64>::of(scheme);
+                for _ in 0..steps {
+                    self.words_columns();
+                    self.draw();
+                    kernel(&k, &mut self.speeds, &mut self.gaps, &mut self.lead, &self.xi);
+                    self.step += 1;
+                }
+            }
         }
     }
 
-    /// The steps, with `words` computing the Philox words of the current step.
-    #[inline(always)]
-    fn advance_with<V: Real>(
-        &mut self,
-        scheme: &Scheme,
-        steps: u64,
-        words: impl Fn(&mut Self),
-        normals: impl Fn(&mut Self),
-    ) {
-        for _ in 0..steps {
-            words(self);
-            normals(self);
-            self.kernel::<V>(scheme);
-            self.step += 1;
+    /// The standard normals of every lane at step `step` (`[vehicle][lane]`): those of
+    /// [`crate::ReplicaStream`] for the lane's replica. The state and the position of the
+    /// group do not change.
+    pub fn normals(&mut self, step: u64) -> &[[f64; LANES]] {
+        let position = std::mem::replace(&mut self.step, step);
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: AVX2 was detected on this machine just above.
+            Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => unsafe {
+                x86::words_avx2(self)
+            },
+            // SAFETY: SSE2 is part of the x86-64 baseline.
+            #[cfg(target_arch = "x86_64")]
+            _ => unsafe { x86::words_sse2(self) },
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => self.words_columns(),
+        }
+        self.draw();
+        self.step = position;
+        &self.xi
+    }
+
+    /// Advances the state of every lane by one step of `scheme` with the normals `xi`
+    /// (`[vehicle][lane]`) instead of the group's own, as [`Scheme::step`] does for one
+    /// replica; the streams do not move.
+    ///
+    /// # Panics
+    /// If `xi` does not have one row per vehicle.
+    pub fn step_with(&mut self, scheme: &Scheme, xi: &[[f64; LANES]]) {
+        assert_eq!(xi.len(), self.speeds.len(), "one row of normals per vehicle");
+        let (speeds, gaps, lead) = (&mut self.speeds, &mut self.gaps, &mut self.lead);
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+                // SAFETY: AVX2 was detected on this machine just above.
+                unsafe { x86::kernel_avx2(scheme, speeds, gaps, lead, xi) }
+            }
+            #[cfg(target_arch = "x86_64")]
+            _ => kernel(&Coefs::<x86::F64x2>::of(scheme), speeds, gaps, lead, xi),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => kernel(&Coefs::<f64>::of(scheme), speeds, gaps, lead, xi),
         }
     }
 
@@ -201,7 +236,7 @@ impl ReplicaGroup {
     /// (`passed[j]` has bit l set when word j of lane l gave its normal at once), then the
     /// lanes where some draw needs more words, redone from that draw on.
     #[inline(always)]
-    fn normals(&mut self) {
+    fn draw(&mut self) {
         let n = self.xi.len();
         let mut all = u8::MAX;
         for ((x, w), passed) in self.xi.iter_mut().zip(&self.words[..n]).zip(&mut self.passed) {
@@ -258,51 +293,61 @@ impl ReplicaGroup {
             };
         }
     }
+}
 
-    /// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals in
-    /// `xi`: the pass of `step_ring` in the scheme, with the same operations lane by lane.
-    #[inline(always)]
-    fn kernel<V: Real>(&mut self, scheme: &Scheme) {
-        let k = Coefs::<V>::of(scheme);
-        let n = self.speeds.len();
-        let (speeds, gaps, xi) = (&mut self.speeds[..n], &mut self.gaps[..n], &self.xi[..n]);
-        for h in (0..LANES).step_by(V::WIDTH) {
-            let ld = |row: &Lanes| V::load(&row[h..]);
-            let st = |row: &mut Lanes, v: V| v.store(&mut row[h..]);
-            let p_first = ld(&speeds[0]);
-            let g_last = ld(&gaps[n - 1]);
-            let g0 = ld(&gaps[0]);
-            let new_first =
-                k.speed(g0, g_last, ld(&speeds[n - 1]), p_first, ld(&speeds[1]), ld(&xi[0]));
-            st(&mut speeds[0], new_first);
-            let (mut p_prev, mut g_prev, mut new_prev) = (p_first, g0, new_first);
-            for i in 1..n - 1 {
-                let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
-                let new = k.speed(g, g_prev, p_prev, p, ld(&speeds[i + 1]), ld(&xi[i]));
-                st(&mut speeds[i], new);
-                st(&mut gaps[i - 1], k.gap(g_prev, new_prev, new));
-                (p_prev, g_prev, new_prev) = (p, g, new);
-            }
-            let p_last = ld(&speeds[n - 1]);
-            let new_last = k.speed(g_last, g_prev, p_prev, p_last, p_first, ld(&xi[n - 1]));
-            st(&mut speeds[n - 1], new_last);
-            st(&mut gaps[n - 2], k.gap(g_prev, new_prev, new_last));
-            st(&mut gaps[n - 1], k.gap(g_last, new_last, new_first));
-            let lead = V::load(&self.lead[h..]) + k.dt * new_first;
-            lead.store(&mut self.lead[h..]);
+/// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals `xi`:
+/// one pass as in `step_ring` of the scheme (the speed of vehicle i, then the gap of vehicle
+/// i − 1), with the same operations lane by lane.
+#[inline(always)]
+fn kernel<V: Real>(
+    k: &Coefs<V>,
+    speeds: &mut [Lanes],
+    gaps: &mut [Lanes],
+    lead: &mut Lanes,
+    xi: &[Lanes],
+) {
+    let n = speeds.len();
+    let (gaps, xi) = (&mut gaps[..n], &xi[..n]);
+    for h in (0..LANES).step_by(V::WIDTH) {
+        let ld = |row: &Lanes| V::load(&row[h..]);
+        let st = |row: &mut Lanes, v: V| v.store(&mut row[h..]);
+        let p_first = ld(&speeds[0]);
+        let g_last = ld(&gaps[n - 1]);
+        let g0 = ld(&gaps[0]);
+        let new_first =
+            k.speed(g0, g_last, ld(&speeds[n - 1]), p_first, ld(&speeds[1]), ld(&xi[0]));
+        st(&mut speeds[0], new_first);
+        let (mut p_prev, mut g_prev, mut new_prev) = (p_first, g0, new_first);
+        for i in 1..n - 1 {
+            let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
+            let new = k.speed(g, g_prev, p_prev, p, ld(&speeds[i + 1]), ld(&xi[i]));
+            st(&mut speeds[i], new);
+            st(&mut gaps[i - 1], k.gap(g_prev, new_prev, new));
+            (p_prev, g_prev, new_prev) = (p, g, new);
         }
+        let p_last = ld(&speeds[n - 1]);
+        let new_last = k.speed(g_last, g_prev, p_prev, p_last, p_first, ld(&xi[n - 1]));
+        st(&mut speeds[n - 1], new_last);
+        st(&mut gaps[n - 2], k.gap(g_prev, new_prev, new_last));
+        st(&mut gaps[n - 1], k.gap(g_last, new_last, new_first));
+        (ld(lead) + k.dt * new_first).store(&mut lead[h..]);
     }
 }
 
-/// The AVX2 steps: Philox four lanes per vector, the rest compiled for AVX2.
+/// The x86-64 paths: Philox across lanes with `std::arch`, the kernel on vectors of doubles.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn advance_avx2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
-    use crate::philox::x86::{rounds_avx2, words_avx2};
-    use crate::simd::x86::F64x4;
+mod x86 {
+    use super::{Lanes, ReplicaGroup, kernel};
+    use crate::philox::x86::{
+        rounds_avx2, rounds_sse2, words_avx2 as pack_avx2, words_sse2 as pack_sse2,
+    };
+    use crate::scheme::{Coefs, Scheme};
+    pub(super) use crate::simd::x86::{F64x2, F64x4};
     use std::arch::x86_64::*;
+
+    /// The words of the current step with AVX2: 4 lanes per vector, two vectors per block.
     #[target_feature(enable = "avx2")]
-    fn words(g: &mut ReplicaGroup) {
+    pub(super) fn words_avx2(g: &mut ReplicaGroup) {
         let [lo, hi, r] = g.counters(0)[1..].try_into().unwrap();
         let [lo, hi] = [lo[0], hi[0]].map(|w| _mm256_set1_epi64x(w as i64));
         // SAFETY: `r` holds 8 words; the two loads read 0..4 and 4..8.
@@ -311,9 +356,9 @@ fn advance_avx2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
             let c0 = _mm256_set1_epi64x(b as i64);
             let mut v = [[c0; 2], [lo; 2], [hi; 2], r];
             rounds_avx2(&mut v, &g.keys);
+            let (row0, row1) = g.words[2 * b..2 * b + 2].split_at_mut(1);
             for k in 0..2 {
-                let (w0, w1) = words_avx2([v[0][k], v[1][k], v[2][k], v[3][k]]);
-                let (row0, row1) = g.words[2 * b..2 * b + 2].split_at_mut(1);
+                let (w0, w1) = pack_avx2([v[0][k], v[1][k], v[2][k], v[3][k]]);
                 // SAFETY: the rows hold LANES = 8 words; 4k..4k+4 is in bounds.
                 unsafe {
                     _mm256_storeu_si256(row0[0][4 * k..4 * k + 4].as_mut_ptr().cast(), w0);
@@ -322,18 +367,10 @@ fn advance_avx2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
             }
         }
     }
-    g.advance_with::<F64x4>(scheme, steps, |g| words(g), |g| g.normals());
-}
 
-/// The baseline x86-64 steps: Philox two lanes per SSE2 vector.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "sse2")]
-fn advance_sse2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
-    use crate::philox::x86::{rounds_sse2, words_sse2};
-    use crate::simd::x86::F64x2;
-    use std::arch::x86_64::*;
+    /// The words of the current step with SSE2: 2 lanes per vector, four vectors per block.
     #[target_feature(enable = "sse2")]
-    fn words(g: &mut ReplicaGroup) {
+    pub(super) fn words_sse2(g: &mut ReplicaGroup) {
         let [lo, hi, r] = g.counters(0)[1..].try_into().unwrap();
         let [lo, hi] = [lo[0], hi[0]].map(|w| _mm_set1_epi64x(w as i64));
         // SAFETY: `r` holds 8 words; the loads read 0..2, 2..4, 4..6 and 6..8.
@@ -342,9 +379,9 @@ fn advance_sse2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
             let c0 = _mm_set1_epi64x(b as i64);
             let mut v = [[c0; 4], [lo; 4], [hi; 4], r];
             rounds_sse2(&mut v, &g.keys);
+            let (row0, row1) = g.words[2 * b..2 * b + 2].split_at_mut(1);
             for k in 0..4 {
-                let (w0, w1) = words_sse2([v[0][k], v[1][k], v[2][k], v[3][k]]);
-                let (row0, row1) = g.words[2 * b..2 * b + 2].split_at_mut(1);
+                let (w0, w1) = pack_sse2([v[0][k], v[1][k], v[2][k], v[3][k]]);
                 // SAFETY: the rows hold LANES = 8 words; 2k..2k+2 is in bounds.
                 unsafe {
                     _mm_storeu_si128(row0[0][2 * k..2 * k + 2].as_mut_ptr().cast(), w0);
@@ -353,7 +390,42 @@ fn advance_sse2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
             }
         }
     }
-    g.advance_with::<F64x2>(scheme, steps, |g| words(g), |g| g.normals());
+
+    /// The steps with AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn advance_avx2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+        let k = Coefs::<F64x4>::of(scheme);
+        for _ in 0..steps {
+            words_avx2(g);
+            g.draw();
+            kernel(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &g.xi);
+            g.step += 1;
+        }
+    }
+
+    /// The steps with SSE2 (the x86-64 baseline).
+    #[target_feature(enable = "sse2")]
+    pub(super) fn advance_sse2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+        let k = Coefs::<F64x2>::of(scheme);
+        for _ in 0..steps {
+            words_sse2(g);
+            g.draw();
+            kernel(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &g.xi);
+            g.step += 1;
+        }
+    }
+
+    /// The kernel alone with AVX.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn kernel_avx2(
+        scheme: &Scheme,
+        speeds: &mut [Lanes],
+        gaps: &mut [Lanes],
+        lead: &mut Lanes,
+        xi: &[Lanes],
+    ) {
+        kernel(&Coefs::<F64x4>::of(scheme), speeds, gaps, lead, xi);
+    }
 }
 
 /// The words of one lane's step after its precomputed blocks, block by block (the stream
@@ -469,6 +541,36 @@ mod tests {
                         }
                     }
                     assert_eq!(group.steps_done(), 2000);
+                }
+            }
+        }
+    }
+
+    /// `normals(step)` is the lanes' streams at that step; `step_with` is `Scheme::step`.
+    #[test]
+    fn normals_and_step_with_are_the_stream_and_the_scheme() {
+        let model = models(20).pop().unwrap();
+        let scheme = Scheme::new(&model, 0.001);
+        for isa in isas() {
+            let mut g = ReplicaGroup::new(&model, None, 5, 40, 8).unwrap();
+            g.set_isa(isa);
+            let mut alone: Vec<State> =
+                (0..8).map(|_| State::uniform(&model, None).unwrap()).collect();
+            let mut xi = vec![0.0; 20];
+            for step in [0, 1, 17, 1 << 33] {
+                let rows = g.normals(step).to_vec();
+                for (l, state) in alone.iter_mut().enumerate() {
+                    let mut s = ReplicaStream::new(5, 40 + l as u32);
+                    s.seek(step);
+                    s.fill_step(&mut xi);
+                    let col: Vec<f64> = rows.iter().map(|r| r[l]).collect();
+                    assert_eq!(col, xi, "{}: lane {l}, step {step}", isa.name());
+                    scheme.step(state, &xi);
+                }
+                g.step_with(&scheme, &rows);
+                assert_eq!(g.steps_done(), 0);
+                for (l, state) in alone.iter().enumerate() {
+                    assert_eq!(&g.state(l), state, "{}: lane {l} after step {step}", isa.name());
                 }
             }
         }

@@ -3,9 +3,13 @@
 use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
-use phcf_core::{Model, OBSERVABLES, Observables, ReplicaStream, Scheme, State, TimeGrid};
+use phcf_core::{
+    Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, Scheme, State,
+    TimeGrid,
+};
 use rayon::prelude::*;
 use std::ops::Range;
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Replicas per block. Part of the determinism contract: blocks are the unit of the ordered
@@ -230,6 +234,11 @@ pub fn run_observed(
 }
 
 /// Simulates block `b`: its replicas in order, pushing into the block's own accumulator.
+///
+/// The replicas run [`LANES`] at a time in a [`ReplicaGroup`] (structure of arrays across
+/// replicas, SIMD on the best [`Isa`] of the machine), or one by one; every path gives the
+/// same bits (see [`ReplicaGroup`]), so the choice only changes the speed. `PHCF_KERNEL` =
+/// `scalar`, `portable` or `avx2` forces one, for benchmarks.
 pub fn simulate_block(
     ens: &Ensemble,
     predictions: &Predictions,
@@ -239,55 +248,186 @@ pub fn simulate_block(
     let mut acc = Accumulator::new(ens, predictions, b..b + 1);
     let mut rows = BlockRows::default();
     let scheme = Scheme::new(&ens.model, ens.grid.dt());
-    let n = ens.model.vehicles();
-    let mut xi = vec![0.0; n];
-    let mut positions = Vec::with_capacity(n);
-    let window = ens.window_start();
-    for r in ens.block_replicas(b) {
-        let mut state = State::uniform(&ens.model, ens.initial_speed)
-            .expect("the initial speed is validated with the scenario");
-        let mut stream = ReplicaStream::new(ens.seed, r as u32);
-        let mut trace = ReplicaTrace::new(predictions, window);
-        for record in 0..ens.grid.records() {
-            if record > 0 {
-                for _ in 0..ens.grid.record_every() {
-                    stream.fill_step(&mut xi);
-                    scheme.step(&mut state, &xi);
-                }
-            }
-            let t = ens.grid.record_time(record);
-            let obs = Observables::of(&ens.model, &state).to_array();
-            // Diverged: the state is no longer finite, or an observable is beyond DIVERGED,
-            // where the ensemble's sums of squares would overflow. The replica stops
-            // contributing from this record time on.
-            if !state.is_finite() || obs.iter().any(|x| x.is_nan() || x.abs() > DIVERGED) {
-                trace.diverged(t);
-                break;
-            }
-            for (k, &x) in obs.iter().enumerate() {
-                acc.timeseries[record * NOBS + k].push(x);
-            }
-            trace.record(record, t, &obs);
-            if ens.per_replica {
-                rows.replicas.push(ReplicaRow { replica: r, t, values: obs });
-            }
-            if r < ens.trajectories {
-                state.positions_into(&mut positions);
-                let l = ens.model.length();
-                for (v, (&q, &p)) in positions.iter().zip(state.speeds()).enumerate() {
-                    let position = q.rem_euclid(l);
-                    rows.trajectories.push(TrajectoryRow {
-                        replica: r,
-                        t,
-                        vehicle: v as u32 + 1,
-                        position,
-                        speed: p,
-                    });
-                }
+    let replicas = ens.block_replicas(b);
+    let mut bufs = Buffers {
+        state: State::uniform(&ens.model, ens.initial_speed)
+            .expect("the initial speed is validated with the scenario"),
+        positions: Vec::with_capacity(ens.model.vehicles()),
+    };
+    match kernel() {
+        Kernel::Scalar => {
+            for r in replicas {
+                replica_alone(ens, predictions, &scheme, r, &mut acc, &mut rows, &mut bufs);
+                progress(1);
             }
         }
-        trace.finish(&state, &mut acc.estimators);
-        progress(1);
+        Kernel::Group(isa) => {
+            let mut first = replicas.start;
+            while first < replicas.end {
+                let lanes = ((replicas.end - first) as usize).min(LANES);
+                let group = (isa, first, lanes);
+                replica_group(ens, predictions, &scheme, group, &mut acc, &mut rows, &mut bufs);
+                progress(lanes as u64);
+                first += lanes as u64;
+            }
+        }
     }
     (acc, rows)
+}
+
+/// How [`simulate_block`] advances replicas.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kernel {
+    /// One replica at a time: [`ReplicaStream`] and [`Scheme::step`].
+    Scalar,
+    /// [`LANES`] replicas at a time on an instruction set.
+    Group(Isa),
+}
+
+/// The kernel of this process: `PHCF_KERNEL` = `scalar`, `portable` or `avx2` when set to a
+/// kernel this machine runs, else groups on [`Isa::best`].
+fn kernel() -> Kernel {
+    static KERNEL: OnceLock<Kernel> = OnceLock::new();
+    *KERNEL.get_or_init(|| {
+        let best = Kernel::Group(Isa::best());
+        match std::env::var("PHCF_KERNEL").as_deref() {
+            Ok("scalar") => Kernel::Scalar,
+            Ok(name) => Isa::from_name(name).map_or(best, Kernel::Group),
+            Err(_) => best,
+        }
+    })
+}
+
+/// Scratch space of a block: a state and the positions of a kept trajectory.
+struct Buffers {
+    state: State,
+    positions: Vec<f64>,
+}
+
+/// Replica `r` alone, step by step.
+fn replica_alone(
+    ens: &Ensemble,
+    predictions: &Predictions,
+    scheme: &Scheme,
+    r: u64,
+    acc: &mut Accumulator,
+    rows: &mut BlockRows,
+    bufs: &mut Buffers,
+) {
+    let n = ens.model.vehicles();
+    let mut xi = vec![0.0; n];
+    let mut state = State::uniform(&ens.model, ens.initial_speed)
+        .expect("the initial speed is validated with the scenario");
+    let mut stream = ReplicaStream::new(ens.seed, r as u32);
+    let mut trace = ReplicaTrace::new(predictions, ens.window_start());
+    for record in 0..ens.grid.records() {
+        if record > 0 {
+            for _ in 0..ens.grid.record_every() {
+                stream.fill_step(&mut xi);
+                scheme.step(&mut state, &xi);
+            }
+        }
+        if !record_replica(ens, record, r, &state, &mut trace, acc, rows, &mut bufs.positions) {
+            break;
+        }
+    }
+    trace.finish(&state, &mut acc.estimators);
+}
+
+/// The replicas `first .. first + lanes` of `(isa, first, lanes)` together. Per record time
+/// the lanes are recorded in replica order, and each replica's rows and estimators are
+/// handed over in replica order at the end, so the accumulator and the rows receive exactly
+/// what [`replica_alone`] gives them replica after replica.
+fn replica_group(
+    ens: &Ensemble,
+    predictions: &Predictions,
+    scheme: &Scheme,
+    (isa, first, lanes): (Isa, u64, usize),
+    acc: &mut Accumulator,
+    rows: &mut BlockRows,
+    bufs: &mut Buffers,
+) {
+    let mut group = ReplicaGroup::new(&ens.model, ens.initial_speed, ens.seed, first as u32, lanes)
+        .expect("the initial speed is validated with the scenario");
+    group.set_isa(isa);
+    let window = ens.window_start();
+    let mut traces: Vec<_> = (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
+    let mut alive = vec![true; lanes];
+    // Rows are kept per replica (and appended in replica order) only when there are any.
+    let keep_rows = ens.per_replica || first < ens.trajectories;
+    let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
+    for record in 0..ens.grid.records() {
+        if record > 0 {
+            if !alive.contains(&true) {
+                break;
+            }
+            group.advance(scheme, ens.grid.record_every());
+        }
+        for lane in 0..lanes {
+            if !alive[lane] {
+                continue;
+            }
+            group.state_into(lane, &mut bufs.state);
+            let rows = if keep_rows { &mut lane_rows[lane] } else { &mut *rows };
+            let r = first + lane as u64;
+            let state = &bufs.state;
+            let (trace, positions) = (&mut traces[lane], &mut bufs.positions);
+            alive[lane] = record_replica(ens, record, r, state, trace, acc, rows, positions);
+        }
+    }
+    for (lane, trace) in traces.into_iter().enumerate() {
+        group.state_into(lane, &mut bufs.state);
+        trace.finish(&bufs.state, &mut acc.estimators);
+        if keep_rows {
+            let kept = std::mem::take(&mut lane_rows[lane]);
+            rows.trajectories.extend(kept.trajectories);
+            rows.replicas.extend(kept.replicas);
+        }
+    }
+}
+
+/// Record `record` of replica `r` in `state`: its observables into `acc`, `trace` and `rows`.
+/// Returns false when the replica diverged here (it contributes nothing from then on).
+#[allow(clippy::too_many_arguments)]
+fn record_replica(
+    ens: &Ensemble,
+    record: usize,
+    r: u64,
+    state: &State,
+    trace: &mut ReplicaTrace<'_>,
+    acc: &mut Accumulator,
+    rows: &mut BlockRows,
+    positions: &mut Vec<f64>,
+) -> bool {
+    let t = ens.grid.record_time(record);
+    let obs = Observables::of(&ens.model, state).to_array();
+    // Diverged: the state is no longer finite, or an observable is beyond DIVERGED,
+    // where the ensemble's sums of squares would overflow. The replica stops
+    // contributing from this record time on.
+    if !state.is_finite() || obs.iter().any(|x| x.is_nan() || x.abs() > DIVERGED) {
+        trace.diverged(t);
+        return false;
+    }
+    for (k, &x) in obs.iter().enumerate() {
+        acc.timeseries[record * NOBS + k].push(x);
+    }
+    trace.record(record, t, &obs);
+    if ens.per_replica {
+        rows.replicas.push(ReplicaRow { replica: r, t, values: obs });
+    }
+    if r < ens.trajectories {
+        state.positions_into(positions);
+        let l = ens.model.length();
+        for (v, (&q, &p)) in positions.iter().zip(state.speeds()).enumerate() {
+            let position = q.rem_euclid(l);
+            rows.trajectories.push(TrajectoryRow {
+                replica: r,
+                t,
+                vehicle: v as u32 + 1,
+                position,
+                speed: p,
+            });
+        }
+    }
+    true
 }
