@@ -54,7 +54,8 @@ pub struct ReplicaGroup {
     gaps: Vec<Lanes>,
     speeds: Vec<Lanes>,
     lead: Lanes,
-    /// The words of the current step: row 2b + i holds word i of block b of every lane.
+    /// The words of the current step: row 2b + i holds word i of block b of every lane,
+    /// for the ⌈N/2⌉ blocks the step needs and one more.
     words: Vec<[u64; LANES]>,
     xi: Vec<Lanes>,
     /// Bit l of `passed[j]`: word j of lane l passed the ziggurat's first test.
@@ -93,7 +94,8 @@ impl ReplicaGroup {
             gaps: start.gaps.iter().map(|&g| [g; LANES]).collect(),
             speeds: start.speeds.iter().map(|&p| [p; LANES]).collect(),
             lead: [start.lead; LANES],
-            words: vec![[0; LANES]; 2 * n.div_ceil(2)],
+            // One block more than the step needs, for the draws that take more words.
+            words: vec![[0; LANES]; 2 * n.div_ceil(2) + 2],
             xi: vec![[0.0; LANES]; n],
             passed: vec![0; n],
             isa: Isa::best(),
@@ -180,15 +182,21 @@ impl ReplicaGroup {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: AVX2 was detected on this machine just above.
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => unsafe {
-                x86::words_avx2(self)
+                x86::words_avx2(self);
+                self.draw_avx2();
             },
             // SAFETY: SSE2 is part of the x86-64 baseline.
             #[cfg(target_arch = "x86_64")]
-            _ => unsafe { x86::words_sse2(self) },
+            _ => {
+                unsafe { x86::words_sse2(self) };
+                self.draw();
+            }
             #[cfg(not(target_arch = "x86_64"))]
-            _ => self.words_columns(),
+            _ => {
+                self.words_columns();
+                self.draw();
+            }
         }
-        self.draw();
         self.step = position;
         &self.xi
     }
@@ -252,6 +260,28 @@ impl ReplicaGroup {
         self.redo_rejected(all);
     }
 
+    /// [`Self::draw`] with AVX, 4 lanes per vector.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn draw_avx2(&mut self) {
+        let n = self.xi.len();
+        let mut all = u8::MAX;
+        for ((x, w), passed) in self.xi.iter_mut().zip(&self.words[..n]).zip(&mut self.passed) {
+            let mut bits = 0;
+            for h in [0, 4] {
+                let (v, ok) = ziggurat::fast_x4_avx2(&w[h..]);
+                let x = &mut x[h..h + 4];
+                // SAFETY: `x` holds 4 doubles (unaligned store).
+                unsafe { std::arch::x86_64::_mm256_storeu_pd(x.as_mut_ptr(), v) };
+                bits |= ok << h;
+            }
+            *passed = bits as u8;
+            all &= bits as u8;
+        }
+        self.redo_rejected(all);
+    }
+
     /// Redoes the lanes whose bit is clear in `all`.
     #[inline(always)]
     fn redo_rejected(&mut self, all: u8) {
@@ -271,23 +301,25 @@ impl ReplicaGroup {
     #[cold]
     #[inline(never)]
     fn redo_lane(&mut self, lane: usize) {
-        let n = self.xi.len();
-        let passed = |j: usize| self.passed[j] >> lane & 1 == 1;
-        let first = (0..n).find(|&j| !passed(j)).unwrap_or(n);
+        let ReplicaGroup { xi, words, passed, step, replicas, key, .. } = self;
+        let n = xi.len();
+        let (xi, passed) = (&mut xi[..n], &passed[..n]);
+        let ok = |j: usize| passed[j] >> lane & 1 == 1;
+        let first = (0..n).find(|&j| !ok(j)).unwrap_or(n);
         let mut src = LaneWords {
-            words: &self.words,
+            words,
             lane,
             pos: first,
             spare: None,
-            next_block: (self.words.len() / 2) as u32,
-            ctr: [self.step as u32, (self.step >> 32) as u32, self.replicas[lane]],
-            key: self.key,
+            next_block: (words.len() / 2) as u32,
+            ctr: [*step as u32, (*step >> 32) as u32, replicas[lane]],
+            key: *key,
         };
         for j in first..n {
             let pos = src.pos;
-            self.xi[j][lane] = if pos < n && passed(pos) {
-                src.pos += 1;
-                self.xi[pos][lane]
+            xi[j][lane] = if pos < n && ok(pos) {
+                src.pos = pos + 1;
+                xi[pos][lane]
             } else {
                 ziggurat::sample(&mut src)
             };
@@ -397,7 +429,7 @@ mod x86 {
         let k = Coefs::<F64x4>::of(scheme);
         for _ in 0..steps {
             words_avx2(g);
-            g.draw();
+            g.draw_avx2();
             kernel(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &g.xi);
             g.step += 1;
         }

@@ -99,6 +99,28 @@ pub(crate) fn fast(w: u64) -> (f64, bool) {
     (x, x.abs() < ZIG_NORM_X[i + 1])
 }
 
+/// [`fast`] on 4 words with AVX: the table read by scalar loads (gathers are slower on the
+/// machines measured), the same two floating-point operations per lane. Returns x and the
+/// mask of the lanes whose normal is x (bit l for word l).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) fn fast_x4_avx2(w: &[u64]) -> (std::arch::x86_64::__m256d, i32) {
+    use std::arch::x86_64::*;
+    let w: &[u64; 4] = w[..4].try_into().unwrap();
+    let i = w.map(|w| (w & 0xff) as usize);
+    let t = &ZIG_NORM_X;
+    let xi = _mm256_set_pd(t[i[3]], t[i[2]], t[i[1]], t[i[0]]);
+    let next = _mm256_set_pd(t[i[3] + 1], t[i[2] + 1], t[i[1] + 1], t[i[0] + 1]);
+    // SAFETY: `w` holds 4 words (unaligned load).
+    let w = unsafe { _mm256_loadu_si256(w.as_ptr().cast()) };
+    let bits = _mm256_or_si256(_mm256_srli_epi64::<12>(w), _mm256_set1_epi64x(EXP_TWO as i64));
+    let u = _mm256_sub_pd(_mm256_castsi256_pd(bits), _mm256_set1_pd(3.0));
+    let x = _mm256_mul_pd(u, xi);
+    let abs = _mm256_and_pd(x, _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX)));
+    (x, _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(abs, next)))
+}
+
 /// The normal whose first word `w` failed [`fast`]: rand_distr's own sampler, fed `w` again
 /// and then the following words of `rng`.
 #[cold]
