@@ -317,9 +317,9 @@ impl ReplicaGroup {
         };
         for j in first..n {
             let pos = src.pos;
-            xi[j][lane] = if pos < n && ok(pos) {
+            xi[j][lane] = if pos < n {
                 src.pos = pos + 1;
-                xi[pos][lane]
+                if ok(pos) { xi[pos][lane] } else { ziggurat::slow(src.words[pos][lane], &mut src) }
             } else {
                 ziggurat::sample(&mut src)
             };
@@ -328,8 +328,8 @@ impl ReplicaGroup {
 }
 
 /// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals `xi`:
-/// one pass as in `step_ring` of the scheme (the speed of vehicle i, then the gap of vehicle
-/// i − 1), with the same operations lane by lane.
+/// the two passes of `step_ring` in the scheme (the speeds from the old state, then the gaps
+/// from the new speeds), with the same operations lane by lane.
 #[inline(always)]
 fn kernel<V: Real>(
     k: &Coefs<V>,
@@ -344,25 +344,24 @@ fn kernel<V: Real>(
         let ld = |row: &Lanes| V::load(&row[h..]);
         let st = |row: &mut Lanes, v: V| v.store(&mut row[h..]);
         let p_first = ld(&speeds[0]);
-        let g_last = ld(&gaps[n - 1]);
-        let g0 = ld(&gaps[0]);
-        let new_first =
-            k.speed(g0, g_last, ld(&speeds[n - 1]), p_first, ld(&speeds[1]), ld(&xi[0]));
-        st(&mut speeds[0], new_first);
-        let (mut p_prev, mut g_prev, mut new_prev) = (p_first, g0, new_first);
-        for i in 1..n - 1 {
+        let mut p_prev = ld(&speeds[n - 1]);
+        let mut g_prev = ld(&gaps[n - 1]);
+        for i in 0..n - 1 {
             let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
             let new = k.speed(g, g_prev, p_prev, p, ld(&speeds[i + 1]), ld(&xi[i]));
             st(&mut speeds[i], new);
-            st(&mut gaps[i - 1], k.gap(g_prev, new_prev, new));
-            (p_prev, g_prev, new_prev) = (p, g, new);
+            (p_prev, g_prev) = (p, g);
         }
-        let p_last = ld(&speeds[n - 1]);
-        let new_last = k.speed(g_last, g_prev, p_prev, p_last, p_first, ld(&xi[n - 1]));
+        let (p, g) = (ld(&speeds[n - 1]), ld(&gaps[n - 1]));
+        let new_last = k.speed(g, g_prev, p_prev, p, p_first, ld(&xi[n - 1]));
         st(&mut speeds[n - 1], new_last);
-        st(&mut gaps[n - 2], k.gap(g_prev, new_prev, new_last));
-        st(&mut gaps[n - 1], k.gap(g_last, new_last, new_first));
-        (ld(lead) + k.dt * new_first).store(&mut lead[h..]);
+        for i in 0..n - 1 {
+            let new = k.gap(ld(&gaps[i]), ld(&speeds[i]), ld(&speeds[i + 1]));
+            st(&mut gaps[i], new);
+        }
+        let new = k.gap(ld(&gaps[n - 1]), new_last, ld(&speeds[0]));
+        st(&mut gaps[n - 1], new);
+        (ld(lead) + k.dt * ld(&speeds[0])).store(&mut lead[h..]);
     }
 }
 
