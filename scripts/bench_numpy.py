@@ -106,15 +106,17 @@ def phcf_run(exe, replicas, horizon, threads):
             "--threads", str(threads), "--out", str(Path(out) / "run"), "--quiet",
         ]
         start = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         elapsed = time.perf_counter() - start
+        if done.returncode != 0:
+            sys.exit(f"bench_numpy: {' '.join(cmd)} failed:\n{done.stderr}")
     return replicas * steps * N / elapsed
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--replicas", type=int, default=1000, help="NumPy replicas (rows)")
-    ap.add_argument("--steps", type=int, default=2000, help="NumPy steps")
+    ap.add_argument("--replicas", type=int, default=3000, help="NumPy replicas (rows)")
+    ap.add_argument("--steps", type=int, default=1000, help="NumPy steps")
     ap.add_argument("--phcf", type=Path, help="the phcf binary to compare with")
     ap.add_argument("--phcf-replicas", type=int, default=4000)
     ap.add_argument("--phcf-horizon", type=float, default=5.0)

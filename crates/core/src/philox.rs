@@ -133,9 +133,10 @@ pub(crate) mod x86 {
                 // pipes (the high halves are don't-care).
                 let hi1 = _mm256_shuffle_epi32::<0b11_11_01_01>(p1);
                 let hi0 = _mm256_srli_epi64::<32>(p0);
-                c[0][v] = _mm256_xor_si256(_mm256_xor_si256(hi1, c[1][v]), k0);
+                // c1 ^ k0 is ready a round early: one xor on the critical path, not two.
+                c[0][v] = _mm256_xor_si256(hi1, _mm256_xor_si256(c[1][v], k0));
                 c[1][v] = p1;
-                c[2][v] = _mm256_xor_si256(_mm256_xor_si256(hi0, c[3][v]), k1);
+                c[2][v] = _mm256_xor_si256(hi0, _mm256_xor_si256(c[3][v], k1));
                 c[3][v] = p0;
             }
         };
