@@ -607,6 +607,32 @@ mod tests {
         }
     }
 
+    /// The portable words and kernel of targets other than x86-64 agree with the vector ones.
+    #[test]
+    fn portable_words_and_kernel_agree() {
+        let model = models(7).pop().unwrap();
+        let scheme = Scheme::new(&model, 0.01);
+        let mut g = ReplicaGroup::new(&model, None, 3, 11, 8).unwrap();
+        g.step = 1 << 32 | 9;
+        g.words_columns();
+        let columns = g.words.clone();
+        g.words.iter_mut().for_each(|w| *w = [0; LANES]);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        unsafe {
+            x86::words_sse2(&mut g)
+        };
+        assert_eq!(g.words, columns);
+        g.draw();
+        let xi = g.xi.clone();
+        let mut h = g.clone();
+        g.set_isa(Isa::Portable);
+        g.step_with(&scheme, &xi);
+        let (speeds, gaps, lead) = (&mut h.speeds, &mut h.gaps, &mut h.lead);
+        kernel(&Coefs::<f64>::of(&scheme), speeds, gaps, lead, &xi);
+        assert_eq!((g.speeds, g.gaps, g.lead), (h.speeds, h.gaps, h.lead));
+    }
+
     /// Long runs in one call agree with step-by-step calls, and the instruction sets agree.
     #[test]
     fn instruction_sets_and_batching_agree() {

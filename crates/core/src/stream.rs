@@ -369,6 +369,19 @@ mod tests {
         }
     }
 
+    /// The portable refill of targets other than x86-64 writes the same words.
+    #[test]
+    fn portable_refill_writes_the_same_words() {
+        for blocks in 1..=CAP / 2 {
+            let mut a = ReplicaStream::new(77, 5);
+            a.seek(1 << 32 | 3);
+            let mut b = a.clone();
+            a.refill_columns(blocks);
+            b.refill(blocks);
+            assert_eq!(a.buf[..2 * blocks], b.buf[..2 * blocks], "{blocks} blocks");
+        }
+    }
+
     #[test]
     fn steps_are_a_pure_function_of_seed_replica_step() {
         let mut s = ReplicaStream::new(9, 3);
