@@ -137,8 +137,8 @@ impl ReplicaStream {
         [u64::from(self.step as u32), u64::from((self.step >> 32) as u32), u64::from(self.replica)]
     }
 
-    /// [`Self::refill`] with AVX2: 8 blocks per pass (two vectors of 4), then 4, then an SSE2
-    /// pair; at most one block more than asked is computed, and it fits the buffer.
+    /// [`Self::refill`] with AVX2: the blocks in one pass of vectors of 4 (so that their rounds
+    /// pipeline), or an SSE2 pair.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn refill_avx2(&mut self, blocks: usize) {
@@ -168,22 +168,13 @@ impl ReplicaStream {
                 }
             }
         }
-        let mut at = 0;
-        while at < blocks {
-            at += match blocks - at {
-                8.. => {
-                    pass::<2>(self, at);
-                    8
-                }
-                3.. => {
-                    pass::<1>(self, at);
-                    4
-                }
-                _ => {
-                    self.pass_sse2::<1>(at);
-                    2
-                }
-            };
+        // One pass of ⌈blocks/4⌉ vectors: up to 3 spare blocks, and 16 blocks fit the buffer.
+        match blocks {
+            ..=2 => self.pass_sse2::<1>(0),
+            3..=4 => pass::<1>(self, 0),
+            5..=8 => pass::<2>(self, 0),
+            9..=12 => pass::<3>(self, 0),
+            _ => pass::<4>(self, 0),
         }
     }
 
