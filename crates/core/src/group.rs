@@ -370,23 +370,22 @@ fn kernel<V: Real>(
 mod x86 {
     use super::{Lanes, ReplicaGroup, kernel};
     use crate::philox::x86::{
-        rounds_avx2, rounds_sse2, words_avx2 as pack_avx2, words_sse2 as pack_sse2,
+        rounds_of_step_avx2, rounds_sse2, words_avx2 as pack_avx2, words_sse2 as pack_sse2,
     };
     use crate::scheme::{Coefs, Scheme};
     pub(super) use crate::simd::x86::{F64x2, F64x4};
     use std::arch::x86_64::*;
 
-    /// The words of the current step with AVX2: 4 lanes per vector, two vectors per block.
+    /// The words of the current step with AVX2: 4 lanes per vector, two vectors per block
+    /// index (the first rounds' lane-independent products on scalars).
     #[target_feature(enable = "avx2")]
     pub(super) fn words_avx2(g: &mut ReplicaGroup) {
-        let [lo, hi, r] = g.counters(0)[1..].try_into().unwrap();
-        let [lo, hi] = [lo[0], hi[0]].map(|w| _mm256_set1_epi64x(w as i64));
+        let r = g.replicas.map(u64::from);
         // SAFETY: `r` holds 8 words; the two loads read 0..4 and 4..8.
         let r = unsafe { [0, 4].map(|v| _mm256_loadu_si256(r[v..v + 4].as_ptr().cast())) };
+        let (lo, hi) = (g.step as u32, (g.step >> 32) as u32);
         for b in 0..g.words.len() / 2 {
-            let c0 = _mm256_set1_epi64x(b as i64);
-            let mut v = [[c0; 2], [lo; 2], [hi; 2], r];
-            rounds_avx2(&mut v, &g.keys);
+            let v = rounds_of_step_avx2(b as u32, lo, hi, r, &g.keys);
             let (row0, row1) = g.words[2 * b..2 * b + 2].split_at_mut(1);
             for k in 0..2 {
                 let (w0, w1) = pack_avx2([v[0][k], v[1][k], v[2][k], v[3][k]]);

@@ -154,6 +154,78 @@ pub(crate) mod x86 {
         round(k9);
     }
 
+    /// The rounds of the counters `[b, lo, hi, r_l]` (one block index and one step for every
+    /// lane, the replicas `r` in the lanes of two vectors), returning the state after ten
+    /// rounds as [`rounds_avx2`] does. The first three rounds multiply words that do not depend
+    /// on the replica (b in round 1; the step's words in rounds 1–3), so those products are
+    /// scalar: 16 vector multiplications per lane instead of 20, and fewer xors.
+    #[allow(clippy::needless_range_loop)] // lanes index several columns
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) fn rounds_of_step_avx2(
+        b: u32,
+        lo: u32,
+        hi: u32,
+        r: [__m256i; 2],
+        keys: &[[u64; 2]; 10],
+    ) -> [[__m256i; 2]; 4] {
+        let k = |round: usize, j: usize| keys[round][j] as u32;
+        let mul = |m: u32, x: u32| {
+            let p = u64::from(m) * u64::from(x);
+            ((p >> 32) as u32, p as u32)
+        };
+        let splat = |x: u32| _mm256_set1_epi64x(i64::from(x));
+        let (m0, m1) = (_mm256_set1_epi64x(i64::from(M0)), _mm256_set1_epi64x(i64::from(M1)));
+        // Round 1: c = [b, lo, hi, r].
+        let (hi0, lo0) = mul(M0, b);
+        let (hi1, lo1) = mul(M1, hi);
+        let c0 = hi1 ^ lo ^ k(0, 0); // step only
+        let c1 = lo1; // step only
+        let c2v = r.map(|r| _mm256_xor_si256(r, splat(hi0 ^ k(0, 1)))); // lanes
+        let c3 = lo0; // b only
+        // Round 2: p0 = M0 c0 is the step's; p1 = M1 c2 is per lane.
+        let (hi0, lo0) = mul(M0, c0);
+        let p1 = c2v.map(|c2| _mm256_mul_epu32(m1, c2));
+        let c0v = p1.map(|p| _mm256_xor_si256(_mm256_srli_epi64::<32>(p), splat(c1 ^ k(1, 0))));
+        let c1v = p1;
+        let c2 = hi0 ^ c3 ^ k(1, 1); // (step, b)
+        let c3 = lo0; // step only
+        // Round 3: p0 = M0 c0 per lane; p1 = M1 c2 is the (step, b)'s.
+        let p0 = c0v.map(|c0| _mm256_mul_epu32(m0, c0));
+        let (hi1, lo1) = mul(M1, c2);
+        let mut c = [[_mm256_setzero_si256(); 2]; 4];
+        for v in 0..2 {
+            c[0][v] = _mm256_xor_si256(c1v[v], splat(hi1 ^ k(2, 0)));
+            c[1][v] = splat(lo1);
+            c[2][v] = _mm256_xor_si256(_mm256_srli_epi64::<32>(p0[v]), splat(c3 ^ k(2, 1)));
+            c[3][v] = p0[v];
+        }
+        // Rounds 4–10 on vectors.
+        let mut round = |k: &[u64; 2]| {
+            let k0 = _mm256_set1_epi64x(k[0] as i64);
+            let k1 = _mm256_set1_epi64x(k[1] as i64);
+            for v in 0..2 {
+                let p0 = _mm256_mul_epu32(m0, c[0][v]);
+                let p1 = _mm256_mul_epu32(m1, c[2][v]);
+                let hi1 = _mm256_shuffle_epi32::<0b11_11_01_01>(p1);
+                let hi0 = _mm256_srli_epi64::<32>(p0);
+                c[0][v] = _mm256_xor_si256(hi1, _mm256_xor_si256(c[1][v], k0));
+                c[1][v] = p1;
+                c[2][v] = _mm256_xor_si256(hi0, _mm256_xor_si256(c[3][v], k1));
+                c[3][v] = p0;
+            }
+        };
+        let [_, _, _, k3, k4, k5, k6, k7, k8, k9] = keys;
+        round(k3);
+        round(k4);
+        round(k5);
+        round(k6);
+        round(k7);
+        round(k8);
+        round(k9);
+        c
+    }
+
     /// The words (w0, w1) of 4 counters after [`rounds_avx2`]: w0 = x1·2³² + x0, w1 = x3·2³² + x2.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -299,6 +371,55 @@ mod tests {
         }
         // SAFETY: AVX2 was detected above.
         assert_eq!(unsafe { avx2(&ctrs, &keys) }, want, "avx2");
+    }
+
+    /// The step-specialised rounds give the block of every (b, step, replica).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn rounds_of_a_step_match_block_by_block() {
+        use std::arch::x86_64::*;
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        #[target_feature(enable = "avx2")]
+        fn run(b: u32, lo: u32, hi: u32, r: [u32; 8], keys: &[[u64; 2]; 10]) -> [(u64, u64); 8] {
+            let r = r.map(i64::from);
+            let r = [
+                _mm256_set_epi64x(r[3], r[2], r[1], r[0]),
+                _mm256_set_epi64x(r[7], r[6], r[5], r[4]),
+            ];
+            let c = x86::rounds_of_step_avx2(b, lo, hi, r, keys);
+            let mut out = [(0, 0); 8];
+            for v in 0..2 {
+                let (w0, w1) = x86::words_avx2([c[0][v], c[1][v], c[2][v], c[3][v]]);
+                // SAFETY: a vector of four 64-bit lanes is four u64.
+                let (a, b) = unsafe {
+                    (
+                        std::mem::transmute::<__m256i, [u64; 4]>(w0),
+                        std::mem::transmute::<__m256i, [u64; 4]>(w1),
+                    )
+                };
+                for l in 0..4 {
+                    out[4 * v + l] = (a[l], b[l]);
+                }
+            }
+            out
+        }
+        let key = [0x1234_5678, 0x9abc_def0];
+        let keys = round_keys(key);
+        let r: [u32; 8] = std::array::from_fn(|l| 1000 + 7 * l as u32);
+        for (b, lo, hi) in [(0, 0, 0), (9, 12345, 0), (3, u32::MAX, 7), (u32::MAX, 1, u32::MAX)] {
+            // SAFETY: AVX2 was detected above.
+            let got = unsafe { run(b, lo, hi, r, &keys) };
+            for (l, &r) in r.iter().enumerate() {
+                let x = philox4x32_10([b, lo, hi, r], key);
+                let want = (
+                    u64::from(x[1]) << 32 | u64::from(x[0]),
+                    u64::from(x[3]) << 32 | u64::from(x[2]),
+                );
+                assert_eq!(got[l], want, "b {b}, step ({lo}, {hi}), lane {l}");
+            }
+        }
     }
 
     /// Columns of distinct counters give each counter's block, lane by lane.
