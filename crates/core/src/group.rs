@@ -12,6 +12,8 @@ use rand_core::{Infallible, TryRng};
 
 /// The replicas of a [`ReplicaGroup`] (its SIMD width: two AVX2 vectors of f64).
 pub const LANES: usize = 8;
+// The AVX2 code holds the lanes in two vectors of 4, and `passed` keeps a bit per lane in a u8.
+const _: () = assert!(LANES == 8);
 
 type Lanes = [f64; LANES];
 
