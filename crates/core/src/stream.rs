@@ -328,8 +328,12 @@ mod tests {
             self.spare = Some(u64::from(x[3]) << 32 | u64::from(x[2]));
             Ok(u64::from(x[1]) << 32 | u64::from(x[0]))
         }
-        fn try_fill_bytes(&mut self, _: &mut [u8]) -> Result<(), Infallible> {
-            unimplemented!()
+        fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
+            for chunk in dst.chunks_mut(8) {
+                let w = self.try_next_u64()?.to_le_bytes();
+                chunk.copy_from_slice(&w[..chunk.len()]);
+            }
+            Ok(())
         }
     }
 
