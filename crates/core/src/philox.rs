@@ -122,36 +122,37 @@ pub(crate) mod x86 {
     pub(crate) fn rounds_avx2<const K: usize>(c: &mut [[__m256i; K]; 4], keys: &[[u64; 2]; 10]) {
         let m0 = _mm256_set1_epi64x(i64::from(M0));
         let m1 = _mm256_set1_epi64x(i64::from(M1));
-        let mut round = |k: &[u64; 2]| {
-            let k0 = _mm256_set1_epi64x(k[0] as i64);
-            let k1 = _mm256_set1_epi64x(k[1] as i64);
-            for v in 0..K {
-                // round(): [hi1 ^ c1 ^ k0, lo1, hi0 ^ c3 ^ k1, lo0].
-                let p0 = _mm256_mul_epu32(m0, c[0][v]);
-                let p1 = _mm256_mul_epu32(m1, c[2][v]);
-                // hi into the low half: a shuffle and a shift, which issue on different
-                // pipes (the high halves are don't-care).
-                let hi1 = _mm256_shuffle_epi32::<0b11_11_01_01>(p1);
-                let hi0 = _mm256_srli_epi64::<32>(p0);
-                // c1 ^ k0 is ready a round early: one xor on the critical path, not two.
-                c[0][v] = _mm256_xor_si256(hi1, _mm256_xor_si256(c[1][v], k0));
-                c[1][v] = p1;
-                c[2][v] = _mm256_xor_si256(hi0, _mm256_xor_si256(c[3][v], k1));
-                c[3][v] = p0;
-            }
-        };
         // Ten rounds, unrolled (a loop keeps register copies and a counter per round).
-        let [k0, k1, k2, k3, k4, k5, k6, k7, k8, k9] = keys;
-        round(k0);
-        round(k1);
-        round(k2);
-        round(k3);
-        round(k4);
-        round(k5);
-        round(k6);
-        round(k7);
-        round(k8);
-        round(k9);
+        for k in keys {
+            round_avx2(c, k, m0, m1);
+        }
+    }
+
+    /// One round on `K` vectors of 4 counters (round(): [hi1 ^ c1 ^ k0, lo1, hi0 ^ c3 ^ k1, lo0]).
+    #[allow(clippy::needless_range_loop)] // lanes index several columns
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn round_avx2<const K: usize>(
+        c: &mut [[__m256i; K]; 4],
+        k: &[u64; 2],
+        m0: __m256i,
+        m1: __m256i,
+    ) {
+        let k0 = _mm256_set1_epi64x(k[0] as i64);
+        let k1 = _mm256_set1_epi64x(k[1] as i64);
+        for v in 0..K {
+            let p0 = _mm256_mul_epu32(m0, c[0][v]);
+            let p1 = _mm256_mul_epu32(m1, c[2][v]);
+            // hi into the low half: a shuffle and a shift, which issue on different pipes (the
+            // high halves are don't-care).
+            let hi1 = _mm256_shuffle_epi32::<0b11_11_01_01>(p1);
+            let hi0 = _mm256_srli_epi64::<32>(p0);
+            // c1 ^ k0 is ready a round early: one xor on the critical path, not two.
+            c[0][v] = _mm256_xor_si256(hi1, _mm256_xor_si256(c[1][v], k0));
+            c[1][v] = p1;
+            c[2][v] = _mm256_xor_si256(hi0, _mm256_xor_si256(c[3][v], k1));
+            c[3][v] = p0;
+        }
     }
 
     /// The rounds of the counters `[b, lo, hi, r_l]` (one block index and one step for every
@@ -201,28 +202,9 @@ pub(crate) mod x86 {
             c[3][v] = p0[v];
         }
         // Rounds 4–10 on vectors.
-        let mut round = |k: &[u64; 2]| {
-            let k0 = _mm256_set1_epi64x(k[0] as i64);
-            let k1 = _mm256_set1_epi64x(k[1] as i64);
-            for v in 0..2 {
-                let p0 = _mm256_mul_epu32(m0, c[0][v]);
-                let p1 = _mm256_mul_epu32(m1, c[2][v]);
-                let hi1 = _mm256_shuffle_epi32::<0b11_11_01_01>(p1);
-                let hi0 = _mm256_srli_epi64::<32>(p0);
-                c[0][v] = _mm256_xor_si256(hi1, _mm256_xor_si256(c[1][v], k0));
-                c[1][v] = p1;
-                c[2][v] = _mm256_xor_si256(hi0, _mm256_xor_si256(c[3][v], k1));
-                c[3][v] = p0;
-            }
-        };
-        let [_, _, _, k3, k4, k5, k6, k7, k8, k9] = keys;
-        round(k3);
-        round(k4);
-        round(k5);
-        round(k6);
-        round(k7);
-        round(k8);
-        round(k9);
+        for k in &keys[3..] {
+            round_avx2(&mut c, k, m0, m1);
+        }
         c
     }
 
