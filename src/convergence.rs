@@ -48,10 +48,10 @@
 //! `.order_scheme_se`, `.order_mc`, `.order_mc_se` and `.order_scheme_weighted`.
 
 use crate::fail::{Fail, bad_input};
-use crate::scenario::{self, Scenario};
 use phcf_core::{OBSERVABLES, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
 use phcf_output::{Column, Metadata, Table, write_table};
+use phcf_scenario::{self as scenario, Scenario};
 use phcf_theory::{continuous_moments, scheme_transient};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 mod convergence;
 mod fail;
 mod plot;
+mod results;
 mod run;
-mod scenario;
 mod shard;
 mod tables;
 mod theory_cmd;
@@ -14,6 +14,7 @@ mod warnings;
 mod work;
 
 use fail::{Fail, bad_input};
+use phcf_scenario as scenario;
 
 /// Monte-Carlo ensembles of the stochastic port-Hamiltonian car-following model.
 #[derive(Parser)]
@@ -159,7 +160,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 let shard =
                     shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::Shard::parse)?;
                 let scenario = load(&path, &sets)?;
-                let dir = run::output_folder(out, &scenario.name, force)?;
+                let dir = results::output_folder(out, &scenario.name, force)?;
                 run::RunArgs {
                     scenario,
                     dir,

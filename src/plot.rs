@@ -17,9 +17,9 @@
 //! name and renamed into place, so a reader never sees half a figure.
 
 use crate::fail::{Fail, bad_input};
-use crate::scenario::{self, Scenario};
 use phcf_core::Control;
 use phcf_output::{Column, Table, read_table, schema};
+use phcf_scenario::{self as scenario, Scenario};
 use phcf_theory::Transient;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -230,6 +230,9 @@ impl Run {
                 "closed-loop control uₙ = (Δqₙ − ℓ)/T, γ = {gamma}, T = {time_gap}, \
                  ℓ = {vehicle_length}"
             ),
+            Control::Feedback { gamma, function } => {
+                format!("closed-loop control uₙ = V(Δqₙ), V {}, γ = {gamma}", function.name())
+            }
         }
     }
 

@@ -5,11 +5,11 @@
 //! shards in replica order, exactly as a single run does, so its files are bit-identical.
 
 use crate::fail::{Fail, bad_input};
-use crate::run::{ensemble, metadata, write_results};
-use crate::scenario::{self, Scenario};
+use crate::results::{ensemble, metadata, write_results};
 use crate::work::{self, PARTIAL_FILE};
 use phcf_ensemble::{Accumulator, Predictions, decode_accumulator};
 use phcf_output::{read_metadata, schema};
+use phcf_scenario::{self as scenario, Scenario};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -111,7 +111,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
     if dirs.is_empty() {
         return Err(bad_input("phcf merge: give the shard folders to merge"));
     }
-    let out_dir = crate::run::output_folder(Some(out.to_path_buf()), "", force)?;
+    let out_dir = crate::results::output_folder(Some(out.to_path_buf()), "", force)?;
     let mut parts = Vec::new();
     let mut first: Option<(PathBuf, std::collections::BTreeMap<String, String>)> = None;
     for dir in dirs {

@@ -1,6 +1,6 @@
 //! `phcf theory`: the predictions of section 3 for a scenario, without simulating.
 
-use crate::scenario::Scenario;
+use phcf_scenario::Scenario;
 use phcf_theory::{Criterion, scheme_stability, scheme_stationary, stability, stationary};
 use serde_json::{Value, json};
 

@@ -1,9 +1,9 @@
 //! Warnings for input that is valid but physically doubtful: one line each, saying what
 //! theory predicts.
 
-use crate::scenario::Scenario;
 use phcf_core::Control;
 use phcf_ensemble::{Predictions, normal_cdf};
+use phcf_scenario::Scenario;
 
 /// P(Δq_n < 0) at the horizon above which a warning is given.
 const NEGATIVE_GAP: f64 = 1e-6;

@@ -9,6 +9,7 @@ mod reliability;
 mod shards;
 mod statistics;
 mod summary;
+mod value_stability;
 mod weak_common;
 mod weak_limits;
 mod weak_order;

@@ -28,6 +28,7 @@
 #![deny(missing_docs)]
 
 mod error;
+mod functions;
 mod group;
 mod isa;
 mod observables;
@@ -40,6 +41,7 @@ mod stream;
 mod ziggurat;
 
 pub use error::{ErrorKind, ParamError};
+pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::{LANES, ReplicaGroup};
 pub use isa::Isa;
 pub use observables::{OBSERVABLES, Observables};

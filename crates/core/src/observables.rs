@@ -1,5 +1,6 @@
 //! The observables of a replica (seed, section 4).
 
+use crate::functions::Potential;
 use crate::params::Model;
 use crate::state::State;
 
@@ -21,7 +22,7 @@ pub struct Observables {
     pub min_gap: f64,
     /// p_1, the speed of vehicle 1.
     pub vehicle_speed: f64,
-    /// H/N = (1/N) [½ Σ p_n² + Σ U(Δq_n)], U(x) = (αx)²/2: the Hamiltonian per vehicle.
+    /// H/N = (1/N) [½ Σ p_n² + Σ U(Δq_n)], the Hamiltonian per vehicle.
     pub energy: f64,
 }
 
@@ -38,14 +39,18 @@ impl Observables {
         let min_gap = g.iter().copied().fold(f64::INFINITY, f64::min);
         let a2 = model.alpha() * model.alpha();
         let kinetic: f64 = p.iter().map(|x| x * x).sum();
-        let potential: f64 = g.iter().map(|x| x * x).sum();
+        let potential = match model.potential() {
+            // The paper's U: kept as ½α² Σ Δq_n², the value-stable formula.
+            Potential::Quadratic => 0.5 * a2 * g.iter().map(|x| x * x).sum::<f64>(),
+            u => g.iter().map(|&x| u.value(a2, x)).sum(),
+        };
         Observables {
             mean_speed: mean,
             speed_variance,
             gap_variance,
             min_gap,
             vehicle_speed: p[0],
-            energy: (0.5 * kinetic + 0.5 * a2 * potential) / n,
+            energy: (0.5 * kinetic + potential) / n,
         }
     }
 

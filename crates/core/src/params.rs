@@ -1,6 +1,7 @@
 //! Validated parameters of the model (seed, section 2) and of the time grid.
 
 use crate::error::{ErrorKind, ParamError, check};
+use crate::functions::{Kink, Potential, SpeedFunction, check_contact};
 
 /// The control port of Eq. (ModMicro): the term γ (u_n − p_n).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,6 +24,14 @@ pub enum Control {
         /// ℓ, the vehicle length (≥ 0).
         vehicle_length: f64,
     },
+    /// Closed loop with a nonlinear optimal-velocity function: u_n = V(Δq_n) (DESIGN.md, "The
+    /// general model class"; scenario `control.kind = "closed-loop"` with `control.function`).
+    Feedback {
+        /// γ, the relaxation rate (> 0).
+        gamma: f64,
+        /// V, the optimal-velocity function.
+        function: SpeedFunction,
+    },
 }
 
 impl Control {
@@ -42,11 +51,19 @@ impl Control {
         Ok(Control::ClosedLoop { gamma, time_gap, vehicle_length })
     }
 
+    /// The closed loop with a nonlinear function V, validated: γ > 0 (V by its constructor).
+    pub fn feedback(gamma: f64, function: SpeedFunction) -> Result<Self, ParamError> {
+        let gamma = check("control.gamma (γ)", gamma, "> 0 for closed-loop control", |g| g > 0.0)?;
+        Ok(Control::Feedback { gamma, function })
+    }
+
     /// γ, the relaxation rate (0 without control).
     pub fn gamma(&self) -> f64 {
         match *self {
             Control::None => 0.0,
-            Control::OpenLoop { gamma, .. } | Control::ClosedLoop { gamma, .. } => gamma,
+            Control::OpenLoop { gamma, .. }
+            | Control::ClosedLoop { gamma, .. }
+            | Control::Feedback { gamma, .. } => gamma,
         }
     }
 
@@ -55,12 +72,23 @@ impl Control {
         match self {
             Control::None => "none",
             Control::OpenLoop { .. } => "open-loop",
-            Control::ClosedLoop { .. } => "closed-loop",
+            Control::ClosedLoop { .. } | Control::Feedback { .. } => "closed-loop",
+        }
+    }
+
+    /// The scenario name of the closed loop's function (`linear`, `bando`, `saturated`), or
+    /// `None` for the other kinds.
+    pub fn function_name(&self) -> Option<&'static str> {
+        match self {
+            Control::None | Control::OpenLoop { .. } => None,
+            Control::ClosedLoop { .. } => Some("linear"),
+            Control::Feedback { function, .. } => Some(function.name()),
         }
     }
 }
 
-/// The model of Eq. (ModMicro) with U(x) = (αx)²/2 on a ring, validated.
+/// The model of Eq. (ModMicro) on a ring, validated: U(x) = (αx)²/2 by default (the paper's),
+/// or another [`Potential`]; the control of [`Control`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Model {
     vehicles: usize,
@@ -69,13 +97,16 @@ pub struct Model {
     beta: f64,
     sigma: f64,
     control: Control,
+    potential: Potential,
 }
 
 /// The coefficients of the drift, affine in (Δq, p) for every control:
 /// a_n = c0 + c_gap Δq_n − γ p_n + β (p_{n+1} − 2 p_n + p_{n−1}) + α² (Δq_n − Δq_{n−1}).
 ///
 /// `none`: c0 = c_gap = γ = 0; `open-loop`: c0 = γx, c_gap = 0;
-/// `closed-loop`: c0 = −γℓ/T, c_gap = γ/T.
+/// `closed-loop`: c0 = −γℓ/T, c_gap = γ/T. For a model that is not linear
+/// ([`Model::is_linear`]) these are only the affine part (`feedback`: c0 = c_gap = 0): the
+/// kernel adds γV(Δq_n) and the barrier's −κ/(Δq_n − d) + κ/(Δq_{n−1} − d).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Drift {
     /// The constant term c0.
@@ -113,7 +144,54 @@ impl Model {
         let alpha = check("model.alpha (α)", alpha, ">= 0", |a| a >= 0.0)?;
         let beta = check("model.beta (β)", beta, ">= 0", |b| b >= 0.0)?;
         let sigma = check("model.sigma (σ)", sigma, ">= 0", |s| s >= 0.0)?;
-        Ok(Model { vehicles, length, alpha, beta, sigma, control })
+        Ok(Model { vehicles, length, alpha, beta, sigma, control, potential: Potential::Quadratic })
+    }
+
+    /// The same model with the potential U, validated against L/N (0 ≤ d < L/N).
+    pub fn with_potential(mut self, potential: Potential) -> Result<Self, ParamError> {
+        check_contact(&potential, self.mean_gap())?;
+        self.potential = potential;
+        Ok(self)
+    }
+
+    /// The potential U.
+    pub fn potential(&self) -> Potential {
+        self.potential
+    }
+
+    /// Whether the model is the paper's linear one: the quadratic potential and a control that
+    /// is none, open-loop or the linear closed loop (an Ornstein–Uhlenbeck process).
+    pub fn is_linear(&self) -> bool {
+        self.potential == Potential::Quadratic && !matches!(self.control, Control::Feedback { .. })
+    }
+
+    /// The linearisation at the uniform flow (gaps h* = L/N, speeds [`Model::uniform_speed`]):
+    /// the linear model with α² → U''(h*) and, for a nonlinear closed loop, 1/T → V'(h*) and
+    /// ℓ = h* − V(h*)/V'(h*) (so that the uniform-flow speed is V(h*)), or the open loop
+    /// u ≡ V(h*) where V'(h*) = 0. A linear model is its own linearisation. Where V has no
+    /// derivative at h* (a kink of the saturated function) there is none.
+    ///
+    /// The linear model may have ℓ < 0: it is an affine law, not a physical vehicle length.
+    pub fn linearised(&self) -> Result<Model, Kink> {
+        if self.is_linear() {
+            return Ok(*self);
+        }
+        let h = self.mean_gap();
+        let alpha = self.potential.second_derivative(self.alpha * self.alpha, h).sqrt();
+        let control = match self.control {
+            Control::Feedback { gamma, function } => {
+                let slope = function.derivative(h)?;
+                let speed = function.value(h);
+                if slope > 0.0 {
+                    let time_gap = 1.0 / slope;
+                    Control::ClosedLoop { gamma, time_gap, vehicle_length: h - speed * time_gap }
+                } else {
+                    Control::OpenLoop { gamma, speed }
+                }
+            }
+            other => other,
+        };
+        Ok(Model { alpha, control, potential: Potential::Quadratic, ..*self })
     }
 
     /// N, the number of vehicles.
@@ -149,7 +227,8 @@ impl Model {
         self.length / self.vehicles as f64
     }
 
-    /// The speed of the uniform flow: x (open loop), (L/N − ℓ)/T (closed loop), 0 (none).
+    /// The speed of the uniform flow: x (open loop), (L/N − ℓ)/T (closed loop), V(L/N)
+    /// (nonlinear closed loop), 0 (none).
     pub fn uniform_speed(&self) -> f64 {
         match self.control {
             Control::None => 0.0,
@@ -157,6 +236,7 @@ impl Model {
             Control::ClosedLoop { time_gap, vehicle_length, .. } => {
                 (self.mean_gap() - vehicle_length) / time_gap
             }
+            Control::Feedback { function, .. } => function.value(self.mean_gap()),
         }
     }
 
@@ -168,6 +248,7 @@ impl Model {
             Control::ClosedLoop { gamma, time_gap, vehicle_length } => {
                 (-gamma * vehicle_length / time_gap, gamma / time_gap)
             }
+            Control::Feedback { .. } => (0.0, 0.0),
         };
         Drift { c0, c_gap, gamma: self.gamma(), beta: self.beta, alpha2: self.alpha * self.alpha }
     }

@@ -152,7 +152,8 @@ mod tests {
         }
         fn step(&mut self, dt: f64, xi: &[f64]) {
             let big_n = self.p.len();
-            let u_prime = |x: f64| self.model.alpha().powi(2) * x; // U(x) = (αx)²/2
+            let a2 = self.model.alpha() * self.model.alpha();
+            let u_prime = |x: f64| self.model.potential().derivative(a2, x);
             let mut new_p = vec![0.0; big_n];
             for n in 0..big_n {
                 let prev = (n + big_n - 1) % big_n;
@@ -161,6 +162,9 @@ mod tests {
                     Control::OpenLoop { gamma, speed } => gamma * (speed - self.p[n]),
                     Control::ClosedLoop { gamma, time_gap, vehicle_length } => {
                         gamma * ((self.gap(n) - vehicle_length) / time_gap - self.p[n])
+                    }
+                    Control::Feedback { gamma, function } => {
+                        gamma * (function.value(self.gap(n)) - self.p[n])
                     }
                 };
                 let a = control

@@ -1,6 +1,6 @@
 //! The state of one replica, as structure of arrays.
 
-use crate::error::{ParamError, check};
+use crate::error::{ErrorKind, ParamError, check};
 use crate::params::Model;
 
 /// The state of one replica: gaps Δq_n, speeds p_n and the position q_1 of vehicle 1.
@@ -24,6 +24,34 @@ impl State {
         };
         let n = model.vehicles();
         Ok(State { gaps: vec![model.mean_gap(); n], speeds: vec![p0; n], lead: 0.0 })
+    }
+
+    /// The uniform flow with the gaps perturbed in one Fourier mode over the vehicles (the
+    /// scenario's `initial.mode` j and `initial.amplitude` a): Δq_n = L/N + a cos(2πj(n−1)/N)
+    /// for n = 1..N, speeds as in [`State::uniform`]. For 1 ≤ j ≤ N − 1 the perturbation sums
+    /// to zero, so Σ Δq_n = L (to rounding); the mode j and N − j are the same real mode.
+    pub fn perturbed(
+        model: &Model,
+        speed: Option<f64>,
+        mode: usize,
+        amplitude: f64,
+    ) -> Result<Self, ParamError> {
+        let n = model.vehicles();
+        if mode == 0 || mode >= n {
+            return Err(ParamError::new(
+                ErrorKind::OutOfRange,
+                "initial.mode (j)",
+                mode,
+                format!("an integer from 1 to N - 1 = {}", n - 1),
+            ));
+        }
+        let amplitude = check("initial.amplitude (a)", amplitude, "a real number", |_| true)?;
+        let mut state = State::uniform(model, speed)?;
+        let w = std::f64::consts::TAU * mode as f64 / n as f64;
+        for (k, g) in state.gaps.iter_mut().enumerate() {
+            *g += amplitude * (w * k as f64).cos();
+        }
+        Ok(state)
     }
 
     /// A state from its parts (e.g. a checkpoint).
@@ -64,5 +92,25 @@ impl State {
             out.push(q);
             q += g;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Control;
+
+    #[test]
+    fn a_perturbed_start_keeps_the_ring_length() {
+        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap())
+            .unwrap();
+        let s = State::perturbed(&m, None, 1, 0.5).unwrap();
+        assert!((s.gaps().iter().sum::<f64>() - 141.0).abs() < 1e-12);
+        assert_eq!(s.gaps()[0], 7.05 + 0.5);
+        assert!(s.speeds().iter().all(|&p| p == m.uniform_speed()));
+        assert_eq!(State::perturbed(&m, None, 0, 0.5).unwrap_err().key(), "initial.mode");
+        assert_eq!(State::perturbed(&m, None, 20, 0.5).unwrap_err().key(), "initial.mode");
+        let nan = State::perturbed(&m, None, 1, f64::NAN).unwrap_err();
+        assert_eq!(nan.key(), "initial.amplitude");
     }
 }

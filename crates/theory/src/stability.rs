@@ -97,6 +97,10 @@ pub fn stability(model: &Model) -> Stability {
                 mean_speed_converges,
             }
         }
+        // The linearisation at the uniform flow (the caller checks that there is one).
+        Control::Feedback { .. } => {
+            stability(&model.linearised().expect("V is differentiable at the uniform gap"))
+        }
         Control::OpenLoop { .. } | Control::None => {
             let (worst_mode, margin) = argmin(&|j| -re(j));
             Stability {

@@ -1,4 +1,14 @@
-//! Scenario files (TOML): loading, `--set` overrides and validation.
+//! phcf-scenario: the scenario format of phcf (TOML files and `--set` overrides), loaded into
+//! the validated model, time grid and options of a run, with one-line errors.
+//!
+//! ```
+//! let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/closed-loop.toml")).unwrap();
+//! let s = phcf_scenario::parse(&text, "closed-loop.toml", &["time.horizon=10".into(), "analysis.stationary_from=4".into()])?;
+//! assert_eq!(s.model.vehicles(), 20);
+//! assert_eq!(s.grid.horizon(), 10.0);
+//! # Ok::<(), phcf_scenario::ScenarioError>(())
+//! ```
+//!
 //!
 //! A scenario has exactly these tables and keys (DESIGN.md, "Scenario files"):
 //!
@@ -33,6 +43,8 @@
 //!
 //! Every error is one line: `<file>: <key> = <value>: must be <allowed>`, or
 //! `<file>: <what is wrong>` (missing, unknown or misplaced keys, syntax, encoding).
+
+#![deny(missing_docs)]
 
 use std::fmt;
 use std::path::Path;
@@ -815,9 +827,9 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    const CLOSED: &str = include_str!("../scenarios/closed-loop.toml");
-    const OPEN: &str = include_str!("../scenarios/open-loop.toml");
-    const NONE: &str = include_str!("../scenarios/uncontrolled.toml");
+    const CLOSED: &str = include_str!("../../../scenarios/closed-loop.toml");
+    const OPEN: &str = include_str!("../../../scenarios/open-loop.toml");
+    const NONE: &str = include_str!("../../../scenarios/uncontrolled.toml");
 
     fn strings(s: &[&str]) -> Vec<String> {
         s.iter().map(|s| s.to_string()).collect()
@@ -863,7 +875,7 @@ mod tests {
     }
 
     fn shipped(file: &str) -> Scenario {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(file);
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(file);
         load(&path, &[]).unwrap_or_else(|e| panic!("{e}"))
     }
 
