@@ -45,7 +45,7 @@ pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::{LANES, ReplicaGroup};
 pub use isa::Isa;
 pub use observables::{OBSERVABLES, Observables};
-pub use params::{Control, Drift, Model, TimeGrid};
+pub use params::{Control, Drift, Integrator, Model, TimeGrid};
 pub use philox::{philox4x32_10, philox4x32_10_lanes};
 pub use scheme::Scheme;
 pub use state::State;

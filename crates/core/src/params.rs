@@ -240,6 +240,23 @@ impl Model {
         }
     }
 
+    /// The default of `analysis.collision_gap`: the gap below which two vehicles have
+    /// collided. ℓ for the closed loop with the linear or the saturated function (the
+    /// vehicle length), d for the log barrier (the contact distance), 0 otherwise.
+    pub fn default_collision_gap(&self) -> f64 {
+        match (self.potential, self.control) {
+            (Potential::LogBarrier { contact, .. }, _) => contact,
+            (_, Control::ClosedLoop { vehicle_length, .. })
+            | (
+                _,
+                Control::Feedback {
+                    function: SpeedFunction::Saturated { vehicle_length, .. }, ..
+                },
+            ) => vehicle_length,
+            _ => 0.0,
+        }
+    }
+
     /// The drift coefficients of the hot loop.
     pub fn drift(&self) -> Drift {
         let (c0, c_gap) = match self.control {
@@ -251,6 +268,27 @@ impl Model {
             Control::Feedback { .. } => (0.0, 0.0),
         };
         Drift { c0, c_gap, gamma: self.gamma(), beta: self.beta, alpha2: self.alpha * self.alpha }
+    }
+}
+
+/// The integrator of a run (scenario key `time.scheme`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// `euler-maruyama`: the paper's scheme, explicit Euler–Maruyama for the speeds, then the
+    /// positions with the new speeds (seed, section 4). The default.
+    #[default]
+    EulerMaruyama,
+}
+
+impl Integrator {
+    /// Every integrator, in the order of the scenario's allowed values.
+    pub const ALL: [Integrator; 1] = [Integrator::EulerMaruyama];
+
+    /// The scenario name of the integrator.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Integrator::EulerMaruyama => "euler-maruyama",
+        }
     }
 }
 

@@ -49,7 +49,7 @@
 use std::fmt;
 use std::path::Path;
 
-use phcf_core::{Control, Model, OBSERVABLES, ParamError, TimeGrid};
+use phcf_core::{Control, Integrator, Model, OBSERVABLES, ParamError, TimeGrid};
 use toml::{Table, Value};
 
 /// The most rows of record times × observables a run may produce (10^7).
@@ -75,6 +75,14 @@ pub struct Scenario {
     pub seed: u64,
     /// The start of the window for limit estimates: 0 ≤ stationary_from < horizon.
     pub stationary_from: f64,
+    /// The integrator (`time.scheme`, default the paper's Euler–Maruyama scheme).
+    pub scheme: Integrator,
+    /// The gap below which two vehicles have collided (`analysis.collision_gap`; default
+    /// [`Model::default_collision_gap`]).
+    pub collision_gap: f64,
+    /// The Fourier mode j and amplitude a of a perturbed start (`initial.mode`,
+    /// `initial.amplitude`; [`phcf_core::State::perturbed`]), or `None` for the uniform start.
+    pub perturbation: Option<(usize, f64)>,
     /// The resolved TOML after overrides and defaults: a complete, re-loadable scenario.
     pub resolved: String,
 }
@@ -336,7 +344,7 @@ const fn key(table: &'static str, key: &'static str, ty: Ty, what: &'static str)
 
 const NAME_RULE: &str = "a string of 1 to 255 characters A-Z a-z 0-9 . _ - (not starting with .)";
 
-const SPECS: [Spec; 19] = [
+const SPECS: [Spec; 20] = [
     key("", "name", Ty::Str, NAME_RULE),
     key("road", "vehicles", Ty::Int, "an integer >= 2"),
     key("road", "length", Ty::Real, "a number > 0"),
@@ -353,6 +361,7 @@ const SPECS: [Spec; 19] = [
     key("time", "dt", Ty::Real, "a number > 0"),
     key("time", "horizon", Ty::Real, "a number >= time.dt, a whole number of steps"),
     key("time", "record_every", Ty::Real, "a whole number of steps dividing time.horizon"),
+    key("time", "scheme", Ty::Str, r#""euler-maruyama" (the paper's scheme, the default)"#),
     key("ensemble", "replicas", Ty::Int, "an integer >= 1"),
     key("ensemble", "seed", Ty::Int, "an integer from 0 to 2^63 - 1"),
     key("analysis", "stationary_from", Ty::Real, "a number >= 0 and < time.horizon, optional"),
@@ -676,6 +685,20 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
     let record_every = doc.req_real("time", "record_every")?;
     let grid = TimeGrid::new(dt, horizon, record_every).map_err(ScenarioError::from_param)?;
     check_record_rows(&grid, record_every)?;
+    let scheme = match doc.string("time", "scheme")? {
+        None => Integrator::default(),
+        Some(name) => Integrator::ALL.into_iter().find(|i| i.name() == name).ok_or_else(|| {
+            let shown = show(&Value::String(name.to_string()));
+            let names: Vec<String> =
+                Integrator::ALL.iter().map(|i| format!("{:?}", i.name())).collect();
+            ScenarioError::range(
+                ErrorKind::OutOfRange,
+                "time.scheme",
+                shown,
+                format!("one of {}", names.join(", ")),
+            )
+        })?,
+    };
 
     let replicas = doc.require("ensemble", "replicas", doc.int("ensemble", "replicas")?)?;
     let replicas = u64::try_from(replicas).ok().filter(|&r| r >= 1).ok_or_else(|| {
@@ -711,7 +734,21 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
         ScenarioError::bare(ErrorKind::NotToml, format!("cannot write the resolved scenario: {e}"))
     })?;
 
-    Ok(Scenario { name, model, grid, initial_speed, replicas, seed, stationary_from, resolved })
+    let collision_gap = model.default_collision_gap();
+    let perturbation = None;
+    Ok(Scenario {
+        name,
+        model,
+        grid,
+        initial_speed,
+        replicas,
+        seed,
+        stationary_from,
+        scheme,
+        collision_gap,
+        perturbation,
+        resolved,
+    })
 }
 
 /// The table `name` of `root`, created if absent (`None` if `name` holds a non-table).
