@@ -12,6 +12,7 @@ mod codec;
 mod error;
 mod estimators;
 mod histogram;
+pub mod mlmc;
 mod moments;
 mod predictions;
 mod runner;

@@ -1,0 +1,177 @@
+//! The coupled level estimator: P_l − P_{l−1} on one Brownian path, its sums over samples.
+
+use super::problem::Problem;
+use super::stream::LevelStream;
+use phcf_core::{Observables, Scheme};
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Samples per block. Part of the determinism contract: a call of [`sample_level`] cuts its
+/// samples at the multiples of `SAMPLE_BLOCK` and folds the blocks in sample order, so the
+/// sums are bit-identical for any thread count.
+pub const SAMPLE_BLOCK: u64 = 64;
+
+/// One coupled sample of level l: P_l on the fine path and P_{l−1} on the coarse path (0 on
+/// level 0, as Giles sets it), and the vehicle-steps it took.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coupled {
+    /// P_l, the quantity at T on the fine path (step δt_l).
+    pub fine: f64,
+    /// P_{l−1} on the coarse path (step δt_{l−1}), 0 on level 0.
+    pub coarse: f64,
+    /// The vehicle-steps of both paths: N (T/δt_l + T/δt_{l−1}), N T/δt_0 on level 0.
+    pub cost: u64,
+}
+
+/// Sample `sample` of level `level`: the fine path at δt_l = δt_0/2^l with the normals ξ^k of
+/// its [`LevelStream`], and (l ≥ 1) the coarse path at δt_{l−1} driven by (ξ^{2k} + ξ^{2k+1})/√2,
+/// both by the paper's scheme ([`Scheme::step`]) from the problem's initial state.
+pub fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
+    let model = p.model();
+    let n = model.vehicles();
+    let mut stream = LevelStream::new(p.seed(), level, sample as u32);
+    let fine_scheme = Scheme::new(model, p.dt(level));
+    let mut fine = p.initial().clone();
+    let mut xi = vec![0.0; n];
+    let steps = p.steps(level);
+    if level == 0 {
+        for _ in 0..steps {
+            stream.fill_step(&mut xi);
+            fine_scheme.step(&mut fine, &xi);
+        }
+        let f = p.quantity().of(&Observables::of(model, &fine));
+        return Coupled { fine: f, coarse: 0.0, cost: n as u64 * steps };
+    }
+    let coarse_scheme = Scheme::new(model, p.dt(level - 1));
+    let mut coarse = p.initial().clone();
+    let mut xi2 = vec![0.0; n];
+    let mut xc = vec![0.0; n];
+    for _ in 0..steps / 2 {
+        stream.fill_step(&mut xi);
+        fine_scheme.step(&mut fine, &xi);
+        stream.fill_step(&mut xi2);
+        fine_scheme.step(&mut fine, &xi2);
+        for ((c, a), b) in xc.iter_mut().zip(&xi).zip(&xi2) {
+            *c = (a + b) * std::f64::consts::FRAC_1_SQRT_2;
+        }
+        coarse_scheme.step(&mut coarse, &xc);
+    }
+    Coupled {
+        fine: p.quantity().of(&Observables::of(model, &fine)),
+        coarse: p.quantity().of(&Observables::of(model, &coarse)),
+        cost: n as u64 * (steps + steps / 2),
+    }
+}
+
+/// The sums of one level over its samples so far, as Giles keeps them: with d = P_l − P_{l−1}
+/// and f = P_l, Σd, Σd², Σd³, Σd⁴, Σf, Σf², the samples and the vehicle-steps.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LevelSums {
+    /// The samples N_l.
+    pub samples: u64,
+    /// Σd^k for k = 1, 2, 3, 4.
+    pub diff: [f64; 4],
+    /// Σf and Σf².
+    pub fine: [f64; 2],
+    /// The vehicle-steps of all samples.
+    pub cost: u64,
+    /// The samples whose fine or coarse value is not finite (a diverged path).
+    pub non_finite: u64,
+}
+
+impl LevelSums {
+    fn push(&mut self, c: &Coupled) {
+        if !(c.fine.is_finite() && c.coarse.is_finite()) {
+            self.non_finite += 1;
+        }
+        let d = c.fine - c.coarse;
+        let d2 = d * d;
+        self.samples += 1;
+        self.diff[0] += d;
+        self.diff[1] += d2;
+        self.diff[2] += d2 * d;
+        self.diff[3] += d2 * d2;
+        self.fine[0] += c.fine;
+        self.fine[1] += c.fine * c.fine;
+        self.cost += c.cost;
+    }
+
+    /// Adds the sums of later samples.
+    pub fn merge(&mut self, o: &LevelSums) {
+        self.samples += o.samples;
+        for k in 0..4 {
+            self.diff[k] += o.diff[k];
+        }
+        self.fine[0] += o.fine[0];
+        self.fine[1] += o.fine[1];
+        self.cost += o.cost;
+        self.non_finite += o.non_finite;
+    }
+
+    fn n(&self) -> f64 {
+        self.samples as f64
+    }
+
+    /// The mean of P_l − P_{l−1}, Σd/N.
+    pub fn mean_diff(&self) -> f64 {
+        self.diff[0] / self.n()
+    }
+
+    /// The variance of P_l − P_{l−1}, max(0, Σd²/N − (Σd/N)²) (Giles' biased form).
+    pub fn var_diff(&self) -> f64 {
+        (self.diff[1] / self.n() - self.mean_diff().powi(2)).max(0.0)
+    }
+
+    /// The mean of P_l, Σf/N.
+    pub fn mean_fine(&self) -> f64 {
+        self.fine[0] / self.n()
+    }
+
+    /// The variance of P_l, max(0, Σf²/N − (Σf/N)²).
+    pub fn var_fine(&self) -> f64 {
+        (self.fine[1] / self.n() - self.mean_fine().powi(2)).max(0.0)
+    }
+
+    /// The kurtosis of P_l − P_{l−1} from the raw sums, as Giles' `mlmc_test`:
+    /// (m₄ − 4m₃m + 6m₂m² − 3m⁴)/(m₂ − m²)², m_k = Σd^k/N, m = m₁; NaN when the variance is 0.
+    pub fn kurtosis(&self) -> f64 {
+        let n = self.n();
+        let [m1, m2, m3, m4] = self.diff.map(|s| s / n);
+        let v = m2 - m1 * m1;
+        (m4 - 4.0 * m3 * m1 + 6.0 * m2 * m1 * m1 - 3.0 * m1.powi(4)) / (v * v)
+    }
+
+    /// The cost of one sample, vehicle-steps / N.
+    pub fn cost_per_sample(&self) -> f64 {
+        self.cost as f64 / self.n()
+    }
+}
+
+/// The sums of samples `samples` of level `level`, on the current rayon pool: the samples are
+/// cut at the multiples of [`SAMPLE_BLOCK`], each block sums its samples in order, and the
+/// blocks are folded in order, so the result does not depend on the number of threads.
+///
+/// # Panics
+/// If a sample index is ≥ 2³² (the stream counter).
+pub fn sample_level(p: &Problem, level: u32, samples: Range<u64>) -> LevelSums {
+    assert!(samples.end <= 1 << 32, "MLMC sample indices must be < 2^32");
+    let first = samples.start / SAMPLE_BLOCK;
+    let last = samples.end.div_ceil(SAMPLE_BLOCK);
+    let blocks: Vec<LevelSums> = (first..last)
+        .into_par_iter()
+        .map(|b| {
+            let from = (b * SAMPLE_BLOCK).max(samples.start);
+            let to = ((b + 1) * SAMPLE_BLOCK).min(samples.end);
+            let mut s = LevelSums::default();
+            for i in from..to {
+                s.push(&coupled_sample(p, level, i));
+            }
+            s
+        })
+        .collect();
+    let mut total = LevelSums::default();
+    for b in &blocks {
+        total.merge(b);
+    }
+    total
+}

@@ -1,0 +1,43 @@
+//! Multilevel Monte Carlo (Giles 2008, 2015) of E[P(X_T)] with the paper's scheme on coupled
+//! counter-based streams.
+//!
+//! Level l steps δt_l = δt_0/2^l. Its estimator is the mean over independent samples of
+//! P_l − P_{l−1}, the quantity on a fine path at δt_l minus the same quantity on a coarse path
+//! at δt_{l−1} driven by the same Brownian path (P_{−1} = 0), so that
+//! E[P_L] = Σ_{l=0}^{L} E[P_l − P_{l−1}] telescopes while the corrections' variances V_l decay
+//! (with additive noise Euler–Maruyama has strong order 1, so V_l = O(δt_l²), β = 2, against a
+//! cost C_l ∝ 2^l, γ = 1): the RMSE ε then costs O(ε⁻²) vehicle-steps instead of the O(ε⁻³) of
+//! plain Monte Carlo with a first-order scheme.
+//!
+//! - [`LevelStream`]: the stream family of the levels (documented contract).
+//! - [`coupled_sample`], [`sample_level`], [`LevelSums`]: the coupled level estimator.
+//! - [`mlmc`]: Giles' adaptive algorithm; [`mlmc_test`]: his convergence and complexity tests.
+//! - [`Problem`], [`Quantity`], [`default_dt0`]: what is estimated, and the step of level 0.
+
+mod adaptive;
+mod level;
+mod problem;
+mod stream;
+
+pub use adaptive::{
+    Complexity, Estimate, Options, TestLevel, TestReport, log2_slope, mlmc, mlmc_test,
+    optimal_samples, slope,
+};
+pub use level::{Coupled, LevelSums, SAMPLE_BLOCK, coupled_sample, sample_level};
+pub use problem::{MAX_LEVEL, Problem, Quantity, default_dt0, step_is_stable};
+pub use stream::{LEVEL_TAG, LevelStream, level_seed};
+
+/// Runs `f` on a rayon pool of `threads` threads (the level sums do not depend on it).
+pub fn with_threads<T: Send>(
+    threads: usize,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, crate::EnsembleError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| crate::EnsembleError::ThreadPool(e.to_string()))?;
+    Ok(pool.install(f))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,167 @@
+//! Tests of the level estimator and of Giles' algorithm against the exact theory of the linear
+//! model (phcf-theory's transient moments of the scheme and of the continuous model).
+
+use super::*;
+use phcf_core::{Control, Model, State};
+
+fn closed() -> Model {
+    Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap()
+}
+
+fn open() -> Model {
+    Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::open_loop(0.1, 2.05).unwrap()).unwrap()
+}
+
+fn problem(model: Model, t: f64, dt0: f64, q: &str) -> Problem {
+    let initial = State::uniform(&model, None).unwrap();
+    Problem::new(model, initial, t, dt0, 2026, Quantity::parse(q).unwrap()).unwrap()
+}
+
+/// The standard normal quantile z with P(|Z| > z) = 6.3·10⁻⁵ (two-sided, z = 4).
+const Z4: f64 = 4.0;
+
+/// Level sums do not depend on the thread count (fixed blocks folded in order).
+#[test]
+fn level_sums_are_bit_identical_for_any_thread_count() {
+    let p = problem(closed(), 1.0, 0.1, "speed_variance");
+    let one = with_threads(1, || sample_level(&p, 2, 5..300)).unwrap();
+    let three = with_threads(3, || sample_level(&p, 2, 5..300)).unwrap();
+    assert_eq!(one, three);
+    let a = with_threads(1, || mlmc(&p, 0.02, &Options::default())).unwrap().unwrap();
+    let b = with_threads(2, || mlmc(&p, 0.02, &Options::default())).unwrap().unwrap();
+    assert_eq!(a, b);
+}
+
+/// Level 0 is the scheme at δt_0 on the level's stream; level 1's fine path is the scheme at
+/// δt_1 on the same stream, its coarse path the scheme at δt_0 on (ξ^{2k} + ξ^{2k+1})/√2.
+#[test]
+fn coupled_sample_is_the_scheme_on_the_level_stream() {
+    use phcf_core::{Observables, Scheme};
+    let p = problem(open(), 0.4, 0.1, "energy");
+    let m = *p.model();
+    let run = |dt: f64, steps: u64, level: u32, pair: bool| {
+        let mut s = LevelStream::new(2026, level, 9);
+        let mut x = p.initial().clone();
+        let (mut a, mut b) = (vec![0.0; 20], vec![0.0; 20]);
+        for _ in 0..steps {
+            s.fill_step(&mut a);
+            if pair {
+                s.fill_step(&mut b);
+                for (a, b) in a.iter_mut().zip(&b) {
+                    *a = (*a + b) / 2f64.sqrt();
+                }
+            }
+            Scheme::new(&m, dt).step(&mut x, &a);
+        }
+        Observables::of(&m, &x).energy
+    };
+    let c0 = coupled_sample(&p, 0, 9);
+    assert_eq!((c0.fine, c0.coarse, c0.cost), (run(0.1, 4, 0, false), 0.0, 80));
+    let c1 = coupled_sample(&p, 1, 9);
+    assert_eq!(c1.fine, run(0.05, 8, 1, false));
+    assert!((c1.coarse - run(0.1, 4, 1, true)).abs() <= 1e-12 * c1.coarse.abs());
+    assert_eq!(c1.cost, 20 * (8 + 4));
+}
+
+/// The coupling is right: the fine mean of level l is the scheme's exact E[P] at δt_l and the
+/// mean correction is the exact difference of the scheme at δt_l and δt_{l−1} (so the coarse
+/// path has the law of the scheme at δt_{l−1}). Each z = (mean − exact)/SE with SE = s/√N;
+/// 4 levels × 2 statistics × 2 quantities = 16 checks at |z| < 4, false-alarm probability
+/// ≤ 16 · 6.3·10⁻⁵ = 1.0·10⁻³ (normal approximation, N = 4000).
+#[test]
+fn level_means_are_the_exact_scheme_moments() {
+    let n = 4000;
+    for q in ["speed_variance", "mean_speed^2"] {
+        let p = problem(closed(), 1.0, 0.1, q);
+        let exact = |l: u32| p.quantity().scheme_theory(p.model(), p.dt(l), 1.0, 2.05).unwrap();
+        for l in 0..4 {
+            let s = with_threads(2, || sample_level(&p, l, 0..n)).unwrap();
+            let se = |v: f64| (v / n as f64).sqrt();
+            let z = (s.mean_fine() - exact(l)) / se(s.var_fine());
+            assert!(z.abs() < Z4, "{q} level {l}: fine mean z = {z}");
+            let diff = if l == 0 { exact(0) } else { exact(l) - exact(l - 1) };
+            let z = (s.mean_diff() - diff) / se(s.var_diff());
+            assert!(z.abs() < Z4, "{q} level {l}: correction z = {z}");
+        }
+    }
+}
+
+/// Additive noise, so Euler–Maruyama has strong order 1 and V_l = O(δt_l²): the fitted β of
+/// `mlmc_test` (levels 2..5, 2000 samples each) is ≥ 1.7 for E[V(T)] and E[p̄(T)²], open and
+/// closed loop. The theory gives β = 2; the sampling error of each log₂ V_l is about
+/// √((κ − 1)/N)/ln 2 ≈ 0.05 (kurtosis κ ≈ 3.5), so the slope's SE is about 0.03 and 1.7 lies
+/// 10 SE below 2 (false alarm < 10⁻⁹ per fit, normal approximation). The cost exponent is
+/// γ = 1 exactly (counted vehicle-steps).
+#[test]
+fn variance_decays_at_strong_order_one() {
+    for (m, name) in [(open(), "open"), (closed(), "closed")] {
+        for q in ["speed_variance", "mean_speed^2"] {
+            let p = problem(m, 1.0, 0.1, q);
+            let r = with_threads(2, || mlmc_test(&p, 2000, 5, &[], &Options::default()));
+            let r = r.unwrap().unwrap();
+            assert!(r.beta >= 1.7, "{name} {q}: β = {}", r.beta);
+            assert!((r.gamma - 1.0).abs() < 1e-12, "{name} {q}: γ = {}", r.gamma);
+            let worst = r.levels.iter().map(|l| l.check).fold(0.0, f64::max);
+            assert!(worst < 1.0, "{name} {q}: consistency check {worst}");
+        }
+    }
+}
+
+/// Giles' N_l minimise Σ N_l C_l at Σ V_l/N_l = (1 − θ)ε², by hand: V = (4, 1), C = (1, 4),
+/// ε = 1, θ = ½ give Σ√(V C) = 4, N_0 = √4 · 4/0.5 = 16 and N_1 = √(1/4) · 4/0.5 = 4, and
+/// 4/16 + 1/4 = ½.
+#[test]
+fn optimal_samples_by_hand() {
+    assert_eq!(optimal_samples(&[4.0, 1.0], &[1.0, 4.0], 1.0, 0.5), vec![16, 4]);
+    assert!((slope(&[1.0, 2.0, 3.0], &[5.0, 3.0, 1.0]) + 2.0).abs() < 1e-15);
+    assert_eq!(log2_slope(&[9.0, 0.25, 0.0625, 0.0], 1), Some(-2.0));
+    assert_eq!(log2_slope(&[1.0, 0.0], 0), None);
+}
+
+/// The MLMC estimate at RMSE target ε is within 3ε of the continuous-time theory, for E[V(T)]
+/// (ε = 0.0025) and E[p̄(T)²] (ε = 0.005) of the open and of the closed loop, T = 1.
+///
+/// The error is (estimate − E[P_L]) + b, b = E[P_L] − E[P] the exact bias of the finest level
+/// (phcf-theory's scheme moments at δt_L against the continuous ones). The first term is
+/// ≈ N(0, se²) with se ≤ ε/√2 by the choice of N_l (asserted); the algorithm aims at
+/// |b| ≤ ε/√2 (asserted too: a failure there is a failure of Giles' bias estimate, not of
+/// chance). So the 3ε check fails only if |Z| > (3 − 1/√2)√2 = 3.24: probability
+/// 1.2·10⁻³ per case, 4.8·10⁻³ over the 4 cases (Bonferroni).
+#[test]
+fn estimate_is_within_three_epsilon_of_the_continuous_theory() {
+    for (m, name) in [(open(), "open"), (closed(), "closed")] {
+        for (q, eps) in [("speed_variance", 0.0025), ("mean_speed^2", 0.005)] {
+            let p = problem(m, 1.0, 0.1, q);
+            let e = with_threads(2, || mlmc(&p, eps, &Options::default())).unwrap().unwrap();
+            let theory = p.quantity().theory(&m, 1.0, 2.05).unwrap();
+            let finest = p.quantity().scheme_theory(&m, p.dt(e.finest()), 1.0, 2.05).unwrap();
+            let case = format!("{name} {q} at ε = {eps}");
+            assert!(!e.reached_max_level, "{case}: reached the finest level");
+            assert!(e.std_error <= 1.01 * eps / 2f64.sqrt(), "{case}: SE {}", e.std_error);
+            let b = (finest - theory).abs();
+            assert!(b <= eps / 2f64.sqrt(), "{case}: bias {b} at level {}", e.finest());
+            let err = (e.estimate - theory).abs();
+            assert!(err <= 3.0 * eps, "{case}: |{} − {theory}| = {err}", e.estimate);
+        }
+    }
+}
+
+/// The cost grows like ε⁻², not ε⁻³: over ε, 2ε, 4ε (E[p̄(T)²] of the closed loop, ε = 0.0025,
+/// where the N_0 = 200 initial samples no longer bind) both ratios C(ε)/C(2ε) and C(2ε)/C(4ε)
+/// lie within a factor √2 of 4, i.e. closer to 4 (MLMC with β > γ) than to 8 (plain Monte
+/// Carlo with a first-order weak error) on the log scale. The cost is
+/// (Σ√(V_l C_l))²/((1 − θ)ε²) up to rounding up and the levels added; the V_l are estimated
+/// from ≥ 3000 samples (relative SE ≈ √((κ − 1)/N) ≈ 3 %), so a ratio past the √2 band by
+/// chance needs a > 10 SE error (false alarm < 10⁻⁹).
+#[test]
+fn cost_grows_like_epsilon_to_the_minus_two() {
+    let p = problem(closed(), 1.0, 0.1, "mean_speed^2");
+    let cost = |eps: f64| {
+        with_threads(2, || mlmc(&p, eps, &Options::default())).unwrap().unwrap().cost() as f64
+    };
+    let (c1, c2, c4) = (cost(0.0025), cost(0.005), cost(0.01));
+    for (ratio, what) in [(c1 / c2, "C(ε)/C(2ε)"), (c2 / c4, "C(2ε)/C(4ε)")] {
+        let band = 4.0 / 2f64.sqrt()..4.0 * 2f64.sqrt();
+        assert!(band.contains(&ratio), "{what} = {ratio} (costs {c1}, {c2}, {c4})");
+    }
+}
