@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 mod convergence;
 mod fail;
+mod mlmc;
 mod plot;
 mod results;
 mod run;
@@ -95,6 +96,8 @@ enum Command {
     Plot(plot::PlotArgs),
     /// Measure the weak error and order of the scheme against the continuous-time theory.
     Convergence(convergence::ConvergenceArgs),
+    /// Multilevel Monte Carlo of E[P(X_T)] to RMSE ε (Giles), or with --test his mlmc_test.
+    Mlmc(mlmc::MlmcArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -179,6 +182,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
         Command::Merge { dirs, out, force } => shard::merge(&dirs, &out, force),
         Command::Plot(args) => plot::plot(args),
         Command::Convergence(args) => convergence::convergence(args),
+        Command::Mlmc(args) => mlmc::mlmc(args),
         Command::Theory { scenario, sets, format } => {
             let s = load(&scenario, &sets)?;
             let v = theory_cmd::theory_json(&s);

@@ -1,0 +1,495 @@
+//! `phcf mlmc`: multilevel Monte Carlo of E[P(X_T)] (Giles' adaptive algorithm on coupled
+//! counter-based streams, `phcf_ensemble::mlmc`), and with `--test` Giles' `mlmc_test` report.
+//!
+//! Writes `mlmc.parquet` (one row per ε and level: `epsilon, level, dt, samples, mean_diff,
+//! var_diff, mean_fine, var_fine, kurtosis, check, cost`; with `--test` also the rows of the
+//! convergence test, whose `epsilon` is null) and `summary.parquet` (one row per ε:
+//! `quantity, epsilon, estimate, std_error, theory, z, theory_kind, bias, levels, dt_finest,
+//! mlmc_cost, std_cost, saving, alpha, beta, gamma`) into `--out` (default
+//! `runs/<name>-mlmc`), each replaced atomically, with the run metadata plus `phcf.mlmc.*`.
+//! `cost` is in vehicle-steps per sample, `mlmc_cost` and `std_cost` in vehicle-steps.
+
+use crate::Format;
+use crate::fail::{Fail, bad_input};
+use crate::results::metadata;
+use phcf_core::State;
+use phcf_ensemble::mlmc::{
+    self, Estimate, LevelSums, Options, Problem, Quantity, TestReport, consistency, step_is_stable,
+};
+use phcf_output::{Column, Table, write_table};
+use phcf_scenario::Scenario;
+use serde_json::{Value, json};
+use std::path::PathBuf;
+
+/// The name of the per-level file.
+pub const MLMC_FILE: &str = "mlmc.parquet";
+/// The name of the per-ε file.
+pub const SUMMARY_FILE: &str = "summary.parquet";
+
+/// θ, the share of ε² given to the bias (Giles' default).
+const THETA: f64 = 0.5;
+
+/// The arguments of `phcf mlmc`.
+#[derive(clap::Args)]
+pub struct MlmcArgs {
+    /// The scenario file (TOML).
+    pub scenario: PathBuf,
+    /// The quantity P: an observable (mean_speed, speed_variance, gap_variance, min_gap,
+    /// vehicle_speed, energy) at T, or its square (e.g. mean_speed^2).
+    #[arg(long)]
+    pub quantity: String,
+    /// The time T (default: the scenario's horizon); a multiple of time.record_every.
+    #[arg(long)]
+    pub time: Option<f64>,
+    /// The RMSE targets ε, comma-separated (each > 0).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub epsilon: Vec<f64>,
+    /// The step δt_0 of level 0 (default: the largest record_every/m that is stable).
+    #[arg(long)]
+    pub dt0: Option<f64>,
+    /// Override `ensemble.seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// The output folder (default `runs/<name>-mlmc`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override any scenario key, `table.key=value` (repeatable, applied in order).
+    #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// Print Giles' mlmc_test report: a convergence test on levels 0..=L, then each ε.
+    #[arg(long)]
+    pub test: bool,
+    /// The finest level L of the convergence test (with --test).
+    #[arg(long, default_value_t = 5, requires = "test")]
+    pub levels: u32,
+    /// The samples per level of the convergence test (with --test).
+    #[arg(long, default_value_t = 2000, requires = "test")]
+    pub samples: u64,
+    /// N_0, the initial samples of each new level of the adaptive algorithm (>= 2).
+    #[arg(long, default_value_t = 200)]
+    pub initial_samples: u64,
+    /// The finest level the adaptive algorithm may add (2 to 20).
+    #[arg(long, default_value_t = 10)]
+    pub max_level: u32,
+}
+
+/// What was validated before any work.
+struct Plan {
+    scenario: Scenario,
+    problem: Problem,
+    dt0_source: &'static str,
+    p0: f64,
+    opts: Options,
+    threads: usize,
+    dir: PathBuf,
+}
+
+fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
+    let threads = match args.threads {
+        Some(0) => return Err(bad_input("--threads 0: must be >= 1")),
+        Some(t) => t,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let mut sets = args.sets.clone();
+    sets.extend(args.seed.map(|s| format!("ensemble.seed={s}")));
+    let s = crate::load(&args.scenario, &sets)?;
+    let quantity = Quantity::parse(&args.quantity).map_err(|e| bad_input(e.to_string()))?;
+    if let Some(e) = args.epsilon.iter().find(|e| !(e.is_finite() && **e > 0.0)) {
+        return Err(bad_input(format!("--epsilon {e}: every ε must be finite and > 0")));
+    }
+    let h = s.grid.dt() * s.grid.record_every() as f64;
+    let t = args.time.unwrap_or(s.grid.horizon());
+    let k = (t / h).round();
+    if !(t.is_finite() && t > 0.0 && k >= 1.0 && (t / h - k).abs() <= 1e-9 * k) {
+        return Err(bad_input(format!(
+            "--time {t}: must be a positive multiple of time.record_every = {h}"
+        )));
+    }
+    let (dt0, dt0_source) = match args.dt0 {
+        Some(d) => {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(bad_input(format!("--dt0 {d}: must be finite and > 0")));
+            }
+            if step_is_stable(&s.model, d) == Some(false) {
+                return Err(bad_input(format!(
+                    "--dt0 {d}: the scheme is unstable at this step by phcf-theory (a decaying \
+                     mode or the mean speed grows); must be smaller"
+                )));
+            }
+            (d, "given")
+        }
+        None => match mlmc::default_dt0(&s.model, h, t) {
+            Some(d) => (d, "default"),
+            None => {
+                return Err(bad_input(format!(
+                    "--dt0: no step record_every/m (m <= 1024) is stable by phcf-theory for this \
+                     model; pass --dt0 (> 0, dividing --time {t})"
+                )));
+            }
+        },
+    };
+    let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
+    let initial = match s.perturbation {
+        Some((mode, a)) => State::perturbed(&s.model, s.initial_speed, mode, a),
+        None => State::uniform(&s.model, s.initial_speed),
+    }
+    .map_err(|e| bad_input(e.to_string()))?;
+    let problem = Problem::new(s.model, initial, t, dt0, s.seed, quantity)
+        .map_err(|e| bad_input(e.to_string()))?;
+    let opts = Options {
+        initial_samples: args.initial_samples,
+        max_level: args.max_level,
+        min_level: 2.min(args.max_level),
+        theta: THETA,
+    };
+    opts.validate().map_err(|e| {
+        bad_input(e.to_string().replace(
+            &format!("--levels {}", args.max_level),
+            &format!("--max-level {}", args.max_level),
+        ))
+    })?;
+    if args.test {
+        if args.samples < 2 {
+            return Err(bad_input(format!("--samples {}: must be >= 2", args.samples)));
+        }
+        if !(1..=mlmc::MAX_LEVEL).contains(&args.levels) {
+            return Err(bad_input(format!(
+                "--levels {}: must be from 1 to {}",
+                args.levels,
+                mlmc::MAX_LEVEL
+            )));
+        }
+    }
+    let dir =
+        args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-mlmc", s.name)));
+    if dir.is_file() {
+        return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
+    }
+    Ok(Plan { scenario: s, problem, dt0_source, p0, opts, threads, dir })
+}
+
+/// One row of `mlmc.parquet`.
+#[derive(Clone, Copy)]
+struct LevelRow {
+    epsilon: Option<f64>,
+    level: u32,
+    dt: f64,
+    sums: LevelSums,
+    check: f64,
+}
+
+/// One row of `summary.parquet`.
+struct SummaryRow<'a> {
+    estimate: &'a Estimate,
+    theory: Option<f64>,
+    std_cost: f64,
+}
+
+impl SummaryRow<'_> {
+    fn z(&self) -> Option<f64> {
+        self.theory.map(|t| (self.estimate.estimate - t) / self.estimate.std_error)
+    }
+}
+
+fn level_rows(p: &Problem, e: &Estimate) -> Vec<LevelRow> {
+    (0..e.levels.len())
+        .map(|l| LevelRow {
+            epsilon: Some(e.epsilon),
+            level: l as u32,
+            dt: p.dt(l as u32),
+            sums: e.levels[l],
+            check: if l == 0 { 0.0 } else { consistency(&e.levels[l - 1], &e.levels[l]) },
+        })
+        .collect()
+}
+
+fn mlmc_table(rows: &[LevelRow]) -> Table {
+    let f = |g: &dyn Fn(&LevelRow) -> f64| Column::F64(rows.iter().map(g).collect());
+    Table::new()
+        .with("epsilon", Column::OptF64(rows.iter().map(|r| r.epsilon).collect()))
+        .with("level", Column::U32(rows.iter().map(|r| r.level).collect()))
+        .with("dt", f(&|r| r.dt))
+        .with("samples", Column::U64(rows.iter().map(|r| r.sums.samples).collect()))
+        .with("mean_diff", f(&|r| r.sums.mean_diff()))
+        .with("var_diff", f(&|r| r.sums.var_diff()))
+        .with("mean_fine", f(&|r| r.sums.mean_fine()))
+        .with("var_fine", f(&|r| r.sums.var_fine()))
+        .with("kurtosis", f(&|r| r.sums.kurtosis()))
+        .with("check", f(&|r| r.check))
+        .with("cost", f(&|r| r.sums.cost_per_sample()))
+}
+
+fn summary_table(p: &Problem, rows: &[SummaryRow]) -> Table {
+    let f = |g: &dyn Fn(&SummaryRow) -> f64| Column::F64(rows.iter().map(g).collect());
+    let kind = |r: &SummaryRow| r.theory.map(|_| "exact".to_string());
+    Table::new()
+        .with("quantity", Column::Utf8(rows.iter().map(|_| p.quantity().name()).collect()))
+        .with("epsilon", f(&|r| r.estimate.epsilon))
+        .with("estimate", f(&|r| r.estimate.estimate))
+        .with("std_error", f(&|r| r.estimate.std_error))
+        .with("theory", Column::OptF64(rows.iter().map(|r| r.theory).collect()))
+        .with("z", Column::OptF64(rows.iter().map(SummaryRow::z).collect()))
+        .with(
+            "theory_kind",
+            Column::Utf8(rows.iter().map(|r| kind(r).unwrap_or_default()).collect()),
+        )
+        .with("bias", f(&|r| r.estimate.bias))
+        .with("levels", Column::U32(rows.iter().map(|r| r.estimate.finest() + 1).collect()))
+        .with("dt_finest", f(&|r| p.dt(r.estimate.finest())))
+        .with("mlmc_cost", Column::U64(rows.iter().map(|r| r.estimate.cost()).collect()))
+        .with("std_cost", f(&|r| r.std_cost))
+        .with("saving", f(&|r| r.std_cost / r.estimate.cost() as f64))
+        .with("alpha", f(&|r| r.estimate.alpha))
+        .with("beta", f(&|r| r.estimate.beta))
+        .with("gamma", f(&|r| r.estimate.gamma))
+}
+
+fn level_json(r: &LevelRow) -> Value {
+    json!({
+        "epsilon": r.epsilon, "level": r.level, "dt": r.dt, "samples": r.sums.samples,
+        "mean_diff": r.sums.mean_diff(), "var_diff": r.sums.var_diff(),
+        "mean_fine": r.sums.mean_fine(), "var_fine": r.sums.var_fine(),
+        "kurtosis": r.sums.kurtosis(), "check": r.check, "cost": r.sums.cost_per_sample(),
+    })
+}
+
+fn summary_json(p: &Problem, r: &SummaryRow) -> Value {
+    let e = r.estimate;
+    json!({
+        "quantity": p.quantity().name(), "epsilon": e.epsilon, "estimate": e.estimate,
+        "std_error": e.std_error, "theory": r.theory, "z": r.z(),
+        "theory_kind": r.theory.map(|_| "exact"), "bias": e.bias, "levels": e.finest() + 1,
+        "dt_finest": p.dt(e.finest()), "mlmc_cost": e.cost(), "std_cost": r.std_cost,
+        "saving": r.std_cost / e.cost() as f64, "alpha": e.alpha, "beta": e.beta,
+        "gamma": e.gamma, "reached_max_level": e.reached_max_level,
+    })
+}
+
+/// Giles' warnings of the convergence test: kurtosis > 100 on the finest level, and any
+/// consistency check > 1.
+fn warnings(test: &TestReport) -> Vec<String> {
+    let mut w = Vec::new();
+    if let Some(last) = test.levels.last() {
+        let k = last.sums.kurtosis();
+        if k > 100.0 {
+            w.push(format!(
+                "WARNING: kurtosis on finest level = {k:.3}: indicates MLMC correction \
+                 dominated by a few rare paths; for information on the connection to \
+                 variance of sample variances, see http://mathworld.wolfram.com/\
+                 SampleVarianceDistribution.html"
+            ));
+        }
+    }
+    let worst = test.levels.iter().map(|l| l.check).fold(0.0, f64::max);
+    if worst > 1.0 {
+        w.push(format!(
+            "WARNING: maximum consistency error = {worst:.3}: indicates identity \
+             E[Pf-Pc] = E[Pf] - E[Pc] not satisfied"
+        ));
+    }
+    w
+}
+
+fn print_levels(rows: &[&LevelRow]) {
+    println!(
+        " {:>2} {:>12} {:>12} {:>11} {:>11} {:>9} {:>7} {:>10} {:>11}",
+        "l", "ave(Pf-Pc)", "ave(Pf)", "var(Pf-Pc)", "var(Pf)", "kurtosis", "check", "cost", "N"
+    );
+    println!("{}", "-".repeat(95));
+    for r in rows {
+        let s = &r.sums;
+        println!(
+            " {:>2} {:>12.4e} {:>12.4e} {:>11.3e} {:>11.3e} {:>9.2} {:>7.2} {:>10.3e} {:>11}",
+            r.level,
+            s.mean_diff(),
+            s.mean_fine(),
+            s.var_diff(),
+            s.var_fine(),
+            s.kurtosis(),
+            r.check,
+            s.cost_per_sample(),
+            s.samples
+        );
+    }
+}
+
+/// Runs `phcf mlmc`.
+pub fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
+    let Plan { scenario: s, problem: p, dt0_source, p0, opts, threads, dir } = plan(&args)?;
+    let t = p.horizon();
+    eprintln!(
+        "phcf mlmc: δt_0 = {} ({}{}), T = {t}, {} steps on level 0, seed {}",
+        p.dt(0),
+        dt0_source,
+        if dt0_source == "default" {
+            ": the largest time.record_every/m dividing T that is stable by phcf-theory"
+        } else {
+            ""
+        },
+        p.steps(0),
+        s.seed
+    );
+    let run =
+        |e: &[f64]| -> Result<(Option<TestReport>, Vec<Estimate>), phcf_ensemble::EnsembleError> {
+            if args.test {
+                let r = mlmc::mlmc_test(&p, args.samples, args.levels, e, &opts)?;
+                let est = r.complexity.iter().map(|c| c.estimate.clone()).collect();
+                Ok((Some(r), est))
+            } else {
+                let est =
+                    e.iter().map(|&eps| mlmc::mlmc(&p, eps, &opts)).collect::<Result<_, _>>()?;
+                Ok((None, est))
+            }
+        };
+    let (test, estimates) = mlmc::with_threads(threads, || run(&args.epsilon))
+        .and_then(|r| r)
+        .map_err(|e| Fail::Run(e.to_string()))?;
+    let theory = p.quantity().theory(p.model(), t, p0).filter(|_| s.perturbation.is_none());
+    let mut levels: Vec<LevelRow> = Vec::new();
+    if let Some(r) = &test {
+        levels.extend(r.levels.iter().map(|l| LevelRow {
+            epsilon: None,
+            level: l.level,
+            dt: l.dt,
+            sums: l.sums,
+            check: l.check,
+        }));
+    }
+    let mut summary = Vec::new();
+    for (i, e) in estimates.iter().enumerate() {
+        levels.extend(level_rows(&p, e));
+        let std_cost = match &test {
+            Some(r) => r.complexity[i].std_cost,
+            None => e.standard_cost(&p, e.var_finest(), THETA),
+        };
+        summary.push(SummaryRow { estimate: e, theory, std_cost });
+    }
+    let mut meta = metadata(&s, "0/1");
+    meta.replicas = estimates.iter().flat_map(|e| e.levels.iter().map(|l| l.samples)).sum();
+    let extra = [
+        ("phcf.mlmc.quantity", p.quantity().name()),
+        ("phcf.mlmc.time", t.to_string()),
+        ("phcf.mlmc.dt0", p.dt(0).to_string()),
+        ("phcf.mlmc.dt0_source", dt0_source.to_string()),
+        ("phcf.mlmc.theta", THETA.to_string()),
+        ("phcf.mlmc.initial_samples", opts.initial_samples.to_string()),
+        ("phcf.mlmc.max_level", opts.max_level.to_string()),
+        ("phcf.mlmc.cost_unit", "vehicle-steps".to_string()),
+        ("phcf.mlmc.streams", "mlmc-level (Philox4x32-10, derived key per level)".to_string()),
+    ];
+    meta.extra.extend(extra.map(|(k, v)| (k.to_string(), v)));
+    if let Some(r) = &test {
+        meta.extra.insert("phcf.mlmc.test.alpha".into(), r.alpha.to_string());
+        meta.extra.insert("phcf.mlmc.test.beta".into(), r.beta.to_string());
+        meta.extra.insert("phcf.mlmc.test.gamma".into(), r.gamma.to_string());
+        meta.extra.insert("phcf.mlmc.test.samples".into(), r.samples.to_string());
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| Fail::Io(format!("{}: {e}", dir.display())))?;
+    let io = |e: phcf_output::OutputError| Fail::Io(e.to_string());
+    write_table(&dir.join(MLMC_FILE), &mlmc_table(&levels), &meta).map_err(io)?;
+    write_table(&dir.join(SUMMARY_FILE), &summary_table(&p, &summary), &meta).map_err(io)?;
+    let warn = test.as_ref().map(warnings).unwrap_or_default();
+    match args.format {
+        Format::Json => {
+            let v = json!({
+                "scenario": s.name,
+                "quantity": p.quantity().name(),
+                "time": t,
+                "dt0": p.dt(0),
+                "dt0_source": dt0_source,
+                "seed": s.seed,
+                "theta": THETA,
+                "cost_unit": "vehicle-steps",
+                "test": test.as_ref().map(|r| json!({
+                    "samples": r.samples, "alpha": r.alpha, "beta": r.beta, "gamma": r.gamma,
+                    "warnings": warn,
+                })),
+                "levels": levels.iter().map(level_json).collect::<Vec<_>>(),
+                "summary": summary.iter().map(|r| summary_json(&p, r)).collect::<Vec<_>>(),
+                "out": dir.display().to_string(),
+            });
+            println!("{}", serde_json::to_string_pretty(&v).expect("json"));
+        }
+        Format::Table => print_report(&s, &p, test.as_ref(), &levels, &summary, &warn),
+    }
+    for e in &estimates {
+        if e.reached_max_level {
+            eprintln!(
+                "warning: ε = {}: failed to achieve weak convergence by level {} (--max-level)",
+                e.epsilon,
+                e.finest()
+            );
+        }
+    }
+    if matches!(args.format, Format::Table) {
+        println!("\nwrote {}", dir.display());
+    }
+    Ok(())
+}
+
+fn print_report(
+    s: &Scenario,
+    p: &Problem,
+    test: Option<&TestReport>,
+    levels: &[LevelRow],
+    summary: &[SummaryRow],
+    warn: &[String],
+) {
+    let q = p.quantity().name();
+    println!("{}: MLMC of E[{q}(T)], T = {}, δt_0 = {}", s.name, p.horizon(), p.dt(0));
+    println!("cost in vehicle-steps (per sample on each level; N·(T/δt_l + T/δt_(l-1)))");
+    if let Some(r) = test {
+        println!("\n*** Convergence tests, kurtosis, telescoping sum check ***");
+        println!("*** using N = {} samples per level ***\n", r.samples);
+        let rows: Vec<&LevelRow> = levels.iter().filter(|l| l.epsilon.is_none()).collect();
+        print_levels(&rows);
+        for w in warn {
+            println!("\n{w}");
+        }
+        println!("\n*** Linear regression estimates of MLMC parameters ***\n");
+        println!(" alpha = {:.4}  (exponent for MLMC weak convergence)", r.alpha);
+        println!(" beta  = {:.4}  (exponent for MLMC variance)", r.beta);
+        println!(" gamma = {:.4}  (exponent for MLMC cost)", r.gamma);
+        println!("\n*** MLMC complexity tests ***\n");
+    } else {
+        println!();
+    }
+    println!(
+        " {:>9} {:>14} {:>10} {:>14} {:>11} {:>11} {:>9}  N_l",
+        "eps", "value", "± SE", "theory", "mlmc_cost", "std_cost", "savings"
+    );
+    println!("{}", "-".repeat(96));
+    for r in summary {
+        let e = r.estimate;
+        let theory = r.theory.map_or("-".to_string(), |t| format!("{t:.6}"));
+        let n: Vec<String> = e.levels.iter().map(|l| l.samples.to_string()).collect();
+        println!(
+            " {:>9.3e} {:>14.6} {:>10.2e} {:>14} {:>11.3e} {:>11.3e} {:>9.2}  {}",
+            e.epsilon,
+            e.estimate,
+            e.std_error,
+            theory,
+            e.cost() as f64,
+            r.std_cost,
+            r.std_cost / e.cost() as f64,
+            n.join(" ")
+        );
+    }
+    if test.is_none() {
+        for r in summary {
+            println!("\nε = {}: levels of the adaptive run", r.estimate.epsilon);
+            let rows = level_rows(p, r.estimate);
+            print_levels(&rows.iter().collect::<Vec<_>>());
+            println!(
+                " alpha = {:.3}, beta = {:.3}, gamma = {:.3}; bias estimate {:.3e}",
+                r.estimate.alpha, r.estimate.beta, r.estimate.gamma, r.estimate.bias
+            );
+        }
+    }
+}
