@@ -366,7 +366,7 @@ pub fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
         levels.extend(level_rows(&p, e));
         let std_cost = match &test {
             Some(r) => r.complexity[i].std_cost,
-            None => e.standard_cost(&p, e.var_finest(), THETA),
+            None => e.standard_cost(&p, e.var_for_standard_cost(), THETA),
         };
         summary.push(SummaryRow { estimate: e, theory, std_cost });
     }

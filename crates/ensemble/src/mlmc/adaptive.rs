@@ -76,6 +76,23 @@ impl Estimate {
         self.levels.iter().map(|s| s.cost).sum()
     }
 
+    /// The standard Monte-Carlo cost for the same RMSE, in vehicle-steps: with the variance
+    /// `var_fine` of P_L, the V[P_L]/((1 − θ)ε²) samples one fine path each, N T/δt_L
+    /// vehicle-steps (the same bias, since it runs at δt_L; Giles counts a coupled sample's
+    /// cost instead, 1.5 times more).
+    pub fn standard_cost(&self, p: &Problem, var_fine: f64, theta: f64) -> f64 {
+        let fine = (p.model().vehicles() as u64 * p.steps(self.finest())) as f64;
+        var_fine * fine / ((1.0 - theta) * self.epsilon * self.epsilon)
+    }
+
+    /// V[P] for [`Estimate::standard_cost`] without a convergence test: V[P_l] of the level
+    /// with the most samples (level 0 in practice; V[P_l] changes by O(δt_l) between levels,
+    /// while the finest levels hold a handful of samples).
+    pub fn var_for_standard_cost(&self) -> f64 {
+        let most = self.levels.iter().max_by_key(|s| s.samples).expect("a level");
+        most.var_fine()
+    }
+
     /// The finest level L.
     pub fn finest(&self) -> u32 {
         self.levels.len() as u32 - 1
@@ -202,6 +219,17 @@ fn diverged(p: &Problem, level: u32) -> EnsembleError {
     ))
 }
 
+/// Giles' consistency check of level l against level l − 1:
+/// |m_d + m_{l−1} − m_l| / (3(√(V_d/N_l) + √(V_{l−1}/N_{l−1}) + √(V_l/N_l))), with m_d, V_d the
+/// mean and variance of P_l − P_{l−1} and m_l, V_l those of P_l: above 1, the identity
+/// E[P_l − P_{l−1}] = E[P_l] − E[P_{l−1}] fails at 3 standard errors (with equal N this is
+/// `mlmc_test`'s formula).
+pub fn consistency(prev: &LevelSums, cur: &LevelSums) -> f64 {
+    let se = |v: f64, s: &LevelSums| (v / s.samples as f64).sqrt();
+    let num = (cur.mean_diff() + prev.mean_fine() - cur.mean_fine()).abs();
+    num / (3.0 * (se(cur.var_diff(), cur) + se(prev.var_fine(), prev) + se(cur.var_fine(), cur)))
+}
+
 /// One level of the convergence test of [`mlmc_test`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TestLevel {
@@ -224,7 +252,7 @@ pub struct Complexity {
     pub estimate: Estimate,
     /// The standard Monte-Carlo cost for the same RMSE: V[P_L] · N T/δt_L / ((1 − θ)ε²)
     /// vehicle-steps (samples for the variance (1 − θ)ε² at the finest step, each one fine path;
-    /// V[P_L] from the convergence test when it ran level L, else from the estimate).
+    /// V[P_L] from the convergence test when it ran level L, else [`Estimate::var_for_standard_cost`]).
     pub std_cost: f64,
 }
 
@@ -278,16 +306,7 @@ pub fn mlmc_test(
         if sums.non_finite > 0 {
             return Err(diverged(p, l));
         }
-        let check = match rows.last() {
-            None => 0.0,
-            Some(prev) => {
-                let (d, f, g) = (sums, sums, prev.sums);
-                let num = (d.mean_diff() + g.mean_fine() - f.mean_fine()).abs();
-                let den = 3.0 * (d.var_diff().sqrt() + g.var_fine().sqrt() + f.var_fine().sqrt())
-                    / (samples as f64).sqrt();
-                num / den
-            }
-        };
+        let check = rows.last().map_or(0.0, |prev| consistency(&prev.sums, &sums));
         rows.push(TestLevel { level: l, dt: p.dt(l), sums, check });
     }
     let from = ((0.4 * levels as f64).ceil() as usize).max(1);
@@ -308,10 +327,9 @@ pub fn mlmc_test(
         let finest = estimate.finest();
         let var = match rows.get(finest as usize) {
             Some(r) => r.sums.var_fine(),
-            None => estimate.levels[finest as usize].var_fine(),
+            None => estimate.var_for_standard_cost(),
         };
-        let fine_cost = (p.model().vehicles() as u64 * p.steps(finest)) as f64;
-        let std_cost = var * fine_cost / ((1.0 - opts.theta) * eps * eps);
+        let std_cost = estimate.standard_cost(p, var, opts.theta);
         complexity.push(Complexity { estimate, std_cost });
     }
     Ok(TestReport { samples, levels: rows, alpha, beta, gamma, complexity })

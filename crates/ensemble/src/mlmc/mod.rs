@@ -20,7 +20,7 @@ mod problem;
 mod stream;
 
 pub use adaptive::{
-    Complexity, Estimate, Options, TestLevel, TestReport, log2_slope, mlmc, mlmc_test,
+    Complexity, Estimate, Options, TestLevel, TestReport, consistency, log2_slope, mlmc, mlmc_test,
     optimal_samples, slope,
 };
 pub use level::{Coupled, LevelSums, SAMPLE_BLOCK, coupled_sample, sample_level};

@@ -17,8 +17,8 @@ fn problem(model: Model, t: f64, dt0: f64, q: &str) -> Problem {
     Problem::new(model, initial, t, dt0, 2026, Quantity::parse(q).unwrap()).unwrap()
 }
 
-/// The standard normal quantile z with P(|Z| > z) = 6.3·10⁻⁵ (two-sided, z = 4).
-const Z4: f64 = 4.0;
+/// A two-sided standard normal critical value: P(|Z| > 4.6) = 4.2·10⁻⁶.
+const Z46: f64 = 4.6;
 
 /// Level sums do not depend on the thread count (fixed blocks folded in order).
 #[test]
@@ -66,8 +66,8 @@ fn coupled_sample_is_the_scheme_on_the_level_stream() {
 /// The coupling is right: the fine mean of level l is the scheme's exact E[P] at δt_l and the
 /// mean correction is the exact difference of the scheme at δt_l and δt_{l−1} (so the coarse
 /// path has the law of the scheme at δt_{l−1}). Each z = (mean − exact)/SE with SE = s/√N;
-/// 4 levels × 2 statistics × 2 quantities = 16 checks at |z| < 4, false-alarm probability
-/// ≤ 16 · 6.3·10⁻⁵ = 1.0·10⁻³ (normal approximation, N = 4000).
+/// 4 levels × 2 statistics × 2 quantities = 16 checks at |z| < 4.6, false-alarm probability
+/// ≤ 16 · 4.2·10⁻⁶ = 6.8·10⁻⁵ (normal approximation, N = 4000).
 #[test]
 fn level_means_are_the_exact_scheme_moments() {
     let n = 4000;
@@ -78,10 +78,10 @@ fn level_means_are_the_exact_scheme_moments() {
             let s = with_threads(2, || sample_level(&p, l, 0..n)).unwrap();
             let se = |v: f64| (v / n as f64).sqrt();
             let z = (s.mean_fine() - exact(l)) / se(s.var_fine());
-            assert!(z.abs() < Z4, "{q} level {l}: fine mean z = {z}");
+            assert!(z.abs() < Z46, "{q} level {l}: fine mean z = {z}");
             let diff = if l == 0 { exact(0) } else { exact(l) - exact(l - 1) };
             let z = (s.mean_diff() - diff) / se(s.var_diff());
-            assert!(z.abs() < Z4, "{q} level {l}: correction z = {z}");
+            assert!(z.abs() < Z46, "{q} level {l}: correction z = {z}");
         }
     }
 }
@@ -125,8 +125,11 @@ fn optimal_samples_by_hand() {
 /// (phcf-theory's scheme moments at δt_L against the continuous ones). The first term is
 /// ≈ N(0, se²) with se ≤ ε/√2 by the choice of N_l (asserted); the algorithm aims at
 /// |b| ≤ ε/√2 (asserted too: a failure there is a failure of Giles' bias estimate, not of
-/// chance). So the 3ε check fails only if |Z| > (3 − 1/√2)√2 = 3.24: probability
-/// 1.2·10⁻³ per case, 4.8·10⁻³ over the 4 cases (Bonferroni).
+/// chance). So the 3ε check fails only if |Z| > (3 − 1/√2)√2 = 3.24: probability at most
+/// 1.2·10⁻³ per case, 4.8·10⁻³ over the 4 cases (Bonferroni; the worst case se = |b| = ε/√2;
+/// this criterion is the issue's, and its false-alarm bound is above the suite's 10⁻⁴).
+/// Beside it the sharper check the theory allows: the MLMC estimate is unbiased for E[P_L],
+/// the exact scheme at δt_L, so |estimate − E[P_L]|/se < 4.6 (4 · 4.2·10⁻⁶ = 1.7·10⁻⁵).
 #[test]
 fn estimate_is_within_three_epsilon_of_the_continuous_theory() {
     for (m, name) in [(open(), "open"), (closed(), "closed")] {
@@ -140,6 +143,8 @@ fn estimate_is_within_three_epsilon_of_the_continuous_theory() {
             assert!(e.std_error <= 1.01 * eps / 2f64.sqrt(), "{case}: SE {}", e.std_error);
             let b = (finest - theory).abs();
             assert!(b <= eps / 2f64.sqrt(), "{case}: bias {b} at level {}", e.finest());
+            let z = (e.estimate - finest) / e.std_error;
+            assert!(z.abs() < Z46, "{case}: z = {z} against the scheme at δt_L");
             let err = (e.estimate - theory).abs();
             assert!(err <= 3.0 * eps, "{case}: |{} − {theory}| = {err}", e.estimate);
         }
