@@ -1,4 +1,4 @@
-//! `phcf mlmc`: multilevel Monte Carlo of E[P(X_T)] (Giles' adaptive algorithm on coupled
+//! `phcf mlmc`: multilevel Monte Carlo of E\[P(X_T)\] (Giles' adaptive algorithm on coupled
 //! counter-based streams, `phcf_ensemble::mlmc`), and with `--test` Giles' `mlmc_test` report.
 //!
 //! Writes `mlmc.parquet` (one row per ε and level: `epsilon, level, dt, samples, mean_diff,

@@ -50,11 +50,11 @@ impl Options {
 pub struct Estimate {
     /// ε, the RMSE target.
     pub epsilon: f64,
-    /// The MLMC estimate Σ_l mean(P_l − P_{l−1}) of E[P_L].
+    /// The MLMC estimate Σ_l mean(P_l − P_{l−1}) of E\[P_L\].
     pub estimate: f64,
     /// Its standard error √(Σ_l V_l/N_l).
     pub std_error: f64,
-    /// The estimated remaining bias |E[P − P_L]| (Giles 2015: max over the last three levels
+    /// The estimated remaining bias |E\[P − P_L\]| (Giles 2015: max over the last three levels
     /// of |mean correction|·2^{−α(L−l)}, divided by 2^α − 1).
     pub bias: f64,
     /// The sums of each level 0..=L.
@@ -77,7 +77,7 @@ impl Estimate {
     }
 
     /// The standard Monte-Carlo cost for the same RMSE, in vehicle-steps: with the variance
-    /// `var_fine` of P_L, the V[P_L]/((1 − θ)ε²) samples one fine path each, N T/δt_L
+    /// `var_fine` of P_L, the V\[P_L\]/((1 − θ)ε²) samples one fine path each, N T/δt_L
     /// vehicle-steps (the same bias, since it runs at δt_L; Giles counts a coupled sample's
     /// cost instead, 1.5 times more).
     pub fn standard_cost(&self, p: &Problem, var_fine: f64, theta: f64) -> f64 {
@@ -85,8 +85,8 @@ impl Estimate {
         var_fine * fine / ((1.0 - theta) * self.epsilon * self.epsilon)
     }
 
-    /// V[P] for [`Estimate::standard_cost`] without a convergence test: V[P_l] of the level
-    /// with the most samples (level 0 in practice; V[P_l] changes by O(δt_l) between levels,
+    /// V\[P\] for [`Estimate::standard_cost`] without a convergence test: V\[P_l\] of the level
+    /// with the most samples (level 0 in practice; V\[P_l\] changes by O(δt_l) between levels,
     /// while the finest levels hold a handful of samples).
     pub fn var_for_standard_cost(&self) -> f64 {
         let most = self.levels.iter().max_by_key(|s| s.samples).expect("a level");
@@ -126,7 +126,7 @@ pub fn optimal_samples(v: &[f64], c: &[f64], epsilon: f64, theta: f64) -> Vec<u6
         .collect()
 }
 
-/// Giles' adaptive MLMC estimate of E[P] to RMSE ε, on the current rayon pool.
+/// Giles' adaptive MLMC estimate of E\[P\] to RMSE ε, on the current rayon pool.
 ///
 /// Start with levels 0..=L_min and N_0 samples each; then repeat: (1) add the missing samples
 /// dN_l of each level (samples N_l..N_l + dN_l of its streams, so the run is a pure function
@@ -222,7 +222,7 @@ fn diverged(p: &Problem, level: u32) -> EnsembleError {
 /// Giles' consistency check of level l against level l − 1:
 /// |m_d + m_{l−1} − m_l| / (3(√(V_d/N_l) + √(V_{l−1}/N_{l−1}) + √(V_l/N_l))), with m_d, V_d the
 /// mean and variance of P_l − P_{l−1} and m_l, V_l those of P_l: above 1, the identity
-/// E[P_l − P_{l−1}] = E[P_l] − E[P_{l−1}] fails at 3 standard errors (with equal N this is
+/// E\[P_l − P_{l−1}\] = E\[P_l\] − E\[P_{l−1}\] fails at 3 standard errors (with equal N this is
 /// `mlmc_test`'s formula).
 pub fn consistency(prev: &LevelSums, cur: &LevelSums) -> f64 {
     let se = |v: f64, s: &LevelSums| (v / s.samples as f64).sqrt();
@@ -239,9 +239,9 @@ pub struct TestLevel {
     pub dt: f64,
     /// The sums of its N samples.
     pub sums: LevelSums,
-    /// Giles' consistency check |E[P_l − P_{l−1}] − (E[P_l] − E[P_{l−1}])| /
-    /// (3(√V[P_l − P_{l−1}] + √V[P_{l−1}] + √V[P_l])/√N), 0 on level 0: above 1 the identity
-    /// E[P_l − P_{l−1}] = E[P_l] − E[P_{l−1}] fails at 3 standard errors (a coupling error).
+    /// Giles' consistency check |E\[P_l − P_{l−1}\] − (E\[P_l\] − E\[P_{l−1}\])| /
+    /// (3(√V\[P_l − P_{l−1}\] + √V\[P_{l−1}\] + √V\[P_l\])/√N), 0 on level 0: above 1 the identity
+    /// E\[P_l − P_{l−1}\] = E\[P_l\] − E\[P_{l−1}\] fails at 3 standard errors (a coupling error).
     pub check: f64,
 }
 
@@ -250,9 +250,9 @@ pub struct TestLevel {
 pub struct Complexity {
     /// The adaptive estimate.
     pub estimate: Estimate,
-    /// The standard Monte-Carlo cost for the same RMSE: V[P_L] · N T/δt_L / ((1 − θ)ε²)
+    /// The standard Monte-Carlo cost for the same RMSE: V\[P_L\] · N T/δt_L / ((1 − θ)ε²)
     /// vehicle-steps (samples for the variance (1 − θ)ε² at the finest step, each one fine path;
-    /// V[P_L] from the convergence test when it ran level L, else [`Estimate::var_for_standard_cost`]).
+    /// V\[P_L\] from the convergence test when it ran level L, else [`Estimate::var_for_standard_cost`]).
     pub std_cost: f64,
 }
 
@@ -270,7 +270,7 @@ pub struct TestReport {
     pub samples: u64,
     /// Levels 0..=L of the convergence test.
     pub levels: Vec<TestLevel>,
-    /// α, β by least squares of −log₂|mean(P_l − P_{l−1})| and −log₂ V[P_l − P_{l−1}] on l over
+    /// α, β by least squares of −log₂|mean(P_l − P_{l−1})| and −log₂ V\[P_l − P_{l−1}\] on l over
     /// l = ⌈0.4 L⌉..L (at least from 1; Giles' asymptotic range), γ = log₂(C_L/C_{L−1}).
     pub alpha: f64,
     /// See `alpha`.

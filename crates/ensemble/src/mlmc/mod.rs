@@ -1,10 +1,10 @@
-//! Multilevel Monte Carlo (Giles 2008, 2015) of E[P(X_T)] with the paper's scheme on coupled
+//! Multilevel Monte Carlo (Giles 2008, 2015) of E\[P(X_T)\] with the paper's scheme on coupled
 //! counter-based streams.
 //!
 //! Level l steps δt_l = δt_0/2^l. Its estimator is the mean over independent samples of
 //! P_l − P_{l−1}, the quantity on a fine path at δt_l minus the same quantity on a coarse path
 //! at δt_{l−1} driven by the same Brownian path (P_{−1} = 0), so that
-//! E[P_L] = Σ_{l=0}^{L} E[P_l − P_{l−1}] telescopes while the corrections' variances V_l decay
+//! E\[P_L\] = Σ_{l=0}^{L} E\[P_l − P_{l−1}\] telescopes while the corrections' variances V_l decay
 //! (with additive noise Euler–Maruyama has strong order 1, so V_l = O(δt_l²), β = 2, against a
 //! cost C_l ∝ 2^l, γ = 1): the RMSE ε then costs O(ε⁻²) vehicle-steps instead of the O(ε⁻³) of
 //! plain Monte Carlo with a first-order scheme.

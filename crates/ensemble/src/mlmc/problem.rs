@@ -11,7 +11,7 @@ use phcf_theory::{
 pub struct Quantity {
     /// The index of the observable in [`OBSERVABLES`].
     pub observable: usize,
-    /// P is the square of the observable (e.g. `mean_speed^2`, so E[P] = E[p̄(T)²]).
+    /// P is the square of the observable (e.g. `mean_speed^2`, so E\[P\] = E\[p̄(T)²\]).
     pub squared: bool,
 }
 
@@ -44,17 +44,17 @@ impl Quantity {
         if self.squared { x * x } else { x }
     }
 
-    /// E[P] at time t in continuous time from the uniform start at speed p0, where
+    /// E\[P\] at time t in continuous time from the uniform start at speed p0, where
     /// phcf-theory has it: the linear model's transient moments (`continuous_transient`).
-    /// `mean_speed`: E[p̄]; `mean_speed^2`: E[p̄]² + Var p̄; `speed_variance`: E[V];
-    /// `gap_variance`: E[G]; `energy`: E[H/N]; `vehicle_speed`: E[p_1] = E[p̄] (the ring's
-    /// symmetry); `vehicle_speed^2`: E[p̄]² + Var p_1. None for `min_gap`, the other squares
+    /// `mean_speed`: E\[p̄\]; `mean_speed^2`: E\[p̄\]² + Var p̄; `speed_variance`: E\[V\];
+    /// `gap_variance`: E\[G\]; `energy`: E\[H/N\]; `vehicle_speed`: E\[p_1\] = E\[p̄\] (the ring's
+    /// symmetry); `vehicle_speed^2`: E\[p̄\]² + Var p_1. None for `min_gap`, the other squares
     /// and every nonlinear model.
     pub fn theory(&self, model: &Model, t: f64, p0: f64) -> Option<f64> {
         self.has_theory(model).then(|| self.of_transient(&continuous_transient(model, &[t], p0)))
     }
 
-    /// E[P] under the paper's scheme at step δt after T/δt steps (exact, `scheme_transient`):
+    /// E\[P\] under the paper's scheme at step δt after T/δt steps (exact, `scheme_transient`):
     /// what level l estimates without bias at δt = δt_l. None where [`Quantity::theory`] is.
     pub fn scheme_theory(&self, model: &Model, dt: f64, t: f64, p0: f64) -> Option<f64> {
         let grid = TimeGrid::new(dt, t, t).ok()?;
@@ -72,7 +72,7 @@ impl Quantity {
             }
     }
 
-    /// E[P] at the last time of a transient.
+    /// E\[P\] at the last time of a transient.
     fn of_transient(&self, tr: &Transient) -> f64 {
         let last = tr.times.len() - 1;
         let m = tr.mean_speed[last];
@@ -90,7 +90,7 @@ impl Quantity {
 /// The largest number of levels beyond level 0 (δt_L = δt_0/2^L).
 pub const MAX_LEVEL: u32 = 20;
 
-/// An MLMC problem: E[P(X_T)] for a model from an initial state, level l stepping
+/// An MLMC problem: E\[P(X_T)\] for a model from an initial state, level l stepping
 /// δt_l = δt_0/2^l, the streams of `seed` ([`super::LevelStream`]).
 #[derive(Debug, Clone)]
 pub struct Problem {

@@ -63,7 +63,7 @@ fn coupled_sample_is_the_scheme_on_the_level_stream() {
     assert_eq!(c1.cost, 20 * (8 + 4));
 }
 
-/// The coupling is right: the fine mean of level l is the scheme's exact E[P] at δt_l and the
+/// The coupling is right: the fine mean of level l is the scheme's exact E\[P\] at δt_l and the
 /// mean correction is the exact difference of the scheme at δt_l and δt_{l−1} (so the coarse
 /// path has the law of the scheme at δt_{l−1}). Each z = (mean − exact)/SE with SE = s/√N;
 /// 4 levels × 2 statistics × 2 quantities = 16 checks at |z| < 4.6, false-alarm probability
@@ -87,7 +87,7 @@ fn level_means_are_the_exact_scheme_moments() {
 }
 
 /// Additive noise, so Euler–Maruyama has strong order 1 and V_l = O(δt_l²): the fitted β of
-/// `mlmc_test` (levels 2..5, 2000 samples each) is ≥ 1.7 for E[V(T)] and E[p̄(T)²], open and
+/// `mlmc_test` (levels 2..5, 2000 samples each) is ≥ 1.7 for E\[V(T)\] and E\[p̄(T)²\], open and
 /// closed loop. The theory gives β = 2; the sampling error of each log₂ V_l is about
 /// √((κ − 1)/N)/ln 2 ≈ 0.05 (kurtosis κ ≈ 3.5), so the slope's SE is about 0.03 and 1.7 lies
 /// 10 SE below 2 (false alarm < 10⁻⁹ per fit, normal approximation). The cost exponent is
@@ -118,18 +118,18 @@ fn optimal_samples_by_hand() {
     assert_eq!(log2_slope(&[1.0, 0.0], 0), None);
 }
 
-/// The MLMC estimate at RMSE target ε is within 3ε of the continuous-time theory, for E[V(T)]
-/// (ε = 0.0025) and E[p̄(T)²] (ε = 0.005) of the open and of the closed loop, T = 1.
+/// The MLMC estimate at RMSE target ε is within 3ε of the continuous-time theory, for E\[V(T)\]
+/// (ε = 0.0025) and E\[p̄(T)²\] (ε = 0.005) of the open and of the closed loop, T = 1.
 ///
-/// The error is (estimate − E[P_L]) + b, b = E[P_L] − E[P] the exact bias of the finest level
+/// The error is (estimate − E\[P_L\]) + b, b = E\[P_L\] − E\[P\] the exact bias of the finest level
 /// (phcf-theory's scheme moments at δt_L against the continuous ones). The first term is
 /// ≈ N(0, se²) with se ≤ ε/√2 by the choice of N_l (asserted); the algorithm aims at
 /// |b| ≤ ε/√2 (asserted too: a failure there is a failure of Giles' bias estimate, not of
 /// chance). So the 3ε check fails only if |Z| > (3 − 1/√2)√2 = 3.24: probability at most
 /// 1.2·10⁻³ per case, 4.8·10⁻³ over the 4 cases (Bonferroni; the worst case se = |b| = ε/√2;
 /// this criterion is the issue's, and its false-alarm bound is above the suite's 10⁻⁴).
-/// Beside it the sharper check the theory allows: the MLMC estimate is unbiased for E[P_L],
-/// the exact scheme at δt_L, so |estimate − E[P_L]|/se < 4.6 (4 · 4.2·10⁻⁶ = 1.7·10⁻⁵).
+/// Beside it the sharper check the theory allows: the MLMC estimate is unbiased for E\[P_L\],
+/// the exact scheme at δt_L, so |estimate − E\[P_L\]|/se < 4.6 (4 · 4.2·10⁻⁶ = 1.7·10⁻⁵).
 #[test]
 fn estimate_is_within_three_epsilon_of_the_continuous_theory() {
     for (m, name) in [(open(), "open"), (closed(), "closed")] {
@@ -151,7 +151,7 @@ fn estimate_is_within_three_epsilon_of_the_continuous_theory() {
     }
 }
 
-/// The cost grows like ε⁻², not ε⁻³: over ε, 2ε, 4ε (E[p̄(T)²] of the closed loop, ε = 0.0025,
+/// The cost grows like ε⁻², not ε⁻³: over ε, 2ε, 4ε (E\[p̄(T)²\] of the closed loop, ε = 0.0025,
 /// where the N_0 = 200 initial samples no longer bind) both ratios C(ε)/C(2ε) and C(2ε)/C(4ε)
 /// lie within a factor √2 of 4, i.e. closer to 4 (MLMC with β > γ) than to 8 (plain Monte
 /// Carlo with a first-order weak error) on the log scale. The cost is
