@@ -145,15 +145,9 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
     let opts = Options {
         initial_samples: args.initial_samples,
         max_level: args.max_level,
-        min_level: 2.min(args.max_level),
-        theta: THETA,
+        ..Options::default()
     };
-    opts.validate().map_err(|e| {
-        bad_input(e.to_string().replace(
-            &format!("--levels {}", args.max_level),
-            &format!("--max-level {}", args.max_level),
-        ))
-    })?;
+    opts.validate().map_err(|e| bad_input(e.to_string()))?;
     if args.test {
         if args.samples < 2 {
             return Err(bad_input(format!("--samples {}: must be >= 2", args.samples)));

@@ -47,6 +47,21 @@ fn bad_mlmc_input_exits_2_with_one_line_and_writes_nothing() {
             "--samples",
         ),
         (
+            "max-level-1",
+            vec!["--quantity", "energy", "--epsilon", "0.1", "--max-level", "1"],
+            "--max-level 1: must be from 2 to 20",
+        ),
+        (
+            "one-initial-sample",
+            vec!["--quantity", "energy", "--epsilon", "0.1", "--initial-samples", "1"],
+            "--initial-samples",
+        ),
+        (
+            "test-levels-0",
+            vec!["--quantity", "energy", "--epsilon", "0.1", "--test", "--levels", "0"],
+            "--levels 0",
+        ),
+        (
             "bad-set",
             vec!["--quantity", "energy", "--epsilon", "0.1", "--set", "model.alpah=1"],
             "model.alpha",

@@ -30,11 +30,14 @@ impl Options {
     pub fn validate(&self) -> Result<(), EnsembleError> {
         let bad = |m: String| Err(EnsembleError::Invalid(m));
         if self.initial_samples < 2 {
-            return bad(format!("--samples {}: must be >= 2", self.initial_samples));
+            return bad(format!("--initial-samples {}: must be >= 2", self.initial_samples));
         }
-        if self.min_level < 2 || self.min_level > self.max_level || self.max_level > MAX_LEVEL {
+        if self.min_level < 2 {
+            return bad(format!("the minimum level {}: must be >= 2", self.min_level));
+        }
+        if self.max_level < self.min_level || self.max_level > MAX_LEVEL {
             return bad(format!(
-                "--levels {}: must be from {} to {MAX_LEVEL}",
+                "--max-level {}: must be from {} to {MAX_LEVEL}",
                 self.max_level, self.min_level
             ));
         }

@@ -1,8 +1,8 @@
 //! The coupled level estimator: P_l − P_{l−1} on one Brownian path, its sums over samples.
 
 use super::problem::Problem;
-use super::stream::LevelStream;
-use phcf_core::{Observables, Scheme};
+use super::stream::{LevelStream, level_seed};
+use phcf_core::{LANES, Observables, ReplicaGroup, Scheme};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -162,11 +162,10 @@ pub fn sample_level(p: &Problem, level: u32, samples: Range<u64>) -> LevelSums {
         .map(|b| {
             let from = (b * SAMPLE_BLOCK).max(samples.start);
             let to = ((b + 1) * SAMPLE_BLOCK).min(samples.end);
-            let mut s = LevelSums::default();
-            for i in from..to {
-                s.push(&coupled_sample(p, level, i));
+            match p.uniform_start() {
+                Some(p0) if level == 0 => level0_groups(p, p0, from..to),
+                _ => one_by_one(p, level, from..to),
             }
-            s
         })
         .collect();
     let mut total = LevelSums::default();
@@ -174,4 +173,65 @@ pub fn sample_level(p: &Problem, level: u32, samples: Range<u64>) -> LevelSums {
         total.merge(b);
     }
     total
+}
+
+/// The samples of one block, one [`coupled_sample`] after the other.
+fn one_by_one(p: &Problem, level: u32, samples: Range<u64>) -> LevelSums {
+    let mut s = LevelSums::default();
+    for i in samples {
+        s.push(&coupled_sample(p, level, i));
+    }
+    s
+}
+
+/// The samples of one block of level 0 from the uniform start at speed p0, [`LANES`] at a
+/// time in a [`ReplicaGroup`] under the level seed: every lane is bit-identical to the sample
+/// run alone (the group's contract; checked by a test here), so this only changes the speed.
+fn level0_groups(p: &Problem, p0: f64, samples: Range<u64>) -> LevelSums {
+    let model = p.model();
+    let scheme = Scheme::new(model, p.dt(0));
+    let seed = level_seed(p.seed(), 0);
+    let steps = p.steps(0);
+    let cost = model.vehicles() as u64 * steps;
+    let mut state = p.initial().clone();
+    let mut s = LevelSums::default();
+    let mut first = samples.start;
+    while first < samples.end {
+        let lanes = ((samples.end - first) as usize).min(LANES);
+        let mut group = ReplicaGroup::new(model, Some(p0), seed, first as u32, lanes)
+            .expect("the initial speed is that of a valid state");
+        group.advance(&scheme, steps);
+        for lane in 0..lanes {
+            group.state_into(lane, &mut state);
+            let fine = p.quantity().of(&Observables::of(model, &state));
+            s.push(&Coupled { fine, coarse: 0.0, cost });
+        }
+        first += lanes as u64;
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mlmc::Quantity;
+    use phcf_core::{Control, Model, State};
+
+    /// Level 0 in groups is bit-identical to the samples one by one (uniform start), and a
+    /// perturbed start takes the one-by-one path.
+    #[test]
+    fn level_zero_groups_are_the_samples_one_by_one() {
+        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        let q = Quantity::parse("energy").unwrap();
+        let u = State::uniform(&m, Some(1.5)).unwrap();
+        let p = Problem::new(m, u, 2.0, 0.05, 11, q).unwrap();
+        assert_eq!(p.uniform_start(), Some(1.5));
+        for range in [0..64, 3..50, 7..8] {
+            let want = one_by_one(&p, 0, range.clone());
+            assert_eq!(level0_groups(&p, 1.5, range.clone()), want, "{range:?}");
+        }
+        let wave = State::perturbed(&m, None, 1, 0.5).unwrap();
+        assert_eq!(Problem::new(m, wave, 2.0, 0.05, 11, q).unwrap().uniform_start(), None);
+    }
 }

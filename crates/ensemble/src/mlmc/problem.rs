@@ -101,6 +101,8 @@ pub struct Problem {
     steps0: u64,
     seed: u64,
     quantity: Quantity,
+    /// Some(p0) when the initial state is the uniform start at speed p0.
+    uniform: Option<f64>,
 }
 
 impl Problem {
@@ -130,7 +132,9 @@ impl Problem {
             )));
         }
         assert_eq!(initial.vehicles(), model.vehicles(), "initial state of another model");
-        Ok(Problem { model, initial, horizon, dt0, steps0, seed, quantity })
+        let p0 = initial.speeds()[0];
+        let uniform = State::uniform(&model, Some(p0)).ok().filter(|u| *u == initial).map(|_| p0);
+        Ok(Problem { model, initial, horizon, dt0, steps0, seed, quantity, uniform })
     }
 
     /// The model.
@@ -140,6 +144,11 @@ impl Problem {
     /// The initial state.
     pub fn initial(&self) -> &State {
         &self.initial
+    }
+    /// Some(p0) when the initial state is exactly [`State::uniform`] at speed p0 (then level 0
+    /// runs in [`phcf_core::ReplicaGroup`]s, bit-identical to one sample at a time).
+    pub fn uniform_start(&self) -> Option<f64> {
+        self.uniform
     }
     /// T.
     pub fn horizon(&self) -> f64 {
