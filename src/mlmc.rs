@@ -165,6 +165,13 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
     if dir.is_file() {
         return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
     }
+    if dir.join(phcf_output::schema::TIMESERIES_FILE).exists() {
+        return Err(bad_input(format!(
+            "--out {}: holds the result of `phcf run` (its summary.parquet would be replaced); \
+             choose another folder",
+            dir.display()
+        )));
+    }
     Ok(Plan { scenario: s, problem, dt0_source, p0, opts, threads, dir })
 }
 

@@ -67,6 +67,13 @@ fn bad_mlmc_input_exits_2_with_one_line_and_writes_nothing() {
             "model.alpha",
         ),
     ];
+    // A folder that holds a `phcf run` result is refused (its summary.parquet is not ours).
+    let run_dir = dir.join("a-run");
+    std::fs::create_dir_all(&run_dir).unwrap();
+    std::fs::write(run_dir.join("timeseries.parquet"), b"x").unwrap();
+    let o = mlmc(&[open, "--quantity", "energy", "--epsilon", "0.1"], &run_dir);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!run_dir.join("summary.parquet").exists() && !run_dir.join("mlmc.parquet").exists());
     for (case, args, needle) in cases {
         let out = dir.join(case);
         let mut all = vec![open];
