@@ -154,6 +154,11 @@ pub fn mlmc(p: &Problem, epsilon: f64, opts: &Options) -> Result<Estimate, Ensem
     let mut reached_max_level = false;
     let mut ml = Vec::new();
     while dn.iter().any(|&d| d > 0) {
+        if let Some(l) = dn.iter().zip(&sums).position(|(d, s)| d + s.samples > 1 << 32) {
+            return Err(EnsembleError::Invalid(format!(
+                "--epsilon {epsilon}: level {l} would need more than 2^32 samples"
+            )));
+        }
         for (l, &d) in dn.iter().enumerate() {
             if d > 0 {
                 let from = sums[l].samples;

@@ -106,8 +106,8 @@ pub struct Problem {
 }
 
 impl Problem {
-    /// Validates T > 0 and a whole number of steps of δt_0 (T/δt_0 · 2^20 < 2³², so that every
-    /// level's step count fits the stream counter).
+    /// Validates δt_0 > 0 and T a whole number (1 to 2³² − 1) of steps of δt_0. (The streams
+    /// count steps in 64 bits, so every level up to [`MAX_LEVEL`] fits.)
     pub fn new(
         model: Model,
         initial: State,
@@ -125,12 +125,6 @@ impl Problem {
             ))
         })?;
         let steps0 = grid.steps();
-        if steps0 << MAX_LEVEL >= 1 << 32 {
-            return Err(EnsembleError::Invalid(format!(
-                "--dt0 {dt0}: T/δt_0 = {steps0} steps; must be < 2^{} (finest level's counter)",
-                32 - MAX_LEVEL
-            )));
-        }
         assert_eq!(initial.vehicles(), model.vehicles(), "initial state of another model");
         let p0 = initial.speeds()[0];
         let uniform = State::uniform(&model, Some(p0)).ok().filter(|u| *u == initial).map(|_| p0);
