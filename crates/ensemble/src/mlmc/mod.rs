@@ -13,6 +13,21 @@
 //! - [`coupled_sample`], [`sample_level`], [`LevelSums`]: the coupled level estimator.
 //! - [`mlmc`]: Giles' adaptive algorithm; [`mlmc_test`]: his convergence and complexity tests.
 //! - [`Problem`], [`Quantity`], [`default_dt0`]: what is estimated, and the step of level 0.
+//!
+//! ```
+//! use phcf_core::{Control, Model, State};
+//! use phcf_ensemble::mlmc::{Options, Problem, Quantity, default_dt0, mlmc, with_threads};
+//!
+//! let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0)?)?;
+//! let dt0 = default_dt0(&model, 0.1, 1.0).unwrap(); // record interval 0.1, T = 1
+//! let q = Quantity::parse("speed_variance")?; // E[V(T)]
+//! let p = Problem::new(model, State::uniform(&model, None)?, 1.0, dt0, 7, q)?;
+//! let e = with_threads(2, || mlmc(&p, 0.02, &Options::default()))??;
+//! let theory = q.theory(&model, 1.0, model.uniform_speed()).unwrap();
+//! assert!(e.std_error <= 1.01 * 0.02 / 2f64.sqrt());
+//! assert!((e.estimate - theory).abs() < 0.1); // a loose sanity bound, not a test
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod adaptive;
 mod level;
