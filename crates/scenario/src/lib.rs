@@ -16,21 +16,37 @@
 //! name = "closed-loop"       # the output folder runs/<name>: 1 to 255 of A-Z a-z 0-9 . _ -
 //! [road]     vehicles = 20, length = 141.0                   # N ≥ 2 (integer), L > 0
 //! [model]    alpha = 0.5, beta = 1.0, sigma = 1.0            # α, β, σ ≥ 0
+//!            potential = "quadratic"                         # U = (αx)²/2, the default
+//!            # "log-barrier": U = (αx)²/2 − κ ln(x − d), with barrier (κ > 0), contact (0 ≤ d < L/N)
 //! [control]  kind = "closed-loop"                            # "none" | "open-loop" | "closed-loop"
-//!            gamma = 1.0, time_gap = 1.0, vehicle_length = 5.0   # closed-loop: γ > 0, T > 0, ℓ ≥ 0
+//!            function = "linear"                             # closed-loop only, the default:
+//!            gamma = 1.0, time_gap = 1.0, vehicle_length = 5.0   # V = (h − ℓ)/T: γ > 0, T > 0, ℓ ≥ 0
+//!            # "bando": max_speed (v_max > 0), critical_gap (h_c), width (w > 0, default 1)
+//!            # "saturated": time_gap, vehicle_length, max_speed (v_max > 0)
 //!            # open-loop: gamma (γ > 0) and speed (x); none: gamma absent or 0
 //! [initial]  kind = "uniform", speed = 2.05                  # optional table; speed optional
+//!            mode = 1, amplitude = 0.5                       # optional, both or neither: 1 ≤ j ≤ N − 1
 //! [time]     dt = 0.001, horizon = 250.0, record_every = 0.1 # whole numbers of steps
+//!            scheme = "euler-maruyama"                       # the paper's, the default
 //! [ensemble] replicas = 1000, seed = 1                       # replicas ≥ 1, 0 ≤ seed < 2^63
 //! [analysis] stationary_from = 100.0                         # optional, 0 ≤ x < horizon
+//!            collision_gap = 5.0                             # optional, ≥ 0
 //! ```
 //!
 //! Rules beyond the ranges of the core constructors ([`Model::new`], [`Control::open_loop`],
 //! [`Control::closed_loop`], [`TimeGrid::new`]), whose messages are kept:
 //! - a real accepts a TOML integer or float (`length = 141`); an integer key accepts only
 //!   TOML integers; every number must be finite (TOML allows `inf` and `nan`);
-//! - the keys of `[control]` depend on the kind: a key that does not belong to the kind is an
-//!   error, not silently ignored;
+//! - the keys of `[model]`, `[control]` and `[time]` depend on their kinds (`model.potential`;
+//!   `control.kind`, then `control.function` under the closed loop; `time.scheme`): a key that
+//!   does not belong to the chosen kind is an error naming the selector that excludes it, the
+//!   keys the kind takes (the closest of them when one is close, e.g. `control.speed` →
+//!   `control.max_speed`) and the kinds the key is for — not silently ignored;
+//! - `initial.mode` j and `initial.amplitude` a perturb the gaps of the uniform start in one
+//!   Fourier mode ([`State::perturbed`]: 1 ≤ j ≤ N − 1, a finite); under a log barrier every
+//!   initial gap must also exceed the contact distance d;
+//! - `analysis.collision_gap` defaults to [`Model::default_collision_gap`] (ℓ for the linear
+//!   and saturated closed loop, d for the log barrier, 0 otherwise);
 //! - `ensemble.seed` is a TOML integer, so it is limited to 0 ..= 2^63 − 1 (TOML integers are
 //!   signed 64-bit), although the engine takes any `u64`;
 //! - at most [`MAX_RECORD_ROWS`] = 10^7 rows of record times × observables;
@@ -39,7 +55,12 @@
 //!
 //! The [`Scenario::resolved`] TOML is the table after the overrides, with the defaults of
 //! `initial.kind` and `analysis.stationary_from` written in, so that it reproduces the run even
-//! if a default changes.
+//! if a default changes. The defaults of the keys of the general model class
+//! (`model.potential`, `control.function`, `control.width`, `time.scheme`,
+//! `analysis.collision_gap`) are written in only when the model is not the paper's, i.e. when
+//! [`Model::is_linear`] is false (a log barrier or a nonlinear function): the paper's model
+//! keeps, byte for byte, the resolved TOML it had before these keys existed, which users
+//! compare (`phcf.scenario`). A key that the file or a `--set` gives is always kept.
 //!
 //! Every error is one line: `<file>: <key> = <value>: must be <allowed>`, or
 //! `<file>: <what is wrong>` (missing, unknown or misplaced keys, syntax, encoding).
@@ -49,7 +70,11 @@
 use std::fmt;
 use std::path::Path;
 
-use phcf_core::{Control, Integrator, Model, OBSERVABLES, ParamError, TimeGrid};
+use phcf_core::{
+    Control, Integrator, Model, OBSERVABLES, ParamError, Potential, SpeedFunction, State, TimeGrid,
+};
+
+mod kinds;
 use toml::{Table, Value};
 
 /// The most rows of record times × observables a run may produce (10^7).
@@ -344,20 +369,39 @@ const fn key(table: &'static str, key: &'static str, ty: Ty, what: &'static str)
 
 const NAME_RULE: &str = "a string of 1 to 255 characters A-Z a-z 0-9 . _ - (not starting with .)";
 
-const SPECS: [Spec; 20] = [
+const SPECS: [Spec; 30] = [
     key("", "name", Ty::Str, NAME_RULE),
     key("road", "vehicles", Ty::Int, "an integer >= 2"),
     key("road", "length", Ty::Real, "a number > 0"),
     key("model", "alpha", Ty::Real, "a number >= 0"),
     key("model", "beta", Ty::Real, "a number >= 0"),
     key("model", "sigma", Ty::Real, "a number >= 0"),
+    key("model", "potential", Ty::Str, r#""quadratic" (the default) or "log-barrier""#),
+    key("model", "barrier", Ty::Real, "a number > 0, log-barrier only"),
+    key("model", "contact", Ty::Real, "a number >= 0 and < L/N, log-barrier only"),
     key("control", "kind", Ty::Str, r#""none", "open-loop" or "closed-loop""#),
+    key(
+        "control",
+        "function",
+        Ty::Str,
+        r#""linear" (the default), "bando" or "saturated", closed-loop only"#,
+    ),
     key("control", "gamma", Ty::Real, "a number > 0; absent or 0 for kind \"none\""),
-    key("control", "time_gap", Ty::Real, "a number > 0, closed-loop only"),
-    key("control", "vehicle_length", Ty::Real, "a number >= 0, closed-loop only"),
+    key("control", "time_gap", Ty::Real, "a number > 0, closed-loop linear or saturated only"),
+    key(
+        "control",
+        "vehicle_length",
+        Ty::Real,
+        "a number >= 0, closed-loop linear or saturated only",
+    ),
+    key("control", "max_speed", Ty::Real, "a number > 0, closed-loop bando or saturated only"),
+    key("control", "critical_gap", Ty::Real, "a finite number, closed-loop bando only"),
+    key("control", "width", Ty::Real, "a number > 0 (default 1), closed-loop bando only"),
     key("control", "speed", Ty::Real, "a finite number, open-loop only"),
     key("initial", "kind", Ty::Str, r#""uniform""#),
     key("initial", "speed", Ty::Real, "a finite number, optional"),
+    key("initial", "mode", Ty::Int, "an integer from 1 to N - 1, with initial.amplitude"),
+    key("initial", "amplitude", Ty::Real, "a finite number, with initial.mode"),
     key("time", "dt", Ty::Real, "a number > 0"),
     key("time", "horizon", Ty::Real, "a number >= time.dt, a whole number of steps"),
     key("time", "record_every", Ty::Real, "a whole number of steps dividing time.horizon"),
@@ -365,6 +409,7 @@ const SPECS: [Spec; 20] = [
     key("ensemble", "replicas", Ty::Int, "an integer >= 1"),
     key("ensemble", "seed", Ty::Int, "an integer from 0 to 2^63 - 1"),
     key("analysis", "stationary_from", Ty::Real, "a number >= 0 and < time.horizon, optional"),
+    key("analysis", "collision_gap", Ty::Real, "a number >= 0, optional"),
 ];
 
 /// The tables, in the order of the format, and whether each is required.
@@ -377,8 +422,6 @@ const TABLES: [(&str, bool); 7] = [
     ("ensemble", true),
     ("analysis", false),
 ];
-
-const CONTROL_KINDS: [&str; 3] = ["none", "open-loop", "closed-loop"];
 
 fn spec(table: &str, key: &str) -> Option<&'static Spec> {
     SPECS.iter().find(|s| s.table == table && s.key == key)
@@ -634,6 +677,10 @@ impl<'a> Doc<'a> {
 
 fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
     check_structure(root)?;
+    let mut variants = Vec::new();
+    for t in kinds::KIND_TABLES {
+        variants.extend(kinds::check_kind(root, t)?);
+    }
     let doc = Doc { root };
 
     let name = doc.require("", "name", doc.string("", "name")?)?;
@@ -661,6 +708,8 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
         )
     })?;
     let model = Model::new(vehicles, length, alpha, beta, sigma, control)
+        .map_err(ScenarioError::from_param)?
+        .with_potential(potential(&doc)?)
         .map_err(ScenarioError::from_param)?;
 
     let kind = doc.string("initial", "kind")?.unwrap_or("uniform");
@@ -679,6 +728,7 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
             allowed,
         ));
     }
+    let perturbation = perturbation(&doc, &model, initial_speed)?;
 
     let dt = doc.req_real("time", "dt")?;
     let horizon = doc.req_real("time", "horizon")?;
@@ -723,6 +773,20 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
         return Err(ScenarioError::range(kind, param, fmt_float(stationary_from), allowed));
     }
 
+    let collision_gap = match doc.real("analysis", "collision_gap")? {
+        None => model.default_collision_gap(),
+        Some(g) if g.is_finite() && g >= 0.0 => g,
+        Some(g) => {
+            let (kind, allowed) = if g.is_finite() {
+                (ErrorKind::OutOfRange, ">= 0")
+            } else {
+                (ErrorKind::NotFinite, "finite and >= 0")
+            };
+            let param = "analysis.collision_gap";
+            return Err(ScenarioError::range(kind, param, fmt_float(g), allowed.into()));
+        }
+    };
+
     // Write the defaults in, so that the resolved scenario does not depend on them.
     if let Some(t) = sub(root, "initial") {
         t.entry("kind").or_insert_with(|| Value::String("uniform".into()));
@@ -730,12 +794,28 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
     if let Some(t) = sub(root, "analysis") {
         t.entry("stationary_from").or_insert(Value::Float(stationary_from));
     }
+    // The defaults of the general model class only outside the paper's model, whose resolved
+    // scenario stays as it was before they existed (users compare `phcf.scenario`).
+    if !model.is_linear() {
+        for v in &variants {
+            let Some(t) = sub(root, v.table) else { continue };
+            for (key, value) in v.when {
+                t.entry(*key).or_insert_with(|| Value::String(value.to_string()));
+            }
+        }
+        if let (Some(t), Control::Feedback { function: SpeedFunction::Bando { width, .. }, .. }) =
+            (sub(root, "control"), model.control())
+        {
+            t.entry("width").or_insert(Value::Float(width));
+        }
+        if let Some(t) = sub(root, "analysis") {
+            t.entry("collision_gap").or_insert(Value::Float(collision_gap));
+        }
+    }
     let resolved = toml::to_string(root).map_err(|e| {
         ScenarioError::bare(ErrorKind::NotToml, format!("cannot write the resolved scenario: {e}"))
     })?;
 
-    let collision_gap = model.default_collision_gap();
-    let perturbation = None;
     Ok(Scenario {
         name,
         model,
@@ -756,20 +836,23 @@ fn sub<'t>(root: &'t mut Table, name: &str) -> Option<&'t mut Table> {
     root.entry(name.to_string()).or_insert_with(|| Value::Table(Table::new())).as_table_mut()
 }
 
-/// The control of `[control]`: the kind decides which keys are required and which are refused.
+/// The potential of `[model]` (the kind's keys are checked by [`kinds::check_kind`]).
+fn potential(doc: &Doc) -> Result<Potential, ScenarioError> {
+    match doc.string("model", "potential")?.unwrap_or("quadratic") {
+        "log-barrier" => {
+            let barrier = doc.req_real("model", "barrier")?;
+            let contact = doc.req_real("model", "contact")?;
+            Potential::log_barrier(barrier, contact).map_err(ScenarioError::from_param)
+        }
+        _ => Ok(Potential::Quadratic),
+    }
+}
+
+/// The control of `[control]`: the kind (and the closed loop's function) decide which keys are
+/// required; [`kinds::check_kind`] has refused the keys of other kinds.
 fn control(doc: &Doc) -> Result<Control, ScenarioError> {
     let kind = doc.require("control", "kind", doc.string("control", "kind")?)?;
     let gamma = doc.real("control", "gamma")?;
-    let time_gap = doc.real("control", "time_gap")?;
-    let vehicle_length = doc.real("control", "vehicle_length")?;
-    let speed = doc.real("control", "speed")?;
-
-    let refuse = |key: &str, value: Option<f64>, takes: &str| -> Result<(), ScenarioError> {
-        let Some(v) = value else { return Ok(()) };
-        let param = format!("control.{key}");
-        let allowed = format!("absent for control.kind = {kind:?} (it takes {takes})");
-        Err(ScenarioError::range(ErrorKind::Conflict, &param, fmt_float(v), allowed))
-    };
     // γ = 0 with a control is the uncontrolled model under another name: say so.
     let hint = |e: ParamError| {
         let mut err = ScenarioError::from_param(e);
@@ -778,57 +861,92 @@ fn control(doc: &Doc) -> Result<Control, ScenarioError> {
         }
         err
     };
+    let req = |key: &str| doc.req_real("control", key);
     match kind {
-        "none" => {
-            let takes = "no other key, or gamma = 0";
-            refuse("time_gap", time_gap, takes)?;
-            refuse("vehicle_length", vehicle_length, takes)?;
-            refuse("speed", speed, takes)?;
-            match gamma {
-                None => Ok(Control::None),
-                Some(0.0) => Ok(Control::None),
-                Some(g) => {
-                    let (err_kind, why) = if g.is_finite() && g > 0.0 {
-                        (
-                            ErrorKind::Conflict,
-                            r#"; γ > 0 needs a control kind, "open-loop" or "closed-loop""#,
-                        )
-                    } else if g.is_finite() {
-                        (ErrorKind::OutOfRange, "")
-                    } else {
-                        (ErrorKind::NotFinite, "")
-                    };
-                    let allowed = format!(r#"absent or 0 for control.kind = "none"{why}"#);
-                    Err(ScenarioError::range(err_kind, "control.gamma (γ)", fmt_float(g), allowed))
-                }
-            }
-        }
         "open-loop" => {
-            let takes = "gamma and speed";
-            refuse("time_gap", time_gap, takes)?;
-            refuse("vehicle_length", vehicle_length, takes)?;
             let g = doc.require("control", "gamma", gamma)?;
-            let x = doc.require("control", "speed", speed)?;
-            Control::open_loop(g, x).map_err(hint)
+            Control::open_loop(g, req("speed")?).map_err(hint)
         }
         "closed-loop" => {
-            refuse("speed", speed, "gamma, time_gap and vehicle_length")?;
             let g = doc.require("control", "gamma", gamma)?;
-            let t = doc.require("control", "time_gap", time_gap)?;
-            let l = doc.require("control", "vehicle_length", vehicle_length)?;
-            Control::closed_loop(g, t, l).map_err(hint)
+            let function = match doc.string("control", "function")?.unwrap_or("linear") {
+                "bando" => {
+                    let width = doc.real("control", "width")?.unwrap_or(1.0);
+                    SpeedFunction::bando(req("max_speed")?, req("critical_gap")?, width)
+                }
+                "saturated" => SpeedFunction::saturated(
+                    req("time_gap")?,
+                    req("vehicle_length")?,
+                    req("max_speed")?,
+                ),
+                _ => {
+                    let (t, l) = (req("time_gap")?, req("vehicle_length")?);
+                    return Control::closed_loop(g, t, l).map_err(hint);
+                }
+            };
+            Control::feedback(g, function.map_err(ScenarioError::from_param)?).map_err(hint)
         }
-        other => {
-            let shown = show(&Value::String(other.to_string()));
-            let mut allowed = r#"one of "none", "open-loop", "closed-loop""#.to_string();
-            let limit = 1 + other.chars().count() / 3;
-            let close = CONTROL_KINDS.iter().min_by_key(|k| distance(other, k));
-            if let Some(k) = close.filter(|k| other.len() <= 64 && distance(other, k) <= limit) {
-                allowed.push_str(&format!(" (did you mean {k:?}?)"));
+        // "none" (check_kind has refused any other name).
+        _ => match gamma {
+            None | Some(0.0) => Ok(Control::None),
+            Some(g) => {
+                let (err_kind, why) = if g.is_finite() && g > 0.0 {
+                    (
+                        ErrorKind::Conflict,
+                        r#"; γ > 0 needs a control kind, "open-loop" or "closed-loop""#,
+                    )
+                } else if g.is_finite() {
+                    (ErrorKind::OutOfRange, "")
+                } else {
+                    (ErrorKind::NotFinite, "")
+                };
+                let allowed = format!(r#"absent or 0 for control.kind = "none"{why}"#);
+                Err(ScenarioError::range(err_kind, "control.gamma (γ)", fmt_float(g), allowed))
             }
-            Err(ScenarioError::range(ErrorKind::OutOfRange, "control.kind", shown, allowed))
+        },
+    }
+}
+
+/// The perturbed start of `initial.mode` and `initial.amplitude` (both or neither), checked by
+/// [`State::perturbed`]; under a log barrier every initial gap must exceed the contact d.
+fn perturbation(
+    doc: &Doc,
+    model: &Model,
+    speed: Option<f64>,
+) -> Result<Option<(usize, f64)>, ScenarioError> {
+    let mode = doc.int("initial", "mode")?;
+    let amplitude = doc.real("initial", "amplitude")?;
+    let (mode, amplitude) = match (mode, amplitude) {
+        (None, None) => return Ok(None),
+        (Some(_), None) => return Err(doc.missing("initial", "amplitude")),
+        (None, Some(_)) => return Err(doc.missing("initial", "mode")),
+        (Some(j), Some(a)) => (j, a),
+    };
+    let n = model.vehicles();
+    let j = usize::try_from(mode).map_err(|_| {
+        let allowed = format!("an integer from 1 to N - 1 = {}", n - 1);
+        ScenarioError::range(ErrorKind::OutOfRange, "initial.mode (j)", mode, allowed)
+    })?;
+    let state = State::perturbed(model, speed, j, amplitude).map_err(ScenarioError::from_param)?;
+    if let Potential::LogBarrier { contact, .. } = model.potential() {
+        let smallest = state.gaps().iter().copied().fold(f64::INFINITY, f64::min);
+        if smallest <= contact {
+            let allowed = format!(
+                "small enough that every initial gap is > model.contact (d) = {} (the smallest \
+                 is {})",
+                fmt_time(contact),
+                fmt_time(smallest)
+            );
+            let param = "initial.amplitude (a)";
+            return Err(ScenarioError::range(
+                ErrorKind::OutOfRange,
+                param,
+                fmt_float(amplitude),
+                allowed,
+            ));
         }
     }
+    Ok(Some((j, amplitude)))
 }
 
 /// At most [`MAX_RECORD_ROWS`] rows of record times × observables; else the smallest record
@@ -991,9 +1109,13 @@ mod tests {
         assert_eq!(m, "t.toml: unknown key `model.alpah` (did you mean `model.alpha`?)");
         let text = CLOSED.replace("vehicles = 20", "vehicles = 20\ngamma = 1.0");
         says(&text, &[], ErrorKind::Unknown, &["`road.gamma`", "did you mean `control.gamma`?"]);
-        let text = CLOSED.replace("beta = 1.0", "beta = 1.0\nfriction = 2.0");
+        let text = CLOSED.replace("beta = 1.0", "beta = 1.0\nviscosity = 2.0");
         let m = says(&text, &[], ErrorKind::Unknown, &[]);
-        assert_eq!(m, "t.toml: unknown key `model.friction` ([model] takes alpha, beta, sigma)");
+        assert_eq!(
+            m,
+            "t.toml: unknown key `model.viscosity` ([model] takes alpha, beta, sigma, potential, \
+             barrier, contact)"
+        );
         let text = CLOSED.replace("name =", "nmae =");
         says(&text, &[], ErrorKind::Unknown, &["`nmae`", "did you mean `name`?"]);
     }
@@ -1091,7 +1213,7 @@ mod tests {
         assert_eq!(
             m,
             "t.toml: control.speed = 2.05: must be absent for control.kind = \"closed-loop\" \
-             (it takes gamma, time_gap and vehicle_length)"
+             (it takes gamma, time_gap and vehicle_length; speed is for \"open-loop\")"
         );
         says(
             OPEN,
@@ -1100,6 +1222,287 @@ mod tests {
             &["control.time_gap", "open-loop"],
         );
         says(NONE, &["control.vehicle_length=5"], ErrorKind::Conflict, &["control.vehicle_length"]);
+    }
+
+    const BARRIER: [&str; 3] =
+        ["model.potential=log-barrier", "model.barrier=2", "model.contact=1"];
+    const BANDO: [&str; 5] = [
+        "control.function=bando",
+        "control.max_speed=2",
+        "control.critical_gap=7",
+        "--unset control.time_gap",
+        "--unset control.vehicle_length",
+    ];
+
+    /// `CLOSED` with its linear function replaced by `sets` (the `--unset`s of `BANDO` done on
+    /// the text).
+    fn closed_with(sets: &[&str]) -> (String, Vec<&'static str>) {
+        let mut text = CLOSED.to_string();
+        let mut keep = Vec::new();
+        for s in sets {
+            match s.strip_prefix("--unset control.") {
+                Some(k) => text = without(&text, "control", k),
+                None => keep.push(*s),
+            }
+        }
+        let keep: Vec<&'static str> =
+            keep.into_iter().map(|s| &*Box::leak(s.to_string().into_boxed_str())).collect();
+        (text, keep)
+    }
+
+    #[test]
+    fn the_log_barrier_potential() {
+        let s = ok(CLOSED, &BARRIER);
+        assert_eq!(s.model.potential(), Potential::LogBarrier { barrier: 2.0, contact: 1.0 });
+        assert_eq!(s.collision_gap, 1.0, "the default collision gap of the barrier is d");
+        assert_eq!(
+            ok(CLOSED, &["model.potential=quadratic"]).model.potential(),
+            Potential::Quadratic
+        );
+        let m = says(CLOSED, &BARRIER[..2], ErrorKind::Missing, &[]);
+        assert_eq!(
+            m,
+            "t.toml: missing key `model.contact` (a number >= 0 and < L/N, log-barrier only)"
+        );
+        let cases = [
+            ("model.barrier=0", "model.barrier (κ) = 0: must be > 0"),
+            ("model.barrier=-1", "model.barrier (κ) = -1: must be > 0"),
+            ("model.contact=-0.5", "model.contact (d) = -0.5: must be >= 0 and < L/N"),
+            ("model.contact=7.05", "model.contact (d) = 7.05: must be >= 0 and < L/N = 7.05"),
+        ];
+        for (set, want) in cases {
+            let m = says(
+                CLOSED,
+                &[BARRIER[0], BARRIER[1], BARRIER[2], set],
+                ErrorKind::OutOfRange,
+                &[],
+            );
+            assert!(m.starts_with(&format!("t.toml: {want}")), "{m}");
+        }
+        says(
+            CLOSED,
+            &[BARRIER[0], BARRIER[1], "model.contact=nan"],
+            ErrorKind::NotFinite,
+            &["model.contact (d)"],
+        );
+        let m = says(CLOSED, &["model.barrier=2"], ErrorKind::Conflict, &[]);
+        assert_eq!(
+            m,
+            "t.toml: model.barrier = 2: must be absent for model.potential = \"quadratic\" \
+             (it takes no key of its own; barrier is for \"log-barrier\")"
+        );
+        let m = says(CLOSED, &["model.potential=log_barrier"], ErrorKind::OutOfRange, &[]);
+        assert_eq!(
+            m,
+            "t.toml: model.potential = \"log_barrier\": must be one of \"quadratic\", \
+             \"log-barrier\" (did you mean \"log-barrier\"?)"
+        );
+        says(CLOSED, &["model.potential=2"], ErrorKind::OutOfRange, &["model.potential = \"2\""]);
+        let text = CLOSED.replace("sigma = 1.0", "sigma = 1.0\npotential = 2");
+        says(&text, &[], ErrorKind::WrongType, &["`model.potential` = 2"]);
+    }
+
+    #[test]
+    fn the_bando_and_saturated_functions() {
+        let (text, sets) = closed_with(&BANDO);
+        let s = ok(&text, &sets);
+        let bando = SpeedFunction::bando(2.0, 7.0, 1.0).unwrap();
+        assert_eq!(s.model.control(), Control::feedback(1.0, bando).unwrap(), "w defaults to 1");
+        assert_eq!(s.collision_gap, 0.0);
+        let s = ok(&text, &[&sets[..], &["control.width=0.5"]].concat());
+        assert_eq!(s.model.control().function_name(), Some("bando"));
+        for (set, want) in [
+            ("control.width=0", "control.width (w) = 0: must be > 0"),
+            ("control.max_speed=0", "control.max_speed (v_max) = 0: must be > 0"),
+            (
+                "control.gamma=0",
+                "control.gamma (γ) = 0: must be > 0 for closed-loop control (γ = 0 is",
+            ),
+        ] {
+            let m = says(&text, &[&sets[..], &[set]].concat(), ErrorKind::OutOfRange, &[]);
+            assert!(m.starts_with(&format!("t.toml: {want}")), "{m}");
+        }
+        says(
+            &text,
+            &[&sets[..], &["control.critical_gap=inf"]].concat(),
+            ErrorKind::NotFinite,
+            &["control.critical_gap (h_c)"],
+        );
+        let m =
+            says(&without(&text, "control", "critical_gap"), &sets[..2], ErrorKind::Missing, &[]);
+        assert_eq!(
+            m,
+            "t.toml: missing key `control.critical_gap` (a finite number, closed-loop bando only)"
+        );
+        // The keys of the linear function are not Bando's.
+        let m = says(CLOSED, &BANDO[..3], ErrorKind::Conflict, &[]);
+        assert_eq!(
+            m,
+            "t.toml: control.time_gap = 1.0: must be absent for control.function = \"bando\" \
+             (it takes gamma, max_speed, critical_gap and width; time_gap is for \"linear\" or \
+             \"saturated\")"
+        );
+        // Bando's keys are not the open loop's, nor is the function.
+        says(
+            OPEN,
+            &["control.function=bando"],
+            ErrorKind::Conflict,
+            &[
+                "control.function = \"bando\": must be absent for control.kind = \"open-loop\"",
+                "function is for \"closed-loop\"",
+            ],
+        );
+        let m = says(OPEN, &["control.max_speed=3"], ErrorKind::Conflict, &[]);
+        assert!(m.ends_with("(it takes gamma and speed; did you mean `control.speed`?)"), "{m}");
+        says(
+            NONE,
+            &["control.width=1"],
+            ErrorKind::Conflict,
+            &["(it takes no other key, or gamma = 0; width is for \"closed-loop\")"],
+        );
+        says(
+            CLOSED,
+            &["control.function=band"],
+            ErrorKind::OutOfRange,
+            &["one of \"linear\", \"bando\", \"saturated\" (did you mean \"bando\"?)"],
+        );
+        // Saturated: the linear keys and v_max.
+        let s = ok(CLOSED, &["control.function=saturated", "control.max_speed=3"]);
+        let saturated = SpeedFunction::saturated(1.0, 5.0, 3.0).unwrap();
+        assert_eq!(s.model.control(), Control::feedback(1.0, saturated).unwrap());
+        assert_eq!(s.collision_gap, 5.0, "the default collision gap of the saturated V is ℓ");
+        says(CLOSED, &["control.function=saturated"], ErrorKind::Missing, &["`control.max_speed`"]);
+        says(
+            CLOSED,
+            &["control.function=saturated", "control.max_speed=3", "control.width=1"],
+            ErrorKind::Conflict,
+            &["control.width", "control.function = \"saturated\""],
+        );
+        // The linear function by name is the paper's closed loop.
+        assert_eq!(ok(CLOSED, &["control.function=linear"]).model, ok(CLOSED, &[]).model);
+    }
+
+    #[test]
+    fn the_perturbed_start() {
+        let s = ok(CLOSED, &["initial.mode=1", "initial.amplitude=0.5"]);
+        assert_eq!(s.perturbation, Some((1, 0.5)));
+        assert_eq!(ok(CLOSED, &[]).perturbation, None);
+        let m = says(CLOSED, &["initial.mode=1"], ErrorKind::Missing, &[]);
+        assert_eq!(
+            m,
+            "t.toml: missing key `initial.amplitude` (a finite number, with initial.mode)"
+        );
+        says(CLOSED, &["initial.amplitude=1"], ErrorKind::Missing, &["`initial.mode`"]);
+        for j in ["0", "20", "-1"] {
+            let m = says(
+                CLOSED,
+                &[&format!("initial.mode={j}"), "initial.amplitude=1"],
+                ErrorKind::OutOfRange,
+                &[],
+            );
+            assert_eq!(
+                m,
+                format!("t.toml: initial.mode (j) = {j}: must be an integer from 1 to N - 1 = 19")
+            );
+        }
+        assert_eq!(
+            ok(CLOSED, &["initial.mode=19", "initial.amplitude=-2"]).perturbation,
+            Some((19, -2.0))
+        );
+        says(
+            CLOSED,
+            &["initial.mode=1", "initial.amplitude=nan"],
+            ErrorKind::NotFinite,
+            &["initial.amplitude (a) = NaN"],
+        );
+        says(
+            CLOSED,
+            &["initial.mode=1.5", "initial.amplitude=1"],
+            ErrorKind::WrongType,
+            &["`initial.mode` = 1.5"],
+        );
+        // Under a log barrier every initial gap must exceed d: 7.05 − a > d = 5 for mode 1.
+        let sets = ["model.potential=log-barrier", "model.barrier=1", "model.contact=5"];
+        ok(CLOSED, &[&sets[..], &["initial.mode=1", "initial.amplitude=2"]].concat());
+        let m = says(
+            CLOSED,
+            &[&sets[..], &["initial.mode=1", "initial.amplitude=2.05"]].concat(),
+            ErrorKind::OutOfRange,
+            &[],
+        );
+        assert_eq!(
+            m,
+            "t.toml: initial.amplitude (a) = 2.05: must be small enough that every initial gap \
+             is > model.contact (d) = 5 (the smallest is 5)"
+        );
+    }
+
+    #[test]
+    fn the_collision_gap() {
+        assert_eq!(ok(CLOSED, &[]).collision_gap, 5.0, "ℓ");
+        assert_eq!(ok(OPEN, &[]).collision_gap, 0.0);
+        assert_eq!(ok(NONE, &[]).collision_gap, 0.0);
+        assert_eq!(ok(OPEN, &["analysis.collision_gap=1.5"]).collision_gap, 1.5);
+        assert_eq!(
+            ok(&without(CLOSED, "analysis", ""), &["analysis.collision_gap=0"]).collision_gap,
+            0.0
+        );
+        let m = says(CLOSED, &["analysis.collision_gap=-1"], ErrorKind::OutOfRange, &[]);
+        assert_eq!(m, "t.toml: analysis.collision_gap = -1.0: must be >= 0");
+        says(CLOSED, &["analysis.collision_gap=inf"], ErrorKind::NotFinite, &["finite and >= 0"]);
+    }
+
+    #[test]
+    fn the_papers_resolved_scenarios_are_unchanged() {
+        // Today's rule for the paper's model: the table after the overrides with only the
+        // defaults of initial.kind and analysis.stationary_from written in.
+        for (text, sets) in [
+            (CLOSED, &[][..]),
+            (OPEN, &["initial.speed=1"][..]),
+            (NONE, &[][..]),
+            (
+                &without(&without(CLOSED, "analysis", ""), "initial", "kind")[..],
+                &["time.horizon=10"][..],
+            ),
+            (CLOSED, &["initial.mode=2", "initial.amplitude=0.1"][..]),
+        ] {
+            let mut table: Table = text.parse().unwrap();
+            for set in sets {
+                apply_override(&mut table, set).unwrap();
+            }
+            let s = ok(text, sets);
+            sub(&mut table, "initial").unwrap().entry("kind").or_insert("uniform".into());
+            let from = Value::Float(s.stationary_from);
+            sub(&mut table, "analysis").unwrap().entry("stationary_from").or_insert(from);
+            assert_eq!(s.resolved, toml::to_string(&table).unwrap());
+        }
+        for file in [CLOSED, OPEN, NONE] {
+            let s = ok(file, &[]);
+            for new in ["potential", "function", "collision_gap", "scheme", "width"] {
+                assert!(!s.resolved.contains(new), "{new} in {}", s.resolved);
+            }
+        }
+    }
+
+    #[test]
+    fn the_general_models_resolved_scenarios_hold_their_defaults() {
+        let (text, sets) = closed_with(&BANDO);
+        let s = ok(&text, &sets);
+        for line in [
+            "potential = \"quadratic\"",
+            "function = \"bando\"",
+            "width = 1.0",
+            "collision_gap = 0.0",
+            "scheme = \"euler-maruyama\"",
+        ] {
+            assert!(s.resolved.contains(line), "{line} not in {}", s.resolved);
+        }
+        let s = ok(CLOSED, &BARRIER);
+        assert!(
+            s.resolved.contains("collision_gap = 1.0")
+                && s.resolved.contains("function = \"linear\"")
+        );
+        assert!(!s.resolved.contains("width"));
     }
 
     #[test]
@@ -1316,6 +1719,18 @@ mod tests {
             ok(OPEN, &["initial.speed=1.5", "model.alpha=0.25"]),
             ok(NONE, &["time.horizon=500", "ensemble.seed=7"]),
             ok(&without(CLOSED, "analysis", ""), &["road.length=141", "time.horizon=0.3"]),
+            ok(CLOSED, &BARRIER),
+            ok(
+                CLOSED,
+                &[
+                    "control.function=saturated",
+                    "control.max_speed=3",
+                    "initial.mode=3",
+                    "initial.amplitude=0.2",
+                ],
+            ),
+            ok(&closed_with(&BANDO).0, &closed_with(&BANDO).1),
+            ok(OPEN, &["analysis.collision_gap=2"]),
         ];
         for s in variants {
             let again = parse(&s.resolved, "resolved", &[]).unwrap_or_else(|e| panic!("{e}"));
@@ -1354,7 +1769,20 @@ mod tests {
             f64::NEG_INFINITY,
             f64::NAN,
         ];
-        let words = vec!["none", "open-loop", "closed-loop", "uniform", "x", ""];
+        let words = vec![
+            "none",
+            "open-loop",
+            "closed-loop",
+            "uniform",
+            "x",
+            "",
+            "quadratic",
+            "log-barrier",
+            "linear",
+            "bando",
+            "saturated",
+            "euler-maruyama",
+        ];
         prop_oneof![
             any::<i64>().prop_map(Value::Integer),
             (-3i64..30).prop_map(Value::Integer),
