@@ -51,7 +51,7 @@ use crate::fail::{Fail, bad_input};
 use phcf_core::{OBSERVABLES, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
 use phcf_output::{Column, Metadata, Table, write_table};
-use phcf_scenario::{self as scenario, Scenario};
+use phcf_scenario::Scenario;
 use phcf_theory::{continuous_moments, scheme_transient};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -67,8 +67,8 @@ pub const MIN_ERROR_SE: f64 = 2.0;
 /// The arguments of `phcf convergence`.
 #[derive(clap::Args)]
 pub struct ConvergenceArgs {
-    /// The scenario file (TOML).
-    pub scenario: PathBuf,
+    #[command(flatten)]
+    pub scenario: crate::scenario_args::ScenarioArgs,
     /// The steps δt, comma-separated (at least two, distinct, each dividing --time).
     #[arg(long, value_delimiter = ',', default_value = "0.1,0.05,0.025,0.0125")]
     pub dt: Vec<f64>,
@@ -87,9 +87,6 @@ pub struct ConvergenceArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Override any scenario key, `table.key=value` (repeatable, applied in order).
-    #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
-    pub sets: Vec<String>,
 }
 
 /// The two weak quantities, in table order.
@@ -389,10 +386,10 @@ fn print(s: &Scenario, t: f64, rows: &[Row], fits: &[Fit], path: &std::path::Pat
 /// Measures the weak error at every step, prints the table and the fitted orders, and writes
 /// `convergence.parquet`.
 pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
-    let mut sets = args.sets.clone();
+    let mut sets = Vec::new();
     sets.extend(args.replicas.map(|r| format!("ensemble.replicas={r}")));
     sets.extend(args.seed.map(|s| format!("ensemble.seed={s}")));
-    let s = scenario::load(&args.scenario, &sets).map_err(|e| bad_input(e.to_string()))?;
+    let s = args.scenario.load(&sets)?;
     let threads = match args.threads {
         Some(0) => return Err(bad_input("--threads 0: must be >= 1")),
         Some(t) => t,

@@ -7,6 +7,7 @@ mod fail;
 mod plot;
 mod results;
 mod run;
+mod scenario_args;
 mod shard;
 mod tables;
 mod theory_cmd;
@@ -32,7 +33,7 @@ enum Command {
         #[arg(required_unless_present = "resume")]
         scenario: Option<PathBuf>,
         /// Continue the interrupted run in this output folder, from its checkpoint.
-        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "sets", "replicas", "seed", "trajectories", "per_replica", "shard", "force"])]
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "sets", "unsets", "replicas", "seed", "trajectories", "per_replica", "shard", "force"])]
         resume: Option<PathBuf>,
         /// Run part I of N of the replicas (0 <= I < N), or `slurm` for the job-array task.
         #[arg(long, value_name = "I/N")]
@@ -52,9 +53,8 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Override any scenario key, `table.key=value` (repeatable, applied in order).
-        #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
-        sets: Vec<String>,
+        #[command(flatten)]
+        overrides: scenario_args::OverrideArgs,
         /// Write `trajectories.parquet` for replicas 0..K.
         #[arg(long, value_name = "K", default_value_t = 0)]
         trajectories: u64,
@@ -70,11 +70,8 @@ enum Command {
     },
     /// Print the theory of a scenario: stability, eigenvalues, limit laws, growth rates.
     Theory {
-        /// The scenario file (TOML).
-        scenario: PathBuf,
-        /// Override any scenario key, `table.key=value`.
-        #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
-        sets: Vec<String>,
+        #[command(flatten)]
+        scenario: scenario_args::ScenarioArgs,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
@@ -103,10 +100,6 @@ pub(crate) enum Format {
     Json,
 }
 
-pub(crate) fn load(path: &std::path::Path, sets: &[String]) -> Result<scenario::Scenario, Fail> {
-    scenario::load(path, sets).map_err(|e| bad_input(e.to_string()))
-}
-
 fn main_inner(cli: Cli) -> Result<(), Fail> {
     match cli.command {
         Command::Run {
@@ -118,7 +111,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             seed,
             out,
             threads,
-            mut sets,
+            overrides,
             trajectories,
             per_replica,
             quiet,
@@ -154,12 +147,13 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 }
             } else {
                 let path = scenario.expect("clap requires SCENARIO without --resume");
+                let mut sets = Vec::new();
                 sets.extend(replicas.map(|r| format!("ensemble.replicas={r}")));
                 sets.extend(seed.map(|s| format!("ensemble.seed={s}")));
                 let partial = shard.is_some();
                 let shard =
                     shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::Shard::parse)?;
-                let scenario = load(&path, &sets)?;
+                let scenario = overrides.load(&path, &sets)?;
                 let dir = results::output_folder(out, &scenario.name, force)?;
                 run::RunArgs {
                     scenario,
@@ -179,8 +173,8 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
         Command::Merge { dirs, out, force } => shard::merge(&dirs, &out, force),
         Command::Plot(args) => plot::plot(args),
         Command::Convergence(args) => convergence::convergence(args),
-        Command::Theory { scenario, sets, format } => {
-            let s = load(&scenario, &sets)?;
+        Command::Theory { scenario, format } => {
+            let s = scenario.load(&[])?;
             let v = theory_cmd::theory_json(&s);
             match format {
                 Format::Json => println!("{}", serde_json::to_string_pretty(&v).expect("json")),

@@ -4,6 +4,7 @@ mod util;
 
 mod determinism;
 mod files;
+mod overrides;
 mod plot;
 mod reliability;
 mod shards;

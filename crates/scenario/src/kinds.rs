@@ -99,15 +99,8 @@ impl Variant {
     }
 
     /// Whether the variant accepts `key` (takes or tolerates it).
-    fn accepts(&self, key: &str) -> bool {
+    pub(crate) fn accepts(&self, key: &str) -> bool {
         self.takes(key) || self.tolerated.contains(&key)
-    }
-
-    /// `control.kind = "closed-loop", control.function = "linear"`.
-    pub(crate) fn label(&self) -> String {
-        let parts: Vec<String> =
-            self.when.iter().map(|(k, v)| format!("{}.{k} = {v:?}", self.table)).collect();
-        parts.join(", ")
     }
 }
 

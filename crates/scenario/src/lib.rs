@@ -62,11 +62,17 @@
 //! keeps, byte for byte, the resolved TOML it had before these keys existed, which users
 //! compare (`phcf.scenario`). A key that the file or a `--set` gives is always kept.
 //!
+//! The command line's overrides ([`Overrides`], [`load_with`]): `--unset table.key` removes a
+//! key of the file, `--set table.key=value` sets one, and a change of kind drops the file's
+//! keys that only the old kind takes with one warning line ([`Loaded::warnings`]); [`load`]
+//! and [`parse`] apply the same rules to their `--set`s and discard the warnings.
+//!
 //! Every error is one line: `<file>: <key> = <value>: must be <allowed>`, or
 //! `<file>: <what is wrong>` (missing, unknown or misplaced keys, syntax, encoding).
 
 #![deny(missing_docs)]
 
+use std::collections::BTreeSet;
 use std::fmt;
 use std::path::Path;
 
@@ -75,6 +81,9 @@ use phcf_core::{
 };
 
 mod kinds;
+mod overrides;
+
+pub use overrides::{Loaded, Overrides, load_with, parse_with};
 use toml::{Table, Value};
 
 /// The most rows of record times × observables a run may produce (10^7).
@@ -137,6 +146,8 @@ pub enum ErrorKind {
     NotWholeSteps,
     /// A malformed `--set table.key=value`.
     BadSet,
+    /// A malformed `--unset table.key`, or one naming a key the file does not have.
+    BadUnset,
 }
 
 /// A scenario that failed to load, naming the file, the key, the value and what is allowed.
@@ -258,39 +269,36 @@ impl fmt::Display for ScenarioError {
 impl std::error::Error for ScenarioError {}
 
 /// Reads the scenario file at `path`, applies the `--set table.key=value` overrides in order and
-/// validates it.
+/// validates it: [`load_with`] with only `--set`s, without its warnings.
 pub fn load(path: &Path, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let origin = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| {
-        ScenarioError::bare(ErrorKind::Read, format!("cannot read the file: {e}")).in_file(&origin)
-    })?;
-    parse_bytes(&bytes, &origin, sets)
+    load_with(path, &Overrides::sets(sets)).map(|l| l.scenario)
 }
 
-/// [`parse`] from raw bytes: the bytes must be UTF-8 (a leading byte-order mark is skipped).
-fn parse_bytes(bytes: &[u8], origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
+/// The bytes of a file as UTF-8 text (a leading byte-order mark is skipped later).
+fn utf8<'b>(bytes: &'b [u8], origin: &str) -> Result<&'b str, ScenarioError> {
+    std::str::from_utf8(bytes).map_err(|e| {
         let at = e.valid_up_to();
         ScenarioError::bare(ErrorKind::NotUtf8, format!("not UTF-8 text (invalid byte at {at})"))
             .in_file(origin)
-    })?;
-    parse(text, origin, sets)
+    })
+}
+
+/// [`parse`] from raw bytes: the bytes must be UTF-8 (a leading byte-order mark is skipped).
+#[cfg(test)]
+fn parse_bytes(bytes: &[u8], origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
+    parse(utf8(bytes, origin)?, origin, sets)
 }
 
 /// Parses a scenario from `text`, applies the `--set` overrides in order and validates it;
-/// `origin` names the file in messages.
+/// `origin` names the file in messages: [`parse_with`] with only `--set`s, without its
+/// warnings.
 pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut table = text.parse::<Table>().map_err(|e| not_toml(text, &e).in_file(origin))?;
-    for set in sets {
-        apply_override(&mut table, set).map_err(|e| e.in_file(origin))?;
-    }
-    from_table(table, origin)
+    parse_with(text, origin, &Overrides::sets(sets)).map(|l| l.scenario)
 }
 
 /// Validates a scenario table (after any overrides); `origin` names the file in messages.
 pub fn from_table(mut table: Table, origin: &str) -> Result<Scenario, ScenarioError> {
-    validate(&mut table).map_err(|e| e.in_file(origin))
+    validate(&mut table, &BTreeSet::new()).map_err(|e| e.in_file(origin))
 }
 
 /// Applies one `--set table.key=value` (or `--set name=value`) to a scenario table.
@@ -300,6 +308,11 @@ pub fn from_table(mut table: Table, origin: &str) -> Result<Scenario, ScenarioEr
 /// always taken as the string when it is not a quoted TOML string. The key must be a key of the
 /// format; its value is checked with the whole scenario.
 pub fn apply_override(table: &mut Table, set: &str) -> Result<(), ScenarioError> {
+    apply_set(table, set).map(|_| ())
+}
+
+/// [`apply_override`], returning the key set (`table.key` or `name`).
+fn apply_set(table: &mut Table, set: &str) -> Result<String, ScenarioError> {
     let bad = |why: String| ScenarioError::bare(ErrorKind::BadSet, format!("--set `{set}`: {why}"));
     const FORM: &str = "expected --set table.key=value (or name=value)";
     let (path, text) = set.split_once('=').ok_or_else(|| bad(format!("no `=`; {FORM}")))?;
@@ -342,7 +355,7 @@ pub fn apply_override(table: &mut Table, set: &str) -> Result<(), ScenarioError>
         };
         inner.insert(spec.key.to_string(), value);
     }
-    Ok(())
+    Ok(full(spec.table, spec.key))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -675,7 +688,10 @@ impl<'a> Doc<'a> {
     }
 }
 
-fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
+/// Validates a table; `typed` holds the keys given on the command line (for the fixes that
+/// an error suggests).
+fn validate(root: &mut Table, typed: &BTreeSet<String>) -> Result<Scenario, ScenarioError> {
+    let _ = typed;
     check_structure(root)?;
     let mut variants = Vec::new();
     for t in kinds::KIND_TABLES {
@@ -1334,8 +1350,13 @@ mod tests {
             m,
             "t.toml: missing key `control.critical_gap` (a finite number, closed-loop bando only)"
         );
-        // The keys of the linear function are not Bando's.
-        let m = says(CLOSED, &BANDO[..3], ErrorKind::Conflict, &[]);
+        // The keys of the linear function are not Bando's (in the file; a `--set` of the
+        // function would drop them, `crate::overrides`).
+        let bando_file = CLOSED.replace(
+            "kind = \"closed-loop\"",
+            "kind = \"closed-loop\"\nfunction = \"bando\"\nmax_speed = 2\ncritical_gap = 7",
+        );
+        let m = says(&bando_file, &[], ErrorKind::Conflict, &[]);
         assert_eq!(
             m,
             "t.toml: control.time_gap = 1.0: must be absent for control.function = \"bando\" \

@@ -1,0 +1,311 @@
+//! The command-line overrides of a scenario file: `--unset table.key` removes a key of the
+//! file, `--set table.key=value` sets one, and a change of kind drops the file's keys that only
+//! the old kind takes (with one warning line naming them).
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use toml::{Table, Value};
+
+use super::kinds::{self, KIND_TABLES, SELECTORS, Variant, and_list};
+use super::{ErrorKind, Scenario, ScenarioError, distance, full, not_toml, validate};
+
+/// The overrides of a scenario file, as given on the command line (`--set`, `--unset`).
+///
+/// They apply in this order: the `--unset`s remove keys of the file (each must exist); the
+/// `--set`s then apply in order; then, for every table whose kind changed (`model.potential`,
+/// `control.kind`, `control.function`, `time.scheme`), the file's keys that the old kind takes
+/// and the new one does not are dropped, with one warning line naming them. A key typed in a
+/// `--set` is never dropped: if it does not belong to the new kind it stays an error.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Overrides {
+    /// The `--set table.key=value`s, in order.
+    pub sets: Vec<String>,
+    /// The `--unset table.key`s: keys of the file to remove before validation.
+    pub unsets: Vec<String>,
+}
+
+impl Overrides {
+    /// Only `--set`s.
+    pub fn sets(sets: &[String]) -> Self {
+        Overrides { sets: sets.to_vec(), unsets: Vec::new() }
+    }
+}
+
+/// A validated scenario with the warnings of its overrides (one line each, naming the file).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loaded {
+    /// The scenario; its [`Scenario::resolved`] TOML lacks the dropped keys: it is what runs.
+    pub scenario: Scenario,
+    /// One line per warning, e.g. the keys a change of kind dropped.
+    pub warnings: Vec<String>,
+}
+
+/// Reads the scenario file at `path`, applies the overrides and validates it.
+pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Loaded, ScenarioError> {
+    let origin = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| {
+        ScenarioError::bare(ErrorKind::Read, format!("cannot read the file: {e}")).in_file(&origin)
+    })?;
+    let text = super::utf8(&bytes, &origin)?;
+    parse_with(text, &origin, overrides)
+}
+
+/// Parses a scenario from `text`, applies the overrides and validates it; `origin` names the
+/// file in messages and warnings.
+pub fn parse_with(
+    text: &str,
+    origin: &str,
+    overrides: &Overrides,
+) -> Result<Loaded, ScenarioError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut table = text.parse::<Table>().map_err(|e| not_toml(text, &e).in_file(origin))?;
+    let file_kinds = kinds_of(&table);
+    for u in &overrides.unsets {
+        unset(&mut table, u).map_err(|e| e.in_file(origin))?;
+    }
+    let mut typed = BTreeSet::new();
+    for set in &overrides.sets {
+        typed.insert(super::apply_set(&mut table, set).map_err(|e| e.in_file(origin))?);
+    }
+    let mut warnings = Vec::new();
+    if let Some(w) = drop_old_kinds(&mut table, &file_kinds, &typed) {
+        warnings.push(format!("{origin}: {w}"));
+    }
+    let scenario = validate(&mut table, &typed).map_err(|e| e.in_file(origin))?;
+    Ok(Loaded { scenario, warnings })
+}
+
+/// The variant of each table with kinds (`None` where its selectors name none).
+fn kinds_of(root: &Table) -> Vec<Option<&'static Variant>> {
+    KIND_TABLES
+        .iter()
+        .map(|name| {
+            root.get(*name).and_then(Value::as_table).and_then(|t| kinds::variant_of(name, t))
+        })
+        .collect()
+}
+
+/// Removes the file's keys of the kinds that changed from `before`, except the keys typed on
+/// the command line; the warning naming them, if any were dropped.
+fn drop_old_kinds(
+    root: &mut Table,
+    before: &[Option<&'static Variant>],
+    typed: &BTreeSet<String>,
+) -> Option<String> {
+    let after = kinds_of(root);
+    let mut parts = Vec::new();
+    for ((name, old), new) in KIND_TABLES.iter().zip(before).zip(after) {
+        let (Some(old), Some(new)) = (*old, new) else { continue };
+        if std::ptr::eq(old, new) {
+            continue;
+        }
+        let Some(t) = root.get_mut(*name).and_then(Value::as_table_mut) else { continue };
+        let gone: Vec<String> = t
+            .keys()
+            .filter(|k| {
+                kinds::is_kind_dependent(name, k)
+                    && old.accepts(k)
+                    && !new.takes(k)
+                    && !typed.contains(&full(name, k))
+            })
+            .cloned()
+            .collect();
+        if gone.is_empty() {
+            continue;
+        }
+        for k in &gone {
+            t.remove(k);
+        }
+        // The first selector whose value differs names the change.
+        let value = |v: &Variant, key: &str| {
+            v.when.iter().find(|(k, _)| *k == key).map(|(_, x)| *x).or_else(|| {
+                SELECTORS.iter().find(|s| s.table == *name && s.key == key).and_then(|s| s.default)
+            })
+        };
+        let (sel, was, now) = new
+            .when
+            .iter()
+            .map(|(k, now)| (*k, value(old, k), *now))
+            .find(|(_, was, now)| *was != Some(*now))
+            .unwrap_or((new.when[0].0, value(old, new.when[0].0), new.when[0].1));
+        let names: Vec<String> = gone.iter().map(|k| full(name, k)).collect();
+        let was = was.map_or(String::new(), |w| format!(" (was {w:?})"));
+        parts.push(format!(
+            "dropped the file's {}, which {name}.{sel} = {now:?} does not take{was}",
+            and_list(&names)
+        ));
+    }
+    (!parts.is_empty()).then(|| parts.join("; "))
+}
+
+/// Removes the key `table.key` (or `name`) of the file; it must exist.
+fn unset(root: &mut Table, u: &str) -> Result<(), ScenarioError> {
+    let bad =
+        |why: String| ScenarioError::bare(ErrorKind::BadUnset, format!("--unset `{u}`: {why}"));
+    let path = u.trim();
+    let (table, key) = match path.split_once('.') {
+        None if path == "name" => ("", "name"),
+        Some((t, k)) if !t.is_empty() && !k.is_empty() && !k.contains('.') => (t, k),
+        _ => return Err(bad("expected --unset table.key (or name)".to_string())),
+    };
+    let removed = if table.is_empty() {
+        root.remove(key)
+    } else {
+        root.get_mut(table).and_then(Value::as_table_mut).and_then(|t| t.remove(key))
+    };
+    if removed.is_some() {
+        return Ok(());
+    }
+    // The closest key that the file has.
+    let mut keys = Vec::new();
+    for (t, v) in root.iter() {
+        match v {
+            Value::Table(inner) => keys.extend(inner.keys().map(|k| full(t, k))),
+            _ => keys.push(t.clone()),
+        }
+    }
+    let hint = keys
+        .iter()
+        .min_by_key(|k| distance(path, k))
+        .map_or(String::new(), |k| format!(" (the closest key it has is `{k}`)"));
+    Err(bad(format!("the file has no key `{}`{hint}", super::shorten(path))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CLOSED: &str = include_str!("../../../scenarios/closed-loop.toml");
+    const OPEN: &str = include_str!("../../../scenarios/open-loop.toml");
+    const NONE: &str = include_str!("../../../scenarios/uncontrolled.toml");
+
+    fn with(text: &str, sets: &[&str], unsets: &[&str]) -> Result<Loaded, ScenarioError> {
+        let o = Overrides {
+            sets: sets.iter().map(|s| s.to_string()).collect(),
+            unsets: unsets.iter().map(|s| s.to_string()).collect(),
+        };
+        parse_with(text, "t.toml", &o)
+    }
+
+    fn ok(text: &str, sets: &[&str], unsets: &[&str]) -> Loaded {
+        with(text, sets, unsets).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn fails(text: &str, sets: &[&str], unsets: &[&str]) -> String {
+        let m = with(text, sets, unsets).expect_err("must be rejected").to_string();
+        assert!(m.starts_with("t.toml: ") && !m.contains('\n'), "{m}");
+        m
+    }
+
+    #[test]
+    fn a_switch_of_kind_drops_the_files_keys_of_the_old_kind() {
+        let l = ok(CLOSED, &["control.kind=open-loop", "control.speed=2"], &[]);
+        assert_eq!(l.scenario.model.control(), phcf_core::Control::open_loop(1.0, 2.0).unwrap());
+        assert_eq!(
+            l.warnings,
+            ["t.toml: dropped the file's control.time_gap and control.vehicle_length, which \
+              control.kind = \"open-loop\" does not take (was \"closed-loop\")"]
+        );
+        assert!(!l.scenario.resolved.contains("time_gap"), "{}", l.scenario.resolved);
+        // The linear function to Bando's: the file's T and ℓ go, γ stays.
+        let sets = ["control.function=bando", "control.max_speed=2", "control.critical_gap=7"];
+        let l = ok(CLOSED, &sets, &[]);
+        assert_eq!(l.scenario.model.gamma(), 1.0);
+        assert_eq!(l.warnings.len(), 1);
+        assert!(
+            l.warnings[0]
+                .contains("which control.function = \"bando\" does not take (was \"linear\")")
+        );
+        // To "none" the file's γ goes too; to the open loop from "none" nothing is dropped.
+        let l = ok(CLOSED, &["control.kind=none"], &[]);
+        assert_eq!(l.scenario.model.control(), phcf_core::Control::None);
+        assert!(
+            l.warnings[0].contains("control.gamma, control.time_gap and control.vehicle_length")
+        );
+        let l = ok(NONE, &["control.kind=open-loop", "control.gamma=0.1", "control.speed=1"], &[]);
+        assert!(l.warnings.is_empty());
+        // Two tables in one line.
+        let sets = [
+            "model.potential=quadratic",
+            "control.kind=closed-loop",
+            "control.time_gap=1",
+            "control.vehicle_length=5",
+        ];
+        let text = OPEN.replace(
+            "sigma = 1.0",
+            "sigma = 1.0\npotential = \"log-barrier\"\nbarrier = 1\ncontact = 2",
+        );
+        let l = ok(&text, &sets, &[]);
+        assert_eq!(l.warnings.len(), 1);
+        assert!(
+            l.warnings[0].contains("model.barrier and model.contact")
+                && l.warnings[0].contains("; dropped the file's control.speed"),
+            "{:?}",
+            l.warnings
+        );
+        // No switch, nothing dropped: the file's wrong key is still an error.
+        fails(CLOSED, &["control.kind=closed-loop", "control.speed=2"], &[]);
+    }
+
+    #[test]
+    fn typed_keys_are_never_dropped() {
+        let m = fails(
+            CLOSED,
+            &["control.kind=open-loop", "control.speed=2", "control.time_gap=1"],
+            &[],
+        );
+        assert!(
+            m.contains("control.time_gap = 1: must be absent for control.kind = \"open-loop\""),
+            "{m}"
+        );
+        // Typed before the switch, too.
+        let m = fails(
+            CLOSED,
+            &["control.time_gap=2", "control.kind=open-loop", "control.speed=2"],
+            &[],
+        );
+        assert!(m.contains("control.time_gap = 2"), "{m}");
+    }
+
+    #[test]
+    fn unset_removes_a_key_of_the_file() {
+        let l = ok(
+            CLOSED,
+            &["control.kind=open-loop", "control.speed=2"],
+            &["control.time_gap", "control.vehicle_length"],
+        );
+        assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+        let m = fails(CLOSED, &[], &["control.time_gap"]);
+        assert_eq!(
+            m,
+            "t.toml: missing key `control.time_gap` (a number > 0, closed-loop linear or saturated only)"
+        );
+        let s = ok(CLOSED, &[], &["analysis.stationary_from"]).scenario;
+        assert_eq!(s.stationary_from, 100.0);
+        let m = fails(OPEN, &[], &["control.sped"]);
+        assert_eq!(
+            m,
+            "t.toml: --unset `control.sped`: the file has no key `control.sped` (the closest key it has is `control.speed`)"
+        );
+        let m = fails(CLOSED, &[], &["control.speed"]);
+        assert!(m.contains("no key `control.speed`"), "{m}");
+        let m = fails(CLOSED, &[], &["control.time_gap", "control.time_gap"]);
+        assert!(m.contains("--unset `control.time_gap`: the file has no key"), "{m}");
+        for bad in ["control", "", ".x", "control.", "a.b.c"] {
+            let m = fails(CLOSED, &[], &[bad]);
+            assert!(m.contains("expected --unset table.key"), "{m}");
+        }
+        // An unset acts on the file, before the sets.
+        let s = ok(CLOSED, &["control.time_gap=2"], &["control.time_gap"]).scenario;
+        assert_eq!(s.model.control(), phcf_core::Control::closed_loop(1.0, 2.0, 5.0).unwrap());
+        // Unsetting a selector is a change of kind back to its default.
+        let text = CLOSED.replace(
+            "vehicle_length = 5.0",
+            "vehicle_length = 5.0\nmax_speed = 3\nfunction = \"saturated\"",
+        );
+        let l = ok(&text, &[], &["control.function"]);
+        assert_eq!(l.warnings.len(), 1);
+        assert!(l.warnings[0].contains("control.max_speed"), "{:?}", l.warnings);
+    }
+}
