@@ -252,3 +252,50 @@ fn wrong_kind_sets_and_bad_unsets_are_refused() {
     assert_eq!(o.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 16: an override that makes a key of the file invalid is exit 2 with one line ending
+/// in the exact fix, and the command with the fix added runs.
+#[test]
+fn an_override_that_invalidates_the_file_says_the_exact_fix() {
+    let dir = temp_dir("overrides-fix");
+    let closed = scenario("closed-loop");
+    let closed = closed.to_str().unwrap();
+    let out = dir.join("out");
+    let out_s = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 3] = [
+        (&["time.horizon=5"], "; add --set analysis.stationary_from=2"),
+        (
+            &["time.horizon=0.15"],
+            "; add --set time.record_every=0.075 --set analysis.stationary_from=0.06",
+        ),
+        (
+            &["time.horizon=0.4", "time.dt=0.2"],
+            "; add --set time.record_every=0.2 --set analysis.stationary_from=0.16",
+        ),
+    ];
+    for (sets, fix) in cases {
+        for command in ["run", "theory"] {
+            let mut args = vec![command, closed];
+            for s in sets {
+                args.extend(["--set", s]);
+            }
+            if command == "run" {
+                args.extend(["--replicas", "2", "--quiet", "--out", out_s]);
+            }
+            let o = phcf(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+            assert!(err.trim_end().ends_with(fix), "{err:?} does not end with {fix:?}");
+            assert!(!out.exists(), "{args:?} wrote {out_s}");
+            let (_, added) = err.trim_end().rsplit_once("; add ").unwrap();
+            args.extend(added.split(' '));
+            let o = phcf(&args);
+            assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+            if command == "run" {
+                std::fs::remove_dir_all(&out).unwrap();
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -80,6 +80,7 @@ use phcf_core::{
     Control, Integrator, Model, OBSERVABLES, ParamError, Potential, SpeedFunction, State, TimeGrid,
 };
 
+mod fixes;
 mod kinds;
 mod overrides;
 
@@ -209,6 +210,15 @@ impl ScenarioError {
         let shown = show(value);
         let message = format!("`{key}` = {shown}: must be {allowed}");
         Self::keyed(ErrorKind::WrongType, key, shown, allowed.to_string(), message)
+    }
+
+    /// The same error with `; add <fix>` at the end of its message (the `--set`s that make the
+    /// scenario valid), if there is one.
+    fn with_fix(mut self, fix: Option<String>) -> Self {
+        if let Some(fix) = fix {
+            self.0.message.push_str(&format!("; add {fix}"));
+        }
+        self
     }
 
     /// The same error, attributed to `origin` (the file name shown first in the message).
@@ -691,7 +701,6 @@ impl<'a> Doc<'a> {
 /// Validates a table; `typed` holds the keys given on the command line (for the fixes that
 /// an error suggests).
 fn validate(root: &mut Table, typed: &BTreeSet<String>) -> Result<Scenario, ScenarioError> {
-    let _ = typed;
     check_structure(root)?;
     let mut variants = Vec::new();
     for t in kinds::KIND_TABLES {
@@ -749,7 +758,13 @@ fn validate(root: &mut Table, typed: &BTreeSet<String>) -> Result<Scenario, Scen
     let dt = doc.req_real("time", "dt")?;
     let horizon = doc.req_real("time", "horizon")?;
     let record_every = doc.req_real("time", "record_every")?;
-    let grid = TimeGrid::new(dt, horizon, record_every).map_err(ScenarioError::from_param)?;
+    // A window given by the file (the fixes suggest a new one if an override moves the horizon).
+    let given = doc.real("analysis", "stationary_from")?;
+    let file_window = given.filter(|_| !typed.contains("analysis.stationary_from"));
+    let grid = TimeGrid::new(dt, horizon, record_every).map_err(|e| {
+        let fix = fixes::grid(e.key(), typed, (dt, horizon, record_every), file_window);
+        ScenarioError::from_param(e).with_fix(fix)
+    })?;
     check_record_rows(&grid, record_every)?;
     let scheme = match doc.string("time", "scheme")? {
         None => Integrator::default(),
@@ -778,7 +793,6 @@ fn validate(root: &mut Table, typed: &BTreeSet<String>) -> Result<Scenario, Scen
     })?;
 
     let end = grid.horizon();
-    let given = doc.real("analysis", "stationary_from")?;
     let stationary_from = given.unwrap_or(STATIONARY_FRACTION * end);
     if !(stationary_from.is_finite() && stationary_from >= 0.0 && stationary_from < end) {
         let kind =
@@ -786,7 +800,10 @@ fn validate(root: &mut Table, typed: &BTreeSet<String>) -> Result<Scenario, Scen
         let finite = if stationary_from.is_finite() { "" } else { "finite, " };
         let allowed = format!("{finite}>= 0 and < time.horizon = {}", fmt_time(end));
         let param = "analysis.stationary_from";
-        return Err(ScenarioError::range(kind, param, fmt_float(stationary_from), allowed));
+        let fix = if stationary_from.is_finite() { fixes::window(typed, end) } else { None };
+        return Err(
+            ScenarioError::range(kind, param, fmt_float(stationary_from), allowed).with_fix(fix)
+        );
     }
 
     let collision_gap = match doc.real("analysis", "collision_gap")? {
@@ -1628,6 +1645,67 @@ mod tests {
         says(CLOSED, &["analysis.stationary_from=-1"], ErrorKind::OutOfRange, &["-1"]);
         assert_eq!(ok(CLOSED, &["analysis.stationary_from=0"]).stationary_from, 0.0);
         assert_eq!(ok(CLOSED, &["initial.speed=-3"]).initial_speed, Some(-3.0));
+    }
+
+    /// The `--set`s that end an error message (`; add --set a=1 --set b=2`).
+    fn the_fix(m: &str) -> Vec<String> {
+        let (_, fix) = m.rsplit_once("; add ").unwrap_or_else(|| panic!("no fix in {m}"));
+        fix.split("--set ").map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect()
+    }
+
+    #[test]
+    fn an_override_that_invalidates_a_key_of_the_file_says_the_fix() {
+        let cases: [(&[&str], &str); 5] = [
+            (
+                &["time.horizon=5"],
+                "t.toml: analysis.stationary_from = 100.0: must be >= 0 and < time.horizon = 5; \
+                 add --set analysis.stationary_from=2",
+            ),
+            (
+                &["time.horizon=0.05"],
+                "t.toml: time.record_every = 0.1: must be a divisor of time.horizon = 0.05 (in \
+                 steps of 0.001); add --set time.record_every=0.05 --set \
+                 analysis.stationary_from=0.02",
+            ),
+            (
+                &["time.horizon=0.15"],
+                "t.toml: time.record_every = 0.1: must be a divisor of time.horizon = 0.15 (in \
+                 steps of 0.001); add --set time.record_every=0.075 --set \
+                 analysis.stationary_from=0.06",
+            ),
+            (
+                &["time.dt=0.2"],
+                "t.toml: time.record_every = 0.1: must be >= time.dt; add --set \
+                 time.record_every=0.2",
+            ),
+            (
+                &["time.dt=0.003"],
+                "t.toml: time.horizon = 250: must be a whole number (1 to 2^32 - 1) of steps of \
+                 time.dt = 0.003; add --set time.horizon=249.999 --set time.record_every=0.003",
+            ),
+        ];
+        for (sets, want) in cases {
+            let m = fails(CLOSED, sets).1;
+            assert_eq!(m, want);
+            // The fix is exact: with it the scenario loads.
+            let mut fixed: Vec<String> = strings(sets);
+            fixed.extend(the_fix(&m));
+            parse(CLOSED, "t.toml", &fixed).unwrap_or_else(|e| panic!("{sets:?} + fix: {e}"));
+        }
+        // The defaults' window moves with the horizon; no error, no fix.
+        let s = ok(&without(CLOSED, "analysis", ""), &["time.horizon=5"]);
+        assert_eq!(s.stationary_from, 2.0);
+        // A typed value that is wrong gets no fix (the range says it all), nor does a file that
+        // is wrong by itself.
+        for sets in [
+            &["time.horizon=5", "analysis.stationary_from=5"][..],
+            &["time.record_every=0.3"][..],
+            &["time.horizon=1.0005"][..],
+        ] {
+            assert!(!fails(CLOSED, sets).1.contains("; add"), "{sets:?}");
+        }
+        let text = CLOSED.replace("stationary_from = 100.0", "stationary_from = 300.0");
+        assert!(!fails(&text, &[]).1.contains("; add"));
     }
 
     #[test]
