@@ -10,7 +10,7 @@ use std::path::Path;
 use toml::{Table, Value};
 
 /// The shipped scenarios whose kinds are switched.
-const SHIPPED: [&str; 3] = ["closed-loop", "open-loop", "uncontrolled"];
+const SHIPPED: [&str; 5] = ["closed-loop", "open-loop", "uncontrolled", "bando", "log-barrier"];
 
 /// Every control kind with the `--set`s of its keys.
 const CONTROLS: [(&str, &[&str]); 5] = [

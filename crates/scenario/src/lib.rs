@@ -1091,6 +1091,38 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_scenarios_of_the_general_model_class() {
+        let grid = TimeGrid::new(0.001, 250.0, 0.1).unwrap();
+        let bando = SpeedFunction::bando(2.0, 7.05, 1.0).unwrap();
+        let s = shipped("bando.toml");
+        let control = Control::feedback(1.0, bando).unwrap();
+        assert_eq!(s.model, Model::new(20, 141.0, 0.0, 0.0, 0.1, control).unwrap());
+        assert_eq!((s.grid, s.replicas, s.seed, s.stationary_from), (grid, 1000, 1, 100.0));
+        assert_eq!((s.collision_gap, s.perturbation, s.name.as_str()), (0.0, None, "bando"));
+        // Bando's criterion, as the file's comments say: unstable iff γ < V'(h*)(1 + cos 2π/N).
+        let slope = bando.derivative(s.model.mean_gap()).unwrap();
+        let critical = slope * (1.0 + (std::f64::consts::TAU / 20.0).cos());
+        assert!((slope - 1.0).abs() < 1e-12 && (critical - 1.951_056_516).abs() < 1e-9);
+        assert!(s.model.gamma() < critical, "the uniform flow is linearly unstable");
+
+        let s = shipped("log-barrier.toml");
+        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let barrier = Potential::log_barrier(0.5, 5.0).unwrap();
+        let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, control).unwrap();
+        assert_eq!(s.model, model.with_potential(barrier).unwrap());
+        assert_eq!((s.grid, s.replicas, s.seed, s.stationary_from), (grid, 1000, 1, 100.0));
+        assert_eq!((s.collision_gap, s.name.as_str()), (5.0, "log-barrier"), "d = ℓ");
+        // The comments' linearised stiffness U''(h*) = α² + κ/(h* − d)² and effective α.
+        let u2 = s.model.potential().second_derivative(0.25, 7.05);
+        assert!((u2 - 0.368_976_8).abs() < 1e-7 && (u2.sqrt() - 0.607_434_605).abs() < 1e-9);
+        // Both reload from their resolved TOML.
+        for file in ["bando.toml", "log-barrier.toml"] {
+            let s = shipped(file);
+            assert_eq!(parse(&s.resolved, "resolved", &[]).unwrap(), s);
+        }
+    }
+
+    #[test]
     fn missing_table() {
         let m = says(&without(CLOSED, "road", ""), &[], ErrorKind::Missing, &[]);
         assert_eq!(m, "t.toml: missing table [road] (with vehicles, length)");
