@@ -1301,7 +1301,7 @@ mod tests {
 
     /// `CLOSED` with its linear function replaced by `sets` (the `--unset`s of `BANDO` done on
     /// the text).
-    fn closed_with(sets: &[&str]) -> (String, Vec<&'static str>) {
+    fn closed_with(sets: &[&'static str]) -> (String, Vec<&'static str>) {
         let mut text = CLOSED.to_string();
         let mut keep = Vec::new();
         for s in sets {
@@ -1310,8 +1310,6 @@ mod tests {
                 None => keep.push(*s),
             }
         }
-        let keep: Vec<&'static str> =
-            keep.into_iter().map(|s| &*Box::leak(s.to_string().into_boxed_str())).collect();
         (text, keep)
     }
 
