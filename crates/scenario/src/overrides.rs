@@ -198,6 +198,72 @@ mod tests {
         m
     }
 
+    /// Keys of every kind, for the property test.
+    const KEYS: [&str; 14] = [
+        "control.kind",
+        "control.function",
+        "control.gamma",
+        "control.time_gap",
+        "control.vehicle_length",
+        "control.speed",
+        "control.max_speed",
+        "control.critical_gap",
+        "control.width",
+        "model.potential",
+        "model.barrier",
+        "model.contact",
+        "analysis.stationary_from",
+        "time.scheme",
+    ];
+    const VALUES: [&str; 12] = [
+        "none",
+        "open-loop",
+        "closed-loop",
+        "linear",
+        "bando",
+        "saturated",
+        "quadratic",
+        "log-barrier",
+        "euler-maruyama",
+        "1",
+        "2.5",
+        "0",
+    ];
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+
+        /// Any sets and unsets of kind keys: never a panic; an error is one line; a loaded
+        /// scenario holds every typed key, reloads from its resolved TOML, and warns on at most
+        /// one line.
+        #[test]
+        fn overrides_never_panic_and_keep_the_typed_keys(
+            file in proptest::sample::select(vec![CLOSED, OPEN, NONE]),
+            sets in proptest::collection::vec((proptest::sample::select(KEYS.to_vec()), proptest::sample::select(VALUES.to_vec())), 0..6),
+            unsets in proptest::collection::vec(proptest::sample::select(KEYS.to_vec()), 0..3),
+        ) {
+            let sets: Vec<String> = sets.iter().map(|(k, v)| format!("{k}={v}")).collect();
+            let o = Overrides { sets: sets.clone(), unsets: unsets.iter().map(|s| s.to_string()).collect() };
+            match parse_with(file, "p.toml", &o) {
+                Err(e) => {
+                    let m = e.to_string();
+                    proptest::prop_assert!(!m.contains('\n'), "{}", m);
+                }
+                Ok(l) => {
+                    proptest::prop_assert!(l.warnings.len() <= 1);
+                    let resolved: Table = l.scenario.resolved.parse().unwrap();
+                    for set in &sets {
+                        let (t, k) = set.split_once('=').unwrap().0.split_once('.').unwrap();
+                        let has = resolved.get(t).and_then(Value::as_table).is_some_and(|t| t.contains_key(k));
+                        proptest::prop_assert!(has, "typed {} dropped: {}", set, l.scenario.resolved);
+                    }
+                    let again = crate::parse(&l.scenario.resolved, "r", &[]);
+                    proptest::prop_assert_eq!(again.ok(), Some(l.scenario));
+                }
+            }
+        }
+    }
+
     #[test]
     fn a_switch_of_kind_drops_the_files_keys_of_the_old_kind() {
         let l = ok(CLOSED, &["control.kind=open-loop", "control.speed=2"], &[]);
