@@ -7,6 +7,7 @@ mod files;
 mod overrides;
 mod plot;
 mod reliability;
+mod scenarios;
 mod shards;
 mod statistics;
 mod summary;
