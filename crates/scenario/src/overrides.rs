@@ -53,6 +53,21 @@ pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Loaded, ScenarioE
 
 /// Parses a scenario from `text`, applies the overrides and validates it; `origin` names the
 /// file in messages and warnings.
+///
+/// ```
+/// use phcf_scenario::{Overrides, parse_with};
+/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/closed-loop.toml")).unwrap();
+/// let sets = vec!["control.kind=open-loop".to_string(), "control.speed=2.05".to_string()];
+/// let loaded = parse_with(&text, "closed-loop.toml", &Overrides { sets, unsets: vec![] })?;
+/// assert_eq!(loaded.scenario.model.control().kind(), "open-loop");
+/// assert_eq!(
+///     loaded.warnings,
+///     ["closed-loop.toml: dropped the file's control.time_gap and control.vehicle_length, \
+///       which control.kind = \"open-loop\" does not take (was \"closed-loop\")"]
+/// );
+/// assert!(!loaded.scenario.resolved.contains("time_gap"));
+/// # Ok::<(), phcf_scenario::ScenarioError>(())
+/// ```
 pub fn parse_with(
     text: &str,
     origin: &str,
