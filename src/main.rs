@@ -8,6 +8,7 @@ mod mlmc;
 mod plot;
 mod results;
 mod run;
+mod scenario_args;
 mod shard;
 mod tables;
 mod theory_cmd;
@@ -33,7 +34,7 @@ enum Command {
         #[arg(required_unless_present = "resume")]
         scenario: Option<PathBuf>,
         /// Continue the interrupted run in this output folder, from its checkpoint.
-        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "sets", "replicas", "seed", "trajectories", "per_replica", "shard", "force"])]
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "sets", "unsets", "replicas", "seed", "trajectories", "per_replica", "shard", "force"])]
         resume: Option<PathBuf>,
         /// Run part I of N of the replicas (0 <= I < N), or `slurm` for the job-array task.
         #[arg(long, value_name = "I/N")]
@@ -53,9 +54,8 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Override any scenario key, `table.key=value` (repeatable, applied in order).
-        #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
-        sets: Vec<String>,
+        #[command(flatten)]
+        overrides: scenario_args::OverrideArgs,
         /// Write `trajectories.parquet` for replicas 0..K.
         #[arg(long, value_name = "K", default_value_t = 0)]
         trajectories: u64,
@@ -71,11 +71,8 @@ enum Command {
     },
     /// Print the theory of a scenario: stability, eigenvalues, limit laws, growth rates.
     Theory {
-        /// The scenario file (TOML).
-        scenario: PathBuf,
-        /// Override any scenario key, `table.key=value`.
-        #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
-        sets: Vec<String>,
+        #[command(flatten)]
+        scenario: scenario_args::ScenarioArgs,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
@@ -106,10 +103,6 @@ pub(crate) enum Format {
     Json,
 }
 
-pub(crate) fn load(path: &std::path::Path, sets: &[String]) -> Result<scenario::Scenario, Fail> {
-    scenario::load(path, sets).map_err(|e| bad_input(e.to_string()))
-}
-
 fn main_inner(cli: Cli) -> Result<(), Fail> {
     match cli.command {
         Command::Run {
@@ -121,7 +114,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             seed,
             out,
             threads,
-            mut sets,
+            overrides,
             trajectories,
             per_replica,
             quiet,
@@ -157,12 +150,13 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 }
             } else {
                 let path = scenario.expect("clap requires SCENARIO without --resume");
+                let mut sets = Vec::new();
                 sets.extend(replicas.map(|r| format!("ensemble.replicas={r}")));
                 sets.extend(seed.map(|s| format!("ensemble.seed={s}")));
                 let partial = shard.is_some();
                 let shard =
                     shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::Shard::parse)?;
-                let scenario = load(&path, &sets)?;
+                let scenario = overrides.load(&path, &sets)?;
                 let dir = results::output_folder(out, &scenario.name, force)?;
                 run::RunArgs {
                     scenario,
@@ -183,8 +177,8 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
         Command::Plot(args) => plot::plot(args),
         Command::Convergence(args) => convergence::convergence(args),
         Command::Mlmc(args) => mlmc::mlmc(args),
-        Command::Theory { scenario, sets, format } => {
-            let s = load(&scenario, &sets)?;
+        Command::Theory { scenario, format } => {
+            let s = scenario.load(&[])?;
             let v = theory_cmd::theory_json(&s);
             match format {
                 Format::Json => println!("{}", serde_json::to_string_pretty(&v).expect("json")),

@@ -56,9 +56,9 @@ pub struct MlmcArgs {
     /// The output folder (default `runs/<name>-mlmc`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Override any scenario key, `table.key=value` (repeatable, applied in order).
-    #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
-    pub sets: Vec<String>,
+    /// `--set table.key=value` and `--unset table.key` (README "Overrides").
+    #[command(flatten)]
+    pub overrides: crate::scenario_args::OverrideArgs,
     /// Output format on stdout.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -96,9 +96,8 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
         Some(t) => t,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    let mut sets = args.sets.clone();
-    sets.extend(args.seed.map(|s| format!("ensemble.seed={s}")));
-    let s = crate::load(&args.scenario, &sets)?;
+    let seed: Vec<String> = args.seed.iter().map(|s| format!("ensemble.seed={s}")).collect();
+    let s = args.overrides.load(&args.scenario, &seed)?;
     let quantity = Quantity::parse(&args.quantity).map_err(|e| bad_input(e.to_string()))?;
     if let Some(e) = args.epsilon.iter().find(|e| !(e.is_finite() && **e > 0.0)) {
         return Err(bad_input(format!("--epsilon {e}: every ε must be finite and > 0")));

@@ -16,21 +16,37 @@
 //! name = "closed-loop"       # the output folder runs/<name>: 1 to 255 of A-Z a-z 0-9 . _ -
 //! [road]     vehicles = 20, length = 141.0                   # N ≥ 2 (integer), L > 0
 //! [model]    alpha = 0.5, beta = 1.0, sigma = 1.0            # α, β, σ ≥ 0
+//!            potential = "quadratic"                         # U = (αx)²/2, the default
+//!            # "log-barrier": U = (αx)²/2 − κ ln(x − d), with barrier (κ > 0), contact (0 ≤ d < L/N)
 //! [control]  kind = "closed-loop"                            # "none" | "open-loop" | "closed-loop"
-//!            gamma = 1.0, time_gap = 1.0, vehicle_length = 5.0   # closed-loop: γ > 0, T > 0, ℓ ≥ 0
+//!            function = "linear"                             # closed-loop only, the default:
+//!            gamma = 1.0, time_gap = 1.0, vehicle_length = 5.0   # V = (h − ℓ)/T: γ > 0, T > 0, ℓ ≥ 0
+//!            # "bando": max_speed (v_max > 0), critical_gap (h_c), width (w > 0, default 1)
+//!            # "saturated": time_gap, vehicle_length, max_speed (v_max > 0)
 //!            # open-loop: gamma (γ > 0) and speed (x); none: gamma absent or 0
 //! [initial]  kind = "uniform", speed = 2.05                  # optional table; speed optional
+//!            mode = 1, amplitude = 0.5                       # optional, both or neither: 1 ≤ j ≤ N − 1
 //! [time]     dt = 0.001, horizon = 250.0, record_every = 0.1 # whole numbers of steps
+//!            scheme = "euler-maruyama"                       # the paper's, the default
 //! [ensemble] replicas = 1000, seed = 1                       # replicas ≥ 1, 0 ≤ seed < 2^63
 //! [analysis] stationary_from = 100.0                         # optional, 0 ≤ x < horizon
+//!            collision_gap = 5.0                             # optional, ≥ 0
 //! ```
 //!
 //! Rules beyond the ranges of the core constructors ([`Model::new`], [`Control::open_loop`],
 //! [`Control::closed_loop`], [`TimeGrid::new`]), whose messages are kept:
 //! - a real accepts a TOML integer or float (`length = 141`); an integer key accepts only
 //!   TOML integers; every number must be finite (TOML allows `inf` and `nan`);
-//! - the keys of `[control]` depend on the kind: a key that does not belong to the kind is an
-//!   error, not silently ignored;
+//! - the keys of `[model]`, `[control]` and `[time]` depend on their kinds (`model.potential`;
+//!   `control.kind`, then `control.function` under the closed loop; `time.scheme`): a key that
+//!   does not belong to the chosen kind is an error naming the selector that excludes it, the
+//!   keys the kind takes (the closest of them when one is close, e.g. `control.speed` →
+//!   `control.max_speed`) and the kinds the key is for — not silently ignored;
+//! - `initial.mode` j and `initial.amplitude` a perturb the gaps of the uniform start in one
+//!   Fourier mode ([`State::perturbed`]: 1 ≤ j ≤ N − 1, a finite); under a log barrier every
+//!   initial gap must also exceed the contact distance d;
+//! - `analysis.collision_gap` defaults to [`Model::default_collision_gap`] (ℓ for the linear
+//!   and saturated closed loop, d for the log barrier, 0 otherwise);
 //! - `ensemble.seed` is a TOML integer, so it is limited to 0 ..= 2^63 − 1 (TOML integers are
 //!   signed 64-bit), although the engine takes any `u64`;
 //! - at most [`MAX_RECORD_ROWS`] = 10^7 rows of record times × observables;
@@ -39,17 +55,36 @@
 //!
 //! The [`Scenario::resolved`] TOML is the table after the overrides, with the defaults of
 //! `initial.kind` and `analysis.stationary_from` written in, so that it reproduces the run even
-//! if a default changes.
+//! if a default changes. The defaults of the keys of the general model class
+//! (`model.potential`, `control.function`, `control.width`, `time.scheme`,
+//! `analysis.collision_gap`) are written in only when the model is not the paper's, i.e. when
+//! [`Model::is_linear`] is false (a log barrier or a nonlinear function): the paper's model
+//! keeps, byte for byte, the resolved TOML it had before these keys existed, which users
+//! compare (`phcf.scenario`). A key that the file or a `--set` gives is always kept.
+//!
+//! The command line's overrides ([`Overrides`], [`load_with`]): `--unset table.key` removes a
+//! key of the file, `--set table.key=value` sets one, and a change of kind drops the file's
+//! keys that only the old kind takes with one warning line ([`Loaded::warnings`]); [`load`]
+//! and [`parse`] apply the same rules to their `--set`s and discard the warnings.
 //!
 //! Every error is one line: `<file>: <key> = <value>: must be <allowed>`, or
 //! `<file>: <what is wrong>` (missing, unknown or misplaced keys, syntax, encoding).
 
 #![deny(missing_docs)]
 
+use std::collections::BTreeSet;
 use std::fmt;
 use std::path::Path;
 
-use phcf_core::{Control, Integrator, Model, OBSERVABLES, ParamError, TimeGrid};
+use phcf_core::{
+    Control, Integrator, Model, OBSERVABLES, ParamError, Potential, SpeedFunction, State, TimeGrid,
+};
+
+mod fixes;
+mod kinds;
+mod overrides;
+
+pub use overrides::{Loaded, Overrides, load_with, parse_with};
 use toml::{Table, Value};
 
 /// The most rows of record times × observables a run may produce (10^7).
@@ -112,6 +147,8 @@ pub enum ErrorKind {
     NotWholeSteps,
     /// A malformed `--set table.key=value`.
     BadSet,
+    /// A malformed `--unset table.key`, or one naming a key the file does not have.
+    BadUnset,
 }
 
 /// A scenario that failed to load, naming the file, the key, the value and what is allowed.
@@ -175,6 +212,15 @@ impl ScenarioError {
         Self::keyed(ErrorKind::WrongType, key, shown, allowed.to_string(), message)
     }
 
+    /// The same error with `; add <fix>` at the end of its message (the `--set`s that make the
+    /// scenario valid), if there is one.
+    fn with_fix(mut self, fix: Option<String>) -> Self {
+        if let Some(fix) = fix {
+            self.0.message.push_str(&format!("; add {fix}"));
+        }
+        self
+    }
+
     /// The same error, attributed to `origin` (the file name shown first in the message).
     pub fn in_file(mut self, origin: impl Into<String>) -> Self {
         self.0.origin = origin.into();
@@ -233,39 +279,36 @@ impl fmt::Display for ScenarioError {
 impl std::error::Error for ScenarioError {}
 
 /// Reads the scenario file at `path`, applies the `--set table.key=value` overrides in order and
-/// validates it.
+/// validates it: [`load_with`] with only `--set`s, without its warnings.
 pub fn load(path: &Path, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let origin = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| {
-        ScenarioError::bare(ErrorKind::Read, format!("cannot read the file: {e}")).in_file(&origin)
-    })?;
-    parse_bytes(&bytes, &origin, sets)
+    load_with(path, &Overrides::sets(sets)).map(|l| l.scenario)
 }
 
-/// [`parse`] from raw bytes: the bytes must be UTF-8 (a leading byte-order mark is skipped).
-fn parse_bytes(bytes: &[u8], origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
+/// The bytes of a file as UTF-8 text (a leading byte-order mark is skipped later).
+fn utf8<'b>(bytes: &'b [u8], origin: &str) -> Result<&'b str, ScenarioError> {
+    std::str::from_utf8(bytes).map_err(|e| {
         let at = e.valid_up_to();
         ScenarioError::bare(ErrorKind::NotUtf8, format!("not UTF-8 text (invalid byte at {at})"))
             .in_file(origin)
-    })?;
-    parse(text, origin, sets)
+    })
+}
+
+/// [`parse`] from raw bytes: the bytes must be UTF-8 (a leading byte-order mark is skipped).
+#[cfg(test)]
+fn parse_bytes(bytes: &[u8], origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
+    parse(utf8(bytes, origin)?, origin, sets)
 }
 
 /// Parses a scenario from `text`, applies the `--set` overrides in order and validates it;
-/// `origin` names the file in messages.
+/// `origin` names the file in messages: [`parse_with`] with only `--set`s, without its
+/// warnings.
 pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut table = text.parse::<Table>().map_err(|e| not_toml(text, &e).in_file(origin))?;
-    for set in sets {
-        apply_override(&mut table, set).map_err(|e| e.in_file(origin))?;
-    }
-    from_table(table, origin)
+    parse_with(text, origin, &Overrides::sets(sets)).map(|l| l.scenario)
 }
 
 /// Validates a scenario table (after any overrides); `origin` names the file in messages.
 pub fn from_table(mut table: Table, origin: &str) -> Result<Scenario, ScenarioError> {
-    validate(&mut table).map_err(|e| e.in_file(origin))
+    validate(&mut table, &BTreeSet::new()).map_err(|e| e.in_file(origin))
 }
 
 /// Applies one `--set table.key=value` (or `--set name=value`) to a scenario table.
@@ -275,6 +318,11 @@ pub fn from_table(mut table: Table, origin: &str) -> Result<Scenario, ScenarioEr
 /// always taken as the string when it is not a quoted TOML string. The key must be a key of the
 /// format; its value is checked with the whole scenario.
 pub fn apply_override(table: &mut Table, set: &str) -> Result<(), ScenarioError> {
+    apply_set(table, set).map(|_| ())
+}
+
+/// [`apply_override`], returning the key set (`table.key` or `name`).
+fn apply_set(table: &mut Table, set: &str) -> Result<String, ScenarioError> {
     let bad = |why: String| ScenarioError::bare(ErrorKind::BadSet, format!("--set `{set}`: {why}"));
     const FORM: &str = "expected --set table.key=value (or name=value)";
     let (path, text) = set.split_once('=').ok_or_else(|| bad(format!("no `=`; {FORM}")))?;
@@ -317,7 +365,7 @@ pub fn apply_override(table: &mut Table, set: &str) -> Result<(), ScenarioError>
         };
         inner.insert(spec.key.to_string(), value);
     }
-    Ok(())
+    Ok(full(spec.table, spec.key))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -344,20 +392,39 @@ const fn key(table: &'static str, key: &'static str, ty: Ty, what: &'static str)
 
 const NAME_RULE: &str = "a string of 1 to 255 characters A-Z a-z 0-9 . _ - (not starting with .)";
 
-const SPECS: [Spec; 20] = [
+const SPECS: [Spec; 30] = [
     key("", "name", Ty::Str, NAME_RULE),
     key("road", "vehicles", Ty::Int, "an integer >= 2"),
     key("road", "length", Ty::Real, "a number > 0"),
     key("model", "alpha", Ty::Real, "a number >= 0"),
     key("model", "beta", Ty::Real, "a number >= 0"),
     key("model", "sigma", Ty::Real, "a number >= 0"),
+    key("model", "potential", Ty::Str, r#""quadratic" (the default) or "log-barrier""#),
+    key("model", "barrier", Ty::Real, "a number > 0, log-barrier only"),
+    key("model", "contact", Ty::Real, "a number >= 0 and < L/N, log-barrier only"),
     key("control", "kind", Ty::Str, r#""none", "open-loop" or "closed-loop""#),
+    key(
+        "control",
+        "function",
+        Ty::Str,
+        r#""linear" (the default), "bando" or "saturated", closed-loop only"#,
+    ),
     key("control", "gamma", Ty::Real, "a number > 0; absent or 0 for kind \"none\""),
-    key("control", "time_gap", Ty::Real, "a number > 0, closed-loop only"),
-    key("control", "vehicle_length", Ty::Real, "a number >= 0, closed-loop only"),
+    key("control", "time_gap", Ty::Real, "a number > 0, closed-loop linear or saturated only"),
+    key(
+        "control",
+        "vehicle_length",
+        Ty::Real,
+        "a number >= 0, closed-loop linear or saturated only",
+    ),
+    key("control", "max_speed", Ty::Real, "a number > 0, closed-loop bando or saturated only"),
+    key("control", "critical_gap", Ty::Real, "a finite number, closed-loop bando only"),
+    key("control", "width", Ty::Real, "a number > 0 (default 1), closed-loop bando only"),
     key("control", "speed", Ty::Real, "a finite number, open-loop only"),
     key("initial", "kind", Ty::Str, r#""uniform""#),
     key("initial", "speed", Ty::Real, "a finite number, optional"),
+    key("initial", "mode", Ty::Int, "an integer from 1 to N - 1, with initial.amplitude"),
+    key("initial", "amplitude", Ty::Real, "a finite number, with initial.mode"),
     key("time", "dt", Ty::Real, "a number > 0"),
     key("time", "horizon", Ty::Real, "a number >= time.dt, a whole number of steps"),
     key("time", "record_every", Ty::Real, "a whole number of steps dividing time.horizon"),
@@ -365,6 +432,7 @@ const SPECS: [Spec; 20] = [
     key("ensemble", "replicas", Ty::Int, "an integer >= 1"),
     key("ensemble", "seed", Ty::Int, "an integer from 0 to 2^63 - 1"),
     key("analysis", "stationary_from", Ty::Real, "a number >= 0 and < time.horizon, optional"),
+    key("analysis", "collision_gap", Ty::Real, "a number >= 0, optional"),
 ];
 
 /// The tables, in the order of the format, and whether each is required.
@@ -377,8 +445,6 @@ const TABLES: [(&str, bool); 7] = [
     ("ensemble", true),
     ("analysis", false),
 ];
-
-const CONTROL_KINDS: [&str; 3] = ["none", "open-loop", "closed-loop"];
 
 fn spec(table: &str, key: &str) -> Option<&'static Spec> {
     SPECS.iter().find(|s| s.table == table && s.key == key)
@@ -632,8 +698,14 @@ impl<'a> Doc<'a> {
     }
 }
 
-fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
+/// Validates a table; `typed` holds the keys given on the command line (for the fixes that
+/// an error suggests).
+fn validate(root: &mut Table, typed: &BTreeSet<String>) -> Result<Scenario, ScenarioError> {
     check_structure(root)?;
+    let mut variants = Vec::new();
+    for t in kinds::KIND_TABLES {
+        variants.extend(kinds::check_kind(root, t)?);
+    }
     let doc = Doc { root };
 
     let name = doc.require("", "name", doc.string("", "name")?)?;
@@ -661,6 +733,8 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
         )
     })?;
     let model = Model::new(vehicles, length, alpha, beta, sigma, control)
+        .map_err(ScenarioError::from_param)?
+        .with_potential(potential(&doc)?)
         .map_err(ScenarioError::from_param)?;
 
     let kind = doc.string("initial", "kind")?.unwrap_or("uniform");
@@ -679,11 +753,18 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
             allowed,
         ));
     }
+    let perturbation = perturbation(&doc, &model, initial_speed)?;
 
     let dt = doc.req_real("time", "dt")?;
     let horizon = doc.req_real("time", "horizon")?;
     let record_every = doc.req_real("time", "record_every")?;
-    let grid = TimeGrid::new(dt, horizon, record_every).map_err(ScenarioError::from_param)?;
+    // A window given by the file (the fixes suggest a new one if an override moves the horizon).
+    let given = doc.real("analysis", "stationary_from")?;
+    let file_window = given.filter(|_| !typed.contains("analysis.stationary_from"));
+    let grid = TimeGrid::new(dt, horizon, record_every).map_err(|e| {
+        let fix = fixes::grid(e.key(), typed, (dt, horizon, record_every), file_window);
+        ScenarioError::from_param(e).with_fix(fix)
+    })?;
     check_record_rows(&grid, record_every)?;
     let scheme = match doc.string("time", "scheme")? {
         None => Integrator::default(),
@@ -712,7 +793,6 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
     })?;
 
     let end = grid.horizon();
-    let given = doc.real("analysis", "stationary_from")?;
     let stationary_from = given.unwrap_or(STATIONARY_FRACTION * end);
     if !(stationary_from.is_finite() && stationary_from >= 0.0 && stationary_from < end) {
         let kind =
@@ -720,8 +800,25 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
         let finite = if stationary_from.is_finite() { "" } else { "finite, " };
         let allowed = format!("{finite}>= 0 and < time.horizon = {}", fmt_time(end));
         let param = "analysis.stationary_from";
-        return Err(ScenarioError::range(kind, param, fmt_float(stationary_from), allowed));
+        let fix = if stationary_from.is_finite() { fixes::window(typed, end) } else { None };
+        return Err(
+            ScenarioError::range(kind, param, fmt_float(stationary_from), allowed).with_fix(fix)
+        );
     }
+
+    let collision_gap = match doc.real("analysis", "collision_gap")? {
+        None => model.default_collision_gap(),
+        Some(g) if g.is_finite() && g >= 0.0 => g,
+        Some(g) => {
+            let (kind, allowed) = if g.is_finite() {
+                (ErrorKind::OutOfRange, ">= 0")
+            } else {
+                (ErrorKind::NotFinite, "finite and >= 0")
+            };
+            let param = "analysis.collision_gap";
+            return Err(ScenarioError::range(kind, param, fmt_float(g), allowed.into()));
+        }
+    };
 
     // Write the defaults in, so that the resolved scenario does not depend on them.
     if let Some(t) = sub(root, "initial") {
@@ -730,12 +827,28 @@ fn validate(root: &mut Table) -> Result<Scenario, ScenarioError> {
     if let Some(t) = sub(root, "analysis") {
         t.entry("stationary_from").or_insert(Value::Float(stationary_from));
     }
+    // The defaults of the general model class only outside the paper's model, whose resolved
+    // scenario stays as it was before they existed (users compare `phcf.scenario`).
+    if !model.is_linear() {
+        for v in &variants {
+            let Some(t) = sub(root, v.table) else { continue };
+            for (key, value) in v.when {
+                t.entry(*key).or_insert_with(|| Value::String(value.to_string()));
+            }
+        }
+        if let (Some(t), Control::Feedback { function: SpeedFunction::Bando { width, .. }, .. }) =
+            (sub(root, "control"), model.control())
+        {
+            t.entry("width").or_insert(Value::Float(width));
+        }
+        if let Some(t) = sub(root, "analysis") {
+            t.entry("collision_gap").or_insert(Value::Float(collision_gap));
+        }
+    }
     let resolved = toml::to_string(root).map_err(|e| {
         ScenarioError::bare(ErrorKind::NotToml, format!("cannot write the resolved scenario: {e}"))
     })?;
 
-    let collision_gap = model.default_collision_gap();
-    let perturbation = None;
     Ok(Scenario {
         name,
         model,
@@ -756,20 +869,23 @@ fn sub<'t>(root: &'t mut Table, name: &str) -> Option<&'t mut Table> {
     root.entry(name.to_string()).or_insert_with(|| Value::Table(Table::new())).as_table_mut()
 }
 
-/// The control of `[control]`: the kind decides which keys are required and which are refused.
+/// The potential of `[model]` (the kind's keys are checked by [`kinds::check_kind`]).
+fn potential(doc: &Doc) -> Result<Potential, ScenarioError> {
+    match doc.string("model", "potential")?.unwrap_or("quadratic") {
+        "log-barrier" => {
+            let barrier = doc.req_real("model", "barrier")?;
+            let contact = doc.req_real("model", "contact")?;
+            Potential::log_barrier(barrier, contact).map_err(ScenarioError::from_param)
+        }
+        _ => Ok(Potential::Quadratic),
+    }
+}
+
+/// The control of `[control]`: the kind (and the closed loop's function) decide which keys are
+/// required; [`kinds::check_kind`] has refused the keys of other kinds.
 fn control(doc: &Doc) -> Result<Control, ScenarioError> {
     let kind = doc.require("control", "kind", doc.string("control", "kind")?)?;
     let gamma = doc.real("control", "gamma")?;
-    let time_gap = doc.real("control", "time_gap")?;
-    let vehicle_length = doc.real("control", "vehicle_length")?;
-    let speed = doc.real("control", "speed")?;
-
-    let refuse = |key: &str, value: Option<f64>, takes: &str| -> Result<(), ScenarioError> {
-        let Some(v) = value else { return Ok(()) };
-        let param = format!("control.{key}");
-        let allowed = format!("absent for control.kind = {kind:?} (it takes {takes})");
-        Err(ScenarioError::range(ErrorKind::Conflict, &param, fmt_float(v), allowed))
-    };
     // γ = 0 with a control is the uncontrolled model under another name: say so.
     let hint = |e: ParamError| {
         let mut err = ScenarioError::from_param(e);
@@ -778,57 +894,92 @@ fn control(doc: &Doc) -> Result<Control, ScenarioError> {
         }
         err
     };
+    let req = |key: &str| doc.req_real("control", key);
     match kind {
-        "none" => {
-            let takes = "no other key, or gamma = 0";
-            refuse("time_gap", time_gap, takes)?;
-            refuse("vehicle_length", vehicle_length, takes)?;
-            refuse("speed", speed, takes)?;
-            match gamma {
-                None => Ok(Control::None),
-                Some(0.0) => Ok(Control::None),
-                Some(g) => {
-                    let (err_kind, why) = if g.is_finite() && g > 0.0 {
-                        (
-                            ErrorKind::Conflict,
-                            r#"; γ > 0 needs a control kind, "open-loop" or "closed-loop""#,
-                        )
-                    } else if g.is_finite() {
-                        (ErrorKind::OutOfRange, "")
-                    } else {
-                        (ErrorKind::NotFinite, "")
-                    };
-                    let allowed = format!(r#"absent or 0 for control.kind = "none"{why}"#);
-                    Err(ScenarioError::range(err_kind, "control.gamma (γ)", fmt_float(g), allowed))
-                }
-            }
-        }
         "open-loop" => {
-            let takes = "gamma and speed";
-            refuse("time_gap", time_gap, takes)?;
-            refuse("vehicle_length", vehicle_length, takes)?;
             let g = doc.require("control", "gamma", gamma)?;
-            let x = doc.require("control", "speed", speed)?;
-            Control::open_loop(g, x).map_err(hint)
+            Control::open_loop(g, req("speed")?).map_err(hint)
         }
         "closed-loop" => {
-            refuse("speed", speed, "gamma, time_gap and vehicle_length")?;
             let g = doc.require("control", "gamma", gamma)?;
-            let t = doc.require("control", "time_gap", time_gap)?;
-            let l = doc.require("control", "vehicle_length", vehicle_length)?;
-            Control::closed_loop(g, t, l).map_err(hint)
+            let function = match doc.string("control", "function")?.unwrap_or("linear") {
+                "bando" => {
+                    let width = doc.real("control", "width")?.unwrap_or(1.0);
+                    SpeedFunction::bando(req("max_speed")?, req("critical_gap")?, width)
+                }
+                "saturated" => SpeedFunction::saturated(
+                    req("time_gap")?,
+                    req("vehicle_length")?,
+                    req("max_speed")?,
+                ),
+                _ => {
+                    let (t, l) = (req("time_gap")?, req("vehicle_length")?);
+                    return Control::closed_loop(g, t, l).map_err(hint);
+                }
+            };
+            Control::feedback(g, function.map_err(ScenarioError::from_param)?).map_err(hint)
         }
-        other => {
-            let shown = show(&Value::String(other.to_string()));
-            let mut allowed = r#"one of "none", "open-loop", "closed-loop""#.to_string();
-            let limit = 1 + other.chars().count() / 3;
-            let close = CONTROL_KINDS.iter().min_by_key(|k| distance(other, k));
-            if let Some(k) = close.filter(|k| other.len() <= 64 && distance(other, k) <= limit) {
-                allowed.push_str(&format!(" (did you mean {k:?}?)"));
+        // "none" (check_kind has refused any other name).
+        _ => match gamma {
+            None | Some(0.0) => Ok(Control::None),
+            Some(g) => {
+                let (err_kind, why) = if g.is_finite() && g > 0.0 {
+                    (
+                        ErrorKind::Conflict,
+                        r#"; γ > 0 needs a control kind, "open-loop" or "closed-loop""#,
+                    )
+                } else if g.is_finite() {
+                    (ErrorKind::OutOfRange, "")
+                } else {
+                    (ErrorKind::NotFinite, "")
+                };
+                let allowed = format!(r#"absent or 0 for control.kind = "none"{why}"#);
+                Err(ScenarioError::range(err_kind, "control.gamma (γ)", fmt_float(g), allowed))
             }
-            Err(ScenarioError::range(ErrorKind::OutOfRange, "control.kind", shown, allowed))
+        },
+    }
+}
+
+/// The perturbed start of `initial.mode` and `initial.amplitude` (both or neither), checked by
+/// [`State::perturbed`]; under a log barrier every initial gap must exceed the contact d.
+fn perturbation(
+    doc: &Doc,
+    model: &Model,
+    speed: Option<f64>,
+) -> Result<Option<(usize, f64)>, ScenarioError> {
+    let mode = doc.int("initial", "mode")?;
+    let amplitude = doc.real("initial", "amplitude")?;
+    let (mode, amplitude) = match (mode, amplitude) {
+        (None, None) => return Ok(None),
+        (Some(_), None) => return Err(doc.missing("initial", "amplitude")),
+        (None, Some(_)) => return Err(doc.missing("initial", "mode")),
+        (Some(j), Some(a)) => (j, a),
+    };
+    let n = model.vehicles();
+    let j = usize::try_from(mode).map_err(|_| {
+        let allowed = format!("an integer from 1 to N - 1 = {}", n - 1);
+        ScenarioError::range(ErrorKind::OutOfRange, "initial.mode (j)", mode, allowed)
+    })?;
+    let state = State::perturbed(model, speed, j, amplitude).map_err(ScenarioError::from_param)?;
+    if let Potential::LogBarrier { contact, .. } = model.potential() {
+        let smallest = state.gaps().iter().copied().fold(f64::INFINITY, f64::min);
+        if smallest <= contact {
+            let allowed = format!(
+                "small enough that every initial gap is > model.contact (d) = {} (the smallest \
+                 is {})",
+                fmt_time(contact),
+                fmt_time(smallest)
+            );
+            let param = "initial.amplitude (a)";
+            return Err(ScenarioError::range(
+                ErrorKind::OutOfRange,
+                param,
+                fmt_float(amplitude),
+                allowed,
+            ));
         }
     }
+    Ok(Some((j, amplitude)))
 }
 
 /// At most [`MAX_RECORD_ROWS`] rows of record times × observables; else the smallest record
@@ -940,6 +1091,38 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_scenarios_of_the_general_model_class() {
+        let grid = TimeGrid::new(0.001, 250.0, 0.1).unwrap();
+        let bando = SpeedFunction::bando(2.0, 7.05, 1.0).unwrap();
+        let s = shipped("bando.toml");
+        let control = Control::feedback(1.0, bando).unwrap();
+        assert_eq!(s.model, Model::new(20, 141.0, 0.0, 0.0, 0.1, control).unwrap());
+        assert_eq!((s.grid, s.replicas, s.seed, s.stationary_from), (grid, 1000, 1, 100.0));
+        assert_eq!((s.collision_gap, s.perturbation, s.name.as_str()), (0.0, None, "bando"));
+        // Bando's criterion, as the file's comments say: unstable iff γ < V'(h*)(1 + cos 2π/N).
+        let slope = bando.derivative(s.model.mean_gap()).unwrap();
+        let critical = slope * (1.0 + (std::f64::consts::TAU / 20.0).cos());
+        assert!((slope - 1.0).abs() < 1e-12 && (critical - 1.951_056_516).abs() < 1e-9);
+        assert!(s.model.gamma() < critical, "the uniform flow is linearly unstable");
+
+        let s = shipped("log-barrier.toml");
+        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let barrier = Potential::log_barrier(0.5, 5.0).unwrap();
+        let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, control).unwrap();
+        assert_eq!(s.model, model.with_potential(barrier).unwrap());
+        assert_eq!((s.grid, s.replicas, s.seed, s.stationary_from), (grid, 1000, 1, 100.0));
+        assert_eq!((s.collision_gap, s.name.as_str()), (5.0, "log-barrier"), "d = ℓ");
+        // The comments' linearised stiffness U''(h*) = α² + κ/(h* − d)² and effective α.
+        let u2 = s.model.potential().second_derivative(0.25, 7.05);
+        assert!((u2 - 0.368_976_8).abs() < 1e-7 && (u2.sqrt() - 0.607_434_605).abs() < 1e-9);
+        // Both reload from their resolved TOML.
+        for file in ["bando.toml", "log-barrier.toml"] {
+            let s = shipped(file);
+            assert_eq!(parse(&s.resolved, "resolved", &[]).unwrap(), s);
+        }
+    }
+
+    #[test]
     fn missing_table() {
         let m = says(&without(CLOSED, "road", ""), &[], ErrorKind::Missing, &[]);
         assert_eq!(m, "t.toml: missing table [road] (with vehicles, length)");
@@ -991,9 +1174,13 @@ mod tests {
         assert_eq!(m, "t.toml: unknown key `model.alpah` (did you mean `model.alpha`?)");
         let text = CLOSED.replace("vehicles = 20", "vehicles = 20\ngamma = 1.0");
         says(&text, &[], ErrorKind::Unknown, &["`road.gamma`", "did you mean `control.gamma`?"]);
-        let text = CLOSED.replace("beta = 1.0", "beta = 1.0\nfriction = 2.0");
+        let text = CLOSED.replace("beta = 1.0", "beta = 1.0\nviscosity = 2.0");
         let m = says(&text, &[], ErrorKind::Unknown, &[]);
-        assert_eq!(m, "t.toml: unknown key `model.friction` ([model] takes alpha, beta, sigma)");
+        assert_eq!(
+            m,
+            "t.toml: unknown key `model.viscosity` ([model] takes alpha, beta, sigma, potential, \
+             barrier, contact)"
+        );
         let text = CLOSED.replace("name =", "nmae =");
         says(&text, &[], ErrorKind::Unknown, &["`nmae`", "did you mean `name`?"]);
     }
@@ -1091,7 +1278,7 @@ mod tests {
         assert_eq!(
             m,
             "t.toml: control.speed = 2.05: must be absent for control.kind = \"closed-loop\" \
-             (it takes gamma, time_gap and vehicle_length)"
+             (it takes gamma, time_gap and vehicle_length; speed is for \"open-loop\")"
         );
         says(
             OPEN,
@@ -1100,6 +1287,290 @@ mod tests {
             &["control.time_gap", "open-loop"],
         );
         says(NONE, &["control.vehicle_length=5"], ErrorKind::Conflict, &["control.vehicle_length"]);
+    }
+
+    const BARRIER: [&str; 3] =
+        ["model.potential=log-barrier", "model.barrier=2", "model.contact=1"];
+    const BANDO: [&str; 5] = [
+        "control.function=bando",
+        "control.max_speed=2",
+        "control.critical_gap=7",
+        "--unset control.time_gap",
+        "--unset control.vehicle_length",
+    ];
+
+    /// `CLOSED` with its linear function replaced by `sets` (the `--unset`s of `BANDO` done on
+    /// the text).
+    fn closed_with(sets: &[&'static str]) -> (String, Vec<&'static str>) {
+        let mut text = CLOSED.to_string();
+        let mut keep = Vec::new();
+        for s in sets {
+            match s.strip_prefix("--unset control.") {
+                Some(k) => text = without(&text, "control", k),
+                None => keep.push(*s),
+            }
+        }
+        (text, keep)
+    }
+
+    #[test]
+    fn the_log_barrier_potential() {
+        let s = ok(CLOSED, &BARRIER);
+        assert_eq!(s.model.potential(), Potential::LogBarrier { barrier: 2.0, contact: 1.0 });
+        assert_eq!(s.collision_gap, 1.0, "the default collision gap of the barrier is d");
+        assert_eq!(
+            ok(CLOSED, &["model.potential=quadratic"]).model.potential(),
+            Potential::Quadratic
+        );
+        let m = says(CLOSED, &BARRIER[..2], ErrorKind::Missing, &[]);
+        assert_eq!(
+            m,
+            "t.toml: missing key `model.contact` (a number >= 0 and < L/N, log-barrier only)"
+        );
+        let cases = [
+            ("model.barrier=0", "model.barrier (κ) = 0: must be > 0"),
+            ("model.barrier=-1", "model.barrier (κ) = -1: must be > 0"),
+            ("model.contact=-0.5", "model.contact (d) = -0.5: must be >= 0 and < L/N"),
+            ("model.contact=7.05", "model.contact (d) = 7.05: must be >= 0 and < L/N = 7.05"),
+        ];
+        for (set, want) in cases {
+            let m = says(
+                CLOSED,
+                &[BARRIER[0], BARRIER[1], BARRIER[2], set],
+                ErrorKind::OutOfRange,
+                &[],
+            );
+            assert!(m.starts_with(&format!("t.toml: {want}")), "{m}");
+        }
+        says(
+            CLOSED,
+            &[BARRIER[0], BARRIER[1], "model.contact=nan"],
+            ErrorKind::NotFinite,
+            &["model.contact (d)"],
+        );
+        let m = says(CLOSED, &["model.barrier=2"], ErrorKind::Conflict, &[]);
+        assert_eq!(
+            m,
+            "t.toml: model.barrier = 2: must be absent for model.potential = \"quadratic\" \
+             (it takes no key of its own; barrier is for \"log-barrier\")"
+        );
+        let m = says(CLOSED, &["model.potential=log_barrier"], ErrorKind::OutOfRange, &[]);
+        assert_eq!(
+            m,
+            "t.toml: model.potential = \"log_barrier\": must be one of \"quadratic\", \
+             \"log-barrier\" (did you mean \"log-barrier\"?)"
+        );
+        says(CLOSED, &["model.potential=2"], ErrorKind::OutOfRange, &["model.potential = \"2\""]);
+        let text = CLOSED.replace("sigma = 1.0", "sigma = 1.0\npotential = 2");
+        says(&text, &[], ErrorKind::WrongType, &["`model.potential` = 2"]);
+    }
+
+    #[test]
+    fn the_bando_and_saturated_functions() {
+        let (text, sets) = closed_with(&BANDO);
+        let s = ok(&text, &sets);
+        let bando = SpeedFunction::bando(2.0, 7.0, 1.0).unwrap();
+        assert_eq!(s.model.control(), Control::feedback(1.0, bando).unwrap(), "w defaults to 1");
+        assert_eq!(s.collision_gap, 0.0);
+        let s = ok(&text, &[&sets[..], &["control.width=0.5"]].concat());
+        assert_eq!(s.model.control().function_name(), Some("bando"));
+        for (set, want) in [
+            ("control.width=0", "control.width (w) = 0: must be > 0"),
+            ("control.max_speed=0", "control.max_speed (v_max) = 0: must be > 0"),
+            (
+                "control.gamma=0",
+                "control.gamma (γ) = 0: must be > 0 for closed-loop control (γ = 0 is",
+            ),
+        ] {
+            let m = says(&text, &[&sets[..], &[set]].concat(), ErrorKind::OutOfRange, &[]);
+            assert!(m.starts_with(&format!("t.toml: {want}")), "{m}");
+        }
+        says(
+            &text,
+            &[&sets[..], &["control.critical_gap=inf"]].concat(),
+            ErrorKind::NotFinite,
+            &["control.critical_gap (h_c)"],
+        );
+        let m =
+            says(&without(&text, "control", "critical_gap"), &sets[..2], ErrorKind::Missing, &[]);
+        assert_eq!(
+            m,
+            "t.toml: missing key `control.critical_gap` (a finite number, closed-loop bando only)"
+        );
+        // The keys of the linear function are not Bando's (in the file; a `--set` of the
+        // function would drop them, `crate::overrides`).
+        let bando_file = CLOSED.replace(
+            "kind = \"closed-loop\"",
+            "kind = \"closed-loop\"\nfunction = \"bando\"\nmax_speed = 2\ncritical_gap = 7",
+        );
+        let m = says(&bando_file, &[], ErrorKind::Conflict, &[]);
+        assert_eq!(
+            m,
+            "t.toml: control.time_gap = 1.0: must be absent for control.function = \"bando\" \
+             (it takes gamma, max_speed, critical_gap and width; time_gap is for \"linear\" or \
+             \"saturated\")"
+        );
+        // Bando's keys are not the open loop's, nor is the function.
+        says(
+            OPEN,
+            &["control.function=bando"],
+            ErrorKind::Conflict,
+            &[
+                "control.function = \"bando\": must be absent for control.kind = \"open-loop\"",
+                "function is for \"closed-loop\"",
+            ],
+        );
+        let m = says(OPEN, &["control.max_speed=3"], ErrorKind::Conflict, &[]);
+        assert!(m.ends_with("(it takes gamma and speed; did you mean `control.speed`?)"), "{m}");
+        says(
+            NONE,
+            &["control.width=1"],
+            ErrorKind::Conflict,
+            &["(it takes no other key, or gamma = 0; width is for \"closed-loop\")"],
+        );
+        says(
+            CLOSED,
+            &["control.function=band"],
+            ErrorKind::OutOfRange,
+            &["one of \"linear\", \"bando\", \"saturated\" (did you mean \"bando\"?)"],
+        );
+        // Saturated: the linear keys and v_max.
+        let s = ok(CLOSED, &["control.function=saturated", "control.max_speed=3"]);
+        let saturated = SpeedFunction::saturated(1.0, 5.0, 3.0).unwrap();
+        assert_eq!(s.model.control(), Control::feedback(1.0, saturated).unwrap());
+        assert_eq!(s.collision_gap, 5.0, "the default collision gap of the saturated V is ℓ");
+        says(CLOSED, &["control.function=saturated"], ErrorKind::Missing, &["`control.max_speed`"]);
+        says(
+            CLOSED,
+            &["control.function=saturated", "control.max_speed=3", "control.width=1"],
+            ErrorKind::Conflict,
+            &["control.width", "control.function = \"saturated\""],
+        );
+        // The linear function by name is the paper's closed loop.
+        assert_eq!(ok(CLOSED, &["control.function=linear"]).model, ok(CLOSED, &[]).model);
+    }
+
+    #[test]
+    fn the_perturbed_start() {
+        let s = ok(CLOSED, &["initial.mode=1", "initial.amplitude=0.5"]);
+        assert_eq!(s.perturbation, Some((1, 0.5)));
+        assert_eq!(ok(CLOSED, &[]).perturbation, None);
+        let m = says(CLOSED, &["initial.mode=1"], ErrorKind::Missing, &[]);
+        assert_eq!(
+            m,
+            "t.toml: missing key `initial.amplitude` (a finite number, with initial.mode)"
+        );
+        says(CLOSED, &["initial.amplitude=1"], ErrorKind::Missing, &["`initial.mode`"]);
+        for j in ["0", "20", "-1"] {
+            let m = says(
+                CLOSED,
+                &[&format!("initial.mode={j}"), "initial.amplitude=1"],
+                ErrorKind::OutOfRange,
+                &[],
+            );
+            assert_eq!(
+                m,
+                format!("t.toml: initial.mode (j) = {j}: must be an integer from 1 to N - 1 = 19")
+            );
+        }
+        assert_eq!(
+            ok(CLOSED, &["initial.mode=19", "initial.amplitude=-2"]).perturbation,
+            Some((19, -2.0))
+        );
+        says(
+            CLOSED,
+            &["initial.mode=1", "initial.amplitude=nan"],
+            ErrorKind::NotFinite,
+            &["initial.amplitude (a) = NaN"],
+        );
+        says(
+            CLOSED,
+            &["initial.mode=1.5", "initial.amplitude=1"],
+            ErrorKind::WrongType,
+            &["`initial.mode` = 1.5"],
+        );
+        // Under a log barrier every initial gap must exceed d: 7.05 − a > d = 5 for mode 1.
+        let sets = ["model.potential=log-barrier", "model.barrier=1", "model.contact=5"];
+        ok(CLOSED, &[&sets[..], &["initial.mode=1", "initial.amplitude=2"]].concat());
+        let m = says(
+            CLOSED,
+            &[&sets[..], &["initial.mode=1", "initial.amplitude=2.05"]].concat(),
+            ErrorKind::OutOfRange,
+            &[],
+        );
+        assert_eq!(
+            m,
+            "t.toml: initial.amplitude (a) = 2.05: must be small enough that every initial gap \
+             is > model.contact (d) = 5 (the smallest is 5)"
+        );
+    }
+
+    #[test]
+    fn the_collision_gap() {
+        assert_eq!(ok(CLOSED, &[]).collision_gap, 5.0, "ℓ");
+        assert_eq!(ok(OPEN, &[]).collision_gap, 0.0);
+        assert_eq!(ok(NONE, &[]).collision_gap, 0.0);
+        assert_eq!(ok(OPEN, &["analysis.collision_gap=1.5"]).collision_gap, 1.5);
+        assert_eq!(
+            ok(&without(CLOSED, "analysis", ""), &["analysis.collision_gap=0"]).collision_gap,
+            0.0
+        );
+        let m = says(CLOSED, &["analysis.collision_gap=-1"], ErrorKind::OutOfRange, &[]);
+        assert_eq!(m, "t.toml: analysis.collision_gap = -1.0: must be >= 0");
+        says(CLOSED, &["analysis.collision_gap=inf"], ErrorKind::NotFinite, &["finite and >= 0"]);
+    }
+
+    #[test]
+    fn the_papers_resolved_scenarios_are_unchanged() {
+        // Today's rule for the paper's model: the table after the overrides with only the
+        // defaults of initial.kind and analysis.stationary_from written in.
+        for (text, sets) in [
+            (CLOSED, &[][..]),
+            (OPEN, &["initial.speed=1"][..]),
+            (NONE, &[][..]),
+            (
+                &without(&without(CLOSED, "analysis", ""), "initial", "kind")[..],
+                &["time.horizon=10"][..],
+            ),
+            (CLOSED, &["initial.mode=2", "initial.amplitude=0.1"][..]),
+        ] {
+            let mut table: Table = text.parse().unwrap();
+            for set in sets {
+                apply_override(&mut table, set).unwrap();
+            }
+            let s = ok(text, sets);
+            sub(&mut table, "initial").unwrap().entry("kind").or_insert("uniform".into());
+            let from = Value::Float(s.stationary_from);
+            sub(&mut table, "analysis").unwrap().entry("stationary_from").or_insert(from);
+            assert_eq!(s.resolved, toml::to_string(&table).unwrap());
+        }
+        for file in [CLOSED, OPEN, NONE] {
+            let s = ok(file, &[]);
+            for new in ["potential", "function", "collision_gap", "scheme", "width"] {
+                assert!(!s.resolved.contains(new), "{new} in {}", s.resolved);
+            }
+        }
+    }
+
+    #[test]
+    fn the_general_models_resolved_scenarios_hold_their_defaults() {
+        let (text, sets) = closed_with(&BANDO);
+        let s = ok(&text, &sets);
+        for line in [
+            "potential = \"quadratic\"",
+            "function = \"bando\"",
+            "width = 1.0",
+            "collision_gap = 0.0",
+            "scheme = \"euler-maruyama\"",
+        ] {
+            assert!(s.resolved.contains(line), "{line} not in {}", s.resolved);
+        }
+        let s = ok(CLOSED, &BARRIER);
+        assert!(
+            s.resolved.contains("collision_gap = 1.0")
+                && s.resolved.contains("function = \"linear\"")
+        );
+        assert!(!s.resolved.contains("width"));
     }
 
     #[test]
@@ -1204,6 +1675,67 @@ mod tests {
         says(CLOSED, &["analysis.stationary_from=-1"], ErrorKind::OutOfRange, &["-1"]);
         assert_eq!(ok(CLOSED, &["analysis.stationary_from=0"]).stationary_from, 0.0);
         assert_eq!(ok(CLOSED, &["initial.speed=-3"]).initial_speed, Some(-3.0));
+    }
+
+    /// The `--set`s that end an error message (`; add --set a=1 --set b=2`).
+    fn the_fix(m: &str) -> Vec<String> {
+        let (_, fix) = m.rsplit_once("; add ").unwrap_or_else(|| panic!("no fix in {m}"));
+        fix.split("--set ").map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect()
+    }
+
+    #[test]
+    fn an_override_that_invalidates_a_key_of_the_file_says_the_fix() {
+        let cases: [(&[&str], &str); 5] = [
+            (
+                &["time.horizon=5"],
+                "t.toml: analysis.stationary_from = 100.0: must be >= 0 and < time.horizon = 5; \
+                 add --set analysis.stationary_from=2",
+            ),
+            (
+                &["time.horizon=0.05"],
+                "t.toml: time.record_every = 0.1: must be a divisor of time.horizon = 0.05 (in \
+                 steps of 0.001); add --set time.record_every=0.05 --set \
+                 analysis.stationary_from=0.02",
+            ),
+            (
+                &["time.horizon=0.15"],
+                "t.toml: time.record_every = 0.1: must be a divisor of time.horizon = 0.15 (in \
+                 steps of 0.001); add --set time.record_every=0.075 --set \
+                 analysis.stationary_from=0.06",
+            ),
+            (
+                &["time.dt=0.2"],
+                "t.toml: time.record_every = 0.1: must be >= time.dt; add --set \
+                 time.record_every=0.2",
+            ),
+            (
+                &["time.dt=0.003"],
+                "t.toml: time.horizon = 250: must be a whole number (1 to 2^32 - 1) of steps of \
+                 time.dt = 0.003; add --set time.horizon=249.999 --set time.record_every=0.003",
+            ),
+        ];
+        for (sets, want) in cases {
+            let m = fails(CLOSED, sets).1;
+            assert_eq!(m, want);
+            // The fix is exact: with it the scenario loads.
+            let mut fixed: Vec<String> = strings(sets);
+            fixed.extend(the_fix(&m));
+            parse(CLOSED, "t.toml", &fixed).unwrap_or_else(|e| panic!("{sets:?} + fix: {e}"));
+        }
+        // The defaults' window moves with the horizon; no error, no fix.
+        let s = ok(&without(CLOSED, "analysis", ""), &["time.horizon=5"]);
+        assert_eq!(s.stationary_from, 2.0);
+        // A typed value that is wrong gets no fix (the range says it all), nor does a file that
+        // is wrong by itself.
+        for sets in [
+            &["time.horizon=5", "analysis.stationary_from=5"][..],
+            &["time.record_every=0.3"][..],
+            &["time.horizon=1.0005"][..],
+        ] {
+            assert!(!fails(CLOSED, sets).1.contains("; add"), "{sets:?}");
+        }
+        let text = CLOSED.replace("stationary_from = 100.0", "stationary_from = 300.0");
+        assert!(!fails(&text, &[]).1.contains("; add"));
     }
 
     #[test]
@@ -1316,6 +1848,18 @@ mod tests {
             ok(OPEN, &["initial.speed=1.5", "model.alpha=0.25"]),
             ok(NONE, &["time.horizon=500", "ensemble.seed=7"]),
             ok(&without(CLOSED, "analysis", ""), &["road.length=141", "time.horizon=0.3"]),
+            ok(CLOSED, &BARRIER),
+            ok(
+                CLOSED,
+                &[
+                    "control.function=saturated",
+                    "control.max_speed=3",
+                    "initial.mode=3",
+                    "initial.amplitude=0.2",
+                ],
+            ),
+            ok(&closed_with(&BANDO).0, &closed_with(&BANDO).1),
+            ok(OPEN, &["analysis.collision_gap=2"]),
         ];
         for s in variants {
             let again = parse(&s.resolved, "resolved", &[]).unwrap_or_else(|e| panic!("{e}"));
@@ -1354,7 +1898,20 @@ mod tests {
             f64::NEG_INFINITY,
             f64::NAN,
         ];
-        let words = vec!["none", "open-loop", "closed-loop", "uniform", "x", ""];
+        let words = vec![
+            "none",
+            "open-loop",
+            "closed-loop",
+            "uniform",
+            "x",
+            "",
+            "quadratic",
+            "log-barrier",
+            "linear",
+            "bando",
+            "saturated",
+            "euler-maruyama",
+        ];
         prop_oneof![
             any::<i64>().prop_map(Value::Integer),
             (-3i64..30).prop_map(Value::Integer),
