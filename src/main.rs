@@ -4,10 +4,13 @@ use std::path::PathBuf;
 
 mod convergence;
 mod fail;
+mod grid;
 mod plot;
 mod results;
 mod run;
 mod shard;
+mod sweep;
+mod sweep_merge;
 mod tables;
 mod theory_cmd;
 mod warnings;
@@ -68,6 +71,8 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Run a scenario over a grid of parameters: `sweep.parquet`, `cells.parquet`.
+    Sweep(sweep::SweepArgs),
     /// Print the theory of a scenario: stability, eigenvalues, limit laws, growth rates.
     Theory {
         /// The scenario file (TOML).
@@ -176,6 +181,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             };
             run::run(args)
         }
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Merge { dirs, out, force } => shard::merge(&dirs, &out, force),
         Command::Plot(args) => plot::plot(args),
         Command::Convergence(args) => convergence::convergence(args),

@@ -60,6 +60,12 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
     }
 }
 
+/// The table of `summary.parquet`: the one code that builds it, for `phcf run`, `phcf merge`
+/// and the summary columns of `phcf sweep`'s `sweep.parquet`.
+pub fn summary_table(acc: &Accumulator, predictions: &Predictions) -> phcf_output::Table {
+    tables::summary(&summary(&acc.estimators, predictions))
+}
+
 /// Writes `timeseries.parquet`, `summary.parquet` and `histograms.parquet` into `dir`.
 pub fn write_results(
     acc: &Accumulator,
@@ -69,10 +75,10 @@ pub fn write_results(
     meta: &Metadata,
 ) -> Result<(), Fail> {
     let out = |e: phcf_output::OutputError| Fail::Io(e.to_string());
-    let rows = summary(&acc.estimators, predictions);
     write_table(&dir.join(schema::TIMESERIES_FILE), &tables::timeseries(acc, &ens.grid), meta)
         .map_err(out)?;
-    write_table(&dir.join(schema::SUMMARY_FILE), &tables::summary(&rows), meta).map_err(out)?;
+    write_table(&dir.join(schema::SUMMARY_FILE), &summary_table(acc, predictions), meta)
+        .map_err(out)?;
     write_table(&dir.join(schema::HISTOGRAMS_FILE), &tables::histograms(acc), meta).map_err(out)?;
     Ok(())
 }

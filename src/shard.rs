@@ -111,6 +111,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
     if dirs.is_empty() {
         return Err(bad_input("phcf merge: give the shard folders to merge"));
     }
+    if dirs.iter().any(|d| d.join(crate::sweep::SWEEP_FILE).is_file()) {
+        return crate::sweep_merge::merge(dirs, out, force);
+    }
     let out_dir = crate::results::output_folder(Some(out.to_path_buf()), "", force)?;
     let mut parts = Vec::new();
     let mut first: Option<(PathBuf, std::collections::BTreeMap<String, String>)> = None;

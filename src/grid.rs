@@ -1,0 +1,271 @@
+//! The grid of a sweep: the `--grid` axes (`table.key=START:STOP:COUNT` or `table.key=v1,v2,…`),
+//! their product as numbered cells, and each cell's overrides and seed.
+//!
+//! - `START:STOP:COUNT` is COUNT ≥ 1 values linearly spaced from START to STOP (START < STOP
+//!   when COUNT > 1): x_i = ((COUNT − 1 − i)·START + i·STOP)/(COUNT − 1), i = 0 … COUNT − 1,
+//!   so both ends are exact and `0:1:11` gives the decimals 0, 0.1, …, 1 exactly as typed;
+//!   COUNT = 1 is START alone.
+//! - `v1,v2,…` is the list, in order (each value once).
+//! - Cells are numbered 0 … C − 1 in row-major order: the first axis varies slowest, the last
+//!   fastest. Cell c sets each key with `--set table.key=value`, after the sweep's own `--set`s;
+//!   a whole number |x| < 2⁵³ is written as a TOML integer (so integer keys such as
+//!   `road.vehicles` can be swept and real keys read it exactly), any other number in Rust's
+//!   shortest round-trip form, so the value the cell runs with is the f64 of its column.
+
+use crate::fail::{Fail, bad_input};
+use phcf_scenario as scenario;
+use toml::Value;
+
+/// One axis of the grid: a scenario key and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// `table.key`, e.g. `control.gamma`.
+    pub key: String,
+    /// The values, in order.
+    pub values: Vec<f64>,
+    /// The `--grid` text as given.
+    pub given: String,
+}
+
+/// The product of the axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// The axes, in the order given (the first varies slowest).
+    pub axes: Vec<Axis>,
+    cells: u32,
+}
+
+/// The counter word of the cell-seed family of `--independent-cells` ("SWEE").
+pub const CELL_SEED_WORD: u32 = 0x5357_4545;
+
+/// The seed of cell `cell` under `--independent-cells`: the first 63 bits
+/// (`(x1·2³² + x0) >> 1`) of Philox4x32-10 keyed by the sweep's seed (key = (seed mod 2³²,
+/// seed >> 32), as the replica streams) at the counter `[cell, 0, 0, CELL_SEED_WORD]`. A pure
+/// function of (seed, cell), in 0 ..= 2⁶³ − 1 as `ensemble.seed` allows.
+pub fn cell_seed(seed: u64, cell: u32) -> u64 {
+    let x =
+        phcf_core::philox4x32_10([cell, 0, 0, CELL_SEED_WORD], [seed as u32, (seed >> 32) as u32]);
+    ((u64::from(x[1]) << 32) | u64::from(x[0])) >> 1
+}
+
+/// A value as the text of a `--set`: a whole number |x| < 2⁵³ as an integer, otherwise the
+/// shortest text that reads back as the same f64.
+pub fn format_value(x: f64) -> String {
+    if x == x.trunc() && x.abs() < 9_007_199_254_740_992.0 {
+        format!("{}", x as i64)
+    } else {
+        format!("{x:?}")
+    }
+}
+
+impl Grid {
+    /// Parses the `--grid` texts: at least one, each key once, every key a numeric scenario key.
+    pub fn parse(given: &[String]) -> Result<Grid, Fail> {
+        if given.is_empty() {
+            return Err(bad_input(
+                "phcf sweep: no --grid given: give at least one --grid table.key=START:STOP:COUNT \
+                 or table.key=v1,v2,…",
+            ));
+        }
+        let mut axes: Vec<Axis> = Vec::new();
+        for text in given {
+            let axis = parse_axis(text)?;
+            if let Some(first) = axes.iter().find(|a| a.key == axis.key) {
+                return Err(bad_input(format!(
+                    "--grid {text}: the key {} is already swept by --grid {}: give each key once",
+                    axis.key, first.given
+                )));
+            }
+            axes.push(axis);
+        }
+        let mut cells: u64 = 1;
+        for a in &axes {
+            cells *= a.values.len() as u64;
+            if cells > u64::from(u32::MAX) {
+                return Err(bad_input(format!(
+                    "--grid: the grid has more than 2^32 - 1 cells (at {})",
+                    a.given
+                )));
+            }
+        }
+        Ok(Grid { axes, cells: cells as u32 })
+    }
+
+    /// The number of cells C.
+    pub fn cells(&self) -> u32 {
+        self.cells
+    }
+
+    /// The value of each axis at cell `cell` (< C).
+    pub fn point(&self, cell: u32) -> Vec<f64> {
+        let mut rest = cell as usize;
+        let mut point = vec![0.0; self.axes.len()];
+        for (k, a) in self.axes.iter().enumerate().rev() {
+            point[k] = a.values[rest % a.values.len()];
+            rest /= a.values.len();
+        }
+        point
+    }
+
+    /// The `--set table.key=value` overrides of cell `cell`, one per axis.
+    pub fn sets(&self, cell: u32) -> Vec<String> {
+        let point = self.point(cell);
+        self.axes.iter().zip(point).map(|(a, x)| format!("{}={}", a.key, format_value(x))).collect()
+    }
+
+    /// `table.key=value, …` of cell `cell`, for messages.
+    pub fn describe(&self, cell: u32) -> String {
+        self.sets(cell).join(", ")
+    }
+}
+
+fn parse_axis(text: &str) -> Result<Axis, Fail> {
+    let bad = |why: String| bad_input(format!("--grid {text}: {why}"));
+    const FORM: &str = "expected table.key=START:STOP:COUNT or table.key=v1,v2,…";
+    let (key, spec) = text.split_once('=').ok_or_else(|| bad(format!("no `=`; {FORM}")))?;
+    let (key, spec) = (key.trim(), spec.trim());
+    if key.is_empty() {
+        return Err(bad(format!("the key is empty; {FORM}")));
+    }
+    if spec.is_empty() {
+        return Err(bad(format!("no values; {FORM}")));
+    }
+    check_key(key).map_err(bad)?;
+    let number = |s: &str, what: &str| -> Result<f64, Fail> {
+        let s = s.trim();
+        match s.parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            _ => Err(bad(format!("{what} `{s}` is not a finite number"))),
+        }
+    };
+    let values = if spec.contains(':') {
+        let parts: Vec<&str> = spec.split(':').collect();
+        let [start, stop, count] = parts[..] else {
+            return Err(bad(format!("`{spec}` is not START:STOP:COUNT")));
+        };
+        let (start, stop) = (number(start, "START")?, number(stop, "STOP")?);
+        let count: u32 = match count.trim().parse::<i64>() {
+            Ok(n) if n >= 1 && n <= i64::from(u32::MAX) => n as u32,
+            _ => return Err(bad(format!("COUNT `{}` must be an integer >= 1", count.trim()))),
+        };
+        if count > 1 && start >= stop {
+            return Err(bad(format!(
+                "START = {start} must be < STOP = {stop} when COUNT = {count} > 1"
+            )));
+        }
+        let n1 = f64::from(count - 1);
+        (0..count)
+            .map(|i| {
+                if count == 1 {
+                    start
+                } else {
+                    let i = f64::from(i);
+                    ((n1 - i) * start + i * stop) / n1
+                }
+            })
+            .collect::<Vec<f64>>()
+    } else {
+        let mut values = Vec::new();
+        for v in spec.split(',') {
+            let x = number(v, "value")?;
+            if values.contains(&x) {
+                return Err(bad(format!("the value {x} appears twice")));
+            }
+            values.push(x);
+        }
+        values
+    };
+    Ok(Axis { key: key.to_string(), values, given: text.to_string() })
+}
+
+/// The key must be a key of the scenario format whose value is a number: it is set, as `1`, on
+/// an empty table by the scenario's own override machinery, which refuses unknown keys and
+/// stores the text of the string keys (`name`, `control.kind`, …) as a string.
+fn check_key(key: &str) -> Result<(), String> {
+    let mut table = toml::Table::new();
+    scenario::apply_override(&mut table, &format!("{key}=1")).map_err(|e| {
+        let m = e.message();
+        // "--set `key=1`: why" → "why"
+        m.split_once("`: ").map_or(m, |(_, why)| why).to_string()
+    })?;
+    let value = match key.split_once('.') {
+        Some((t, k)) => table.get(t).and_then(|t| t.get(k)),
+        None => table.get(key),
+    };
+    match value {
+        Some(Value::Integer(_) | Value::Float(_)) => Ok(()),
+        _ => Err(format!("`{key}` is not a numeric scenario key (only numbers can be swept)")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(axes: &[&str]) -> Result<Grid, Fail> {
+        Grid::parse(&axes.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn linear_axes_are_exact_at_both_ends_and_as_typed() {
+        let g = grid(&["control.gamma=0:1:11"]).unwrap();
+        let typed = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+        assert_eq!(g.axes[0].values, typed);
+        let g = grid(&["control.gamma=0.5:2:4"]).unwrap();
+        assert_eq!(g.axes[0].values, [0.5, 1.0, 1.5, 2.0]);
+        assert_eq!(grid(&["model.alpha=0.3:0.3:1"]).unwrap().axes[0].values, [0.3]);
+    }
+
+    #[test]
+    fn cells_are_row_major_with_the_first_axis_slowest() {
+        let g = grid(&["control.gamma=1,2", "control.time_gap=0.5:1.5:3"]).unwrap();
+        assert_eq!(g.cells(), 6);
+        assert_eq!(g.point(0), [1.0, 0.5]);
+        assert_eq!(g.point(2), [1.0, 1.5]);
+        assert_eq!(g.point(3), [2.0, 0.5]);
+        assert_eq!(g.sets(4), ["control.gamma=2", "control.time_gap=1"]);
+    }
+
+    #[test]
+    fn values_read_back_as_the_same_f64() {
+        for x in [0.1, 1.0 / 3.0, 1e-7, 2.5e300, -4.0, 141.0, 1e16] {
+            let t = format_value(x);
+            assert_eq!(
+                t.parse::<toml::Value>()
+                    .ok()
+                    .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))),
+                Some(x),
+                "{t}"
+            );
+        }
+    }
+
+    #[test]
+    fn bad_grids_are_refused() {
+        for bad in [
+            vec![],
+            vec!["control.gamma="],
+            vec!["control.gamma=1:2:0"],
+            vec!["control.gamma=2:1:3"],
+            vec!["control.gamma=1:1:3"],
+            vec!["control.gama=1:2:3"],
+            vec!["control.kind=1,2"],
+            vec!["name=1,2"],
+            vec!["control.gamma=1,2", "control.gamma=3"],
+            vec!["control.gamma=1,x"],
+            vec!["control.gamma=1,1"],
+            vec!["control.gamma=1:2"],
+            vec!["control.gamma=1:inf:2"],
+        ] {
+            assert!(grid(&bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn cell_seeds_are_distinct_and_in_range() {
+        let seeds: std::collections::BTreeSet<u64> = (0..1000).map(|c| cell_seed(1, c)).collect();
+        assert_eq!(seeds.len(), 1000);
+        assert!(seeds.iter().all(|&s| s < 1 << 63));
+        assert_ne!(cell_seed(1, 0), cell_seed(2, 0));
+    }
+}
