@@ -9,6 +9,7 @@ mod reliability;
 mod shards;
 mod statistics;
 mod summary;
+mod sweep;
 mod value_stability;
 mod weak_common;
 mod weak_limits;
