@@ -76,10 +76,17 @@ pub struct PlotArgs {
         default_values_t = [Figure::Spacetime, Figure::Timeseries, Figure::Histogram]
     )]
     pub figures: Vec<Figure>,
+    /// On a sweep folder: the quantity of `sweep.parquet` drawn (default
+    /// `speed_variance_growth_rate`).
+    #[arg(long)]
+    pub quantity: Option<String>,
 }
 
 /// Reads the run folder, then draws the figures asked for into the output folder.
 pub fn plot(args: PlotArgs) -> Result<(), Fail> {
+    if crate::diagram::is_sweep(&args.dir) {
+        return crate::diagram::plot(&args.dir, args.out.as_deref(), args.quantity.as_deref());
+    }
     let run = Run::open(&args.dir)?;
     let replica = args.replica;
     if replica >= run.scenario.replicas {
