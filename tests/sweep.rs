@@ -412,3 +412,29 @@ fn the_growth_rate_of_v_agrees_in_sign_with_the_exact_verdict() {
     }
     assert_eq!((stable_cells, unstable_cells), (6, 6));
 }
+
+#[test]
+fn plot_draws_the_stability_diagram_of_a_sweep_folder() {
+    let dir = temp_dir("sweep-plot");
+    let two = dir.join("two");
+    ok(&sweep_args(&two, &[]));
+    phcf_ok(&["plot", two.to_str().unwrap()]);
+    let one = dir.join("one");
+    let mut args = vec!["sweep".to_string(), closed_loop()];
+    args.extend(SMALL.iter().map(|s| s.to_string()));
+    args.extend(["--grid", "control.time_gap=0.5:2:4", "--quiet", "--out"].map(String::from));
+    args.push(one.to_str().unwrap().into());
+    ok(&args);
+    phcf_ok(&["plot", one.to_str().unwrap(), "--quantity", "speed_variance_limit_mean"]);
+    for d in [&two, &one] {
+        for ext in ["png", "svg"] {
+            let f = d.join(format!("stability.{ext}"));
+            assert!(std::fs::metadata(&f).map(|m| m.len() > 1000).unwrap_or(false), "{f:?}");
+        }
+    }
+    let svg = std::fs::read_to_string(two.join("stability.svg")).unwrap();
+    assert!(svg.contains("exact stability boundary") && svg.contains("γT + 2(αT)² = 2"));
+    let r = phcf(&["plot", one.to_str().unwrap(), "--quantity", "no_such_quantity"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("speed_variance_growth_rate"));
+}
