@@ -313,7 +313,6 @@ impl Figure {
     {
         root.fill(&WHITE)?;
         let s = &self.sweep;
-        let m = &s.base.model;
         let (top, rest) = root.split_vertically(64);
         let (body, legend) = rest.split_vertically(rest.dim_in_pixel().1 - 50);
         let w = top.dim_in_pixel().0 as i32;
@@ -325,14 +324,25 @@ impl Figure {
             (w / 2, 8),
             centred(22),
         ))?;
+        // The fixed parameters (the swept keys are the axes).
+        let fixed: Vec<String> = [
+            ("road.vehicles", "N"),
+            ("road.length", "L"),
+            ("model.alpha", "α"),
+            ("model.beta", "β"),
+            ("model.sigma", "σ"),
+            ("control.gamma", "γ"),
+            ("control.time_gap", "T"),
+            ("control.vehicle_length", "ℓ"),
+        ]
+        .iter()
+        .filter(|(k, _)| !s.keys.iter().any(|x| x == k))
+        .filter_map(|(k, sym)| s.base_value(k).map(|v| format!("{sym} = {}", tick(&v))))
+        .collect();
         top.draw(&Text::new(
             format!(
-                "N = {}, L = {}, α = {}, β = {}, σ = {}; {} replicas per cell, δt = {}, t ≤ {}",
-                m.vehicles(),
-                m.length(),
-                m.alpha(),
-                m.beta(),
-                m.sigma(),
+                "{}; {} replicas per cell, δt = {}, t ≤ {}",
+                fixed.join(", "),
                 s.base.replicas,
                 s.base.grid.dt(),
                 s.base.grid.horizon()

@@ -437,8 +437,10 @@ pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
         for c in cells.clone() {
             let to = out.join(CELLS_DIR).join(c.to_string());
             std::fs::create_dir_all(&to).map_err(|e| io(&to, e))?;
+            // Copied, not moved: the parts stay complete until the work folder goes, so a sweep
+            // killed while publishing resumes.
             let from = part(&work, c, "timeseries");
-            std::fs::rename(&from, to.join(phcf_output::schema::TIMESERIES_FILE))
+            std::fs::copy(&from, to.join(phcf_output::schema::TIMESERIES_FILE))
                 .map_err(|e| io(&from, e))?;
         }
     }
