@@ -196,7 +196,7 @@ struct Figure {
     sweep: Sweep,
     x: (f64, f64),
     y: (f64, f64),
-    /// Two keys: the margins on the fine grid, [i][j] at (xs[i], ys[j]).
+    /// Two keys: the margins on the fine grid, `fine[i][j]` at the i-th x and the j-th y.
     fine: Vec<Vec<(f64, f64)>>,
     /// One key: (x, theory, margin) on the fine grid.
     curve: Vec<(f64, Option<f64>, f64)>,

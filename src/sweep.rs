@@ -9,7 +9,7 @@
 //!
 //! Streams: every cell uses the scenario's seed (common random numbers: neighbouring cells
 //! differ by the parameters, not by the noise); `--independent-cells` gives cell c the seed
-//! [`cell_seed`](crate::grid::cell_seed)(seed, c).
+//! `cell_seed(seed, c)` of [`crate::grid`].
 //!
 //! The work folder `DIR/.phcf-work/` holds the plan (`sweep.json`), every finished cell's rows
 //! (`cells/NNNNNNNN.*.parquet`, each written atomically, the `.sweep` file last) and the

@@ -182,7 +182,7 @@ fn independent_cells_run_with_the_documented_derived_seeds() {
 /// `signal`, returns the exit code; then resumes it.
 fn interrupt_and_resume(out: &Path, signal: &str, args: &[String]) -> i32 {
     let mut child = Command::new(env!("CARGO_BIN_EXE_phcf"))
-        .args(&args[..])
+        .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
