@@ -274,9 +274,17 @@ fn two_shards_merge_to_the_single_sweep_bit_for_bit() {
         let bytes = |d: &Path| std::fs::read(d.join(f)).unwrap();
         assert!(bytes(&single) == bytes(&merged), "{f}: merged differs from the single sweep");
     }
-    for (args, needle) in
-        [(vec!["merge", a], "a shard is missing"), (vec!["merge", a, a, b], "overlapping shards")]
-    {
+    // A shard of another sweep (another seed) is refused.
+    let other = dir.join("other");
+    let mut reseeded = SMALL;
+    reseeded[3] = "8";
+    ok(&sweep_args_with(&reseeded, &other, &["--shard", "1/2"]));
+    let c = other.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["merge", a], "a shard is missing"),
+        (vec!["merge", a, a, b], "overlapping shards"),
+        (vec!["merge", a, c], "not shards of one sweep"),
+    ] {
         let out = dir.join("bad");
         let mut args = args.clone();
         args.extend(["--out", out.to_str().unwrap()]);
