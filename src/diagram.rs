@@ -252,31 +252,40 @@ impl Figure {
         Figure { sweep, x, y, fine, curve }
     }
 
-    /// The zero line of the `pick`ed margin on the fine grid, as segments (marching squares).
+    /// The zero line of the `pick`ed margin on the fine grid, as segments.
     fn contour(&self, pick: fn(&(f64, f64)) -> f64) -> Vec<[(f64, f64); 2]> {
-        let at = |i: usize, j: usize| (lin(self.x, i, FINE), lin(self.y, j, FINE));
-        let f = |i: usize, j: usize| pick(&self.fine[i][j]);
-        let mut segs = Vec::new();
-        for i in 0..FINE - 1 {
-            for j in 0..FINE - 1 {
-                let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
-                let mut pts = Vec::new();
-                for k in 0..4 {
-                    let (a, b) = (corners[k], corners[(k + 1) % 4]);
-                    let (fa, fb) = (f(a.0, a.1), f(b.0, b.1));
-                    if fa.is_finite() && fb.is_finite() && (fa > 0.0) != (fb > 0.0) {
-                        let w = fa / (fa - fb);
-                        let (pa, pb) = (at(a.0, a.1), at(b.0, b.1));
-                        pts.push((pa.0 + w * (pb.0 - pa.0), pa.1 + w * (pb.1 - pa.1)));
-                    }
-                }
-                for pair in pts.chunks_exact(2) {
-                    segs.push([pair[0], pair[1]]);
+        let f: Vec<Vec<f64>> = self.fine.iter().map(|row| row.iter().map(pick).collect()).collect();
+        zero_line(self.x, self.y, &f)
+    }
+}
+
+/// The zero line of `f`, sampled at `f[i][j]` on the n × n grid spanning `x` × `y`, as segments
+/// (marching squares: on each edge of a square whose ends have opposite signs, the linear
+/// interpolate of the zero; two crossings make a segment, four make two). NaN samples are
+/// skipped.
+fn zero_line(x: (f64, f64), y: (f64, f64), f: &[Vec<f64>]) -> Vec<[(f64, f64); 2]> {
+    let n = f.len();
+    let at = |i: usize, j: usize| (lin(x, i, n), lin(y, j, n));
+    let mut segs = Vec::new();
+    for i in 0..n.saturating_sub(1) {
+        for j in 0..n - 1 {
+            let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let mut pts = Vec::new();
+            for k in 0..4 {
+                let (a, b) = (corners[k], corners[(k + 1) % 4]);
+                let (fa, fb) = (f[a.0][a.1], f[b.0][b.1]);
+                if fa.is_finite() && fb.is_finite() && (fa > 0.0) != (fb > 0.0) {
+                    let w = fa / (fa - fb);
+                    let (pa, pb) = (at(a.0, a.1), at(b.0, b.1));
+                    pts.push((pa.0 + w * (pb.0 - pa.0), pa.1 + w * (pb.1 - pa.1)));
                 }
             }
+            for pair in pts.chunks_exact(2) {
+                segs.push([pair[0], pair[1]]);
+            }
         }
-        segs
     }
+    segs
 }
 
 /// Blue (< 0), white (0), red (> 0): `v` in −1 ..= 1.
@@ -609,4 +618,42 @@ fn save(out: &Path, fig: &Figure) -> Result<Vec<PathBuf>, Fail> {
         written.push(path);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The seed's sufficient boundary γT + 2(αT)² = 2 at α = 0.5, traced on the diagram's grid,
+    /// lies on the exact curve T(γ) = −γ + √(γ² + 4) (the positive root of T²/2 + γT − 2 = 0)
+    /// to within the interpolation error of a grid step, and crosses the whole γ range.
+    #[test]
+    fn the_zero_line_lies_on_the_sufficient_boundary() {
+        let (x, y) = ((0.1, 2.3), (0.3, 2.5));
+        let f: Vec<Vec<f64>> = (0..FINE)
+            .map(|i| {
+                let g = lin(x, i, FINE);
+                (0..FINE)
+                    .map(|j| {
+                        let t = lin(y, j, FINE);
+                        g * t + 0.5 * t * t - 2.0
+                    })
+                    .collect()
+            })
+            .collect();
+        let segs = zero_line(x, y, &f);
+        let h = (y.1 - y.0) / (FINE - 1) as f64;
+        // Along γ, f is linear: crossings there are exact. Along T, linear interpolation errs
+        // by at most (h²/8)·|∂²f/∂T²| = h²/8 in value, so by h²/8 / min|∂f/∂T| in T, with
+        // ∂f/∂T = γ + T ≥ 2 on the curve: h²/16. Checked against h² (no rounding worry).
+        for (g, t) in segs.iter().flatten() {
+            let exact = -g + (g * g + 4.0).sqrt();
+            assert!((t - exact).abs() < h * h, "γ = {g}: T = {t}, exact {exact}");
+        }
+        let xs: Vec<f64> = segs.iter().flatten().map(|p| p.0).collect();
+        let span = xs.iter().cloned().fold(f64::INFINITY, f64::min)
+            ..xs.iter().cloned().fold(0.0, f64::max);
+        assert!(span.start < x.0 + 0.02 && span.end > x.1 - 0.02, "{span:?}");
+        assert!(zero_line(x, y, &vec![vec![1.0; FINE]; FINE]).is_empty());
+    }
 }
