@@ -3,8 +3,9 @@
 //!
 //! - `START:STOP:COUNT` is COUNT ≥ 1 values linearly spaced from START to STOP (START < STOP
 //!   when COUNT > 1): x_i = ((COUNT − 1 − i)·START + i·STOP)/(COUNT − 1), i = 0 … COUNT − 1,
-//!   so both ends are exact and `0:1:11` gives the decimals 0, 0.1, …, 1 exactly as typed;
-//!   COUNT = 1 is START alone.
+//!   rounded to 15 significant decimal digits, so both ends are exact and every point is the
+//!   f64 of its decimal as typed (`0.4:2.4:11` gives 0.4, 0.6, …, 2.2, 2.4, not
+//!   2.1999999999999997); COUNT = 1 is START alone.
 //! - `v1,v2,…` is the list, in order (each value once).
 //! - Cells are numbered 0 … C − 1 in row-major order: the first axis varies slowest, the last
 //!   fastest. Cell c sets each key with `--set table.key=value`, after the sweep's own `--set`s;
@@ -119,6 +120,12 @@ impl Grid {
     }
 }
 
+/// `x` rounded to 15 significant decimal digits (the most a decimal keeps through an f64), so
+/// that a grid point is the f64 of its decimal as typed: 2.1999999999999997 becomes 2.2.
+fn snap(x: f64) -> f64 {
+    format!("{x:.14e}").parse().expect("a formatted float parses")
+}
+
 fn parse_axis(text: &str) -> Result<Axis, Fail> {
     let bad = |why: String| bad_input(format!("--grid {text}: {why}"));
     const FORM: &str = "expected table.key=START:STOP:COUNT or table.key=v1,v2,…";
@@ -160,7 +167,7 @@ fn parse_axis(text: &str) -> Result<Axis, Fail> {
                     start
                 } else {
                     let i = f64::from(i);
-                    ((n1 - i) * start + i * stop) / n1
+                    snap(((n1 - i) * start + i * stop) / n1)
                 }
             })
             .collect::<Vec<f64>>()
@@ -214,6 +221,13 @@ mod tests {
         let g = grid(&["control.gamma=0.5:2:4"]).unwrap();
         assert_eq!(g.axes[0].values, [0.5, 1.0, 1.5, 2.0]);
         assert_eq!(grid(&["model.alpha=0.3:0.3:1"]).unwrap().axes[0].values, [0.3]);
+        let g = grid(&["control.time_gap=0.4:2.4:11", "model.alpha=0.1:1.1:11"]).unwrap();
+        for (axis, first, step) in [(&g.axes[0], 0.4, 0.2), (&g.axes[1], 0.1, 0.1)] {
+            for (i, x) in axis.values.iter().enumerate() {
+                let decimal: f64 = format!("{:.1}", first + step * i as f64).parse().unwrap();
+                assert_eq!(*x, decimal, "{}: point {i}", axis.key);
+            }
+        }
     }
 
     #[test]
