@@ -518,8 +518,15 @@ pub fn publish(from: &Path, dir: &Path) -> Result<(), Fail> {
     Ok(())
 }
 
+/// The most cells whose lines are printed at the end (memory stays flat for big sweeps).
+const REPORT_CELLS: usize = 200;
+
 /// One line per cell on stdout: the keys, the theory's verdict and the growth rate of V.
 fn report(dir: &Path, grid: &Grid, cells: Range<u32>) -> Result<(), Fail> {
+    if cells.len() > REPORT_CELLS {
+        println!("{} cells (see sweep.parquet)\n\nwrote {}", cells.len(), dir.display());
+        return Ok(());
+    }
     let path = dir.join(SWEEP_FILE);
     let (t, _) = read_table(&path).map_err(|e| io(&path, e))?;
     let (
