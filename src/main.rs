@@ -3,13 +3,17 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 mod convergence;
+mod diagram;
 mod fail;
+mod grid;
 mod mlmc;
 mod plot;
 mod results;
 mod run;
 mod scenario_args;
 mod shard;
+mod sweep;
+mod sweep_merge;
 mod tables;
 mod theory_cmd;
 mod warnings;
@@ -69,6 +73,8 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Run a scenario over a grid of parameters: `sweep.parquet`, `cells.parquet`.
+    Sweep(sweep::SweepArgs),
     /// Print the theory of a scenario: stability, eigenvalues, limit laws, growth rates.
     Theory {
         #[command(flatten)]
@@ -173,6 +179,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             };
             run::run(args)
         }
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Merge { dirs, out, force } => shard::merge(&dirs, &out, force),
         Command::Plot(args) => plot::plot(args),
         Command::Convergence(args) => convergence::convergence(args),

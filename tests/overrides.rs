@@ -215,8 +215,13 @@ fn wrong_kind_sets_and_bad_unsets_are_refused() {
         (closed, vec!["--unset", "control.speed"], vec!["the file has no key `control.speed`"]),
     ];
     for (file, args, needles) in &cases {
-        for command in ["run", "theory", "convergence"] {
+        for command in ["run", "theory", "convergence", "sweep", "mlmc"] {
             let mut all = vec![command, *file];
+            match command {
+                "sweep" => all.extend(["--grid", "control.gamma=1,2"]),
+                "mlmc" => all.extend(["--quantity", "speed_variance", "--epsilon", "0.1"]),
+                _ => {}
+            }
             all.extend(args);
             if command != "theory" {
                 all.extend(["--out", out_s]);

@@ -12,6 +12,7 @@ mod scenarios;
 mod shards;
 mod statistics;
 mod summary;
+mod sweep;
 mod value_stability;
 mod weak_common;
 mod weak_limits;
