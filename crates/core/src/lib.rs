@@ -28,6 +28,7 @@
 #![deny(missing_docs)]
 
 mod error;
+mod exact;
 mod functions;
 mod group;
 mod isa;
@@ -41,6 +42,7 @@ mod stream;
 mod ziggurat;
 
 pub use error::{ErrorKind, ParamError};
+pub use exact::{EXACT_LANES, EXACT_STREAM_TAG, ExactStep, exact_stream_step};
 pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::{LANES, ReplicaGroup};
 pub use isa::Isa;

@@ -278,17 +278,37 @@ pub enum Integrator {
     /// positions with the new speeds (seed, section 4). The default.
     #[default]
     EulerMaruyama,
+    /// `exact`: the exact Gaussian transition of the linear model over each record interval
+    /// (one step per record, the law of the continuous-time model; [`crate::ExactStep`]).
+    /// Only for a linear model ([`Model::is_linear`]).
+    Exact,
 }
 
 impl Integrator {
     /// Every integrator, in the order of the scenario's allowed values.
-    pub const ALL: [Integrator; 1] = [Integrator::EulerMaruyama];
+    pub const ALL: [Integrator; 2] = [Integrator::EulerMaruyama, Integrator::Exact];
 
     /// The scenario name of the integrator.
     pub fn name(&self) -> &'static str {
         match self {
             Integrator::EulerMaruyama => "euler-maruyama",
+            Integrator::Exact => "exact",
         }
+    }
+
+    /// Checks that the integrator can run `model`: `exact` needs a linear model (the
+    /// quadratic potential and a linear control); the error names the key `time.scheme`.
+    pub fn check(&self, model: &Model) -> Result<(), ParamError> {
+        if *self == Integrator::Exact && !model.is_linear() {
+            return Err(ParamError::new(
+                ErrorKind::OutOfRange,
+                "time.scheme",
+                "\"exact\"",
+                "\"euler-maruyama\" for this model (\"exact\" needs the quadratic potential and \
+                 a linear control)",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -432,6 +452,21 @@ mod tests {
         assert_eq!((g.steps(), g.record_every(), g.records()), (250_000, 100, 2501));
         assert_eq!(g.record_time(2500), 250.0);
         assert_eq!(g.record_time(3), 300.0 * 0.001);
+    }
+
+    #[test]
+    fn exact_is_refused_for_a_model_that_is_not_linear() {
+        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        assert!(Integrator::Exact.check(&m).is_ok());
+        assert!(Integrator::EulerMaruyama.check(&m).is_ok());
+        let barrier = Potential::LogBarrier { barrier: 0.5, contact: 1.0 };
+        let nonlinear = m.with_potential(barrier).unwrap();
+        let e = Integrator::Exact.check(&nonlinear).unwrap_err();
+        assert_eq!(e.key(), "time.scheme");
+        assert!(e.to_string().starts_with("time.scheme = \"exact\": must be \"euler-maruyama\""));
+        assert!(Integrator::EulerMaruyama.check(&nonlinear).is_ok());
+        assert_eq!(Integrator::ALL.map(|i| i.name()), ["euler-maruyama", "exact"]);
     }
 
     #[test]

@@ -50,6 +50,7 @@
 #[cfg(test)]
 mod dense;
 mod eigen;
+mod exact;
 mod lyapunov;
 mod modes;
 mod moments;
@@ -60,6 +61,7 @@ mod stationary;
 mod transient;
 
 pub use eigen::{eigenvalues, max_re_lambda};
+pub use exact::{ExactTransition, exact_step, exact_transition};
 pub use modes::{ModeMatrix, mode_drift, mode_noise};
 pub use moments::Moments;
 pub use nalgebra::Complex;

@@ -1,0 +1,238 @@
+//! The exact sampler of the linear model (`time.scheme = "exact"`): one Gaussian transition
+//! per record interval Δ, from matrices precomputed by phcf-theory (`exact_transition`).
+//!
+//! With U(x) = (αx)²/2 and a linear control, Eq. (ModMicro) is a linear SDE with additive noise
+//! (an Ornstein–Uhlenbeck process on the ring, seed section 3), so its transition over Δ is
+//! known exactly:
+//!
+//!     y(t + Δ) = E y(t) + m + F ξ,   E = e^{A_y Δ},  m = ∫₀^Δ e^{A_y s} b_y ds,
+//!     F Fᵀ = Q(Δ) = ∫₀^Δ e^{A_y s} Σ_y Σ_yᵀ e^{A_yᵀ s} ds,   ξ ~ N(0, I_{2N}),
+//!
+//! in the reduced coordinates y = (Δq_1, …, Δq_{N−1}, p_1, …, p_N, q_1) ∈ R^{2N}. The gap sum
+//! Σ Δq_n = L is invariant (d Σ Δq_n = Σ (p_{n+1} − p_n) dt = 0), so it is not a coordinate:
+//! Δq_N = L − Σ_{n<N} Δq_n is recovered after every step, and the direction of Q(Δ) that is
+//! singular in the full coordinates (Δq, p, q_1) never appears (no jitter, Σ Δq_n = L to
+//! rounding). F is lower triangular (a Cholesky factor). This file only applies the arrays:
+//! phcf-core stays free of linear-algebra dependencies.
+//!
+//! Cost per replica and record: (2N)² multiply-adds for E, N(2N + 1) for F, 2N normals
+//! (N = 20: 2420 multiply-adds and 40 normals, against Δ/δt · N = 2000 normals and steps of the
+//! paper's scheme at δt = 0.001, Δ = 0.1).
+
+use crate::params::Model;
+use crate::state::State;
+
+/// Replicas advanced together by [`ExactStep::advance`] (structure of arrays across
+/// replicas, so that the products vectorise across lanes).
+pub const EXACT_LANES: usize = 8;
+
+/// The word 2 of the Philox counter of the exact sampler's streams (ASCII "EXAC").
+///
+/// The normals of record step m (from record m to m + 1) of replica r are those of
+/// [`crate::ReplicaStream`] at step `EXACT_STREAM_TAG · 2³² + m`, i.e. Philox4x32-10 keyed by
+/// the seed with counter `[block i, m, EXACT_STREAM_TAG, r]`: a family of its own, because the
+/// paper's scheme has fewer than 2³² steps and so always has word 2 = 0.
+pub const EXACT_STREAM_TAG: u64 = 0x4558_4143;
+
+/// The stream step of record step m of the exact sampler (see [`EXACT_STREAM_TAG`]).
+pub fn exact_stream_step(record_step: u64) -> u64 {
+    assert!(record_step < 1 << 32, "record step {record_step} must be < 2^32");
+    (EXACT_STREAM_TAG << 32) | record_step
+}
+
+/// The exact transition over one record interval as plain arrays, for a model of N vehicles
+/// on a ring of length L (dimension d = 2N, coordinates as in the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactStep {
+    vehicles: usize,
+    length: f64,
+    /// E, row-major d × d.
+    mean_map: Vec<f64>,
+    /// m, length d.
+    offset: Vec<f64>,
+    /// The rows of the lower-triangular F, packed: row i holds F[i][0..=i].
+    factor: Vec<f64>,
+}
+
+impl ExactStep {
+    /// The transition from its arrays: E (row-major d × d), m (d) and the lower triangle of F
+    /// (row-major, d × d, entries above the diagonal ignored), d = 2N.
+    ///
+    /// # Panics
+    /// If N < 2 or the lengths are not d², d, d².
+    pub fn new(
+        vehicles: usize,
+        length: f64,
+        mean_map: Vec<f64>,
+        offset: Vec<f64>,
+        factor: &[f64],
+    ) -> Self {
+        let d = 2 * vehicles;
+        assert!(vehicles >= 2, "N >= 2 vehicles");
+        assert_eq!(mean_map.len(), d * d, "E is 2N × 2N");
+        assert_eq!(offset.len(), d, "m has 2N entries");
+        assert_eq!(factor.len(), d * d, "F is 2N × 2N");
+        let factor = (0..d).flat_map(|i| factor[i * d..=i * d + i].iter().copied()).collect();
+        ExactStep { vehicles, length, mean_map, offset, factor }
+    }
+
+    /// d = 2N, the dimension of y and the number of normals per step.
+    pub fn dim(&self) -> usize {
+        2 * self.vehicles
+    }
+
+    /// Whether this transition is for `model` (the same N and L).
+    pub fn fits(&self, model: &Model) -> bool {
+        self.vehicles == model.vehicles() && self.length == model.length()
+    }
+
+    /// y of lane `lane` from `state`.
+    pub fn load(&self, state: &State, y: &mut [[f64; EXACT_LANES]], lane: usize) {
+        let n = self.vehicles;
+        for (k, &g) in state.gaps[..n - 1].iter().enumerate() {
+            y[k][lane] = g;
+        }
+        for (k, &p) in state.speeds.iter().enumerate() {
+            y[n - 1 + k][lane] = p;
+        }
+        y[2 * n - 1][lane] = state.lead;
+    }
+
+    /// The state of lane `lane` of y: Δq_N = L − Σ_{n<N} Δq_n.
+    #[allow(clippy::needless_range_loop)] // k indexes y and the state
+    pub fn store(&self, y: &[[f64; EXACT_LANES]], lane: usize, state: &mut State) {
+        let n = self.vehicles;
+        state.gaps.resize(n, 0.0);
+        state.speeds.resize(n, 0.0);
+        let mut sum = 0.0;
+        for k in 0..n - 1 {
+            state.gaps[k] = y[k][lane];
+            sum += y[k][lane];
+        }
+        state.gaps[n - 1] = self.length - sum;
+        for k in 0..n {
+            state.speeds[k] = y[n - 1 + k][lane];
+        }
+        state.lead = y[2 * n - 1][lane];
+    }
+
+    /// One exact step of every lane: y ← E y + m + F ξ, with ξ[j][lane] the j-th normal of the
+    /// lane; `next` is scratch of d rows. Each lane's arithmetic is the same sequence of IEEE
+    /// operations (m_i, then + E_ij y_j for j = 0, 1, …, then + F_ij ξ_j for j ≤ i; no fused
+    /// multiply-add), so a lane's result does not depend on the other lanes.
+    ///
+    /// # Panics
+    /// If y, ξ or `next` do not have d rows.
+    pub fn advance(
+        &self,
+        y: &mut [[f64; EXACT_LANES]],
+        xi: &[[f64; EXACT_LANES]],
+        next: &mut [[f64; EXACT_LANES]],
+    ) {
+        let d = self.dim();
+        assert!(y.len() == d && xi.len() == d && next.len() == d, "rows of y, ξ, next = 2N");
+        let mut packed = 0;
+        for (i, out) in next.iter_mut().enumerate() {
+            let mut acc = [self.offset[i]; EXACT_LANES];
+            for (e, yj) in self.mean_map[i * d..(i + 1) * d].iter().zip(y.iter()) {
+                for l in 0..EXACT_LANES {
+                    acc[l] += e * yj[l];
+                }
+            }
+            for (f, xj) in self.factor[packed..=packed + i].iter().zip(xi.iter()) {
+                for l in 0..EXACT_LANES {
+                    acc[l] += f * xj[l];
+                }
+            }
+            packed += i + 1;
+            *out = acc;
+        }
+        y.copy_from_slice(next);
+    }
+
+    /// The slow reference of [`ExactStep::advance`] for one state (the same operations on
+    /// plain vectors): the new state from `state` and the d normals ξ.
+    #[allow(clippy::needless_range_loop)] // the matrix-vector product written out
+    pub fn step_one(&self, state: &State, xi: &[f64]) -> State {
+        let (n, d) = (self.vehicles, self.dim());
+        assert_eq!(xi.len(), d, "2N normals");
+        let mut y: Vec<f64> = state.gaps[..n - 1].to_vec();
+        y.extend_from_slice(&state.speeds);
+        y.push(state.lead);
+        let mut out = vec![0.0; d];
+        let mut packed = 0;
+        for i in 0..d {
+            let mut acc = self.offset[i];
+            for j in 0..d {
+                acc += self.mean_map[i * d + j] * y[j];
+            }
+            for j in 0..=i {
+                acc += self.factor[packed + j] * xi[j];
+            }
+            packed += i + 1;
+            out[i] = acc;
+        }
+        let mut gaps = out[..n - 1].to_vec();
+        let mut sum = 0.0;
+        for g in &gaps {
+            sum += g;
+        }
+        gaps.push(self.length - sum);
+        State::from_parts(gaps, out[n - 1..2 * n - 1].to_vec(), out[2 * n - 1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A transition of N = 3 with irregular entries.
+    fn step() -> ExactStep {
+        let d = 6;
+        let e = (0..d * d).map(|k| ((k * 7 + 3) % 11) as f64 / 13.0 - 0.3).collect();
+        let m = (0..d).map(|k| 0.1 * k as f64 - 0.2).collect();
+        let f: Vec<f64> = (0..d * d).map(|k| ((k * 5 + 1) % 9) as f64 / 7.0).collect();
+        ExactStep::new(3, 9.0, e, m, &f)
+    }
+
+    #[test]
+    fn lanes_equal_the_reference_bit_for_bit_and_keep_the_ring() {
+        let s = step();
+        let states: Vec<State> = (0..EXACT_LANES)
+            .map(|l| {
+                let x = l as f64 * 0.37;
+                State::from_parts(vec![2.0 + x, 3.0 - x, 4.0], vec![1.0, x, -x], 0.5 * x)
+            })
+            .collect();
+        let xi: Vec<[f64; EXACT_LANES]> =
+            (0..6).map(|j| std::array::from_fn(|l| ((j * 8 + l) as f64 * 0.61).sin())).collect();
+        let mut y = vec![[0.0; EXACT_LANES]; 6];
+        let mut next = y.clone();
+        for (l, st) in states.iter().enumerate() {
+            s.load(st, &mut y, l);
+        }
+        s.advance(&mut y, &xi, &mut next);
+        let mut got = State::from_parts(vec![0.0; 3], vec![0.0; 3], 0.0);
+        for (l, st) in states.iter().enumerate() {
+            s.store(&y, l, &mut got);
+            let column: Vec<f64> = xi.iter().map(|r| r[l]).collect();
+            let want = s.step_one(st, &column);
+            assert_eq!(got, want, "lane {l}");
+            assert!((got.gaps().iter().sum::<f64>() - 9.0).abs() < 1e-14);
+        }
+        // By hand, lane 0, row 0: m_0 + Σ_j E_0j y_j + F_00 ξ_0.
+        let y0 = [2.0, 3.0, 1.0, 0.0, 0.0, 0.0];
+        let e0: f64 = (0..6).map(|j| (((j * 7 + 3) % 11) as f64 / 13.0 - 0.3) * y0[j]).sum();
+        let want = -0.2 + e0 + (1.0 / 7.0) * xi[0][0];
+        s.store(&y, 0, &mut got);
+        assert!((got.gaps()[0] - want).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_stream_family_is_disjoint_from_the_scheme() {
+        assert_eq!(exact_stream_step(5) >> 32, EXACT_STREAM_TAG);
+        assert_eq!(exact_stream_step(5) as u32, 5);
+        // The scheme's steps are < 2³² (TimeGrid), so its word 2 is always 0.
+        const { assert!(EXACT_STREAM_TAG > 0 && EXACT_STREAM_TAG < 1 << 32) };
+    }
+}
