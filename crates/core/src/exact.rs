@@ -5,8 +5,10 @@
 //! (an Ornstein–Uhlenbeck process on the ring, seed section 3), so its transition over Δ is
 //! known exactly:
 //!
-//!     y(t + Δ) = E y(t) + m + F ξ,   E = e^{A_y Δ},  m = ∫₀^Δ e^{A_y s} b_y ds,
-//!     F Fᵀ = Q(Δ) = ∫₀^Δ e^{A_y s} Σ_y Σ_yᵀ e^{A_yᵀ s} ds,   ξ ~ N(0, I_{2N}),
+//! ```text
+//! y(t + Δ) = E y(t) + m + F ξ,   E = e^{A_y Δ},  m = ∫₀^Δ e^{A_y s} b_y ds,
+//! F Fᵀ = Q(Δ) = ∫₀^Δ e^{A_y s} Σ_y Σ_yᵀ e^{A_yᵀ s} ds,   ξ ~ N(0, I_{2N}),
+//! ```
 //!
 //! in the reduced coordinates y = (Δq_1, …, Δq_{N−1}, p_1, …, p_N, q_1) ∈ R^{2N}. The gap sum
 //! Σ Δq_n = L is invariant (d Σ Δq_n = Σ (p_{n+1} − p_n) dt = 0), so it is not a coordinate:

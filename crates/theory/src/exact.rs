@@ -4,9 +4,11 @@
 //! In the full coordinates x = (Δq_1, …, Δq_N, p_1, …, p_N, q_1) ∈ R^{2N+1}, Eq. (ModMicro) with
 //! U(x) = (αx)²/2 and a linear control is dx = (A_x x + b_x) dt + Σ dW:
 //!
-//!     dΔq_n = (p_{n+1} − p_n) dt,   dq_1 = p_1 dt,
-//!     dp_n  = [c0 + c_gap Δq_n − γ p_n + β (p_{n+1} − 2p_n + p_{n−1}) + α² (Δq_n − Δq_{n−1})] dt
-//!             + σ dW_n
+//! ```text
+//! dΔq_n = (p_{n+1} − p_n) dt,   dq_1 = p_1 dt,
+//! dp_n  = [c0 + c_gap Δq_n − γ p_n + β (p_{n+1} − 2p_n + p_{n−1}) + α² (Δq_n − Δq_{n−1})] dt
+//!         + σ dW_n
+//! ```
 //!
 //! (c0, c_gap of `phcf_core::Drift`). Σ Δq_n is invariant, so the state lives on the affine
 //! subspace Σ Δq_n = L: with y = R x (all but Δq_N) and x = P y + c (Δq_N = L − Σ_{n<N} y_n,
