@@ -42,6 +42,7 @@ fn ensemble(replicas: u64, horizon: f64) -> Ensemble {
         stationary_from: horizon / 2.0,
         trajectories: 0,
         per_replica: false,
+        scheme: phcf_core::Integrator::EulerMaruyama,
     }
 }
 

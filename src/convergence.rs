@@ -267,6 +267,7 @@ fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[
         stationary_from: t,
         trajectories: 0,
         per_replica: true,
+        scheme: phcf_core::Integrator::EulerMaruyama,
     };
     let pred = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());

@@ -4,7 +4,7 @@
 use crate::fail::{Fail, bad_input};
 use crate::tables;
 use crate::work::Work;
-use phcf_core::OBSERVABLES;
+use phcf_core::{Integrator, OBSERVABLES};
 use phcf_ensemble::{Accumulator, Ensemble, Predictions, summary};
 use phcf_output::{Metadata, schema, write_table};
 use phcf_scenario::Scenario;
@@ -35,16 +35,34 @@ pub fn output_folder(out: Option<PathBuf>, name: &str, force: bool) -> Result<Pa
 }
 
 /// The metadata of every file of a run.
+/// Besides the five `phcf.*` keys of DESIGN.md: `phcf.scheme` (the integrator, `time.scheme`)
+/// and, for the exact sampler, `phcf.scheme_note` (what is exact and what is sampled only at
+/// record times).
 pub fn metadata(s: &Scenario, shard: &str) -> Metadata {
+    let mut extra = std::collections::BTreeMap::new();
+    extra.insert(KEY_SCHEME.to_string(), s.scheme.name().to_string());
+    if s.scheme == Integrator::Exact {
+        extra.insert(KEY_SCHEME_NOTE.to_string(), EXACT_NOTE.to_string());
+    }
     Metadata {
         version: env!("CARGO_PKG_VERSION").to_string(),
         scenario: s.resolved.clone(),
         seed: s.seed,
         replicas: s.replicas,
         shard: shard.to_string(),
-        ..Metadata::default()
+        extra,
     }
 }
+
+/// The metadata key of the integrator.
+pub const KEY_SCHEME: &str = "phcf.scheme";
+/// The metadata key of the exact sampler's note.
+pub const KEY_SCHEME_NOTE: &str = "phcf.scheme_note";
+/// The note of an exact run.
+pub const EXACT_NOTE: &str = "exact: the continuous-time law of the linear model sampled at the \
+    record times (one exact Gaussian step per record interval, no time-step bias); min_gap and \
+    collisions are evaluated at the record times only, not in continuous time between them; \
+    theory values are the continuous-time model's";
 
 /// The ensemble of a scenario.
 pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {
@@ -57,6 +75,7 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
         stationary_from: s.stationary_from,
         trajectories: trajectories.min(s.replicas),
         per_replica,
+        scheme: s.scheme,
     }
 }
 

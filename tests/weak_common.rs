@@ -138,6 +138,7 @@ pub fn simulate(
         stationary_from: grid.horizon(),
         trajectories: 0,
         per_replica,
+        scheme: phcf_core::Integrator::EulerMaruyama,
     };
     let pred = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());

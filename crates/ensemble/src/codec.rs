@@ -177,6 +177,7 @@ mod tests {
             stationary_from: 0.5,
             trajectories: 0,
             per_replica: false,
+            scheme: phcf_core::Integrator::EulerMaruyama,
         };
         let p = Predictions::new(&ens);
         let (block, _) = simulate_block(&ens, &p, 1, &|_| {});

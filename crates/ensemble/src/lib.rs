@@ -11,6 +11,7 @@
 mod codec;
 mod error;
 mod estimators;
+mod exact;
 mod histogram;
 mod moments;
 mod predictions;
@@ -23,6 +24,7 @@ pub use estimators::{
 };
 pub use histogram::{BINS, HALF_WIDTH, Histogram, normal_cdf};
 pub use moments::Moments;
+pub use predictions::theory_kind;
 pub use runner::{
     Accumulator, BLOCK, BlockRows, DIVERGED, Ensemble, Hooks, NOBS, Observer, ReplicaRow,
     TrajectoryRow, run, run_observed, simulate_block,

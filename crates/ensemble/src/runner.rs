@@ -4,8 +4,8 @@ use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
 use phcf_core::{
-    Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, Scheme, State,
-    TimeGrid,
+    Integrator, Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, Scheme,
+    State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -42,6 +42,9 @@ pub struct Ensemble {
     pub trajectories: u64,
     /// Keep every replica's observables at every record time.
     pub per_replica: bool,
+    /// The integrator: the paper's scheme at δt, or the exact sampler (one exact step per
+    /// record interval; the model must be linear, see `Integrator::check`).
+    pub scheme: Integrator,
 }
 
 impl Ensemble {
@@ -247,6 +250,10 @@ pub fn simulate_block(
 ) -> (Accumulator, BlockRows) {
     let mut acc = Accumulator::new(ens, predictions, b..b + 1);
     let mut rows = BlockRows::default();
+    if ens.scheme == Integrator::Exact {
+        crate::exact::simulate_block_exact(ens, predictions, b, progress, &mut acc, &mut rows);
+        return (acc, rows);
+    }
     let scheme = Scheme::new(&ens.model, ens.grid.dt());
     let replicas = ens.block_replicas(b);
     let mut bufs = Buffers {
@@ -389,7 +396,7 @@ fn replica_group(
 /// Record `record` of replica `r` in `state`: its observables into `acc`, `trace` and `rows`.
 /// Returns false when the replica diverged here (it contributes nothing from then on).
 #[allow(clippy::too_many_arguments)]
-fn record_replica(
+pub(crate) fn record_replica(
     ens: &Ensemble,
     record: usize,
     r: u64,

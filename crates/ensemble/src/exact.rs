@@ -1,0 +1,102 @@
+//! A block of replicas under the exact sampler (`time.scheme = "exact"`): one exact Gaussian
+//! transition per record interval ([`phcf_core::ExactStep`], from phcf-theory), observables at
+//! every record time as under the scheme.
+
+use crate::estimators::{Predictions, ReplicaTrace};
+use crate::runner::{Accumulator, BlockRows, Ensemble, record_replica};
+use phcf_core::{EXACT_LANES, ExactStep, ReplicaStream, State, exact_stream_step};
+use std::sync::{Arc, Mutex};
+
+/// The kernel of `ens`, computed once per (model, record interval) and shared by the blocks.
+fn kernel(ens: &Ensemble) -> Arc<ExactStep> {
+    static CACHE: Mutex<Option<(phcf_core::Model, u64, Arc<ExactStep>)>> = Mutex::new(None);
+    let interval = ens.grid.record_time(1);
+    let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    match &*cache {
+        Some((m, i, k)) if *m == ens.model && *i == interval.to_bits() => Arc::clone(k),
+        _ => {
+            let k = Arc::new(phcf_theory::exact_step(&ens.model, interval));
+            *cache = Some((ens.model, interval.to_bits(), Arc::clone(&k)));
+            k
+        }
+    }
+}
+
+/// Block `b` of `ens` under the exact sampler, into `acc` and `rows`.
+///
+/// Replicas run [`EXACT_LANES`] at a time; each lane's arithmetic is that of
+/// [`ExactStep::step_one`] and its normals are those of its own stream (record step m of
+/// replica r: [`ReplicaStream`] at [`exact_stream_step`]`(m)`), so the grouping changes
+/// nothing but the speed. Rows and estimators are handed over in replica order, as
+/// `replica_group` does for the scheme.
+pub(crate) fn simulate_block_exact(
+    ens: &Ensemble,
+    predictions: &Predictions,
+    b: u64,
+    progress: &(dyn Fn(u64) + Sync),
+    acc: &mut Accumulator,
+    rows: &mut BlockRows,
+) {
+    let step = kernel(ens);
+    let d = step.dim();
+    let replicas = ens.block_replicas(b);
+    let start = State::uniform(&ens.model, ens.initial_speed)
+        .expect("the initial speed is validated with the scenario");
+    let mut state = start.clone();
+    let mut positions = Vec::with_capacity(ens.model.vehicles());
+    let (mut y, mut next, mut xi) =
+        (vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d]);
+    let mut column = vec![0.0; d];
+    let window = ens.window_start();
+    let mut first = replicas.start;
+    while first < replicas.end {
+        let lanes = ((replicas.end - first) as usize).min(EXACT_LANES);
+        let mut streams: Vec<ReplicaStream> =
+            (0..lanes).map(|l| ReplicaStream::new(ens.seed, (first + l as u64) as u32)).collect();
+        for lane in 0..EXACT_LANES {
+            step.load(&start, &mut y, lane);
+        }
+        let mut traces: Vec<_> =
+            (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
+        let mut alive = vec![true; lanes];
+        let keep_rows = ens.per_replica || first < ens.trajectories;
+        let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
+        for record in 0..ens.grid.records() {
+            if record > 0 {
+                if !alive.contains(&true) {
+                    break;
+                }
+                for (lane, stream) in streams.iter_mut().enumerate() {
+                    stream.seek(exact_stream_step(record as u64 - 1));
+                    stream.fill_step(&mut column);
+                    for (row, &x) in xi.iter_mut().zip(&column) {
+                        row[lane] = x;
+                    }
+                }
+                step.advance(&mut y, &xi, &mut next);
+            }
+            for lane in 0..lanes {
+                if !alive[lane] {
+                    continue;
+                }
+                step.store(&y, lane, &mut state);
+                let lane_out = if keep_rows { &mut lane_rows[lane] } else { &mut *rows };
+                let r = first + lane as u64;
+                let trace = &mut traces[lane];
+                alive[lane] =
+                    record_replica(ens, record, r, &state, trace, acc, lane_out, &mut positions);
+            }
+        }
+        for (lane, trace) in traces.into_iter().enumerate() {
+            step.store(&y, lane, &mut state);
+            trace.finish(&state, &mut acc.estimators);
+            if keep_rows {
+                let kept = std::mem::take(&mut lane_rows[lane]);
+                rows.trajectories.extend(kept.trajectories);
+                rows.replicas.extend(kept.replicas);
+            }
+        }
+        progress(lanes as u64);
+        first += lanes as u64;
+    }
+}
