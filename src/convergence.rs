@@ -48,11 +48,11 @@
 //! `.order_scheme_se`, `.order_mc`, `.order_mc_se` and `.order_scheme_weighted`.
 
 use crate::fail::{Fail, bad_input};
-use phcf_core::{OBSERVABLES, TimeGrid};
+use phcf_core::{Integrator, OBSERVABLES, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
 use phcf_output::{Column, Metadata, Table, write_table};
 use phcf_scenario::{self as scenario, Scenario};
-use phcf_theory::{continuous_moments, scheme_transient};
+use phcf_theory::{continuous_moments, continuous_transient, scheme_transient};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -90,6 +90,11 @@ pub struct ConvergenceArgs {
     /// Override any scenario key, `table.key=value` (repeatable, applied in order).
     #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
     pub sets: Vec<String>,
+    /// The reference of the weak error: `closed-form` (phcf-theory's continuous-time moments,
+    /// always shown) or `exact` (also an ensemble of the exact sampler, `time.scheme =
+    /// "exact"`, at T, and each step's difference to it beside the closed-form error).
+    #[arg(long, default_value = "closed-form", value_parser = ["closed-form", "exact"])]
+    pub reference: String,
 }
 
 /// The two weak quantities, in table order.
@@ -256,7 +261,15 @@ fn grid(dt: f64, t: f64) -> Result<TimeGrid, Fail> {
 }
 
 /// Runs the ensemble of `s` at step `dt` to time `t` and returns its two rows.
-fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[Row; 2], Fail> {
+/// Under `Integrator::Exact` the ensemble takes one exact step from 0 to T (δt only names the
+/// grid) and the rows' `scheme` column holds the continuous-time value it samples.
+fn measure(
+    s: &Scenario,
+    (dt, t): (f64, f64),
+    seed: u64,
+    threads: usize,
+    integrator: Integrator,
+) -> Result<[Row; 2], Fail> {
     let grid = grid(dt, t)?;
     let ens = Ensemble {
         model: s.model,
@@ -267,7 +280,7 @@ fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[
         stationary_from: t,
         trajectories: 0,
         per_replica: true,
-        scheme: phcf_core::Integrator::EulerMaruyama,
+        scheme: integrator,
     };
     let pred = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
@@ -281,8 +294,11 @@ fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[
     phcf_ensemble::run(&ens, &pred, threads, &mut acc, hooks)
         .map_err(|e| Fail::Run(e.to_string()))?;
     let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
-    let exact = scheme_transient(&s.model, &grid, p0);
     let cont = continuous_moments(&s.model, t, p0);
+    let exact = match integrator {
+        Integrator::EulerMaruyama => scheme_transient(&s.model, &grid, p0),
+        Integrator::Exact => continuous_transient(&s.model, &[0.0, t], p0),
+    };
     let v = acc.at(1, index("speed_variance"));
     let (s2, s2_se) = sample_variance(&pbar);
     let row = |quantity, count, estimate, std_error, scheme, continuous| Row {
@@ -421,7 +437,7 @@ pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
         }
         grid(dt, t)?;
     }
-    let seed_end = s.seed.checked_add(args.dt.len() as u64);
+    let seed_end = s.seed.checked_add(args.dt.len() as u64 + 1);
     if seed_end.is_none() {
         return Err(bad_input(format!(
             "ensemble.seed = {}: too large for one seed per step",
@@ -441,7 +457,7 @@ pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
         if tty {
             eprintln!("δt = {dt}: {} replicas × {} steps …", s.replicas, (t / dt).round());
         }
-        let pair = measure(&s, dt, t, s.seed + i as u64, threads)?;
+        let pair = measure(&s, (dt, t), s.seed + i as u64, threads, Integrator::EulerMaruyama)?;
         if pair[0].count < s.replicas {
             eprintln!(
                 "warning: δt = {dt}: {} of {} replicas diverged before T = {t}; the estimates \
@@ -458,7 +474,28 @@ pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
         qa.cmp(&qb).then(b.dt.total_cmp(&a.dt))
     });
     let fits = fits(&rows);
+    let reference = if args.reference == "exact" {
+        if tty {
+            eprintln!("exact sampler: {} replicas, one exact step to T = {t} …", s.replicas);
+        }
+        let finest = args.dt.iter().copied().fold(f64::INFINITY, f64::min);
+        let seed = s.seed + args.dt.len() as u64;
+        Some(measure(&s, (finest, t), seed, threads, Integrator::Exact)?)
+    } else {
+        None
+    };
     let mut extra = BTreeMap::new();
+    extra.insert("phcf.convergence.reference".to_string(), args.reference.clone());
+    if let Some(x) = &reference {
+        for (r, order) in x.iter().zip(exact_orders(&rows, x)) {
+            let key = |k: &str| format!("phcf.convergence.{}.{k}", r.quantity);
+            extra.insert(key("exact_estimate"), r.estimate.to_string());
+            extra.insert(key("exact_std_error"), r.std_error.to_string());
+            extra.insert(key("exact_seed"), r.seed.to_string());
+            extra.insert(key("order_vs_exact"), order.order.to_string());
+            extra.insert(key("order_vs_exact_se"), order.std_error.to_string());
+        }
+    }
     extra.insert("phcf.convergence.time".to_string(), t.to_string());
     let dts: Vec<String> = args.dt.iter().map(|d| d.to_string()).collect();
     extra.insert("phcf.convergence.dt".to_string(), dts.join(","));
@@ -483,7 +520,84 @@ pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
     let path = dir.join(CONVERGENCE_FILE);
     write_table(&path, &table(&rows), &meta).map_err(|e| Fail::Io(e.to_string()))?;
     print(&s, t, &rows, &fits, &path);
+    if let Some(x) = &reference {
+        print_exact(&rows, x);
+    }
     Ok(())
+}
+
+/// The difference of a step's estimate to the exact sampler's, estimate − exact, and its
+/// standard error √(SE² + SE_exact²) (independent seeds).
+pub fn versus_exact(row: &Row, exact: &Row) -> (f64, f64) {
+    (row.estimate - exact.estimate, row.std_error.hypot(exact.std_error))
+}
+
+/// Per quantity of `exact`, the weighted log-log fit of |estimate − exact| on δt (as
+/// [`mc_order`]: weights (d/SE)², steps with |d| < [`MIN_ERROR_SE`] SE left out).
+pub fn exact_orders(rows: &[Row], exact: &[Row; 2]) -> Vec<Order> {
+    exact
+        .iter()
+        .map(|x| {
+            let used: Vec<(f64, f64, f64)> = rows
+                .iter()
+                .filter(|r| r.quantity == x.quantity)
+                .map(|r| {
+                    let (d, se) = versus_exact(r, x);
+                    (r.dt, d, se)
+                })
+                .filter(|(_, d, se)| d.abs() >= MIN_ERROR_SE * se)
+                .collect();
+            let lx: Vec<f64> = used.iter().map(|u| u.0.ln()).collect();
+            let ly: Vec<f64> = used.iter().map(|u| u.1.abs().ln()).collect();
+            let w: Vec<f64> = used.iter().map(|u| (u.1 / u.2).powi(2)).collect();
+            let (order, std_error) = weighted_slope(&lx, &ly, &w);
+            Order { order, std_error, points: used.len() }
+        })
+        .collect()
+}
+
+fn print_exact(rows: &[Row], exact: &[Row; 2]) {
+    println!(
+        "
+reference: the exact sampler (time.scheme = \"exact\", seed {}):",
+        exact[0].seed
+    );
+    println!(
+        "{:<20} {:>8} {:>28} {:>24} {:>24}",
+        "quantity", "dt", "exact sampler ± SE", "estimate − exact ± SE", "closed-form error"
+    );
+    for x in exact {
+        for r in rows.iter().filter(|r| r.quantity == x.quantity) {
+            let (d, se) = versus_exact(r, x);
+            let mark = if d.abs() < MIN_ERROR_SE * se { "*" } else { " " };
+            println!(
+                "{:<20} {:>8} {:>14.6e} ± {:<11.3e} {:>11.3e} ± {:<9.2e}{mark} {:>11.3e} ± {:<9.2e}",
+                r.quantity,
+                r.dt,
+                x.estimate,
+                x.std_error,
+                d,
+                se,
+                r.error(),
+                r.std_error
+            );
+        }
+        println!(
+            "{:<20} {:>8} closed form (continuous time) {:.6e}: exact sampler z = {:.2}",
+            "",
+            "",
+            x.continuous,
+            (x.estimate - x.continuous) / x.std_error
+        );
+    }
+    for (x, o) in exact.iter().zip(exact_orders(rows, exact)) {
+        let order = if o.points < 2 {
+            format!("none ({} steps with |difference| ≥ {MIN_ERROR_SE} SE)", o.points)
+        } else {
+            format!("p = {:.4} ± {:.4} ({} steps)", o.order, o.std_error, o.points)
+        };
+        println!("  {:<20} order of |estimate − exact sampler|: {order}", x.quantity);
+    }
 }
 
 #[cfg(test)]

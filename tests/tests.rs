@@ -3,6 +3,7 @@
 mod util;
 
 mod determinism;
+mod exact;
 mod files;
 mod plot;
 mod reliability;

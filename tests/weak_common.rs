@@ -129,6 +129,19 @@ pub fn simulate(
     replicas: u64,
     per_replica: bool,
 ) -> Run {
+    let scheme = phcf_core::Integrator::EulerMaruyama;
+    simulate_with(model, grid, p0, (seed, replicas), per_replica, scheme)
+}
+
+/// [`simulate`] under the integrator `scheme`.
+pub fn simulate_with(
+    model: Model,
+    grid: TimeGrid,
+    p0: Option<f64>,
+    (seed, replicas): (u64, u64),
+    per_replica: bool,
+    scheme: phcf_core::Integrator,
+) -> Run {
     let ens = Ensemble {
         model,
         grid,
@@ -138,7 +151,7 @@ pub fn simulate(
         stationary_from: grid.horizon(),
         trajectories: 0,
         per_replica,
-        scheme: phcf_core::Integrator::EulerMaruyama,
+        scheme,
     };
     let pred = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());

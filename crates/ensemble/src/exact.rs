@@ -79,7 +79,12 @@ pub(crate) fn simulate_block_exact(
                 if !alive[lane] {
                     continue;
                 }
-                step.store(&y, lane, &mut state);
+                // Record 0 is the start itself (Δq_N as given, not L − Σ of the others).
+                if record == 0 {
+                    state.clone_from(&start);
+                } else {
+                    step.store(&y, lane, &mut state);
+                }
                 let lane_out = if keep_rows { &mut lane_rows[lane] } else { &mut *rows };
                 let r = first + lane as u64;
                 let trace = &mut traces[lane];
