@@ -133,6 +133,36 @@ impl ExactStep {
     ) {
         let d = self.dim();
         assert!(y.len() == d && xi.len() == d && next.len() == d, "rows of y, ξ, next = 2N");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 was detected on this machine just above.
+            unsafe { self.advance_avx2(y, xi, next) };
+            return;
+        }
+        self.advance_body(y, xi, next);
+    }
+
+    /// [`Self::advance_body`] compiled for AVX2 (wider vectors; the same IEEE operations, no
+    /// fused multiply-add, so the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn advance_avx2(
+        &self,
+        y: &mut [[f64; EXACT_LANES]],
+        xi: &[[f64; EXACT_LANES]],
+        next: &mut [[f64; EXACT_LANES]],
+    ) {
+        self.advance_body(y, xi, next);
+    }
+
+    #[inline(always)]
+    fn advance_body(
+        &self,
+        y: &mut [[f64; EXACT_LANES]],
+        xi: &[[f64; EXACT_LANES]],
+        next: &mut [[f64; EXACT_LANES]],
+    ) {
+        let d = self.dim();
         let mut packed = 0;
         for (i, out) in next.iter_mut().enumerate() {
             let mut acc = [self.offset[i]; EXACT_LANES];
