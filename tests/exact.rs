@@ -113,7 +113,8 @@ fn exact_sampler_closed_loop_unstable_has_the_continuous_law() {
 
 /// The stream contract: the observables of replica r at record m are those of
 /// `ExactStep::step_one` applied m times with the normals of `ReplicaStream::new(seed, r)` at
-/// `exact_stream_step(0), …, exact_stream_step(m − 1)` — a pure function of (seed, r, m),
+/// the steps `exact_stream_step(k, 0)` (N normals) and `exact_stream_step(k, 1)` (N more),
+/// k = 0, …, m − 1 — a pure function of (seed, r, m),
 /// bit for bit (so the 8-lane kernel and the block layout change nothing) — and the gaps
 /// sum to L to rounding after 2000 exact steps.
 #[test]
@@ -129,8 +130,11 @@ fn exact_streams_are_a_pure_function_of_seed_replica_and_record() {
         let mut xi = vec![0.0; step.dim()];
         for m in 0..grid.records() {
             if m > 0 {
-                stream.seek(exact_stream_step(m as u64 - 1));
-                stream.fill_step(&mut xi);
+                let n = model.vehicles();
+                for h in 0..2 {
+                    stream.seek(exact_stream_step(m as u64 - 1, h));
+                    stream.fill_step(&mut xi[h as usize * n..(h as usize + 1) * n]);
+                }
                 state = step.step_one(&state, &xi);
             }
             if [0, 1, 2, 999, 2000].contains(&m) {

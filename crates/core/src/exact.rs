@@ -30,16 +30,24 @@ pub const EXACT_LANES: usize = 8;
 
 /// The word 2 of the Philox counter of the exact sampler's streams (ASCII "EXAC").
 ///
-/// The normals of record step m (from record m to m + 1) of replica r are those of
-/// [`crate::ReplicaStream`] at step `EXACT_STREAM_TAG · 2³² + m`, i.e. Philox4x32-10 keyed by
-/// the seed with counter `[block i, m, EXACT_STREAM_TAG, r]`: a family of its own, because the
-/// paper's scheme has fewer than 2³² steps and so always has word 2 = 0.
+/// The 2N normals of record step m (from record m to m + 1) of replica r are, in the order of
+/// the coordinates y, the N normals of [`crate::ReplicaStream`] at the step
+/// [`exact_stream_step`]`(m, 0)` = `EXACT_STREAM_TAG · 2³² + 2m`, then the N normals of the
+/// step [`exact_stream_step`]`(m, 1)` = `EXACT_STREAM_TAG · 2³² + 2m + 1`: Philox4x32-10 keyed
+/// by the seed with the counters `[block i, 2m + h, EXACT_STREAM_TAG, r]`, h = 0, 1. A family of
+/// its own, because the paper's scheme has fewer than 2³² steps and so always has word 2 = 0.
+/// (Two steps of N normals rather than one of 2N, so that [`crate::ReplicaGroup::normals`]
+/// draws them for 8 replicas at once.)
 pub const EXACT_STREAM_TAG: u64 = 0x4558_4143;
 
-/// The stream step of record step m of the exact sampler (see [`EXACT_STREAM_TAG`]).
-pub fn exact_stream_step(record_step: u64) -> u64 {
-    assert!(record_step < 1 << 32, "record step {record_step} must be < 2^32");
-    (EXACT_STREAM_TAG << 32) | record_step
+/// The stream step of half `half` (0: normals 0..N, 1: normals N..2N) of record step m of the
+/// exact sampler (see [`EXACT_STREAM_TAG`]).
+///
+/// # Panics
+/// If m ≥ 2³¹ or `half` > 1.
+pub fn exact_stream_step(record_step: u64, half: u64) -> u64 {
+    assert!(record_step < 1 << 31 && half < 2, "record step {record_step} < 2^31, half {half}");
+    (EXACT_STREAM_TAG << 32) | (2 * record_step + half)
 }
 
 /// The exact transition over one record interval as plain arrays, for a model of N vehicles
@@ -120,8 +128,10 @@ impl ExactStep {
 
     /// One exact step of every lane: y ← E y + m + F ξ, with ξ[j][lane] the j-th normal of the
     /// lane; `next` is scratch of d rows. Each lane's arithmetic is the same sequence of IEEE
-    /// operations (m_i, then + E_ij y_j for j = 0, 1, …, then + F_ij ξ_j for j ≤ i; no fused
-    /// multiply-add), so a lane's result does not depend on the other lanes.
+    /// operations, fused multiply-adds (`f64::mul_add`, correctly rounded on every machine: in
+    /// hardware with FMA, in software without) starting from m_i, E_ij y_j for j = 0, 1, …,
+    /// then F_ij ξ_j for j ≤ i; so a lane's result does not depend on the other lanes, the
+    /// instruction set or the machine.
     ///
     /// # Panics
     /// If y, ξ or `next` do not have d rows.
@@ -134,52 +144,114 @@ impl ExactStep {
         let d = self.dim();
         assert!(y.len() == d && xi.len() == d && next.len() == d, "rows of y, ξ, next = 2N");
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F was detected on this machine just above.
+            unsafe { self.advance_avx512(y, xi, next) };
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
             // SAFETY: AVX2 was detected on this machine just above.
             unsafe { self.advance_avx2(y, xi, next) };
             return;
         }
-        self.advance_body(y, xi, next);
+        self.advance_body::<4>(y, xi, next);
     }
 
-    /// [`Self::advance_body`] compiled for AVX2 (wider vectors; the same IEEE operations, no
-    /// fused multiply-add, so the same bits).
+    /// [`Self::advance_body`] compiled for AVX2 and FMA (wider vectors, the fused
+    /// multiply-adds in hardware: the same bits).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn advance_avx2(
         &self,
         y: &mut [[f64; EXACT_LANES]],
         xi: &[[f64; EXACT_LANES]],
         next: &mut [[f64; EXACT_LANES]],
     ) {
-        self.advance_body(y, xi, next);
+        self.advance_body::<4>(y, xi, next);
     }
 
+    /// [`Self::advance_body`] compiled for AVX-512F (one vector of 8 lanes; the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn advance_avx512(
+        &self,
+        y: &mut [[f64; EXACT_LANES]],
+        xi: &[[f64; EXACT_LANES]],
+        next: &mut [[f64; EXACT_LANES]],
+    ) {
+        self.advance_body::<8>(y, xi, next);
+    }
+
+    /// Rows in chunks of C (then 1): C independent accumulators per lane hide the latency
+    /// of the additions, while each row still sums in its own fixed order (so C changes
+    /// nothing but the speed: 8 for AVX-512's 32 registers, 4 otherwise).
     #[inline(always)]
-    fn advance_body(
+    fn advance_body<const C: usize>(
         &self,
         y: &mut [[f64; EXACT_LANES]],
         xi: &[[f64; EXACT_LANES]],
         next: &mut [[f64; EXACT_LANES]],
     ) {
         let d = self.dim();
-        let mut packed = 0;
-        for (i, out) in next.iter_mut().enumerate() {
-            let mut acc = [self.offset[i]; EXACT_LANES];
-            for (e, yj) in self.mean_map[i * d..(i + 1) * d].iter().zip(y.iter()) {
-                for l in 0..EXACT_LANES {
-                    acc[l] += e * yj[l];
-                }
-            }
-            for (f, xj) in self.factor[packed..=packed + i].iter().zip(xi.iter()) {
-                for l in 0..EXACT_LANES {
-                    acc[l] += f * xj[l];
-                }
-            }
-            packed += i + 1;
-            *out = acc;
+        let mut i = 0;
+        while i + C <= d {
+            self.rows::<C>(i, y, xi, next);
+            i += C;
+        }
+        while i < d {
+            self.rows::<1>(i, y, xi, next);
+            i += 1;
         }
         y.copy_from_slice(next);
+    }
+
+    /// Rows i0 .. i0 + R of y⁺ = m + E y + F ξ into `next`: for each row i, m_i, then
+    /// + E_ij y_j for j = 0, …, d − 1, then + F_ij ξ_j for j = 0, …, i.
+    #[inline(always)]
+    fn rows<const R: usize>(
+        &self,
+        i0: usize,
+        y: &[[f64; EXACT_LANES]],
+        xi: &[[f64; EXACT_LANES]],
+        next: &mut [[f64; EXACT_LANES]],
+    ) {
+        let d = self.dim();
+        let mut acc: [[f64; EXACT_LANES]; R] =
+            std::array::from_fn(|r| [self.offset[i0 + r]; EXACT_LANES]);
+        let e: [&[f64]; R] =
+            std::array::from_fn(|r| &self.mean_map[(i0 + r) * d..(i0 + r + 1) * d]);
+        for (j, yj) in y.iter().enumerate() {
+            for r in 0..R {
+                let c = e[r][j];
+                for l in 0..EXACT_LANES {
+                    acc[r][l] = c.mul_add(yj[l], acc[r][l]);
+                }
+            }
+        }
+        // Row i of the packed factor starts at i(i + 1)/2.
+        let f: [&[f64]; R] = std::array::from_fn(|r| {
+            let i = i0 + r;
+            &self.factor[i * (i + 1) / 2..=i * (i + 1) / 2 + i]
+        });
+        for (j, xj) in xi[..=i0].iter().enumerate() {
+            for r in 0..R {
+                let c = f[r][j];
+                for l in 0..EXACT_LANES {
+                    acc[r][l] = c.mul_add(xj[l], acc[r][l]);
+                }
+            }
+        }
+        for r in 1..R {
+            for j in i0 + 1..=i0 + r {
+                let c = f[r][j];
+                for l in 0..EXACT_LANES {
+                    acc[r][l] = c.mul_add(xi[j][l], acc[r][l]);
+                }
+            }
+        }
+        next[i0..i0 + R].copy_from_slice(&acc);
     }
 
     /// The slow reference of [`ExactStep::advance`] for one state (the same operations on
@@ -196,10 +268,10 @@ impl ExactStep {
         for i in 0..d {
             let mut acc = self.offset[i];
             for j in 0..d {
-                acc += self.mean_map[i * d + j] * y[j];
+                acc = self.mean_map[i * d + j].mul_add(y[j], acc);
             }
             for j in 0..=i {
-                acc += self.factor[packed + j] * xi[j];
+                acc = self.factor[packed + j].mul_add(xi[j], acc);
             }
             packed += i + 1;
             out[i] = acc;
@@ -262,8 +334,9 @@ mod tests {
 
     #[test]
     fn the_stream_family_is_disjoint_from_the_scheme() {
-        assert_eq!(exact_stream_step(5) >> 32, EXACT_STREAM_TAG);
-        assert_eq!(exact_stream_step(5) as u32, 5);
+        assert_eq!(exact_stream_step(5, 0) >> 32, EXACT_STREAM_TAG);
+        assert_eq!(exact_stream_step(5, 0) as u32, 10);
+        assert_eq!(exact_stream_step(5, 1) as u32, 11);
         // The scheme's steps are < 2³² (TimeGrid), so its word 2 is always 0.
         const { assert!(EXACT_STREAM_TAG > 0 && EXACT_STREAM_TAG < 1 << 32) };
     }

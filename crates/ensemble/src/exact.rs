@@ -4,7 +4,7 @@
 
 use crate::estimators::{Predictions, ReplicaTrace};
 use crate::runner::{Accumulator, BlockRows, Ensemble, record_replica};
-use phcf_core::{EXACT_LANES, ExactStep, ReplicaStream, State, exact_stream_step};
+use phcf_core::{EXACT_LANES, ExactStep, LANES, ReplicaGroup, State, exact_stream_step};
 use std::sync::{Arc, Mutex};
 
 /// The kernel of `ens`, computed once per (model, record interval) and shared by the blocks.
@@ -22,12 +22,14 @@ fn kernel(ens: &Ensemble) -> Arc<ExactStep> {
     }
 }
 
+const _: () = assert!(LANES == EXACT_LANES, "the streams' groups are the kernel's");
+
 /// Block `b` of `ens` under the exact sampler, into `acc` and `rows`.
 ///
 /// Replicas run [`EXACT_LANES`] at a time; each lane's arithmetic is that of
 /// [`ExactStep::step_one`] and its normals are those of its own stream (record step m of
-/// replica r: [`ReplicaStream`] at [`exact_stream_step`]`(m)`), so the grouping changes
-/// nothing but the speed. Rows and estimators are handed over in replica order, as
+/// replica r: `ReplicaStream` at [`exact_stream_step`]`(m, 0)` and `(m, 1)`, drawn for the 8
+/// lanes at once by [`ReplicaGroup::normals`]), so the grouping changes nothing but the speed. Rows and estimators are handed over in replica order, as
 /// `replica_group` does for the scheme.
 pub(crate) fn simulate_block_exact(
     ens: &Ensemble,
@@ -46,13 +48,15 @@ pub(crate) fn simulate_block_exact(
     let mut positions = Vec::with_capacity(ens.model.vehicles());
     let (mut y, mut next, mut xi) =
         (vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d]);
-    let mut column = vec![0.0; d];
+    let n = ens.model.vehicles();
     let window = ens.window_start();
     let mut first = replicas.start;
     while first < replicas.end {
         let lanes = ((replicas.end - first) as usize).min(EXACT_LANES);
-        let mut streams: Vec<ReplicaStream> =
-            (0..lanes).map(|l| ReplicaStream::new(ens.seed, (first + l as u64) as u32)).collect();
+        // Only its streams are used (`normals`), not its scheme.
+        let mut streams =
+            ReplicaGroup::new(&ens.model, ens.initial_speed, ens.seed, first as u32, lanes)
+                .expect("the initial speed is validated with the scenario");
         for lane in 0..EXACT_LANES {
             step.load(&start, &mut y, lane);
         }
@@ -66,12 +70,9 @@ pub(crate) fn simulate_block_exact(
                 if !alive.contains(&true) {
                     break;
                 }
-                for (lane, stream) in streams.iter_mut().enumerate() {
-                    stream.seek(exact_stream_step(record as u64 - 1));
-                    stream.fill_step(&mut column);
-                    for (row, &x) in xi.iter_mut().zip(&column) {
-                        row[lane] = x;
-                    }
+                for half in 0..2 {
+                    let rows = streams.normals(exact_stream_step(record as u64 - 1, half));
+                    xi[half as usize * n..(half as usize + 1) * n].copy_from_slice(rows);
                 }
                 step.advance(&mut y, &xi, &mut next);
             }
