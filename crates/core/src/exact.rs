@@ -315,6 +315,18 @@ mod tests {
         for (l, st) in states.iter().enumerate() {
             s.load(st, &mut y, l);
         }
+        // Every chunk size of the portable body gives the bits of the dispatched kernel.
+        for chunk in 0..3 {
+            let (mut y2, mut next2) = (y.clone(), next.clone());
+            match chunk {
+                0 => s.advance_body::<1>(&mut y2, &xi, &mut next2),
+                1 => s.advance_body::<4>(&mut y2, &xi, &mut next2),
+                _ => s.advance_body::<8>(&mut y2, &xi, &mut next2),
+            }
+            let mut y3 = y.clone();
+            s.advance(&mut y3, &xi, &mut next2);
+            assert_eq!(y2, y3, "chunk {chunk}");
+        }
         s.advance(&mut y, &xi, &mut next);
         let mut got = State::from_parts(vec![0.0; 3], vec![0.0; 3], 0.0);
         for (l, st) in states.iter().enumerate() {
