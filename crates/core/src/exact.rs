@@ -126,7 +126,7 @@ impl ExactStep {
         state.lead = y[2 * n - 1][lane];
     }
 
-    /// One exact step of every lane: y ← E y + m + F ξ, with ξ[j][lane] the j-th normal of the
+    /// One exact step of every lane: y ← E y + m + F ξ, with `ξ[j][lane]` the j-th normal of the
     /// lane; `next` is scratch of d rows. Each lane's arithmetic is the same sequence of IEEE
     /// operations, fused multiply-adds (`f64::mul_add`, correctly rounded on every machine: in
     /// hardware with FMA, in software without) starting from m_i, E_ij y_j for j = 0, 1, …,
