@@ -333,3 +333,37 @@ fn an_unknown_scheme_is_refused() {
     assert!(err.contains("time.scheme") && err.contains("\"exact\""), "{err}");
     assert!(!out.exists(), "nothing written");
 }
+
+/// `phcf convergence --reference exact` prints the exact sampler's reference beside the
+/// closed-form errors and records it in the metadata of `convergence.parquet`.
+#[test]
+fn convergence_against_the_exact_sampler() {
+    let dir = temp_dir("exact-convergence");
+    let out = dir.join("conv");
+    let o = phcf_ok(&[
+        "convergence",
+        scenario("open-loop").to_str().unwrap(),
+        "--dt",
+        "0.1,0.05",
+        "--time",
+        "1",
+        "--replicas",
+        "2000",
+        "--seed",
+        "3",
+        "--reference",
+        "exact",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("reference: the exact sampler"), "{text}");
+    assert!(text.contains("estimate − exact"), "{text}");
+    let (_, meta) = read(&out, "convergence.parquet");
+    assert_eq!(meta["phcf.convergence.reference"], "exact");
+    assert_eq!(meta["phcf.convergence.speed_variance.exact_seed"], "5", "seed S + steps");
+    let v: f64 = meta["phcf.convergence.speed_variance.exact_estimate"].parse().unwrap();
+    assert!(v.is_finite() && v > 0.0);
+    let bad = phcf(&["convergence", scenario("open-loop").to_str().unwrap(), "--reference", "x"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
