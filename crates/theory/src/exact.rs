@@ -319,8 +319,8 @@ mod tests {
     #[test]
     fn iterated_moments_equal_the_continuous_transient() {
         for n in [4, 9] {
-            for m in models(n) {
-                let dt = 0.4;
+            // Short and long record intervals (7.5: many doublings, the modes far from t = 0).
+            for (m, dt) in models(n).into_iter().flat_map(|m| [(m, 0.4), (m, 7.5)]) {
                 let tr = exact_transition(&m, dt);
                 let p0 = m.uniform_speed() + 0.3;
                 let mut mean = DVector::from_fn(2 * n, |i, _| {
