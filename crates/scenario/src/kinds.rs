@@ -41,7 +41,7 @@ pub(crate) const SELECTORS: [Selector; 4] = [
         table: "time",
         key: "scheme",
         default: Some("euler-maruyama"),
-        names: &["euler-maruyama"],
+        names: &["euler-maruyama", "exact"],
     },
 ];
 
@@ -66,7 +66,7 @@ const fn variant(
 }
 
 /// Every kind of every table with kinds.
-pub(crate) const VARIANTS: [Variant; 8] = [
+pub(crate) const VARIANTS: [Variant; 9] = [
     variant("model", &[("potential", "quadratic")], &[]),
     variant("model", &[("potential", "log-barrier")], &["barrier", "contact"]),
     Variant { table: "control", when: &[("kind", "none")], keys: &[], tolerated: &["gamma"] },
@@ -87,6 +87,7 @@ pub(crate) const VARIANTS: [Variant; 8] = [
         &["gamma", "time_gap", "vehicle_length", "max_speed"],
     ),
     variant("time", &[("scheme", "euler-maruyama")], &[]),
+    variant("time", &[("scheme", "exact")], &[]),
 ];
 
 /// The tables that have kinds.
