@@ -1,12 +1,21 @@
 //! `phcf theory`: the predictions of section 3 for a scenario, without simulating.
 
 use phcf_scenario::Scenario;
-use phcf_theory::{Criterion, scheme_stability, scheme_stationary, stability, stationary};
+use phcf_theory::{
+    Criterion, Linearisation, kink_note, scheme_stability, scheme_stationary, stability, stationary,
+};
 use serde_json::{Value, json};
 
 /// The theory of a scenario as JSON (the `--format json` output; the table prints the same).
 pub fn theory_json(s: &Scenario) -> Value {
-    let m = &s.model;
+    let lin = match Linearisation::of(&s.model) {
+        Ok(lin) => lin,
+        Err(kink) => {
+            return json!({ "scenario": s.name, "control": s.model.control().kind(),
+                           "note": kink_note(&kink) });
+        }
+    };
+    let m = lin.model();
     let dt = s.grid.dt();
     let st = stability(m);
     let ss = scheme_stability(m, dt);
@@ -15,6 +24,7 @@ pub fn theory_json(s: &Scenario) -> Value {
     let criterion = match st.criterion {
         Criterion::ExactCondition => "exact closed-loop condition (Frank's criterion, every j)",
         Criterion::Eigenvalues => "eigenvalues of the modes j >= 1",
+        Criterion::NoLinearisation => "none: V has a kink at the uniform gap",
     };
     let limits = |x: &phcf_theory::Stationary| {
         json!({
@@ -62,6 +72,10 @@ pub fn print_table(v: &Value) {
     };
     let verdict = if v["stable"] == true { "stable" } else { "UNSTABLE" };
     println!("scenario {} ({})", v["scenario"].as_str().unwrap_or(""), v["control"]);
+    if let Some(note) = v["note"].as_str() {
+        println!("note                 {note}");
+        return;
+    }
     println!("verdict              {verdict}, by the {}", v["criterion"].as_str().unwrap_or(""));
     println!("worst mode j         {} (margin {})", v["worst_mode"], f(&v["margin"]));
     println!("max Re λ (j >= 1)    {}", f(&v["max_re_lambda"]));

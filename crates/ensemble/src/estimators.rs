@@ -9,6 +9,7 @@
 use crate::histogram::{Histogram, normal_cdf};
 use crate::moments::Moments;
 use phcf_core::State;
+use phcf_theory::TheoryKind;
 
 /// Bins of the probability-integral transform u = Φ((p̄(T) − E p̄(T))/sd) used for the KS
 /// distance: D is evaluated at the bin edges, so it is within 2⁻¹⁶ of the exact statistic.
@@ -42,10 +43,18 @@ pub struct Predictions {
     /// The asymptotic growth rate of V: 0 when the deviation process converges, the scheme's
     /// 2 max_j ln ρ(M_j) / δt when it diverges, None when marginal.
     pub growth_rate: Option<f64>,
-    /// max Re λ over the modes j ≥ 1 (continuous time).
-    pub max_re_lambda: f64,
-    /// The verdict of the exact stability condition.
-    pub stable: bool,
+    /// max Re λ over the modes j ≥ 1 (continuous time; None without a linearisation).
+    pub max_re_lambda: Option<f64>,
+    /// The verdict of the exact stability condition (None without a linearisation).
+    pub stable: Option<bool>,
+    /// The kind of the continuous-time values (`max_re_lambda`, `stable`): `exact` for a
+    /// linear model, `linearised` otherwise, None without a linearisation.
+    pub continuous_kind: Option<TheoryKind>,
+    /// The kind of the scheme's values (the limits, the diffusion and the growth rate):
+    /// `scheme` for a linear model, `linearised` otherwise, None without a linearisation.
+    pub scheme_kind: Option<TheoryKind>,
+    /// Why there is no theory (a kink of V at h*), if so.
+    pub note: Option<String>,
 }
 
 /// The per-replica bookkeeping during a replica's run.
@@ -233,16 +242,40 @@ pub struct SummaryRow {
     pub theory: Option<f64>,
     /// (estimate − theory) / std_error, if theory exists.
     pub z: Option<f64>,
+    /// What the theory value is (`exact`, `scheme`, `linearised`); None where there is none.
+    pub theory_kind: Option<TheoryKind>,
 }
 
-fn row(quantity: &'static str, m: &Moments, scale: f64, theory: Option<f64>) -> SummaryRow {
+fn row(
+    quantity: &'static str,
+    m: &Moments,
+    scale: f64,
+    theory: Option<f64>,
+    kind: Option<TheoryKind>,
+) -> SummaryRow {
     let (estimate, std_error) = (m.mean() * scale, m.std_error() * scale);
+    let theory = kind.and(theory);
     let z = theory.map(|t| (estimate - t) / std_error);
-    SummaryRow { quantity, estimate, std_error, theory, z }
+    SummaryRow { quantity, estimate, std_error, theory, z, theory_kind: theory.and(kind) }
 }
 
-fn fixed(quantity: &'static str, value: f64) -> SummaryRow {
-    SummaryRow { quantity, estimate: value, std_error: 0.0, theory: Some(value), z: None }
+/// A row whose estimate is the theory itself (a verdict of the model, not estimated), or NaN
+/// without a theory.
+fn fixed(quantity: &'static str, value: Option<f64>, kind: Option<TheoryKind>) -> SummaryRow {
+    let theory = kind.and(value);
+    SummaryRow {
+        quantity,
+        estimate: theory.unwrap_or(f64::NAN),
+        std_error: 0.0,
+        theory,
+        z: None,
+        theory_kind: theory.and(kind),
+    }
+}
+
+/// A row without theory.
+fn bare(quantity: &'static str, estimate: f64, std_error: f64) -> SummaryRow {
+    SummaryRow { quantity, estimate, std_error, theory: None, z: None, theory_kind: None }
 }
 
 /// The asymptotic critical value of the Kolmogorov distribution at α = 0.01,
@@ -251,47 +284,41 @@ pub const KS_CRITICAL_001: f64 = 1.627_624_076_870_7;
 
 /// The rows of `summary.parquet`, in a fixed order.
 pub fn summary(est: &Estimators, p: &Predictions) -> Vec<SummaryRow> {
+    let k = p.scheme_kind;
     let mut rows = vec![
-        row("mean_speed_limit_mean", &est.window_mean_speed, 1.0, p.limit_mean_speed),
+        row("mean_speed_limit_mean", &est.window_mean_speed, 1.0, p.limit_mean_speed, k),
         row(
             "mean_speed_limit_variance",
             &est.window_mean_speed_dev2,
             1.0,
             p.limit_mean_speed_variance,
+            k,
         ),
-        row("speed_variance_limit_mean", &est.window_speed_variance, 1.0, p.limit_speed_variance),
-        row("gap_variance_limit_mean", &est.window_gap_variance, 1.0, p.limit_gap_variance),
+        row(
+            "speed_variance_limit_mean",
+            &est.window_speed_variance,
+            1.0,
+            p.limit_speed_variance,
+            k,
+        ),
+        row("gap_variance_limit_mean", &est.window_gap_variance, 1.0, p.limit_gap_variance, k),
         row(
             "mean_speed_diffusion",
             &est.final_dev2,
             1.0 / p.horizon,
             Some(p.final_mean_speed_variance / p.horizon),
+            k,
         ),
-        row("speed_variance_growth_rate", &est.log_v_slope, 1.0, p.growth_rate),
+        row("speed_variance_growth_rate", &est.log_v_slope, 1.0, p.growth_rate, k),
     ];
     let (d, n) = est.ks_distance();
-    rows.push(SummaryRow {
-        quantity: "mean_speed_ks",
-        estimate: if n > 0 { d } else { f64::NAN },
-        std_error: KS_CRITICAL_001 / (n as f64).sqrt(),
-        theory: None,
-        z: None,
-    });
-    rows.push(fixed("max_re_lambda", p.max_re_lambda));
-    rows.push(fixed("stable", if p.stable { 1.0 } else { 0.0 }));
-    rows.push(SummaryRow {
-        quantity: "diverged_replicas",
-        estimate: est.diverged as f64,
-        std_error: 0.0,
-        theory: None,
-        z: None,
-    });
-    rows.push(SummaryRow {
-        quantity: "earliest_divergence_time",
-        estimate: if est.diverged > 0 { est.earliest_divergence } else { f64::NAN },
-        std_error: 0.0,
-        theory: None,
-        z: None,
-    });
+    let ks = if n > 0 { d } else { f64::NAN };
+    rows.push(bare("mean_speed_ks", ks, KS_CRITICAL_001 / (n as f64).sqrt()));
+    rows.push(fixed("max_re_lambda", p.max_re_lambda, p.continuous_kind));
+    let stable = p.stable.map(|s| if s { 1.0 } else { 0.0 });
+    rows.push(fixed("stable", stable, p.continuous_kind));
+    rows.push(bare("diverged_replicas", est.diverged as f64, 0.0));
+    let earliest = if est.diverged > 0 { est.earliest_divergence } else { f64::NAN };
+    rows.push(bare("earliest_divergence_time", earliest, 0.0));
     rows
 }

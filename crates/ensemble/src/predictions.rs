@@ -2,7 +2,9 @@
 
 use crate::estimators::Predictions;
 use crate::runner::Ensemble;
-use phcf_theory::{scheme_stability, scheme_stationary, scheme_transient, stability};
+use phcf_theory::{
+    Linearisation, kink_note, scheme_stability, scheme_stationary, scheme_transient, stability,
+};
 
 /// |growth rate| below which the deviation process is called marginal (no theory value).
 const MARGINAL: f64 = 1e-12;
@@ -15,8 +17,42 @@ impl Predictions {
     /// average of the scheme's exact transient moment, which is the estimator's exact
     /// expectation and equals the stationary limit once the window is past the transient; it
     /// is `None` when the regime has no limit.
+    ///
+    /// A nonlinear model is linearised here, once ([`Linearisation::of`]): every value is then
+    /// that of the linearisation, of kind `linearised`. Where V has a kink at h* there is no
+    /// theory: every theory value is `None`, [`Predictions::note`] says why, E p̄ is taken as
+    /// the uniform-flow speed V(h*) (to centre the deviations of p̄) and the final-time
+    /// histograms have no bins.
     pub fn new(ens: &Ensemble) -> Self {
-        let (model, grid) = (&ens.model, &ens.grid);
+        match Linearisation::of(&ens.model) {
+            Ok(lin) => Self::linearised(ens, &lin),
+            Err(kink) => Predictions {
+                mean_speed: vec![
+                    ens.initial_speed.unwrap_or(ens.model.uniform_speed());
+                    ens.grid.records()
+                ],
+                final_mean_speed_variance: f64::NAN,
+                final_deviation_sd: f64::NAN,
+                gap_mean: ens.model.mean_gap(),
+                final_gap_sd: f64::NAN,
+                horizon: ens.grid.horizon(),
+                window_times: window_times(ens),
+                limit_mean_speed: None,
+                limit_mean_speed_variance: None,
+                limit_speed_variance: None,
+                limit_gap_variance: None,
+                growth_rate: None,
+                max_re_lambda: None,
+                stable: None,
+                continuous_kind: None,
+                scheme_kind: None,
+                note: Some(kink_note(&kink)),
+            },
+        }
+    }
+
+    fn linearised(ens: &Ensemble, lin: &Linearisation) -> Self {
+        let (model, grid) = (lin.model(), &ens.grid);
         let p0 = ens.initial_speed.unwrap_or(model.uniform_speed());
         let tr = scheme_transient(model, grid, p0);
         let st = scheme_stationary(model, grid.dt());
@@ -41,14 +77,91 @@ impl Predictions {
             gap_mean: model.mean_gap(),
             final_gap_sd: tr.vehicle_gap_variance[last].sqrt(),
             horizon: grid.horizon(),
-            window_times: (window..grid.records()).map(|i| grid.record_time(i)).collect(),
+            window_times: window_times(ens),
             limit_mean_speed: st.mean_speed.map(|_| avg(&tr.mean_speed)),
             limit_mean_speed_variance: st.mean_speed_variance.map(|_| avg(&tr.mean_speed_variance)),
             limit_speed_variance: st.speed_variance.map(|_| avg(&tr.speed_variance)),
             limit_gap_variance: st.gap_variance.map(|_| avg(&tr.gap_variance)),
             growth_rate,
-            max_re_lambda: exact.max_re_lambda,
-            stable: exact.stable,
+            max_re_lambda: Some(exact.max_re_lambda),
+            stable: Some(exact.stable),
+            continuous_kind: Some(lin.continuous()),
+            scheme_kind: Some(lin.scheme()),
+            note: None,
         }
+    }
+}
+
+/// The record times of the window of `ens`.
+fn window_times(ens: &Ensemble) -> Vec<f64> {
+    (ens.window_start()..ens.grid.records()).map(|i| ens.grid.record_time(i)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimators::{Estimators, summary};
+    use phcf_core::{Control, Model, SpeedFunction, TimeGrid};
+    use phcf_theory::TheoryKind;
+
+    fn ensemble(model: Model) -> Ensemble {
+        Ensemble {
+            model,
+            grid: TimeGrid::new(0.01, 2.0, 0.1).unwrap(),
+            initial_speed: None,
+            seed: 1,
+            replicas: 10,
+            stationary_from: 1.0,
+            trajectories: 0,
+            per_replica: false,
+        }
+    }
+
+    #[test]
+    fn a_nonlinear_model_is_predicted_by_its_linearisation_with_kind_linearised() {
+        let v = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
+        let m = Model::new(10, 25.0, 0.5, 0.2, 0.3, Control::feedback(1.5, v).unwrap()).unwrap();
+        let lin = *Linearisation::of(&m).unwrap().model();
+        let (p, q) = (Predictions::new(&ensemble(m)), Predictions::new(&ensemble(lin)));
+        assert_eq!(
+            (p.continuous_kind, p.scheme_kind),
+            (Some(TheoryKind::Linearised), p.scheme_kind)
+        );
+        assert_eq!(p.scheme_kind, Some(TheoryKind::Linearised));
+        assert_eq!(
+            (q.continuous_kind, q.scheme_kind),
+            (Some(TheoryKind::Exact), Some(TheoryKind::Scheme))
+        );
+        let strip = |p: Predictions| Predictions { continuous_kind: None, scheme_kind: None, ..p };
+        assert_eq!(strip(p), strip(q));
+    }
+
+    #[test]
+    fn a_kink_gives_no_theory_and_no_panic() {
+        let v = SpeedFunction::saturated(1.0, 5.0, 3.0).unwrap();
+        let m = Model::new(10, 50.0, 0.5, 0.2, 0.3, Control::feedback(1.0, v).unwrap()).unwrap();
+        let p = Predictions::new(&ensemble(m));
+        assert!(p.note.as_deref().unwrap().contains("h* = 5"));
+        assert_eq!(p.mean_speed, vec![0.0; 21], "V(ℓ) = 0");
+        let rows = summary(&Estimators::new(&p), &p);
+        for r in &rows {
+            assert_eq!((r.theory, r.theory_kind, r.z), (None, None, None), "{}", r.quantity);
+        }
+    }
+
+    #[test]
+    fn each_row_of_the_linear_model_has_its_kind() {
+        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let p = Predictions::new(&ensemble(Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap()));
+        let rows = summary(&Estimators::new(&p), &p);
+        for r in &rows {
+            let want = match r.quantity {
+                "max_re_lambda" | "stable" => Some(TheoryKind::Exact),
+                _ if r.theory.is_some() => Some(TheoryKind::Scheme),
+                _ => None,
+            };
+            assert_eq!(r.theory_kind, want, "{}", r.quantity);
+        }
+        assert!(rows.iter().filter(|r| r.theory_kind == Some(TheoryKind::Scheme)).count() >= 2);
     }
 }

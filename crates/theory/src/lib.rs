@@ -1,5 +1,13 @@
 //! phcf-theory: the exact theory of the linear stochastic port-Hamiltonian car-following model
-//! (quadratic potential U(x) = (αx)²/2) of the seed paper, section 3, and of the paper's scheme.
+//! (quadratic potential U(x) = (αx)²/2) of the seed paper, section 3, and of the paper's scheme;
+//! and, through [`Linearisation`], the linearised theory of every model of the general class.
+//!
+//! Every function below is the theory of a linear model ([`phcf_core::Model::is_linear`]). A
+//! model with another potential or a nonlinear V is linearised in one place,
+//! [`Linearisation::of`] (α² → U''(h*), 1/T → V'(h*) at the uniform gap h* = L/N; refused at a
+//! kink of V), and its theory is that of [`Linearisation::model`], of kind
+//! [`TheoryKind::Linearised`]; a linear model's values are [`TheoryKind::Exact`] (continuous
+//! time) or [`TheoryKind::Scheme`] (the scheme at δt).
 //!
 //! Every N×N block of the seed's B is circulant, so the unitary DFT x̂_j = N^{-1/2} Σ_n x_n ω^{-jn},
 //! ω = e^{2πi/N}, splits the state z = (Δq, p) into N independent complex modes
@@ -50,6 +58,7 @@
 #[cfg(test)]
 mod dense;
 mod eigen;
+mod linearisation;
 mod lyapunov;
 mod modes;
 mod moments;
@@ -60,6 +69,7 @@ mod stationary;
 mod transient;
 
 pub use eigen::{eigenvalues, max_re_lambda};
+pub use linearisation::{Linearisation, TheoryKind, kink_note};
 pub use modes::{ModeMatrix, mode_drift, mode_noise};
 pub use moments::Moments;
 pub use nalgebra::Complex;

@@ -2,6 +2,7 @@
 //! mode, its sufficient condition, and the eigenvalue verdict of the other regimes.
 
 use crate::eigen::eigenvalues;
+use crate::linearisation::Linearisation;
 use crate::modes::wave;
 use phcf_core::{Control, Model};
 
@@ -12,6 +13,9 @@ pub enum Criterion {
     ExactCondition,
     /// Open loop and uncontrolled: Re λ_{j,k} < 0 for every j ≥ 1 and k.
     Eigenvalues,
+    /// A nonlinear closed loop whose V has a kink at h*: there is no linearisation, so no
+    /// verdict (`stable` is false, the margin and max Re λ are NaN).
+    NoLinearisation,
 }
 
 /// The seed's sufficient closed-loop condition γ > 0, γT + 2(αT)² > 2 (Eq. (CS1)).
@@ -63,7 +67,9 @@ fn exact_margin(gamma: f64, time_gap: f64, alpha2: f64, beta: f64, n: usize, j: 
     kappa * kappa * (g_t + 2.0 * alpha2) - g_t * g_t * w.one_plus_cos
 }
 
-/// The stability verdict (seed, section 3).
+/// The stability verdict (seed, section 3) of a linear model; a nonlinear model is decided by
+/// its [`Linearisation`] (the linearised verdict), and has none at a kink of V
+/// ([`Criterion::NoLinearisation`]).
 ///
 /// - Closed loop: `stable` iff γ > 0 and the exact condition holds for every j ≥ 1; the
 ///   sufficient condition is reported separately.
@@ -72,6 +78,20 @@ fn exact_margin(gamma: f64, time_gap: f64, alpha2: f64, beta: f64, n: usize, j: 
 /// - Uncontrolled: from the eigenvalues; the deviation modes decay iff α > 0 and β > 0
 ///   (β = 0 leaves λ = ±iα√μ_j, α = 0 leaves λ = 0), while p̄ always diverges.
 pub fn stability(model: &Model) -> Stability {
+    if !model.is_linear() {
+        return match Linearisation::of(model) {
+            Ok(lin) => stability(lin.model()),
+            Err(_) => Stability {
+                stable: false,
+                criterion: Criterion::NoLinearisation,
+                margin: f64::NAN,
+                worst_mode: 0,
+                max_re_lambda: f64::NAN,
+                sufficient: None,
+                mean_speed_converges: model.gamma() > 0.0,
+            },
+        };
+    }
     let n = model.vehicles();
     let eig = eigenvalues(model);
     let re = |j: usize| eig[j][0].re.max(eig[j][1].re);
@@ -97,11 +117,8 @@ pub fn stability(model: &Model) -> Stability {
                 mean_speed_converges,
             }
         }
-        // The linearisation at the uniform flow (the caller checks that there is one).
-        Control::Feedback { .. } => {
-            stability(&model.linearised().expect("V is differentiable at the uniform gap"))
-        }
-        Control::OpenLoop { .. } | Control::None => {
+        // A linear model has no Feedback control (decided through its linearisation above).
+        Control::OpenLoop { .. } | Control::None | Control::Feedback { .. } => {
             let (worst_mode, margin) = argmin(&|j| -re(j));
             Stability {
                 stable: margin > 0.0,
@@ -219,5 +236,22 @@ mod tests {
             assert_eq!(s.stable, stable, "α = {a}, β = {b}");
             assert!(!s.mean_speed_converges && !s.converges());
         }
+    }
+
+    #[test]
+    fn a_nonlinear_model_has_the_verdict_of_its_linearisation_and_none_at_a_kink() {
+        use phcf_core::SpeedFunction;
+        let v = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
+        let m = Model::new(10, 25.0, 0.0, 0.0, 0.3, Control::feedback(1.5, v).unwrap()).unwrap();
+        let lin = crate::Linearisation::of(&m).unwrap();
+        assert_eq!(stability(&m), stability(lin.model()));
+        let v = SpeedFunction::saturated(1.0, 5.0, 3.0).unwrap();
+        let m = Model::new(10, 50.0, 0.5, 0.2, 0.3, Control::feedback(1.0, v).unwrap()).unwrap();
+        let s = stability(&m);
+        assert_eq!(
+            (s.criterion, s.stable, s.sufficient),
+            (Criterion::NoLinearisation, false, None)
+        );
+        assert!(s.margin.is_nan() && s.max_re_lambda.is_nan() && s.mean_speed_converges);
     }
 }
