@@ -16,7 +16,7 @@ SCHEMAS = {
                            "mean": pl.Float64, "variance": pl.Float64, "min": pl.Float64,
                            "max": pl.Float64},
     "summary.parquet": {"quantity": pl.String, "estimate": pl.Float64, "std_error": pl.Float64,
-                        "theory": pl.Float64, "z": pl.Float64},
+                        "theory": pl.Float64, "z": pl.Float64, "theory_kind": pl.String},
     "histograms.parquet": {"observable": pl.String, "bin_lo": pl.Float64, "bin_hi": pl.Float64,
                            "count": pl.UInt64, "density": pl.Float64,
                            "theory_density": pl.Float64},
@@ -85,6 +85,11 @@ def main(run):
             fail(f"Var[p̄(T)] from replicas.parquet {var_py} != timeseries.parquet {var_rs}")
         print(f"{run.name}: Var[p̄(t={t_end})] = {var_rs:.6g} (Polars recomputes {var_py:.6g})")
     summary = pl.read_parquet(run / "summary.parquet")
+    kinds = set(summary["theory_kind"].drop_nulls().to_list())
+    if not kinds <= {"exact", "scheme", "linearised"}:
+        fail(f"theory_kind values {sorted(kinds)}")
+    if summary.filter(pl.col("theory").is_null() != pl.col("theory_kind").is_null()).height:
+        fail("theory_kind must be null exactly where theory is")
     print(summary)
     print(f"{run.name}: OK ({replicas} replicas, metadata in file and schema)")
 

@@ -91,17 +91,24 @@ pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir:
         println!("  {name:<16} {:>14.6} ± {:<12.3e} (count {})", m.mean(), m.std_error(), m.count);
     }
     println!();
-    println!("{:<28} {:>14} {:>12} {:>14} {:>8}", "quantity", "estimate", "± SE", "theory", "z");
+    println!(
+        "{:<28} {:>14} {:>12} {:>14} {:>8}  {}",
+        "quantity", "estimate", "± SE", "theory", "z", "kind"
+    );
     for r in summary(&acc.estimators, predictions) {
         let theory = r.theory.map_or("-".to_string(), |t| format!("{t:.6}"));
         let z = r.z.map_or("-".to_string(), |z| format!("{z:.2}"));
+        let kind = r.theory_kind.map_or("-", |k| k.name());
         println!(
-            "{:<28} {:>14.6} {:>12.3e} {:>14} {:>8}",
+            "{:<28} {:>14.6} {:>12.3e} {:>14} {:>8}  {kind}",
             r.quantity, r.estimate, r.std_error, theory, z
         );
         if let Some(z) = r.z.filter(|z| z.abs() > 4.0) {
             eprintln!("warning: {} is {z:.1} standard errors from theory", r.quantity);
         }
+    }
+    if let Some(note) = &predictions.note {
+        println!("note: {note}");
     }
     let e = &acc.estimators;
     if e.diverged > 0 {

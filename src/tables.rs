@@ -39,6 +39,10 @@ pub fn summary(rows: &[SummaryRow]) -> Table {
         .with("std_error", Column::F64(rows.iter().map(|r| r.std_error).collect()))
         .with("theory", Column::OptF64(rows.iter().map(|r| r.theory).collect()))
         .with("z", Column::OptF64(rows.iter().map(|r| r.z).collect()))
+        .with(
+            "theory_kind",
+            Column::OptUtf8(rows.iter().map(|r| r.theory_kind.map(|k| k.name().into())).collect()),
+        )
 }
 
 /// `histograms.parquet`: the final-time distributions of p̄, p_n − p̄ and the gaps.

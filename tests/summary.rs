@@ -65,6 +65,17 @@ fn open_loop_limit_laws_match_theory() {
     check_ks(&s, 500.0);
     assert_eq!(quantity(&s, "stable").0, 1.0);
     assert!(quantity(&s, "max_re_lambda").0 < 0.0);
+    // The kind of each theory value of the linear model; null where there is no theory.
+    for (q, kind) in [
+        ("mean_speed_limit_mean", Some("scheme")),
+        ("mean_speed_diffusion", Some("scheme")),
+        ("max_re_lambda", Some("exact")),
+        ("stable", Some("exact")),
+        ("mean_speed_ks", None),
+        ("diverged_replicas", None),
+    ] {
+        assert_eq!(theory_kind(&s, q).as_deref(), kind, "{q}");
+    }
 }
 
 #[test]

@@ -64,6 +64,10 @@ pub fn bits(t: &Table) -> Vec<(String, Vec<u64>, Vec<String>)> {
                 Column::U64(v) => (v.clone(), vec![]),
                 Column::U32(v) => (v.iter().map(|&x| u64::from(x)).collect(), vec![]),
                 Column::Utf8(v) => (vec![], v.clone()),
+                Column::OptUtf8(v) => (
+                    vec![],
+                    v.iter().map(|s| s.clone().unwrap_or_else(|| "\0null".into())).collect(),
+                ),
             };
             (name.clone(), nums, text)
         })
@@ -93,4 +97,13 @@ pub fn quantity(t: &Table, quantity: &str) -> (f64, f64, Option<f64>, Option<f64
         other => panic!("{name}: {other:?}"),
     };
     (f64s(t, "estimate")[i], f64s(t, "std_error")[i], opt("theory"), opt("z"))
+}
+
+/// The `theory_kind` of the summary row `quantity`.
+pub fn theory_kind(t: &Table, quantity: &str) -> Option<String> {
+    let i = strs(t, "quantity").iter().position(|q| q == quantity).expect(quantity);
+    match t.column("theory_kind") {
+        Some(Column::OptUtf8(v)) => v[i].clone(),
+        other => panic!("theory_kind: {other:?}"),
+    }
 }

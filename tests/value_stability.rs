@@ -33,6 +33,13 @@ fn digest(t: &Table, columns: &[&str]) -> u64 {
                 eat(s.as_bytes());
                 eat(&[0]);
             }),
+            Column::OptUtf8(v) => v.iter().for_each(|s| match s {
+                Some(s) => {
+                    eat(s.as_bytes());
+                    eat(&[0]);
+                }
+                None => eat(b"null"),
+            }),
         }
     }
     h

@@ -10,27 +10,30 @@ use arrow_schema::{DataType, Field};
 use crate::{Column, ColumnType, OutputError};
 
 /// The Arrow field of a column: Float64, UInt64, UInt32 or Utf8, nullable only for
-/// [`ColumnType::OptF64`].
+/// [`ColumnType::OptF64`] and [`ColumnType::OptUtf8`].
 pub(crate) fn field(name: &str, ty: ColumnType) -> Field {
     let data_type = match ty {
         ColumnType::F64 | ColumnType::OptF64 => DataType::Float64,
         ColumnType::U64 => DataType::UInt64,
         ColumnType::U32 => DataType::UInt32,
-        ColumnType::Utf8 => DataType::Utf8,
+        ColumnType::Utf8 | ColumnType::OptUtf8 => DataType::Utf8,
     };
     Field::new(name, data_type, ty.is_nullable())
 }
 
-/// The column type that holds `field`: nullable Float64 reads as [`ColumnType::OptF64`];
-/// other types read as their non-null column whatever the field's nullability (nulls in them
-/// are refused by [`append`]). Utf8, LargeUtf8 and Utf8View all read as
-/// [`ColumnType::Utf8`], since other writers (Polars) choose the latter two.
+/// The column type that holds `field`: nullable Float64 reads as [`ColumnType::OptF64`],
+/// nullable strings as [`ColumnType::OptUtf8`]; other types read as their non-null column
+/// whatever the field's nullability (nulls in them are refused by [`append`]). Utf8, LargeUtf8
+/// and Utf8View all read as strings, since other writers (Polars) choose the latter two.
 pub(crate) fn column_type(field: &Field) -> Result<ColumnType, OutputError> {
     Ok(match field.data_type() {
         DataType::Float64 if field.is_nullable() => ColumnType::OptF64,
         DataType::Float64 => ColumnType::F64,
         DataType::UInt64 => ColumnType::U64,
         DataType::UInt32 => ColumnType::U32,
+        DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View if field.is_nullable() => {
+            ColumnType::OptUtf8
+        }
         DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View => ColumnType::Utf8,
         other => {
             return Err(OutputError::UnsupportedColumn {
@@ -49,6 +52,7 @@ pub(crate) fn to_array(column: &Column) -> ArrayRef {
         Column::U64(v) => Arc::new(UInt64Array::from(v.clone())),
         Column::U32(v) => Arc::new(UInt32Array::from(v.clone())),
         Column::Utf8(v) => Arc::new(StringArray::from_iter_values(v)),
+        Column::OptUtf8(v) => Arc::new(StringArray::from_iter(v.iter().map(Option::as_deref))),
     }
 }
 
@@ -60,7 +64,7 @@ pub(crate) fn append(
     array: &dyn Array,
 ) -> Result<(), OutputError> {
     let refuse = |detail: String| OutputError::UnsupportedColumn { column: name.into(), detail };
-    if !matches!(column, Column::OptF64(_)) && array.null_count() > 0 {
+    if !matches!(column, Column::OptF64(_) | Column::OptUtf8(_)) && array.null_count() > 0 {
         return Err(refuse(format!(
             "{} nulls in a {} column, which has no null",
             array.null_count(),
@@ -83,14 +87,23 @@ pub(crate) fn append(
         ),
         Column::Utf8(v) => {
             // Null-free (checked above), so every slot is a value.
-            let strings: Box<dyn Iterator<Item = Option<&str>>> = match array.data_type() {
-                DataType::Utf8 => Box::new(array.as_string::<i32>().iter()),
-                DataType::LargeUtf8 => Box::new(array.as_string::<i64>().iter()),
-                DataType::Utf8View => Box::new(array.as_string_view().iter()),
-                _ => return Err(mismatch()),
-            };
-            v.extend(strings.map(|s| s.unwrap_or_default().to_owned()));
+            v.extend(
+                strings(array).ok_or_else(mismatch)?.map(|s| s.unwrap_or_default().to_owned()),
+            );
+        }
+        Column::OptUtf8(v) => {
+            v.extend(strings(array).ok_or_else(mismatch)?.map(|s| s.map(str::to_owned)))
         }
     }
     Ok(())
+}
+
+/// The slots of a string array of any of the three Arrow string types.
+fn strings(array: &dyn Array) -> Option<Box<dyn Iterator<Item = Option<&str>> + '_>> {
+    Some(match array.data_type() {
+        DataType::Utf8 => Box::new(array.as_string::<i32>().iter()),
+        DataType::LargeUtf8 => Box::new(array.as_string::<i64>().iter()),
+        DataType::Utf8View => Box::new(array.as_string_view().iter()),
+        _ => return None,
+    })
 }

@@ -21,7 +21,8 @@
 //!     .with("estimate", Column::F64(vec![4.05, 12.5]))
 //!     .with("std_error", Column::F64(vec![0.02, 0.3]))
 //!     .with("theory", Column::OptF64(vec![Some(4.0), None]))
-//!     .with("z", Column::OptF64(vec![Some(2.5), None]));
+//!     .with("z", Column::OptF64(vec![Some(2.5), None]))
+//!     .with("theory_kind", Column::OptUtf8(vec![Some("scheme".into()), None]));
 //! summary.check(schema::SUMMARY)?;
 //! let meta = Metadata { version: "0.1.0".into(), seed: 42, replicas: 1000, ..Metadata::default() };
 //! write_table(&path, &summary, &meta)?;

@@ -13,7 +13,8 @@ use crate::{Column, OutputError, Table, convert};
 /// metadata (see [`read_metadata`]).
 ///
 /// Float64 columns read as [`Column::OptF64`] if the field is nullable, [`Column::F64`] if not;
-/// UInt64, UInt32 and the string types read as their non-null columns and must hold no null.
+/// the string types likewise as [`Column::OptUtf8`] or [`Column::Utf8`]; UInt64 and UInt32
+/// read as their non-null columns and must hold no null.
 /// Other Arrow types are refused.
 pub fn read_table(path: &Path) -> Result<(Table, BTreeMap<String, String>), OutputError> {
     read_inner(path).map_err(|e| e.at(path))

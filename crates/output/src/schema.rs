@@ -10,12 +10,13 @@
 //!     .with("estimate", Column::F64(vec![4.1]))
 //!     .with("std_error", Column::F64(vec![0.02]))
 //!     .with("theory", Column::OptF64(vec![Some(4.0)]))
-//!     .with("z", Column::OptF64(vec![Some(5.0)]));
+//!     .with("z", Column::OptF64(vec![Some(5.0)]))
+//!     .with("theory_kind", Column::OptUtf8(vec![Some("scheme".into())]));
 //! row.check(schema::SUMMARY)?;
 //! # Ok::<(), phcf_output::OutputError>(())
 //! ```
 
-use crate::ColumnType::{self, F64, OptF64, U32, U64, Utf8};
+use crate::ColumnType::{self, F64, OptF64, OptUtf8, U32, U64, Utf8};
 
 /// A schema: `(column name, column type)` in column order.
 pub type Schema = &'static [(&'static str, ColumnType)];
@@ -32,10 +33,18 @@ pub const TIMESERIES: Schema = &[
     ("max", F64),
 ];
 
-/// `summary.parquet`, one row per estimated quantity; `theory` and `z` are null where there is
-/// no theoretical value.
-pub const SUMMARY: Schema =
-    &[("quantity", Utf8), ("estimate", F64), ("std_error", F64), ("theory", OptF64), ("z", OptF64)];
+/// `summary.parquet`, one row per estimated quantity; `theory`, `z` and `theory_kind` are null
+/// where there is no theoretical value. `theory_kind` says what the theory is: `exact` (the
+/// linear model in continuous time), `scheme` (the linear model under the scheme at δt) or
+/// `linearised` (the linearisation of a nonlinear model at its uniform flow).
+pub const SUMMARY: Schema = &[
+    ("quantity", Utf8),
+    ("estimate", F64),
+    ("std_error", F64),
+    ("theory", OptF64),
+    ("z", OptF64),
+    ("theory_kind", OptUtf8),
+];
 
 /// `histograms.parquet`, one row per (observable, bin) of the limit distributions at the end of
 /// the run; `theory_density` is null where there is no theoretical density.

@@ -6,7 +6,8 @@ use crate::OutputError;
 
 /// The type of a column, as stored in Parquet: Float64, UInt64, UInt32 or Utf8.
 ///
-/// Every type but [`ColumnType::OptF64`] is written as a non-nullable field.
+/// Every type but [`ColumnType::OptF64`] and [`ColumnType::OptUtf8`] is written as a
+/// non-nullable field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ColumnType {
     /// `f64`, non-nullable Float64.
@@ -19,12 +20,15 @@ pub enum ColumnType {
     U32,
     /// `String`, non-nullable Utf8.
     Utf8,
+    /// `Option<String>`, nullable Utf8 (`None` is null).
+    OptUtf8,
 }
 
 impl ColumnType {
-    /// Whether the column is written as a nullable field (only [`ColumnType::OptF64`]).
+    /// Whether the column is written as a nullable field ([`ColumnType::OptF64`] and
+    /// [`ColumnType::OptUtf8`]).
     pub fn is_nullable(self) -> bool {
-        self == ColumnType::OptF64
+        matches!(self, ColumnType::OptF64 | ColumnType::OptUtf8)
     }
 }
 
@@ -36,6 +40,7 @@ impl fmt::Display for ColumnType {
             ColumnType::U64 => "u64",
             ColumnType::U32 => "u32",
             ColumnType::Utf8 => "utf8",
+            ColumnType::OptUtf8 => "utf8 (nullable)",
         })
     }
 }
@@ -53,6 +58,8 @@ pub enum Column {
     U32(Vec<u32>),
     /// Non-null UTF-8 strings.
     Utf8(Vec<String>),
+    /// UTF-8 strings, `None` for null.
+    OptUtf8(Vec<Option<String>>),
 }
 
 impl Column {
@@ -64,6 +71,7 @@ impl Column {
             ColumnType::U64 => Column::U64(Vec::new()),
             ColumnType::U32 => Column::U32(Vec::new()),
             ColumnType::Utf8 => Column::Utf8(Vec::new()),
+            ColumnType::OptUtf8 => Column::OptUtf8(Vec::new()),
         }
     }
 
@@ -75,6 +83,7 @@ impl Column {
             Column::U64(_) => ColumnType::U64,
             Column::U32(_) => ColumnType::U32,
             Column::Utf8(_) => ColumnType::Utf8,
+            Column::OptUtf8(_) => ColumnType::OptUtf8,
         }
     }
 
@@ -86,6 +95,7 @@ impl Column {
             Column::U64(v) => v.len(),
             Column::U32(v) => v.len(),
             Column::Utf8(v) => v.len(),
+            Column::OptUtf8(v) => v.len(),
         }
     }
 
@@ -201,6 +211,7 @@ mod tests {
             .with("std_error", Column::F64(vec![0.1]))
             .with("theory", Column::OptF64(vec![None]))
             .with("z", Column::OptF64(vec![None]))
+            .with("theory_kind", Column::OptUtf8(vec![None]))
     }
 
     #[test]
@@ -226,7 +237,7 @@ mod tests {
     fn check_refuses_missing_and_extra_columns() {
         let mut t = summary_row();
         t.columns.pop();
-        assert!(t.check(schema::SUMMARY).unwrap_err().to_string().contains("expected 5 columns"));
+        assert!(t.check(schema::SUMMARY).unwrap_err().to_string().contains("expected 6 columns"));
         let t = summary_row().with("extra", Column::U32(vec![1]));
         assert!(t.check(schema::SUMMARY).is_err());
     }

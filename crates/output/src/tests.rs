@@ -37,6 +37,7 @@ fn every_type() -> Table {
         .with("u64", Column::U64(vec![0, u64::MAX, 7]))
         .with("u32", Column::U32(vec![u32::MAX, 0, 1]))
         .with("s", Column::Utf8(vec!["mean_speed".into(), String::new(), "é ✓".into()]))
+        .with("os", Column::OptUtf8(vec![Some("exact".into()), None, Some(String::new())]))
 }
 
 fn trajectories(replica: u64, rows: usize) -> Table {
@@ -189,6 +190,7 @@ fn columns_have_the_design_types_nullability_and_zstd() {
             ("u64".into(), DataType::UInt64, false),
             ("u32".into(), DataType::UInt32, false),
             ("s".into(), DataType::Utf8, false),
+            ("os".into(), DataType::Utf8, true),
         ]
     );
     for col in builder.metadata().row_group(0).columns() {
@@ -333,7 +335,7 @@ fn foreign_files_read_across_row_groups() {
         t,
         Table::new()
             .with("n", Column::U64(vec![1, 2, 3]))
-            .with("s", Column::Utf8(vec!["a".into(), "b".into(), "c".into()]))
+            .with("s", Column::OptUtf8(vec![Some("a".into()), Some("b".into()), Some("c".into())]))
     );
     assert!(kv.is_empty());
     assert_eq!(Metadata::from_map(&kv).unwrap_err().kind(), ErrorKind::Metadata);

@@ -32,7 +32,7 @@ pub fn write_table(path: &Path, table: &Table, meta: &Metadata) -> Result<(), Ou
 /// A Parquet file written batch by batch, for tables too big to hold at once.
 ///
 /// The file has zstd-compressed columns in row groups of [`ROW_GROUP_ROWS`] rows; Float64,
-/// UInt64, UInt32 and Utf8 columns, non-nullable but for [`ColumnType::OptF64`]. The map of
+/// UInt64, UInt32 and Utf8 columns, non-nullable but for [`ColumnType::OptF64`] and [`ColumnType::OptUtf8`]. The map of
 /// [`Metadata::to_map`] is stored twice: as the file's key-value metadata (which Polars reads)
 /// and as the Arrow schema's metadata (which pyarrow reads).
 ///
