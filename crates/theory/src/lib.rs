@@ -67,6 +67,7 @@ mod scheme;
 mod stability;
 mod stationary;
 mod transient;
+mod waves;
 
 pub use eigen::{eigenvalues, max_re_lambda};
 pub use linearisation::{Linearisation, TheoryKind, kink_note};
@@ -83,3 +84,4 @@ pub use stationary::{Stationary, scheme_stationary, stationary};
 pub use transient::{
     Transient, continuous_moments, continuous_transient, scheme_moments, scheme_transient,
 };
+pub use waves::{ModeWave, dominant_wave, long_wave_speed, mode_waves};

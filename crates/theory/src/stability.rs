@@ -254,4 +254,42 @@ mod tests {
         );
         assert!(s.margin.is_nan() && s.max_re_lambda.is_nan() && s.mean_speed_converges);
     }
+
+    /// Bando's criterion. With α = β = 0 and u_n = V(Δq_n) the linearisation has α² = U''(h*) = 0
+    /// and 1/T = V'(h*) =: v' (> 0 for the bando function), and the seed's exact condition for
+    /// mode j, (2β(1 − c_j) + γ)²(γ/T + 2α²) − (γ/T)²(1 + c_j) > 0, becomes
+    /// γ²·γv' − γ²v'²(1 + c_j) > 0, i.e. γ > v'(1 + c_j) (divide by γ²v' > 0). The same
+    /// follows from the factor j of the characteristic equation, λ² + γλ + γv'(1 − ω^j) = 0, by
+    /// Frank's criterion. The largest 1 + c_j over j ≥ 1 is at j = 1 (and N − 1), so the uniform
+    /// flow is linearly stable iff γ > V'(h*)(1 + cos(2π/N)), which tends to Bando et al.'s
+    /// a > 2V'(h*) as N → ∞ (sensitivity a = γ).
+    #[test]
+    fn bando_criterion_on_a_grid_of_gamma_and_gap() {
+        use phcf_core::SpeedFunction;
+        let v = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
+        let (mut stable, mut unstable) = (0, 0);
+        for n in [3, 5, 20, 100] {
+            let bound = 1.0 + (2.0 * std::f64::consts::PI / n as f64).cos();
+            for gap in [0.5, 1.0, 1.5, 1.8, 2.0, 2.3, 3.0, 4.0, 6.0] {
+                let slope = v.derivative(gap).unwrap();
+                for gamma in [0.05, 0.2, 0.5, 0.9, 1.0, 1.3, 1.7, 1.95, 2.5, 4.0] {
+                    let c = Control::feedback(gamma, v).unwrap();
+                    let m = Model::new(n, gap * n as f64, 0.0, 0.0, 1.0, c).unwrap();
+                    let critical = slope * bound;
+                    if (gamma - critical).abs() < 1e-9 * critical {
+                        continue;
+                    }
+                    let s = stability(&m);
+                    let want = gamma > critical;
+                    assert_eq!(s.stable, want, "N = {n}, h* = {gap}, γ = {gamma} vs {critical}");
+                    assert_eq!(s.max_re_lambda < 0.0, want, "the eigenvalues agree");
+                    if !want {
+                        assert_eq!(s.worst_mode, 1, "N = {n}, h* = {gap}, γ = {gamma}");
+                    }
+                    if want { stable += 1 } else { unstable += 1 }
+                }
+            }
+        }
+        assert!(stable > 50 && unstable > 50, "{stable} {unstable}");
+    }
 }
