@@ -123,3 +123,40 @@ fn closed_loop_fig3_growth_rate_over_a_long_horizon() {
     let continuous = 2.0 * quantity(&s, "max_re_lambda").0;
     assert!(theory < continuous, "{theory} vs {continuous}");
 }
+
+/// The stop-and-go wave of Fig. 3 (the seed's δt = 0.001, horizon 250, window [100, 250]):
+/// `wave_speed` against the linear theory c_1 = p* − h* Im λ_1/k_1 ≈ −4.22 of the unstable
+/// mode j = 1 (DESIGN.md: "on N = 20 mode 1 moves at about −4.2"), |z| < 4.9.
+///
+/// The estimator's expectation is not exactly c_1: per replica it is the mean rate at which
+/// the phase of p̂_1 winds, whose expectation at time t is, by Itô's formula for the circular
+/// Gaussian mode (E dŴ² = 0), Im(b P_qp(t)/P_pp(t)) with b = (B_1)_{21} and P(t) the mode's
+/// covariance: the fast root's share of P(t) pulls it off Im λ_1 until the unstable slow
+/// mode dominates. The test computes that offset δ (its window average, from phcf-theory's
+/// transient moments) and requires |δ| < SE/2, so that the false-alarm probability of
+/// |z| > 4.9 stays below P(|Z + 0.5| > 4.9) = 5.4·10⁻⁶.
+#[test]
+fn closed_loop_fig3_wave_speed_matches_the_linear_theory() {
+    use phcf_core::{Control, Model};
+    let s = run("closed-loop", "192", &[]);
+    let (est, se, theory, z) = quantity(&s, "wave_speed");
+    let (theory, z) = (theory.unwrap(), z.unwrap());
+    assert_eq!(theory_kind(&s, "wave_speed").as_deref(), Some("exact"));
+    assert_eq!((quantity(&s, "wave_mode").0, quantity(&s, "wave_mode").2), (1.0, Some(1.0)));
+    let m =
+        Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap();
+    let w = phcf_theory::dominant_wave(&m);
+    assert_eq!((w.mode, w.speed), (1, theory));
+    assert!((theory + 4.2).abs() < 0.05, "c_1 = {theory}");
+    // δ: the window average of p* − h* Im(b P_qp/P_pp)/k_1 − c_1 (trapezoid on 151 points).
+    let b = phcf_theory::mode_drift(&m, 1)[(1, 0)];
+    let winding = |t: f64| {
+        let p = phcf_theory::continuous_moments(&m, t, 2.05).modes[0];
+        2.05 - 7.05 * (b * p[(0, 1)] / p[(1, 1)]).im / w.wave_number
+    };
+    let ts: Vec<f64> = (0..=150).map(|i| 100.0 + i as f64).collect();
+    let avg = ts.windows(2).map(|t| 0.5 * (winding(t[0]) + winding(t[1]))).sum::<f64>() / 150.0;
+    let delta = avg - theory;
+    assert!(delta.abs() < 0.5 * se, "offset δ = {delta} vs SE {se}");
+    assert!(z.abs() < Z_MAX, "wave_speed {est} ± {se} vs c_1 = {theory}: z = {z} (δ = {delta})");
+}

@@ -4,7 +4,9 @@
 //! value of the pinned columns is a breaking change for users with results on disk.
 //!
 //! Only the columns that existed when the digests were recorded are hashed, by name and in that
-//! order, so columns appended later (the contract is extended, never changed) do not move them.
+//! order, so columns appended later (the contract is extended, never changed) do not move them;
+//! likewise only the summary rows (quantities) that existed then, in their order, so rows added
+//! later (`wave_speed`, …) do not move them either.
 
 use crate::util::*;
 use phcf_output::{Column, Table, schema};
@@ -12,6 +14,7 @@ use phcf_output::{Column, Table, schema};
 /// FNV-1a (64 bit) over the bytes of the named columns: floats by their bit patterns, strings
 /// by their UTF-8 bytes with a terminator, optional floats with a marker for null.
 fn digest(t: &Table, columns: &[&str]) -> u64 {
+    let t = &pinned_rows(t);
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {
         for &b in bytes {
@@ -43,6 +46,39 @@ fn digest(t: &Table, columns: &[&str]) -> u64 {
         }
     }
     h
+}
+
+/// The quantities of summary.parquet when the digests were recorded, in their order.
+const QUANTITIES: &[&str] = &[
+    "mean_speed_limit_mean",
+    "mean_speed_limit_variance",
+    "speed_variance_limit_mean",
+    "gap_variance_limit_mean",
+    "mean_speed_diffusion",
+    "speed_variance_growth_rate",
+    "mean_speed_ks",
+    "max_re_lambda",
+    "stable",
+    "diverged_replicas",
+    "earliest_divergence_time",
+];
+
+/// A summary table (one with a `quantity` column) restricted to the rows of [`QUANTITIES`],
+/// which must all be there, in that order; any other table unchanged.
+fn pinned_rows(t: &Table) -> Table {
+    let Some(Column::Utf8(q)) = t.column("quantity") else { return t.clone() };
+    let keep: Vec<usize> = (0..q.len()).filter(|&i| QUANTITIES.contains(&q[i].as_str())).collect();
+    let kept: Vec<&str> = keep.iter().map(|&i| q[i].as_str()).collect();
+    assert_eq!(kept, QUANTITIES, "the pinned summary rows, in order");
+    let pick = |c: &Column| match c {
+        Column::F64(v) => Column::F64(keep.iter().map(|&i| v[i]).collect()),
+        Column::OptF64(v) => Column::OptF64(keep.iter().map(|&i| v[i]).collect()),
+        Column::U64(v) => Column::U64(keep.iter().map(|&i| v[i]).collect()),
+        Column::U32(v) => Column::U32(keep.iter().map(|&i| v[i]).collect()),
+        Column::Utf8(v) => Column::Utf8(keep.iter().map(|&i| v[i].clone()).collect()),
+        Column::OptUtf8(v) => Column::OptUtf8(keep.iter().map(|&i| v[i].clone()).collect()),
+    };
+    Table { columns: t.columns.iter().map(|(n, c)| (n.clone(), pick(c))).collect() }
 }
 
 const TIMESERIES: &[&str] = &["t", "observable", "count", "mean", "variance", "min", "max"];

@@ -9,7 +9,7 @@ use crate::moments::Moments;
 use crate::runner::Accumulator;
 use std::fmt;
 
-const MAGIC: u64 = 0x5048_4346_4143_0001; // "PHCFAC", version 1
+const MAGIC: u64 = 0x5048_4346_4143_0002; // "PHCFAC", version 2 (with wave_speed)
 
 /// A byte string that is not an encoded accumulator.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -114,6 +114,8 @@ pub fn encode_accumulator(acc: &Accumulator) -> Vec<u8> {
     }
     w.u(e.diverged);
     w.f(e.earliest_divergence);
+    w.u(e.wave_speed.len() as u64);
+    e.wave_speed.iter().chain(&e.wave_power).for_each(|m| w.moments(m));
     w.0
 }
 
@@ -140,6 +142,10 @@ pub fn decode_accumulator(bytes: &[u8]) -> Result<(Accumulator, &[u8]), CodecErr
         *slot = u32::try_from(count).map_err(|_| CodecError("KS count".into()))?;
     }
     let (h1, h2, h3) = (r.histogram()?, r.histogram()?, r.histogram()?);
+    let (diverged, earliest_divergence) = (r.u()?, r.f()?);
+    let modes = r.len(1 << 20)?;
+    let wave_speed = (0..modes).map(|_| r.moments()).collect::<Result<_, _>>()?;
+    let wave_power = (0..modes).map(|_| r.moments()).collect::<Result<_, _>>()?;
     let estimators = Estimators {
         window_mean_speed: a,
         window_mean_speed_dev2: b,
@@ -151,8 +157,10 @@ pub fn decode_accumulator(bytes: &[u8]) -> Result<(Accumulator, &[u8]), CodecErr
         hist_mean_speed: h1,
         hist_deviation: h2,
         hist_gap: h3,
-        diverged: r.u()?,
-        earliest_divergence: r.f()?,
+        diverged,
+        earliest_divergence,
+        wave_speed,
+        wave_power,
     };
     Ok((Accumulator { blocks: start..end, next, timeseries, estimators }, r.0))
 }

@@ -55,6 +55,48 @@ pub struct Predictions {
     pub scheme_kind: Option<TheoryKind>,
     /// Why there is no theory (a kink of V at h*), if so.
     pub note: Option<String>,
+    /// The phase speeds c_j in the road frame of the linear modes j = 1..=J (continuous time,
+    /// of kind `continuous_kind`; see phcf_theory::mode_waves); empty without a linearisation.
+    pub wave_speeds: Vec<f64>,
+    /// The least-damped (or most unstable) linear mode j ≤ N/2 (phcf_theory::dominant_wave).
+    pub wave_mode: Option<usize>,
+    /// What the `wave_speed` estimator needs: the Fourier modes it follows.
+    pub waves: WaveSetup,
+}
+
+/// The Fourier modes j = 1, …, J of the speed deviations that the `wave_speed` estimator
+/// follows, J = min(⌊N/2⌋, [`WAVE_MODES`]), and the constants of its conversion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveSetup {
+    /// J, the number of modes followed.
+    pub modes: usize,
+    /// h* = L/N.
+    pub gap: f64,
+    /// (cos, sin)(2πm/N) for m = 0, …, N − 1: ω^{−jn} = cos − i sin at m = jn mod N.
+    pub twiddles: Vec<(f64, f64)>,
+}
+
+/// The most Fourier modes the `wave_speed` estimator follows (j = 1, …, 32): the cost per
+/// record is N·J complex multiply-adds, so it stays a small fraction of the record_every·N
+/// vehicle-steps between records on long rings. Stop-and-go waves on a ring are long waves.
+pub const WAVE_MODES: usize = 32;
+
+impl WaveSetup {
+    /// The modes of a ring of `vehicles` vehicles with uniform gap `gap`.
+    pub fn new(vehicles: usize, gap: f64) -> Self {
+        let twiddles = (0..vehicles)
+            .map(|m| {
+                let (s, c) = (2.0 * std::f64::consts::PI * m as f64 / vehicles as f64).sin_cos();
+                (c, s)
+            })
+            .collect();
+        WaveSetup { modes: (vehicles / 2).min(WAVE_MODES), gap, twiddles }
+    }
+
+    /// k_j = 2πj/N, the wave number of mode j per vehicle.
+    pub fn k(&self, j: usize) -> f64 {
+        2.0 * std::f64::consts::PI * j as f64 / self.twiddles.len() as f64
+    }
 }
 
 /// The per-replica bookkeeping during a replica's run.
@@ -70,6 +112,9 @@ pub struct ReplicaTrace<'a> {
     log_v: f64,
     t_log_v: f64,
     diverged: Option<f64>,
+    /// Per mode j = 1..=J: the previous ẑ_j (re, im), the sum of the phase increments
+    /// arg(ẑ_j(t_k) conj ẑ_j(t_{k−1})) (the unwrapped phase change) and the sum of |ẑ_j|².
+    wave: Vec<[f64; 4]>,
 }
 
 impl<'a> ReplicaTrace<'a> {
@@ -86,15 +131,17 @@ impl<'a> ReplicaTrace<'a> {
             log_v: 0.0,
             t_log_v: 0.0,
             diverged: None,
+            wave: vec![[0.0; 4]; p.waves.modes],
         }
     }
 
-    /// Takes the observables of record `record` (time `t`).
+    /// Takes the observables of record `record` (time `t`) and the replica's state then.
     #[inline]
-    pub fn record(&mut self, record: usize, t: f64, obs: &[f64; 6]) {
+    pub fn record(&mut self, record: usize, t: f64, obs: &[f64; 6], state: &State) {
         if record < self.window {
             return;
         }
+        self.record_waves(obs[0], state.speeds());
         let [pbar, v, g, ..] = *obs;
         let d = pbar - self.p.mean_speed[record];
         self.n += 1;
@@ -105,6 +152,37 @@ impl<'a> ReplicaTrace<'a> {
         let lv = v.ln();
         self.log_v += lv;
         self.t_log_v += t * lv;
+    }
+
+    /// The Fourier modes ẑ_j = Σ_n (p_n − p̄) ω^{−jn} of the speed deviations (the DFT of
+    /// phcf-theory up to the factor N^{-1/2}; n from 0, which only shifts every phase by a
+    /// constant), their phase increments since the last record and their power.
+    fn record_waves(&mut self, pbar: f64, p: &[f64]) {
+        let tw = &self.p.waves.twiddles;
+        let n = p.len();
+        let first = self.n == 0;
+        for (j, acc) in (1..).zip(self.wave.iter_mut()) {
+            let (mut re, mut im) = (0.0, 0.0);
+            let mut m = 0;
+            for &pn in p {
+                let (c, s) = tw[m];
+                let d = pn - pbar;
+                re += d * c;
+                im -= d * s;
+                m += j;
+                if m >= n {
+                    m -= n;
+                }
+            }
+            if !first {
+                // arg(ẑ conj ẑ_prev) ∈ (−π, π]: the phase change, unwrapped to the nearest turn.
+                let (pr, pi) = (acc[0], acc[1]);
+                acc[2] += (im * pr - re * pi).atan2(re * pr + im * pi);
+            }
+            acc[0] = re;
+            acc[1] = im;
+            acc[3] += re * re + im * im;
+        }
     }
 
     /// Marks the replica as diverged at record time `t`.
@@ -129,6 +207,15 @@ impl<'a> ReplicaTrace<'a> {
             let tbar = times.iter().sum::<f64>() / times.len() as f64;
             let stt: f64 = times.iter().map(|t| (t - tbar) * (t - tbar)).sum();
             est.log_v_slope.push((self.t_log_v - tbar * self.log_v) / stt);
+            // Each mode's mean phase velocity (its unwrapped phase change over the window's
+            // duration) in the road frame, and its mean power over the window.
+            let duration = times[times.len() - 1] - times[0];
+            for (j, a) in (1..).zip(&self.wave) {
+                let omega = a[2] / duration;
+                let c = self.mean_speed / n - self.p.waves.gap * omega / self.p.waves.k(j);
+                est.wave_speed[j - 1].push(c);
+                est.wave_power[j - 1].push(a[3] / n);
+            }
         }
         let p = state.speeds();
         let pbar = p.iter().sum::<f64>() / p.len() as f64;
@@ -161,6 +248,10 @@ pub struct Estimators {
     pub log_v_slope: Moments,
     /// Per-replica (p̄(T) − E p̄(T))².
     pub final_dev2: Moments,
+    /// Per mode j = 1..=J, per-replica road-frame phase speeds over the window.
+    pub wave_speed: Vec<Moments>,
+    /// Per mode j = 1..=J, per-replica window averages of |ẑ_j|² (the mode's power).
+    pub wave_power: Vec<Moments>,
     /// Counts of Φ((p̄(T) − E p̄(T))/sd) in [`KS_BINS`] bins.
     pub ks: Vec<u32>,
     /// The final-time p̄.
@@ -186,6 +277,8 @@ impl Estimators {
             window_gap_variance: Moments::default(),
             log_v_slope: Moments::default(),
             final_dev2: Moments::default(),
+            wave_speed: vec![Moments::default(); p.waves.modes],
+            wave_power: vec![Moments::default(); p.waves.modes],
             ks: vec![0; KS_BINS],
             hist_mean_speed: Histogram::new(last, p.final_mean_speed_variance.sqrt()),
             hist_deviation: Histogram::new(0.0, p.final_deviation_sd),
@@ -203,6 +296,12 @@ impl Estimators {
         self.window_gap_variance.merge(&o.window_gap_variance);
         self.log_v_slope.merge(&o.log_v_slope);
         self.final_dev2.merge(&o.final_dev2);
+        for (a, b) in self.wave_speed.iter_mut().zip(&o.wave_speed) {
+            a.merge(b);
+        }
+        for (a, b) in self.wave_power.iter_mut().zip(&o.wave_power) {
+            a.merge(b);
+        }
         for (a, b) in self.ks.iter_mut().zip(&o.ks) {
             *a += b;
         }
@@ -211,6 +310,18 @@ impl Estimators {
         self.hist_gap.merge(&o.hist_gap);
         self.diverged += o.diverged;
         self.earliest_divergence = self.earliest_divergence.min(o.earliest_divergence);
+    }
+
+    /// j*, the Fourier mode of the largest mean power across replicas (the smallest such j), or
+    /// None without modes or replicas.
+    pub fn dominant_wave_mode(&self) -> Option<usize> {
+        let mut best: Option<(usize, f64)> = None;
+        for (j, m) in (1..).zip(&self.wave_power) {
+            if m.count > 0 && best.is_none_or(|(_, p)| m.mean() > p) {
+                best = Some((j, m.mean()));
+            }
+        }
+        best.map(|(j, _)| j)
     }
 
     /// The KS distance sup_u |F_R(u) − u| of the transformed final p̄, at the bin edges.
@@ -320,5 +431,84 @@ pub fn summary(est: &Estimators, p: &Predictions) -> Vec<SummaryRow> {
     rows.push(bare("diverged_replicas", est.diverged as f64, 0.0));
     let earliest = if est.diverged > 0 { est.earliest_divergence } else { f64::NAN };
     rows.push(bare("earliest_divergence_time", earliest, 0.0));
+    // The wave: the mode of the largest mean power over the replicas and the window, j*; the
+    // mean across replicas of its phase speed, beside the linear theory c_{j*} of that mode.
+    // `wave_mode` is j*, beside the theory's least-damped mode.
+    let kind = p.continuous_kind;
+    let j = est.dominant_wave_mode();
+    let empty = Moments::default();
+    let speed = j.map_or(&empty, |j| &est.wave_speed[j - 1]);
+    let theory = j.and_then(|j| p.wave_speeds.get(j - 1).copied());
+    rows.push(row("wave_speed", speed, 1.0, theory, kind));
+    let estimate = j.map_or(f64::NAN, |j| j as f64);
+    let theory = kind.and(p.wave_mode.map(|m| m as f64));
+    let theory_kind = theory.and(kind);
+    rows.push(SummaryRow {
+        quantity: "wave_mode",
+        estimate,
+        std_error: 0.0,
+        theory,
+        z: None,
+        theory_kind,
+    });
     rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::Ensemble;
+    use phcf_core::{Control, Model, Observables, TimeGrid};
+
+    /// A wave of mode j moving at road speed c past vehicles that drive at p*: vehicle n is at
+    /// x_n = n h + p* t and its speed is p* + A cos(K(x_n − c t)), K = 2πj/L. The estimator must
+    /// return c (the sign convention of phcf_theory's waves) and find the mode of most power.
+    #[test]
+    fn wave_speed_of_a_synthetic_travelling_wave_is_its_road_speed() {
+        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        let grid = TimeGrid::new(0.1, 20.0, 0.1).unwrap();
+        let ens = Ensemble {
+            model,
+            grid,
+            initial_speed: None,
+            seed: 1,
+            replicas: 1,
+            stationary_from: 5.0,
+            trajectories: 0,
+            per_replica: false,
+        };
+        let p = Predictions::new(&ens);
+        let (n, h, pstar) = (20usize, 7.05, 2.05);
+        for (waves, want_mode, want) in [
+            (vec![(1usize, 0.7, -4.2)], 1, -4.2),
+            (vec![(1, 0.2, -4.2), (3, 0.9, 3.5)], 3, 3.5),
+            (vec![(2, 0.5, 2.05 + 30.0)], 2, 32.05),
+        ] {
+            let mut trace = ReplicaTrace::new(&p, ens.window_start());
+            let mut state = State::uniform(&model, None).unwrap();
+            for record in 0..grid.records() {
+                let t = grid.record_time(record);
+                let speeds = (0..n)
+                    .map(|v| {
+                        let x = v as f64 * h + pstar * t;
+                        let k = |j: usize| 2.0 * std::f64::consts::PI * j as f64 / 141.0;
+                        pstar
+                            + waves
+                                .iter()
+                                .map(|&(j, a, c)| a * (k(j) * (x - c * t)).cos())
+                                .sum::<f64>()
+                    })
+                    .collect();
+                state = State::from_parts(vec![h; n], speeds, 0.0);
+                let obs = Observables::of(&model, &state).to_array();
+                trace.record(record, t, &obs, &state);
+            }
+            let mut est = Estimators::new(&p);
+            trace.finish(&state, &mut est);
+            assert_eq!(est.dominant_wave_mode(), Some(want_mode));
+            let got = est.wave_speed[want_mode - 1].mean();
+            assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        }
+    }
 }

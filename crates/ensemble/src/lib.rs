@@ -19,7 +19,8 @@ mod runner;
 pub use codec::{CodecError, decode_accumulator, encode_accumulator};
 pub use error::{EnsembleError, ErrorKind};
 pub use estimators::{
-    Estimators, KS_BINS, KS_CRITICAL_001, Predictions, ReplicaTrace, SummaryRow, summary,
+    Estimators, KS_BINS, KS_CRITICAL_001, Predictions, ReplicaTrace, SummaryRow, WAVE_MODES,
+    WaveSetup, summary,
 };
 pub use histogram::{BINS, HALF_WIDTH, Histogram, normal_cdf};
 pub use moments::Moments;

@@ -1,9 +1,10 @@
 //! The theory beside the estimates, from phcf-theory.
 
-use crate::estimators::Predictions;
+use crate::estimators::{Predictions, WaveSetup};
 use crate::runner::Ensemble;
 use phcf_theory::{
-    Linearisation, kink_note, scheme_stability, scheme_stationary, scheme_transient, stability,
+    Linearisation, dominant_wave, kink_note, mode_waves, scheme_stability, scheme_stationary,
+    scheme_transient, stability,
 };
 
 /// |growth rate| below which the deviation process is called marginal (no theory value).
@@ -47,6 +48,9 @@ impl Predictions {
                 continuous_kind: None,
                 scheme_kind: None,
                 note: Some(kink_note(&kink)),
+                wave_speeds: Vec::new(),
+                wave_mode: None,
+                waves: waves(ens),
             },
         }
     }
@@ -88,8 +92,15 @@ impl Predictions {
             continuous_kind: Some(lin.continuous()),
             scheme_kind: Some(lin.scheme()),
             note: None,
+            wave_speeds: mode_waves(model).iter().take(waves(ens).modes).map(|w| w.speed).collect(),
+            wave_mode: Some(dominant_wave(model).mode),
+            waves: waves(ens),
         }
     }
+}
+
+fn waves(ens: &Ensemble) -> WaveSetup {
+    WaveSetup::new(ens.model.vehicles(), ens.model.mean_gap())
 }
 
 /// The record times of the window of `ens`.
@@ -156,7 +167,7 @@ mod tests {
         let rows = summary(&Estimators::new(&p), &p);
         for r in &rows {
             let want = match r.quantity {
-                "max_re_lambda" | "stable" => Some(TheoryKind::Exact),
+                "max_re_lambda" | "stable" | "wave_mode" => Some(TheoryKind::Exact),
                 _ if r.theory.is_some() => Some(TheoryKind::Scheme),
                 _ => None,
             };

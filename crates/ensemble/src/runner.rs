@@ -411,7 +411,7 @@ fn record_replica(
     for (k, &x) in obs.iter().enumerate() {
         acc.timeseries[record * NOBS + k].push(x);
     }
-    trace.record(record, t, &obs);
+    trace.record(record, t, &obs, state);
     if ens.per_replica {
         rows.replicas.push(ReplicaRow { replica: r, t, values: obs });
     }
