@@ -1,22 +1,35 @@
 //! `phcf theory`: the predictions of section 3 for a scenario, without simulating.
+//!
+//! A nonlinear model is linearised at its uniform flow (phcf_theory::Linearisation): every
+//! number is then of kind `linearised`; for the linear model the continuous-time values are
+//! `exact` and the scheme's values `scheme`. At a kink of V there is a note instead of numbers.
 
+use phcf_core::{Control, Model};
 use phcf_scenario::Scenario;
 use phcf_theory::{
-    Criterion, Linearisation, kink_note, scheme_stability, scheme_stationary, stability, stationary,
+    Criterion, Linearisation, dominant_wave, kink_note, long_wave_speed, mode_waves,
+    scheme_stability, scheme_stationary, stability, stationary,
 };
 use serde_json::{Value, json};
 
 /// The theory of a scenario as JSON (the `--format json` output; the table prints the same).
 pub fn theory_json(s: &Scenario) -> Value {
-    let lin = match Linearisation::of(&s.model) {
+    model_json(&s.name, &s.model, s.grid.dt())
+}
+
+/// The theory of `model` at step δt as JSON.
+pub fn model_json(name: &str, model: &Model, dt: f64) -> Value {
+    let control = model.control().kind();
+    let function = model.control().function_name();
+    let potential = model.potential().name();
+    let lin = match Linearisation::of(model) {
         Ok(lin) => lin,
         Err(kink) => {
-            return json!({ "scenario": s.name, "control": s.model.control().kind(),
-                           "note": kink_note(&kink) });
+            return json!({ "scenario": name, "control": control, "function": function,
+                           "potential": potential, "note": kink_note(&kink) });
         }
     };
     let m = lin.model();
-    let dt = s.grid.dt();
     let st = stability(m);
     let ss = scheme_stability(m, dt);
     let cont = stationary(m);
@@ -38,9 +51,36 @@ pub fn theory_json(s: &Scenario) -> Value {
             "energy": x.energy,
         })
     };
+    let (time_gap, vehicle_length) = match m.control() {
+        Control::ClosedLoop { time_gap, vehicle_length, .. } => {
+            (Some(time_gap), Some(vehicle_length))
+        }
+        _ => (None, None),
+    };
+    let dominant = dominant_wave(m);
+    let waves: Vec<Value> = mode_waves(m)
+        .iter()
+        .map(|w| {
+            json!({ "mode": w.mode, "speed": w.speed, "re_lambda": w.lambda.re,
+                         "im_lambda": w.lambda.im })
+        })
+        .collect();
     json!({
-        "scenario": s.name,
-        "control": m.control().kind(),
+        "scenario": name,
+        "control": control,
+        "function": function,
+        "potential": potential,
+        "kind": { "continuous": lin.continuous().name(), "scheme": lin.scheme().name() },
+        "linearisation": {
+            "gap": lin.gap(),
+            "curvature": lin.curvature(),
+            "speed": lin.speed(),
+            "slope": lin.slope(),
+            "control": m.control().kind(),
+            "alpha": m.alpha(),
+            "time_gap": time_gap,
+            "vehicle_length": vehicle_length,
+        },
         "stable": st.stable,
         "criterion": criterion,
         "margin": st.margin,
@@ -50,6 +90,12 @@ pub fn theory_json(s: &Scenario) -> Value {
             "gamma_T_plus_2_alpha_T_squared": c.value, "holds": c.holds })),
         "mean_speed_converges": st.mean_speed_converges,
         "speed_variance_growth_rate": if st.stable { 0.0 } else { 2.0 * st.max_re_lambda },
+        "waves": {
+            "dominant_mode": dominant.mode,
+            "dominant_speed": dominant.speed,
+            "long_wave_speed": long_wave_speed(m),
+            "modes": waves,
+        },
         "scheme": {
             "dt": dt,
             "stable": ss.stable,
@@ -70,15 +116,39 @@ pub fn print_table(v: &Value) {
         Value::Number(n) => format!("{:.6}", n.as_f64().unwrap_or(f64::NAN)),
         other => other.to_string(),
     };
-    let verdict = if v["stable"] == true { "stable" } else { "UNSTABLE" };
-    println!("scenario {} ({})", v["scenario"].as_str().unwrap_or(""), v["control"]);
+    let s = |x: &Value| x.as_str().unwrap_or("-").to_string();
+    println!(
+        "scenario {} ({}{}, potential {})",
+        s(&v["scenario"]),
+        s(&v["control"]),
+        v["function"].as_str().map_or(String::new(), |f| format!(", function {f}")),
+        s(&v["potential"])
+    );
     if let Some(note) = v["note"].as_str() {
         println!("note                 {note}");
         return;
     }
-    println!("verdict              {verdict}, by the {}", v["criterion"].as_str().unwrap_or(""));
+    let (kc, ks) = (s(&v["kind"]["continuous"]), s(&v["kind"]["scheme"]));
+    println!("kind                 continuous: {kc}, scheme: {ks}");
+    let l = &v["linearisation"];
+    println!(
+        "linearisation        h* = {}, U''(h*) = {}, V(h*) = {}, V'(h*) = {}",
+        f(&l["gap"]),
+        f(&l["curvature"]),
+        f(&l["speed"]),
+        f(&l["slope"])
+    );
+    println!(
+        "  equivalent         {}: α = {}, T = {}, ℓ = {}",
+        s(&l["control"]),
+        f(&l["alpha"]),
+        f(&l["time_gap"]),
+        f(&l["vehicle_length"])
+    );
+    let verdict = if v["stable"] == true { "stable" } else { "UNSTABLE" };
+    println!("verdict              {verdict}, by the {} ({kc})", s(&v["criterion"]));
     println!("worst mode j         {} (margin {})", v["worst_mode"], f(&v["margin"]));
-    println!("max Re λ (j >= 1)    {}", f(&v["max_re_lambda"]));
+    println!("max Re λ (j >= 1)    {} ({kc})", f(&v["max_re_lambda"]));
     if let Some(c) = v["sufficient_condition"].as_object() {
         let holds = if c["holds"] == true { "holds" } else { "fails" };
         println!("sufficient γT+2(αT)²  {} > 2 {holds}", f(&c["gamma_T_plus_2_alpha_T_squared"]));
@@ -89,12 +159,19 @@ pub fn print_table(v: &Value) {
         "diverges (Brownian motion)"
     };
     println!("mean speed           {mean}");
-    println!("growth rate of V     {}", f(&v["speed_variance_growth_rate"]));
-    println!("D in Var p̄ ≈ D t     {}", f(&v["mean_speed_diffusion"]));
+    println!("growth rate of V     {} ({kc})", f(&v["speed_variance_growth_rate"]));
+    println!("D in Var p̄ ≈ D t     {} ({kc})", f(&v["mean_speed_diffusion"]));
+    let w = &v["waves"];
+    println!(
+        "wave speed           c_{} = {} (the dominant mode; {kc})",
+        w["dominant_mode"],
+        f(&w["dominant_speed"])
+    );
+    println!("long-wave limit      V(h*) − h*V'(h*) = {} ({kc})", f(&w["long_wave_speed"]));
     println!();
     println!(
         "{:<26} {:>14} {:>14}",
-        "limit",
+        format!("limit ({kc} / {ks})"),
         "continuous",
         format!("scheme δt={}", v["scheme"]["dt"])
     );
@@ -110,5 +187,50 @@ pub fn print_table(v: &Value) {
         "energy",
     ] {
         println!("{key:<26} {:>14} {:>14}", f(&c[key]), f(&d[key]));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use phcf_core::{Potential, SpeedFunction};
+
+    #[test]
+    fn the_linear_model_is_exact_with_the_waves_of_fig3() {
+        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        let v = model_json("fig3", &m, 0.001);
+        assert_eq!(v["kind"], json!({ "continuous": "exact", "scheme": "scheme" }));
+        assert_eq!(v["linearisation"]["slope"], json!(1.0));
+        assert_eq!(v["linearisation"]["vehicle_length"], json!(5.0));
+        assert_eq!(v["waves"]["dominant_mode"], json!(1));
+        let c1 = v["waves"]["dominant_speed"].as_f64().unwrap();
+        assert!((c1 + 4.2185).abs() < 1e-3, "{c1}");
+        assert!((v["waves"]["long_wave_speed"].as_f64().unwrap() + 5.0).abs() < 1e-14);
+        print_table(&v);
+    }
+
+    #[test]
+    fn a_nonlinear_model_is_linearised_and_a_kink_is_a_note() {
+        let bando = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
+        let m = Model::new(20, 40.0, 0.5, 0.0, 0.1, Control::feedback(1.0, bando).unwrap())
+            .unwrap()
+            .with_potential(Potential::log_barrier(0.5, 1.0).unwrap())
+            .unwrap();
+        let v = model_json("bando", &m, 0.01);
+        assert_eq!(v["kind"], json!({ "continuous": "linearised", "scheme": "linearised" }));
+        let l = &v["linearisation"];
+        // h* = 2: U'' = 0.25 + 0.5/1², V = tanh 2, V' = 1, so T = 1 and ℓ = 2 − tanh 2.
+        assert_eq!((l["curvature"].as_f64(), l["slope"].as_f64()), (Some(0.75), Some(1.0)));
+        let ell = l["vehicle_length"].as_f64().unwrap();
+        assert!((ell - (2.0 - 2.0f64.tanh())).abs() < 1e-15);
+        assert!((l["alpha"].as_f64().unwrap() - 0.75f64.sqrt()).abs() < 1e-15);
+        print_table(&v);
+        let sat = SpeedFunction::saturated(1.0, 2.0, 3.0).unwrap();
+        let m = Model::new(20, 40.0, 0.5, 0.0, 0.1, Control::feedback(1.0, sat).unwrap()).unwrap();
+        let v = model_json("kink", &m, 0.01);
+        assert!(v["note"].as_str().unwrap().contains("not differentiable"), "{v}");
+        assert!(v.get("stable").is_none() && v.get("waves").is_none());
+        print_table(&v);
     }
 }
