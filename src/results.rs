@@ -92,8 +92,8 @@ pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir:
     }
     println!();
     println!(
-        "{:<28} {:>14} {:>12} {:>14} {:>8}  {}",
-        "quantity", "estimate", "± SE", "theory", "z", "kind"
+        "{:<28} {:>14} {:>12} {:>14} {:>8}  kind",
+        "quantity", "estimate", "± SE", "theory", "z"
     );
     for r in summary(&acc.estimators, predictions) {
         let theory = r.theory.map_or("-".to_string(), |t| format!("{t:.6}"));
