@@ -59,6 +59,10 @@ fn open_loop_limit_laws_match_theory() {
         "speed_variance_limit_mean",
         "gap_variance_limit_mean",
         "mean_speed_diffusion",
+        // The open loop's factors are real: each mode is a pair of equally damped waves
+        // running both ways, whose mean phase speed is E p̄ (the Itô winding rate
+        // Im(b P_qp/P_pp) of the mode is 0 for a real factor).
+        "wave_speed",
     ] {
         check_z(&s, q);
     }
@@ -81,7 +85,12 @@ fn open_loop_limit_laws_match_theory() {
 #[test]
 fn uncontrolled_diffusion_and_deviation_limits_match_theory() {
     let s = run("uncontrolled", "500", &SHORT);
-    for q in ["speed_variance_limit_mean", "gap_variance_limit_mean", "mean_speed_diffusion"] {
+    for q in [
+        "speed_variance_limit_mean",
+        "gap_variance_limit_mean",
+        "mean_speed_diffusion",
+        "wave_speed",
+    ] {
         check_z(&s, q);
     }
     // D = σ²/N = 0.05 exactly for the scheme too.
@@ -146,7 +155,7 @@ fn closed_loop_fig3_wave_speed_matches_the_linear_theory() {
     let m =
         Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap();
     let w = phcf_theory::dominant_wave(&m);
-    assert_eq!((w.mode, w.speed), (1, theory));
+    assert!(w.mode == 1 && (w.speed - theory).abs() < 1e-12, "{w:?} vs {theory}");
     assert!((theory + 4.2).abs() < 0.05, "c_1 = {theory}");
     // δ: the window average of p* − h* Im(b P_qp/P_pp)/k_1 − c_1 (trapezoid on 151 points).
     let b = phcf_theory::mode_drift(&m, 1)[(1, 0)];

@@ -92,7 +92,13 @@ impl Predictions {
             continuous_kind: Some(lin.continuous()),
             scheme_kind: Some(lin.scheme()),
             note: None,
-            wave_speeds: mode_waves(model).iter().take(waves(ens).modes).map(|w| w.speed).collect(),
+            // c_j with p* replaced by the window average of E p̄(t), the road-frame speed the
+            // estimator adds (p̄ keeps its initial mean without control).
+            wave_speeds: mode_waves(model)
+                .iter()
+                .take(waves(ens).modes)
+                .map(|w| w.speed - model.uniform_speed() + avg(&tr.mean_speed))
+                .collect(),
             wave_mode: Some(dominant_wave(model).mode),
             waves: waves(ens),
         }

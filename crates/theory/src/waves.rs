@@ -16,6 +16,11 @@
 //! to first order in k_j, λ² + λ(βμ_j + γ) + α²μ_j + (γ/T)(1 − ω^j) = 0 with 1 − ω^j ≈ −ik_j
 //! has the slow root λ ≈ i k_j/T, so Im λ_j > 0 and c_j → p* − h*/T = V(h*) − h*V'(h*) as
 //! k_j → 0: the long-wave limit, −ℓ/T for the linear closed loop (−5 for the seed's Fig. 3).
+//!
+//! Where the two roots of mode j have the same real part (a conjugate pair λ, λ̄: the factor j
+//! is real for the open loop, without control, and at j = N/2), mode j is a pair of equally
+//! damped waves running both ways at p* ∓ h* Im λ/k_j; their mean phase speed, the one a
+//! phase-winding estimate of the mode sees, is c_j = p* − h*(Im λ_{j,0} + Im λ_{j,1})/(2k_j) = p*.
 
 use crate::eigen::eigenvalues;
 use nalgebra::Complex;
@@ -28,9 +33,11 @@ pub struct ModeWave {
     pub mode: usize,
     /// k_j = 2πj/N, the wave number per vehicle.
     pub wave_number: f64,
-    /// λ_j, the least-damped root of the factor j (Re λ_{j,0} ≥ Re λ_{j,1}).
+    /// λ_j, the least-damped root of the factor j (of a pair of equal damping, the one with
+    /// Im λ ≥ 0).
     pub lambda: Complex<f64>,
-    /// c_j = p* − h* Im λ_j / k_j, the phase speed in the road frame.
+    /// c_j = p* − h* Im λ_j / k_j, the phase speed in the road frame (for a pair of equal
+    /// damping, with the mean Im λ of the pair: p* for a conjugate pair).
     pub speed: f64,
 }
 
@@ -43,12 +50,15 @@ pub fn mode_waves(model: &Model) -> Vec<ModeWave> {
     (1..=n / 2)
         .map(|j| {
             let [l0, l1] = eig[j];
-            let mut lambda = if l1.re > l0.re { l1 } else { l0 };
-            // At j = N/2 the factor is real: a conjugate pair of equal Re; take Im λ ≥ 0.
-            if 2 * j == n && lambda.im < 0.0 {
-                lambda = lambda.conj();
-            }
             let wave_number = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+            let scale = l0.norm().max(l1.norm()).max(f64::MIN_POSITIVE);
+            if (l0.re - l1.re).abs() <= 1e-9 * scale {
+                // Equal damping: a pair of waves running both ways (mean Im λ of the pair).
+                let lambda = if l0.im >= l1.im { l0 } else { l1 };
+                let speed = p - h * 0.5 * (l0.im + l1.im) / wave_number;
+                return ModeWave { mode: j, wave_number, lambda, speed };
+            }
+            let lambda = if l1.re > l0.re { l1 } else { l0 };
             ModeWave { mode: j, wave_number, lambda, speed: p - h * lambda.im / wave_number }
         })
         .collect()
@@ -137,5 +147,20 @@ mod tests {
         let want = 2.0f64.tanh() - 2.0;
         assert!((long_wave_speed(&m).unwrap() - want).abs() < 1e-14);
         assert!((long_wave_speed(lin.model()).unwrap() - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn equally_damped_pairs_run_both_ways_with_mean_speed_p_star() {
+        let open = Control::open_loop(0.1, 2.05).unwrap();
+        let models = [
+            Model::new(20, 141.0, 0.5, 1.0, 1.0, open).unwrap(),
+            Model::new(20, 141.0, 0.5, 0.0, 1.0, Control::None).unwrap(),
+        ];
+        for m in models {
+            for w in mode_waves(&m) {
+                assert!((w.speed - m.uniform_speed()).abs() < 1e-12, "{m:?}: {w:?}");
+                assert!(w.lambda.im >= 0.0);
+            }
+        }
     }
 }
