@@ -398,6 +398,16 @@ pub fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
         Some(t) => t,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    if !s.model.is_linear() {
+        // The weak error is measured against the exact theory, which only the linear model has
+        // (a linearisation is not the δt → 0 limit of a nonlinear model).
+        return Err(bad_input(format!(
+            "model.potential = {}, control.function = {}: phcf convergence needs the linear model \
+             (quadratic potential, linear or no function)",
+            s.model.potential().name(),
+            s.model.control().function_name().unwrap_or("none")
+        )));
+    }
     if s.replicas < 4 {
         return Err(bad_input(format!(
             "ensemble.replicas = {}: must be >= 4 for standard errors",

@@ -107,7 +107,16 @@ pub fn plot(args: PlotArgs) -> Result<(), Fail> {
         }
     }
     // The exact moments of the scheme, step by step to the horizon: only when drawn.
-    let theory = (wants(Figure::Timeseries) || wants(Figure::Histogram)).then(|| run.theory());
+    let theory = (wants(Figure::Timeseries) || wants(Figure::Histogram))
+        .then(|| run.theory())
+        .transpose()
+        .map_err(|note| {
+            bad_input(format!(
+                "{}: {note}: the time series and histogram figures draw the theory (leave them \
+                 out with --figure)",
+                run.dir.display()
+            ))
+        })?;
     let spacetime =
         wants(Figure::Spacetime).then(|| Trajectories::read(&run, replica)).transpose()?;
     let series = wants(Figure::Timeseries).then(|| Series::read(&run, replica)).transpose()?;
@@ -207,11 +216,14 @@ impl Run {
         Ok(Run { dir: dir.to_path_buf(), scenario, meta, ensemble })
     }
 
-    /// The exact moments of the scheme at every record time, from the run's uniform start.
-    fn theory(&self) -> Transient {
+    /// The exact moments of the scheme at every record time, from the run's uniform start (of
+    /// the linearisation for a nonlinear model; none where V has a kink at h*).
+    fn theory(&self) -> Result<Transient, String> {
         let s = &self.scenario;
+        let lin =
+            phcf_theory::Linearisation::of(&s.model).map_err(|k| phcf_theory::kink_note(&k))?;
         let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
-        phcf_theory::scheme_transient(&s.model, &s.grid, p0)
+        Ok(phcf_theory::scheme_transient(lin.model(), &s.grid, p0))
     }
 
     fn ensemble(&self, observable: &str) -> &[(f64, f64, f64)] {

@@ -10,8 +10,10 @@ const NEGATIVE_GAP: f64 = 1e-6;
 
 /// The warnings for a scenario, given its predictions.
 pub fn physical(s: &Scenario, p: &Predictions) -> Vec<String> {
+    // A nonlinear closed loop is judged by its linearisation (none at a kink of V).
     let stab = phcf_theory::stability(&s.model);
-    if matches!(s.model.control(), Control::ClosedLoop { .. }) && !stab.stable {
+    let closed = matches!(s.model.control(), Control::ClosedLoop { .. } | Control::Feedback { .. });
+    if closed && !stab.stable && stab.criterion != phcf_theory::Criterion::NoLinearisation {
         let suff = stab
             .sufficient
             .map_or(String::new(), |c| format!(", γT + 2(αT)² = {:.4} <= 2", c.value));
