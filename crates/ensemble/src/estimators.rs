@@ -72,8 +72,13 @@ pub struct WaveSetup {
     pub modes: usize,
     /// h* = L/N.
     pub gap: f64,
-    /// (cos, sin)(2πm/N) for m = 0, …, N − 1: ω^{−jn} = cos − i sin at m = jn mod N.
-    pub twiddles: Vec<(f64, f64)>,
+    /// N, the number of vehicles.
+    pub vehicles: usize,
+    /// cos(2πjn/N) at index (j − 1)N + n, for j = 1..=J and n = 0..N (one row per mode, so
+    /// that each ẑ_j is a dot product over contiguous memory).
+    pub cos: Vec<f64>,
+    /// sin(2πjn/N), likewise: ω^{−jn} = cos − i sin.
+    pub sin: Vec<f64>,
 }
 
 /// The most Fourier modes the `wave_speed` estimator follows (j = 1, …, 32): the cost per
@@ -84,18 +89,20 @@ pub const WAVE_MODES: usize = 32;
 impl WaveSetup {
     /// The modes of a ring of `vehicles` vehicles with uniform gap `gap`.
     pub fn new(vehicles: usize, gap: f64) -> Self {
-        let twiddles = (0..vehicles)
-            .map(|m| {
-                let (s, c) = (2.0 * std::f64::consts::PI * m as f64 / vehicles as f64).sin_cos();
-                (c, s)
-            })
-            .collect();
-        WaveSetup { modes: (vehicles / 2).min(WAVE_MODES), gap, twiddles }
+        let modes = (vehicles / 2).min(WAVE_MODES);
+        // The angle of (j, n) from jn mod N, so that every row uses the same N angles.
+        let angle = |j: usize, n: usize| {
+            (2.0 * std::f64::consts::PI * ((j * n) % vehicles) as f64 / vehicles as f64).sin_cos()
+        };
+        let grid = || (1..=modes).flat_map(|j| (0..vehicles).map(move |n| (j, n)));
+        let cos = grid().map(|(j, n)| angle(j, n).1).collect();
+        let sin = grid().map(|(j, n)| angle(j, n).0).collect();
+        WaveSetup { modes, gap, vehicles, cos, sin }
     }
 
     /// k_j = 2πj/N, the wave number of mode j per vehicle.
     pub fn k(&self, j: usize) -> f64 {
-        2.0 * std::f64::consts::PI * j as f64 / self.twiddles.len() as f64
+        2.0 * std::f64::consts::PI * j as f64 / self.vehicles as f64
     }
 }
 
@@ -158,22 +165,13 @@ impl<'a> ReplicaTrace<'a> {
     /// phcf-theory up to the factor N^{-1/2}; n from 0, which only shifts every phase by a
     /// constant), their phase increments since the last record and their power.
     fn record_waves(&mut self, pbar: f64, p: &[f64]) {
-        let tw = &self.p.waves.twiddles;
+        let w = &self.p.waves;
         let n = p.len();
         let first = self.n == 0;
-        for (j, acc) in (1..).zip(self.wave.iter_mut()) {
-            let (mut re, mut im) = (0.0, 0.0);
-            let mut m = 0;
-            for &pn in p {
-                let (c, s) = tw[m];
-                let d = pn - pbar;
-                re += d * c;
-                im -= d * s;
-                m += j;
-                if m >= n {
-                    m -= n;
-                }
-            }
+        for (j, acc) in self.wave.iter_mut().enumerate() {
+            let row = j * n..(j + 1) * n;
+            let re = dot_deviations(p, pbar, &w.cos[row.clone()]);
+            let im = -dot_deviations(p, pbar, &w.sin[row]);
             if !first {
                 // arg(ẑ conj ẑ_prev) ∈ (−π, π]: the phase change, unwrapped to the nearest turn.
                 let (pr, pi) = (acc[0], acc[1]);
@@ -231,6 +229,25 @@ impl<'a> ReplicaTrace<'a> {
             est.hist_gap.push(g);
         }
     }
+}
+
+/// Σ_n (p_n − p̄) t_n in four interleaved partial sums (so that it vectorises), added in a
+/// fixed order.
+#[inline]
+fn dot_deviations(p: &[f64], pbar: f64, t: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (pc, pr) = p.as_chunks::<4>();
+    let (tc, tr) = t.as_chunks::<4>();
+    for (pq, tq) in pc.iter().zip(tc) {
+        for k in 0..4 {
+            acc[k] += (pq[k] - pbar) * tq[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (&pn, &tn) in pr.iter().zip(tr) {
+        tail += (pn - pbar) * tn;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// The accumulators of the estimators, merged block by block in replica order.
