@@ -135,7 +135,9 @@ pub fn kink_note(kink: &Kink) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Complex;
     use phcf_core::{Potential, SpeedFunction};
+    use std::f64::consts::PI;
 
     #[test]
     fn a_linear_model_is_its_own_exact_linearisation() {
@@ -180,5 +182,83 @@ mod tests {
         let l = Linearisation::of(&m).unwrap();
         assert_eq!(l.slope(), Some(0.0));
         assert_eq!(l.model().control(), Control::OpenLoop { gamma: 1.0, speed: 3.0 });
+    }
+
+    /// The seed's scheme for the general model, written out for this test (a slow reference:
+    /// p⁺_n = p_n + δt[γ(V(Δq_n) − p_n) + β(Δp_n − Δp_{n−1}) + U'(Δq_n) − U'(Δq_{n−1})], then
+    /// Δq⁺_n = Δq_n + δt(p⁺_{n+1} − p⁺_n)), without noise.
+    fn step(m: &Model, dt: f64, gaps: &mut [f64], speeds: &mut [f64]) {
+        let n = gaps.len();
+        let (u, a2) = (m.potential(), m.alpha() * m.alpha());
+        let Control::Feedback { gamma, function } = m.control() else { panic!("feedback") };
+        let old = speeds.to_vec();
+        for i in 0..n {
+            let (prev, next) = ((i + n - 1) % n, (i + 1) % n);
+            let align = m.beta() * ((old[next] - old[i]) - (old[i] - old[prev]));
+            let force = u.derivative(a2, gaps[i]) - u.derivative(a2, gaps[prev]);
+            speeds[i] = old[i] + dt * (gamma * (function.value(gaps[i]) - old[i]) + align + force);
+        }
+        for i in 0..n {
+            gaps[i] += dt * (speeds[(i + 1) % n] - speeds[i]);
+        }
+    }
+
+    /// ẑ_j = N^{-1/2} Σ_n (Δq_n − h*, p_n − p*) ω^{−jn}.
+    fn mode(gaps: &[f64], speeds: &[f64], h: f64, p: f64, j: usize) -> [Complex<f64>; 2] {
+        let n = gaps.len();
+        let mut z = [Complex::ZERO; 2];
+        for i in 0..n {
+            let w =
+                Complex::from_polar(1.0 / (n as f64).sqrt(), -2.0 * PI * (j * i) as f64 / n as f64);
+            z[0] += w * (gaps[i] - h);
+            z[1] += w * (speeds[i] - p);
+        }
+        z
+    }
+
+    /// σ = 0 from a small perturbation ε of mode 1: the nonlinear scheme follows the linearised
+    /// scheme's mode map M_1 (crate::scheme_step of the linearisation): after 30 time units the
+    /// relative distance is below 10ε and falls by 4 when ε halves (second order, see below), for
+    /// a stable and an unstable Bando flow with the log barrier.
+    #[test]
+    fn the_nonlinear_scheme_follows_the_linearised_one_from_a_small_perturbation() {
+        let v = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
+        let barrier = Potential::log_barrier(0.2, 0.5).unwrap();
+        let (n, dt, steps) = (10, 0.01, 3000);
+        for gamma in [0.6, 2.5] {
+            let m =
+                Model::new(n, 2.3 * n as f64, 0.3, 0.1, 0.0, Control::feedback(gamma, v).unwrap())
+                    .unwrap()
+                    .with_potential(barrier)
+                    .unwrap();
+            let lin = Linearisation::of(&m).unwrap();
+            let (h, p) = (lin.gap(), lin.speed());
+            let mut errs = Vec::new();
+            for eps in [1e-3, 5e-4] {
+                let mut gaps: Vec<f64> =
+                    (0..n).map(|i| h + eps * (2.0 * PI * i as f64 / n as f64).cos()).collect();
+                let mut speeds = vec![p; n];
+                let z0 = mode(&gaps, &speeds, h, p, 1);
+                for _ in 0..steps {
+                    step(&m, dt, &mut gaps, &mut speeds);
+                }
+                let mm = crate::scheme_step(lin.model(), dt, 1);
+                let mut z = nalgebra::Vector2::new(z0[0], z0[1]);
+                for _ in 0..steps {
+                    z = mm * z;
+                }
+                let got = mode(&gaps, &speeds, h, p, 1);
+                let diff = ((got[0] - z[0]).norm_sqr() + (got[1] - z[1]).norm_sqr()).sqrt();
+                let err = diff / z.norm();
+                assert!(err < 10.0 * eps, "γ = {gamma}, ε = {eps}: relative distance {err}");
+                errs.push(err);
+            }
+            // The quadratic terms of U' and V carry a mode-1 wave only into modes 0 and 2, so the
+            // first correction to mode 1 is cubic: the relative distance is O(ε²).
+            let ratio = errs[0] / errs[1];
+            assert!((3.2..4.8).contains(&ratio), "γ = {gamma}: second order in ε, ratio {ratio}");
+            let stable = crate::stability(&m).stable;
+            assert_eq!(stable, gamma > 1.0, "γ = {gamma}: the linearised verdict");
+        }
     }
 }
