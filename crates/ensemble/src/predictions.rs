@@ -140,10 +140,7 @@ mod tests {
         let m = Model::new(10, 25.0, 0.5, 0.2, 0.3, Control::feedback(1.5, v).unwrap()).unwrap();
         let lin = *Linearisation::of(&m).unwrap().model();
         let (p, q) = (Predictions::new(&ensemble(m)), Predictions::new(&ensemble(lin)));
-        assert_eq!(
-            (p.continuous_kind, p.scheme_kind),
-            (Some(TheoryKind::Linearised), p.scheme_kind)
-        );
+        assert_eq!(p.continuous_kind, Some(TheoryKind::Linearised));
         assert_eq!(p.scheme_kind, Some(TheoryKind::Linearised));
         assert_eq!(
             (q.continuous_kind, q.scheme_kind),
