@@ -21,16 +21,7 @@ const SAME: [&str; 7] = [
 
 /// The rows `range` of every column of `t`.
 fn slice(t: &Table, range: std::ops::Range<usize>) -> Table {
-    let cols = t.columns.iter().map(|(name, c)| {
-        let c = match c {
-            Column::F64(v) => Column::F64(v[range.clone()].to_vec()),
-            Column::OptF64(v) => Column::OptF64(v[range.clone()].to_vec()),
-            Column::U64(v) => Column::U64(v[range.clone()].to_vec()),
-            Column::U32(v) => Column::U32(v[range.clone()].to_vec()),
-            Column::Utf8(v) => Column::Utf8(v[range.clone()].to_vec()),
-        };
-        (name.clone(), c)
-    });
+    let cols = t.columns.iter().map(|(name, c)| (name.clone(), c.select(range.clone())));
     Table { columns: cols.collect() }
 }
 

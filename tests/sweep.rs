@@ -55,13 +55,7 @@ fn u32s<'a>(t: &'a Table, name: &str) -> &'a [u32] {
 /// The rows of cell `c` of `t`, without the cell and key columns.
 fn cell_rows(t: &Table, c: u32, skip: usize) -> Table {
     let rows: Vec<usize> = (0..t.num_rows()).filter(|&i| u32s(t, "cell")[i] == c).collect();
-    let pick = |col: &Column| match col {
-        Column::F64(v) => Column::F64(rows.iter().map(|&i| v[i]).collect()),
-        Column::OptF64(v) => Column::OptF64(rows.iter().map(|&i| v[i]).collect()),
-        Column::U64(v) => Column::U64(rows.iter().map(|&i| v[i]).collect()),
-        Column::U32(v) => Column::U32(rows.iter().map(|&i| v[i]).collect()),
-        Column::Utf8(v) => Column::Utf8(rows.iter().map(|&i| v[i].clone()).collect()),
-    };
+    let pick = |col: &Column| col.select(rows.iter().copied());
     Table { columns: t.columns[skip..].iter().map(|(n, c)| (n.clone(), pick(c))).collect() }
 }
 

@@ -9,6 +9,7 @@
 use crate::histogram::{Histogram, normal_cdf};
 use crate::moments::Moments;
 use phcf_core::State;
+use phcf_theory::TheoryKind;
 
 /// Bins of the probability-integral transform u = Φ((p̄(T) − E p̄(T))/sd) used for the KS
 /// distance: D is evaluated at the bin edges, so it is within 2⁻¹⁶ of the exact statistic.
@@ -42,10 +43,67 @@ pub struct Predictions {
     /// The asymptotic growth rate of V: 0 when the deviation process converges, the scheme's
     /// 2 max_j ln ρ(M_j) / δt when it diverges, None when marginal.
     pub growth_rate: Option<f64>,
-    /// max Re λ over the modes j ≥ 1 (continuous time).
-    pub max_re_lambda: f64,
-    /// The verdict of the exact stability condition.
-    pub stable: bool,
+    /// max Re λ over the modes j ≥ 1 (continuous time; None without a linearisation).
+    pub max_re_lambda: Option<f64>,
+    /// The verdict of the exact stability condition (None without a linearisation).
+    pub stable: Option<bool>,
+    /// The kind of the continuous-time values (`max_re_lambda`, `stable`): `exact` for a
+    /// linear model, `linearised` otherwise, None without a linearisation.
+    pub continuous_kind: Option<TheoryKind>,
+    /// The kind of the scheme's values (the limits, the diffusion and the growth rate):
+    /// `scheme` for a linear model, `linearised` otherwise, None without a linearisation.
+    pub scheme_kind: Option<TheoryKind>,
+    /// Why there is no theory (a kink of V at h*), if so.
+    pub note: Option<String>,
+    /// The phase speeds c_j in the road frame of the linear modes j = 1..=J (continuous time,
+    /// of kind `continuous_kind`; see phcf_theory::mode_waves); empty without a linearisation.
+    pub wave_speeds: Vec<f64>,
+    /// The least-damped (or most unstable) linear mode j ≤ N/2 (phcf_theory::dominant_wave).
+    pub wave_mode: Option<usize>,
+    /// What the `wave_speed` estimator needs: the Fourier modes it follows.
+    pub waves: WaveSetup,
+}
+
+/// The Fourier modes j = 1, …, J of the speed deviations that the `wave_speed` estimator
+/// follows, J = min(⌊N/2⌋, [`WAVE_MODES`]), and the constants of its conversion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveSetup {
+    /// J, the number of modes followed.
+    pub modes: usize,
+    /// h* = L/N.
+    pub gap: f64,
+    /// N, the number of vehicles.
+    pub vehicles: usize,
+    /// cos(2πjn/N) at index (j − 1)N + n, for j = 1..=J and n = 0..N (one row per mode, so
+    /// that each ẑ_j is a dot product over contiguous memory).
+    pub cos: Vec<f64>,
+    /// sin(2πjn/N), likewise: ω^{−jn} = cos − i sin.
+    pub sin: Vec<f64>,
+}
+
+/// The most Fourier modes the `wave_speed` estimator follows (j = 1, …, 32): the cost per
+/// record is N·J complex multiply-adds, so it stays a small fraction of the record_every·N
+/// vehicle-steps between records on long rings. Stop-and-go waves on a ring are long waves.
+pub const WAVE_MODES: usize = 32;
+
+impl WaveSetup {
+    /// The modes of a ring of `vehicles` vehicles with uniform gap `gap`.
+    pub fn new(vehicles: usize, gap: f64) -> Self {
+        let modes = (vehicles / 2).min(WAVE_MODES);
+        // The angle of (j, n) from jn mod N, so that every row uses the same N angles.
+        let angle = |j: usize, n: usize| {
+            (2.0 * std::f64::consts::PI * ((j * n) % vehicles) as f64 / vehicles as f64).sin_cos()
+        };
+        let grid = || (1..=modes).flat_map(|j| (0..vehicles).map(move |n| (j, n)));
+        let cos = grid().map(|(j, n)| angle(j, n).1).collect();
+        let sin = grid().map(|(j, n)| angle(j, n).0).collect();
+        WaveSetup { modes, gap, vehicles, cos, sin }
+    }
+
+    /// k_j = 2πj/N, the wave number of mode j per vehicle.
+    pub fn k(&self, j: usize) -> f64 {
+        2.0 * std::f64::consts::PI * j as f64 / self.vehicles as f64
+    }
 }
 
 /// The per-replica bookkeeping during a replica's run.
@@ -61,6 +119,9 @@ pub struct ReplicaTrace<'a> {
     log_v: f64,
     t_log_v: f64,
     diverged: Option<f64>,
+    /// Per mode j = 1..=J: the previous ẑ_j (re, im), the sum of the phase increments
+    /// arg(ẑ_j(t_k) conj ẑ_j(t_{k−1})) (the unwrapped phase change) and the sum of |ẑ_j|².
+    wave: Vec<[f64; 4]>,
 }
 
 impl<'a> ReplicaTrace<'a> {
@@ -77,15 +138,17 @@ impl<'a> ReplicaTrace<'a> {
             log_v: 0.0,
             t_log_v: 0.0,
             diverged: None,
+            wave: vec![[0.0; 4]; p.waves.modes],
         }
     }
 
-    /// Takes the observables of record `record` (time `t`).
+    /// Takes the observables of record `record` (time `t`) and the replica's state then.
     #[inline]
-    pub fn record(&mut self, record: usize, t: f64, obs: &[f64; 6]) {
+    pub fn record(&mut self, record: usize, t: f64, obs: &[f64; 6], state: &State) {
         if record < self.window {
             return;
         }
+        self.record_waves(obs[0], state.speeds());
         let [pbar, v, g, ..] = *obs;
         let d = pbar - self.p.mean_speed[record];
         self.n += 1;
@@ -96,6 +159,28 @@ impl<'a> ReplicaTrace<'a> {
         let lv = v.ln();
         self.log_v += lv;
         self.t_log_v += t * lv;
+    }
+
+    /// The Fourier modes ẑ_j = Σ_n (p_n − p̄) ω^{−jn} of the speed deviations (the DFT of
+    /// phcf-theory up to the factor N^{-1/2}; n from 0, which only shifts every phase by a
+    /// constant), their phase increments since the last record and their power.
+    fn record_waves(&mut self, pbar: f64, p: &[f64]) {
+        let w = &self.p.waves;
+        let n = p.len();
+        let first = self.n == 0;
+        for (j, acc) in self.wave.iter_mut().enumerate() {
+            let row = j * n..(j + 1) * n;
+            let re = dot_deviations(p, pbar, &w.cos[row.clone()]);
+            let im = -dot_deviations(p, pbar, &w.sin[row]);
+            if !first {
+                // arg(ẑ conj ẑ_prev) ∈ (−π, π]: the phase change, unwrapped to the nearest turn.
+                let (pr, pi) = (acc[0], acc[1]);
+                acc[2] += (im * pr - re * pi).atan2(re * pr + im * pi);
+            }
+            acc[0] = re;
+            acc[1] = im;
+            acc[3] += re * re + im * im;
+        }
     }
 
     /// Marks the replica as diverged at record time `t`.
@@ -120,6 +205,15 @@ impl<'a> ReplicaTrace<'a> {
             let tbar = times.iter().sum::<f64>() / times.len() as f64;
             let stt: f64 = times.iter().map(|t| (t - tbar) * (t - tbar)).sum();
             est.log_v_slope.push((self.t_log_v - tbar * self.log_v) / stt);
+            // Each mode's mean phase velocity (its unwrapped phase change over the window's
+            // duration) in the road frame, and its mean power over the window.
+            let duration = times[times.len() - 1] - times[0];
+            for (j, a) in (1..).zip(&self.wave) {
+                let omega = a[2] / duration;
+                let c = self.mean_speed / n - self.p.waves.gap * omega / self.p.waves.k(j);
+                est.wave_speed[j - 1].push(c);
+                est.wave_power[j - 1].push(a[3] / n);
+            }
         }
         let p = state.speeds();
         let pbar = p.iter().sum::<f64>() / p.len() as f64;
@@ -137,6 +231,25 @@ impl<'a> ReplicaTrace<'a> {
     }
 }
 
+/// Σ_n (p_n − p̄) t_n in four interleaved partial sums (so that it vectorises), added in a
+/// fixed order.
+#[inline]
+fn dot_deviations(p: &[f64], pbar: f64, t: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (pc, pr) = p.as_chunks::<4>();
+    let (tc, tr) = t.as_chunks::<4>();
+    for (pq, tq) in pc.iter().zip(tc) {
+        for k in 0..4 {
+            acc[k] += (pq[k] - pbar) * tq[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (&pn, &tn) in pr.iter().zip(tr) {
+        tail += (pn - pbar) * tn;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 /// The accumulators of the estimators, merged block by block in replica order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimators {
@@ -152,6 +265,10 @@ pub struct Estimators {
     pub log_v_slope: Moments,
     /// Per-replica (p̄(T) − E p̄(T))².
     pub final_dev2: Moments,
+    /// Per mode j = 1..=J, per-replica road-frame phase speeds over the window.
+    pub wave_speed: Vec<Moments>,
+    /// Per mode j = 1..=J, per-replica window averages of |ẑ_j|² (the mode's power).
+    pub wave_power: Vec<Moments>,
     /// Counts of Φ((p̄(T) − E p̄(T))/sd) in [`KS_BINS`] bins.
     pub ks: Vec<u32>,
     /// The final-time p̄.
@@ -177,6 +294,8 @@ impl Estimators {
             window_gap_variance: Moments::default(),
             log_v_slope: Moments::default(),
             final_dev2: Moments::default(),
+            wave_speed: vec![Moments::default(); p.waves.modes],
+            wave_power: vec![Moments::default(); p.waves.modes],
             ks: vec![0; KS_BINS],
             hist_mean_speed: Histogram::new(last, p.final_mean_speed_variance.sqrt()),
             hist_deviation: Histogram::new(0.0, p.final_deviation_sd),
@@ -194,6 +313,12 @@ impl Estimators {
         self.window_gap_variance.merge(&o.window_gap_variance);
         self.log_v_slope.merge(&o.log_v_slope);
         self.final_dev2.merge(&o.final_dev2);
+        for (a, b) in self.wave_speed.iter_mut().zip(&o.wave_speed) {
+            a.merge(b);
+        }
+        for (a, b) in self.wave_power.iter_mut().zip(&o.wave_power) {
+            a.merge(b);
+        }
         for (a, b) in self.ks.iter_mut().zip(&o.ks) {
             *a += b;
         }
@@ -202,6 +327,18 @@ impl Estimators {
         self.hist_gap.merge(&o.hist_gap);
         self.diverged += o.diverged;
         self.earliest_divergence = self.earliest_divergence.min(o.earliest_divergence);
+    }
+
+    /// j*, the Fourier mode of the largest mean power across replicas (the smallest such j), or
+    /// None without modes or replicas.
+    pub fn dominant_wave_mode(&self) -> Option<usize> {
+        let mut best: Option<(usize, f64)> = None;
+        for (j, m) in (1..).zip(&self.wave_power) {
+            if m.count > 0 && best.is_none_or(|(_, p)| m.mean() > p) {
+                best = Some((j, m.mean()));
+            }
+        }
+        best.map(|(j, _)| j)
     }
 
     /// The KS distance sup_u |F_R(u) − u| of the transformed final p̄, at the bin edges.
@@ -233,16 +370,40 @@ pub struct SummaryRow {
     pub theory: Option<f64>,
     /// (estimate − theory) / std_error, if theory exists.
     pub z: Option<f64>,
+    /// What the theory value is (`exact`, `scheme`, `linearised`); None where there is none.
+    pub theory_kind: Option<TheoryKind>,
 }
 
-fn row(quantity: &'static str, m: &Moments, scale: f64, theory: Option<f64>) -> SummaryRow {
+fn row(
+    quantity: &'static str,
+    m: &Moments,
+    scale: f64,
+    theory: Option<f64>,
+    kind: Option<TheoryKind>,
+) -> SummaryRow {
     let (estimate, std_error) = (m.mean() * scale, m.std_error() * scale);
+    let theory = kind.and(theory);
     let z = theory.map(|t| (estimate - t) / std_error);
-    SummaryRow { quantity, estimate, std_error, theory, z }
+    SummaryRow { quantity, estimate, std_error, theory, z, theory_kind: theory.and(kind) }
 }
 
-fn fixed(quantity: &'static str, value: f64) -> SummaryRow {
-    SummaryRow { quantity, estimate: value, std_error: 0.0, theory: Some(value), z: None }
+/// A row whose estimate is the theory itself (a verdict of the model, not estimated), or NaN
+/// without a theory.
+fn fixed(quantity: &'static str, value: Option<f64>, kind: Option<TheoryKind>) -> SummaryRow {
+    let theory = kind.and(value);
+    SummaryRow {
+        quantity,
+        estimate: theory.unwrap_or(f64::NAN),
+        std_error: 0.0,
+        theory,
+        z: None,
+        theory_kind: theory.and(kind),
+    }
+}
+
+/// A row without theory.
+fn bare(quantity: &'static str, estimate: f64, std_error: f64) -> SummaryRow {
+    SummaryRow { quantity, estimate, std_error, theory: None, z: None, theory_kind: None }
 }
 
 /// The asymptotic critical value of the Kolmogorov distribution at α = 0.01,
@@ -251,47 +412,121 @@ pub const KS_CRITICAL_001: f64 = 1.627_624_076_870_7;
 
 /// The rows of `summary.parquet`, in a fixed order.
 pub fn summary(est: &Estimators, p: &Predictions) -> Vec<SummaryRow> {
+    let k = p.scheme_kind;
     let mut rows = vec![
-        row("mean_speed_limit_mean", &est.window_mean_speed, 1.0, p.limit_mean_speed),
+        row("mean_speed_limit_mean", &est.window_mean_speed, 1.0, p.limit_mean_speed, k),
         row(
             "mean_speed_limit_variance",
             &est.window_mean_speed_dev2,
             1.0,
             p.limit_mean_speed_variance,
+            k,
         ),
-        row("speed_variance_limit_mean", &est.window_speed_variance, 1.0, p.limit_speed_variance),
-        row("gap_variance_limit_mean", &est.window_gap_variance, 1.0, p.limit_gap_variance),
+        row(
+            "speed_variance_limit_mean",
+            &est.window_speed_variance,
+            1.0,
+            p.limit_speed_variance,
+            k,
+        ),
+        row("gap_variance_limit_mean", &est.window_gap_variance, 1.0, p.limit_gap_variance, k),
         row(
             "mean_speed_diffusion",
             &est.final_dev2,
             1.0 / p.horizon,
             Some(p.final_mean_speed_variance / p.horizon),
+            k,
         ),
-        row("speed_variance_growth_rate", &est.log_v_slope, 1.0, p.growth_rate),
+        row("speed_variance_growth_rate", &est.log_v_slope, 1.0, p.growth_rate, k),
     ];
     let (d, n) = est.ks_distance();
+    let ks = if n > 0 { d } else { f64::NAN };
+    rows.push(bare("mean_speed_ks", ks, KS_CRITICAL_001 / (n as f64).sqrt()));
+    rows.push(fixed("max_re_lambda", p.max_re_lambda, p.continuous_kind));
+    let stable = p.stable.map(|s| if s { 1.0 } else { 0.0 });
+    rows.push(fixed("stable", stable, p.continuous_kind));
+    rows.push(bare("diverged_replicas", est.diverged as f64, 0.0));
+    let earliest = if est.diverged > 0 { est.earliest_divergence } else { f64::NAN };
+    rows.push(bare("earliest_divergence_time", earliest, 0.0));
+    // The wave: the mode of the largest mean power over the replicas and the window, j*; the
+    // mean across replicas of its phase speed, beside the linear theory c_{j*} of that mode.
+    // `wave_mode` is j*, beside the theory's least-damped mode.
+    let kind = p.continuous_kind;
+    let j = est.dominant_wave_mode();
+    let empty = Moments::default();
+    let speed = j.map_or(&empty, |j| &est.wave_speed[j - 1]);
+    let theory = j.and_then(|j| p.wave_speeds.get(j - 1).copied());
+    rows.push(row("wave_speed", speed, 1.0, theory, kind));
+    let estimate = j.map_or(f64::NAN, |j| j as f64);
+    let theory = kind.and(p.wave_mode.map(|m| m as f64));
+    let theory_kind = theory.and(kind);
     rows.push(SummaryRow {
-        quantity: "mean_speed_ks",
-        estimate: if n > 0 { d } else { f64::NAN },
-        std_error: KS_CRITICAL_001 / (n as f64).sqrt(),
-        theory: None,
-        z: None,
-    });
-    rows.push(fixed("max_re_lambda", p.max_re_lambda));
-    rows.push(fixed("stable", if p.stable { 1.0 } else { 0.0 }));
-    rows.push(SummaryRow {
-        quantity: "diverged_replicas",
-        estimate: est.diverged as f64,
+        quantity: "wave_mode",
+        estimate,
         std_error: 0.0,
-        theory: None,
+        theory,
         z: None,
-    });
-    rows.push(SummaryRow {
-        quantity: "earliest_divergence_time",
-        estimate: if est.diverged > 0 { est.earliest_divergence } else { f64::NAN },
-        std_error: 0.0,
-        theory: None,
-        z: None,
+        theory_kind,
     });
     rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::Ensemble;
+    use phcf_core::{Control, Model, Observables, TimeGrid};
+
+    /// A wave of mode j moving at road speed c past vehicles that drive at p*: vehicle n is at
+    /// x_n = n h + p* t and its speed is p* + A cos(K(x_n − c t)), K = 2πj/L. The estimator must
+    /// return c (the sign convention of phcf_theory's waves) and find the mode of most power.
+    #[test]
+    fn wave_speed_of_a_synthetic_travelling_wave_is_its_road_speed() {
+        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        let grid = TimeGrid::new(0.1, 20.0, 0.1).unwrap();
+        let ens = Ensemble {
+            model,
+            grid,
+            initial_speed: None,
+            seed: 1,
+            replicas: 1,
+            stationary_from: 5.0,
+            trajectories: 0,
+            per_replica: false,
+            scheme: phcf_core::Integrator::EulerMaruyama,
+        };
+        let p = Predictions::new(&ens);
+        let (n, h, pstar) = (20usize, 7.05, 2.05);
+        for (waves, want_mode, want) in [
+            (vec![(1usize, 0.7, -4.2)], 1, -4.2),
+            (vec![(1, 0.2, -4.2), (3, 0.9, 3.5)], 3, 3.5),
+            (vec![(2, 0.5, 2.05 + 30.0)], 2, 32.05),
+        ] {
+            let mut trace = ReplicaTrace::new(&p, ens.window_start());
+            let mut state = State::uniform(&model, None).unwrap();
+            for record in 0..grid.records() {
+                let t = grid.record_time(record);
+                let speeds = (0..n)
+                    .map(|v| {
+                        let x = v as f64 * h + pstar * t;
+                        let k = |j: usize| 2.0 * std::f64::consts::PI * j as f64 / 141.0;
+                        pstar
+                            + waves
+                                .iter()
+                                .map(|&(j, a, c)| a * (k(j) * (x - c * t)).cos())
+                                .sum::<f64>()
+                    })
+                    .collect();
+                state = State::from_parts(vec![h; n], speeds, 0.0);
+                let obs = Observables::of(&model, &state).to_array();
+                trace.record(record, t, &obs, &state);
+            }
+            let mut est = Estimators::new(&p);
+            trace.finish(&state, &mut est);
+            assert_eq!(est.dominant_wave_mode(), Some(want_mode));
+            let got = est.wave_speed[want_mode - 1].mean();
+            assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        }
+    }
 }

@@ -1,5 +1,13 @@
 //! phcf-theory: the exact theory of the linear stochastic port-Hamiltonian car-following model
-//! (quadratic potential U(x) = (αx)²/2) of the seed paper, section 3, and of the paper's scheme.
+//! (quadratic potential U(x) = (αx)²/2) of the seed paper, section 3, and of the paper's scheme;
+//! and, through [`Linearisation`], the linearised theory of every model of the general class.
+//!
+//! Every function below is the theory of a linear model ([`phcf_core::Model::is_linear`]). A
+//! model with another potential or a nonlinear V is linearised in one place,
+//! [`Linearisation::of`] (α² → U''(h*), 1/T → V'(h*) at the uniform gap h* = L/N; refused at a
+//! kink of V), and its theory is that of [`Linearisation::model`], of kind
+//! [`TheoryKind::Linearised`]; a linear model's values are [`TheoryKind::Exact`] (continuous
+//! time) or [`TheoryKind::Scheme`] (the scheme at δt).
 //!
 //! Every N×N block of the seed's B is circulant, so the unitary DFT x̂_j = N^{-1/2} Σ_n x_n ω^{-jn},
 //! ω = e^{2πi/N}, splits the state z = (Δq, p) into N independent complex modes
@@ -51,6 +59,7 @@
 mod dense;
 mod eigen;
 mod exact;
+mod linearisation;
 mod lyapunov;
 mod modes;
 mod moments;
@@ -59,9 +68,11 @@ mod scheme;
 mod stability;
 mod stationary;
 mod transient;
+mod waves;
 
 pub use eigen::{eigenvalues, max_re_lambda};
 pub use exact::{ExactTransition, exact_step, exact_transition};
+pub use linearisation::{Linearisation, TheoryKind, kink_note};
 pub use modes::{ModeMatrix, mode_drift, mode_noise};
 pub use moments::Moments;
 pub use nalgebra::Complex;
@@ -75,3 +86,4 @@ pub use stationary::{Stationary, scheme_stationary, stationary};
 pub use transient::{
     Transient, continuous_moments, continuous_transient, scheme_moments, scheme_transient,
 };
+pub use waves::{ModeWave, dominant_wave, long_wave_speed, mode_waves};
