@@ -1,5 +1,6 @@
 //! Several replicas advanced together, one per SIMD lane: the multi-replica kernel.
 
+use crate::collision::CollisionWatch;
 use crate::error::ParamError;
 use crate::isa::Isa;
 use crate::params::Model;
@@ -7,6 +8,7 @@ use crate::philox::{philox_columns, philox4x32_10, round_keys};
 use crate::scheme::{Coefs, Scheme};
 use crate::simd::Real;
 use crate::state::State;
+use crate::terms::{Interaction, Steering, with_terms};
 use crate::ziggurat;
 use rand_core::{Infallible, TryRng};
 
@@ -63,6 +65,10 @@ pub struct ReplicaGroup {
     /// Bit l of `passed[j]`: word j of lane l passed the ziggurat's first test.
     passed: Vec<u8>,
     isa: Isa,
+    /// The smallest new gap of every lane at the last step.
+    min_gap: Lanes,
+    /// The collision watch of every lane, updated at every step.
+    watch: [CollisionWatch; LANES],
 }
 
 impl ReplicaGroup {
@@ -81,12 +87,33 @@ impl ReplicaGroup {
         first: u32,
         lanes: usize,
     ) -> Result<Self, ParamError> {
+        let start = State::uniform(model, initial_speed)?;
+        Ok(Self::from_state(model, &start, model.default_collision_gap(), seed, first, lanes))
+    }
+
+    /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) from the state
+    /// `start` (e.g. [`State::perturbed`]) at step 0, watched for collisions below
+    /// `collision_gap` at every step ([`CollisionWatch`]), computed with [`Isa::best`].
+    ///
+    /// # Panics
+    /// If `lanes` is not in 1..=[`LANES`], the replica indices pass 2³² − 1, or `start` does
+    /// not have the model's N vehicles.
+    pub fn from_state(
+        model: &Model,
+        start: &State,
+        collision_gap: f64,
+        seed: u64,
+        first: u32,
+        lanes: usize,
+    ) -> Self {
         assert!((1..=LANES).contains(&lanes), "a group has 1 to {LANES} lanes, not {lanes}");
         assert!(first.checked_add(lanes as u32 - 1).is_some(), "replica indices are < 2^32");
-        let start = State::uniform(model, initial_speed)?;
         let n = model.vehicles();
+        assert_eq!(start.vehicles(), n, "a start of N = {n} vehicles");
         let key = [seed as u32, (seed >> 32) as u32];
-        Ok(ReplicaGroup {
+        let mut watch = CollisionWatch::new(model, collision_gap);
+        watch.observe_state(0, start);
+        ReplicaGroup {
             lanes,
             key,
             keys: round_keys(key),
@@ -101,7 +128,25 @@ impl ReplicaGroup {
             xi: vec![[0.0; LANES]; n],
             passed: vec![0; n],
             isa: Isa::best(),
-        })
+            min_gap: [f64::INFINITY; LANES],
+            watch: [watch; LANES],
+        }
+    }
+
+    /// The collision watch of lane `lane`: collisions and contacts up to the current step.
+    pub fn watch(&self, lane: usize) -> &CollisionWatch {
+        assert!(lane < self.lanes, "lane {lane} of a group of {}", self.lanes);
+        &self.watch[lane]
+    }
+
+    /// The watches take the step just done (its smallest gaps in `min_gap`).
+    #[inline(always)]
+    fn watch_step(&mut self) {
+        for (w, &m) in self.watch[..self.lanes].iter_mut().zip(&self.min_gap) {
+            if w.is_news(m) {
+                w.observe(self.step, m);
+            }
+        }
     }
 
     /// The number of replicas in the group.
@@ -163,15 +208,7 @@ impl ReplicaGroup {
             #[cfg(target_arch = "x86_64")]
             _ => unsafe { x86::advance_sse2(self, scheme, steps) },
             #[cfg(not(target_arch = "x86_64"))]
-            _ => {
-                let k = Coefs::<f64>::of(scheme);
-                for _ in 0..steps {
-                    self.words_columns();
-                    self.draw();
-                    kernel(&k, &mut self.speeds, &mut self.gaps, &mut self.lead, &self.xi);
-                    self.step += 1;
-                }
-            }
+            _ => with_terms!(scheme.kinds(), steps_portable(self, scheme, steps)),
         }
     }
 
@@ -205,24 +242,33 @@ impl ReplicaGroup {
 
     /// Advances the state of every lane by one step of `scheme` with the normals `xi`
     /// (`[vehicle][lane]`) instead of the group's own, as [`Scheme::step`] does for one
-    /// replica; the streams do not move.
+    /// replica, and returns the smallest new gap of every lane; the streams and the collision
+    /// watches do not move.
     ///
     /// # Panics
     /// If `xi` does not have one row per vehicle.
-    pub fn step_with(&mut self, scheme: &Scheme, xi: &[[f64; LANES]]) {
+    pub fn step_with(&mut self, scheme: &Scheme, xi: &[[f64; LANES]]) -> [f64; LANES] {
         assert_eq!(xi.len(), self.speeds.len(), "one row of normals per vehicle");
-        let (speeds, gaps, lead) = (&mut self.speeds, &mut self.gaps, &mut self.lead);
+        let ReplicaGroup { speeds, gaps, lead, min_gap, .. } = self;
+        let kinds = scheme.kinds();
         match self.isa {
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
                 // SAFETY: AVX2 was detected on this machine just above.
-                unsafe { x86::kernel_avx2(scheme, speeds, gaps, lead, xi) }
+                unsafe { x86::kernel_avx2(scheme, speeds, gaps, lead, min_gap, xi) }
             }
             #[cfg(target_arch = "x86_64")]
-            _ => kernel(&Coefs::<x86::F64x2>::of(scheme), speeds, gaps, lead, xi),
+            _ => {
+                let k = Coefs::<x86::F64x2>::of(scheme);
+                with_terms!(kinds, kernel::<x86::F64x2>(&k, speeds, gaps, lead, min_gap, xi))
+            }
             #[cfg(not(target_arch = "x86_64"))]
-            _ => kernel(&Coefs::<f64>::of(scheme), speeds, gaps, lead, xi),
+            _ => {
+                let k = Coefs::<f64>::of(scheme);
+                with_terms!(kinds, kernel::<f64>(&k, speeds, gaps, lead, min_gap, xi))
+            }
         }
+        self.min_gap
     }
 
     /// The counter words of block `b` of every lane at the current step, as 64-bit columns.
@@ -331,13 +377,15 @@ impl ReplicaGroup {
 
 /// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals `xi`:
 /// the two passes of `step_ring` in the scheme (the speeds from the old state, then the gaps
-/// from the new speeds), with the same operations lane by lane.
+/// from the new speeds), with the same operations lane by lane, for the terms I and C of the
+/// model class; the smallest new gap of every lane into `min_gap`.
 #[inline(always)]
-fn kernel<V: Real>(
+fn kernel<V: Real, I: Interaction, C: Steering>(
     k: &Coefs<V>,
     speeds: &mut [Lanes],
     gaps: &mut [Lanes],
     lead: &mut Lanes,
+    min_gap: &mut Lanes,
     xi: &[Lanes],
 ) {
     let n = speeds.len();
@@ -347,30 +395,57 @@ fn kernel<V: Real>(
         let st = |row: &mut Lanes, v: V| v.store(&mut row[h..]);
         let p_first = ld(&speeds[0]);
         let mut p_prev = ld(&speeds[n - 1]);
-        let mut g_prev = ld(&gaps[n - 1]);
+        let g_last = ld(&gaps[n - 1]);
+        let f_last = I::force(k, g_last);
+        let (mut g_prev, mut f_prev) = (g_last, f_last);
         for i in 0..n - 1 {
             let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
-            let new = k.speed(g, g_prev, p_prev, p, ld(&speeds[i + 1]), ld(&xi[i]));
+            let f = I::force(k, g);
+            let new = k.speed::<I, C>(
+                (g, g_prev),
+                (f, f_prev),
+                p_prev,
+                p,
+                ld(&speeds[i + 1]),
+                ld(&xi[i]),
+            );
             st(&mut speeds[i], new);
-            (p_prev, g_prev) = (p, g);
+            (p_prev, g_prev, f_prev) = (p, g, f);
         }
-        let (p, g) = (ld(&speeds[n - 1]), ld(&gaps[n - 1]));
-        let new_last = k.speed(g, g_prev, p_prev, p, p_first, ld(&xi[n - 1]));
+        let p = ld(&speeds[n - 1]);
+        let new_last =
+            k.speed::<I, C>((g_last, g_prev), (f_last, f_prev), p_prev, p, p_first, ld(&xi[n - 1]));
         st(&mut speeds[n - 1], new_last);
+        let mut m = k.infinity;
         for i in 0..n - 1 {
             let new = k.gap(ld(&gaps[i]), ld(&speeds[i]), ld(&speeds[i + 1]));
             st(&mut gaps[i], new);
+            m = m.min(new);
         }
-        let new = k.gap(ld(&gaps[n - 1]), new_last, ld(&speeds[0]));
+        let new = k.gap(g_last, new_last, ld(&speeds[0]));
         st(&mut gaps[n - 1], new);
+        m.min(new).store(&mut min_gap[h..]);
         (ld(lead) + k.dt * ld(&speeds[0])).store(&mut lead[h..]);
+    }
+}
+
+/// The steps in portable Rust (targets other than x86-64).
+#[cfg(not(target_arch = "x86_64"))]
+fn steps_portable<I: Interaction, C: Steering>(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+    let k = Coefs::<f64>::of(scheme);
+    for _ in 0..steps {
+        g.words_columns();
+        g.draw();
+        kernel::<f64, I, C>(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &mut g.min_gap, &g.xi);
+        g.step += 1;
+        g.watch_step();
     }
 }
 
 /// The x86-64 paths: Philox across lanes with `std::arch`, the kernel on vectors of doubles.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Lanes, ReplicaGroup, kernel};
+    use super::{Interaction, Lanes, ReplicaGroup, Steering, kernel, with_terms};
     use crate::philox::x86::{
         rounds_of_step_avx2, rounds_sse2, words_avx2 as pack_avx2, words_sse2 as pack_sse2,
     };
@@ -423,27 +498,53 @@ mod x86 {
         }
     }
 
-    /// The steps with AVX2.
+    /// The steps with AVX2, the model class chosen once.
     #[target_feature(enable = "avx2")]
     pub(super) fn advance_avx2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+        with_terms!(scheme.kinds(), steps_avx2(g, scheme, steps))
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn steps_avx2<I: Interaction, C: Steering>(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
         let k = Coefs::<F64x4>::of(scheme);
         for _ in 0..steps {
             words_avx2(g);
             g.draw_avx2();
-            kernel(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &g.xi);
+            kernel::<F64x4, I, C>(
+                &k,
+                &mut g.speeds,
+                &mut g.gaps,
+                &mut g.lead,
+                &mut g.min_gap,
+                &g.xi,
+            );
             g.step += 1;
+            g.watch_step();
         }
     }
 
-    /// The steps with SSE2 (the x86-64 baseline).
+    /// The steps with SSE2 (the x86-64 baseline), the model class chosen once.
     #[target_feature(enable = "sse2")]
     pub(super) fn advance_sse2(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+        with_terms!(scheme.kinds(), steps_sse2(g, scheme, steps))
+    }
+
+    #[target_feature(enable = "sse2")]
+    fn steps_sse2<I: Interaction, C: Steering>(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
         let k = Coefs::<F64x2>::of(scheme);
         for _ in 0..steps {
             words_sse2(g);
             g.draw();
-            kernel(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &g.xi);
+            kernel::<F64x2, I, C>(
+                &k,
+                &mut g.speeds,
+                &mut g.gaps,
+                &mut g.lead,
+                &mut g.min_gap,
+                &g.xi,
+            );
             g.step += 1;
+            g.watch_step();
         }
     }
 
@@ -454,9 +555,11 @@ mod x86 {
         speeds: &mut [Lanes],
         gaps: &mut [Lanes],
         lead: &mut Lanes,
+        min_gap: &mut Lanes,
         xi: &[Lanes],
     ) {
-        kernel(&Coefs::<F64x4>::of(scheme), speeds, gaps, lead, xi);
+        let k = Coefs::<F64x4>::of(scheme);
+        with_terms!(scheme.kinds(), kernel::<F64x4>(&k, speeds, gaps, lead, min_gap, xi))
     }
 }
 
@@ -515,43 +618,69 @@ mod tests {
         [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()).collect()
     }
 
+    /// Every potential × control; the last one is the paper's closed loop.
     fn models(n: usize) -> Vec<Model> {
+        use crate::{Potential, SpeedFunction};
+        let bando = SpeedFunction::bando(2.0, 7.0, 1.5).unwrap();
+        let saturated = SpeedFunction::saturated(1.0, 5.0, 3.0).unwrap();
         let controls = [
             Control::None,
             Control::open_loop(0.3, 1.7).unwrap(),
+            Control::feedback(1.0, bando).unwrap(),
+            Control::feedback(1.0, saturated).unwrap(),
             Control::closed_loop(1.0, 1.0, 5.0).unwrap(),
         ];
-        controls
+        let barrier = Potential::log_barrier(0.02, 6.6).unwrap();
+        [barrier, Potential::Quadratic]
             .into_iter()
-            .map(|c| Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, c).unwrap())
+            .flat_map(|u| {
+                controls.into_iter().map(move |c| {
+                    let m = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, c).unwrap();
+                    m.with_potential(u).unwrap()
+                })
+            })
             .collect()
     }
 
     /// Every lane equals its replica run alone (ReplicaStream + Scheme::step) bit for bit, at
-    /// every step, for every control, instruction set, lane count and odd and even N. The
-    /// contract asks for relative agreement within 1e-12 per step; the kernels agree exactly.
+    /// every step, for every potential × control, instruction set, lane count and odd and
+    /// even N, and so does its collision watch (a collision gap of 6.7 below L/N = 7.05 is
+    /// crossed at different steps in different lanes; the weak barrier κ = 0.02, d = 6.6 is
+    /// overshot by the explicit step in some lanes, compared up to their contact). The contract asks for
+    /// relative agreement within 1e-12 per step; the kernels agree exactly.
     #[test]
     fn every_lane_is_its_replica_alone_bit_for_bit() {
+        let (mut collisions, mut contacts) = (0, 0);
         for isa in isas() {
             for (n, lanes) in [(20, 8), (7, 5), (2, 1), (33, 8)] {
                 for model in models(n) {
                     let scheme = Scheme::new(&model, 0.01);
-                    let mut group = ReplicaGroup::new(&model, None, 99, 1000, lanes).unwrap();
+                    let start = State::perturbed(&model, None, 1, 0.2).unwrap();
+                    let mut group = ReplicaGroup::from_state(&model, &start, 6.7, 99, 1000, lanes);
                     group.set_isa(isa);
-                    let mut alone: Vec<(State, ReplicaStream)> = (0..lanes)
+                    let mut alone: Vec<(State, ReplicaStream, CollisionWatch)> = (0..lanes)
                         .map(|l| {
-                            (
-                                State::uniform(&model, None).unwrap(),
-                                ReplicaStream::new(99, 1000 + l as u32),
-                            )
+                            let mut w = CollisionWatch::new(&model, 6.7);
+                            w.observe_state(0, &start);
+                            (start.clone(), ReplicaStream::new(99, 1000 + l as u32), w)
                         })
                         .collect();
                     let mut xi = vec![0.0; n];
                     for step in 0..2000 {
                         group.advance(&scheme, 1);
-                        for (l, (state, stream)) in alone.iter_mut().enumerate() {
+                        for (l, (state, stream, watch)) in alone.iter_mut().enumerate() {
+                            if watch.contact().is_some() {
+                                continue;
+                            }
                             stream.fill_step(&mut xi);
-                            scheme.step(state, &xi);
+                            let m = scheme.step(state, &xi);
+                            watch.observe(step + 1, m);
+                            assert_eq!(
+                                group.watch(l),
+                                watch,
+                                "{} lane {l} step {step}",
+                                isa.name()
+                            );
                             let got = group.state(l);
                             let same = got
                                 .gaps
@@ -566,16 +695,23 @@ mod tests {
                                 && got.lead.to_bits() == state.lead.to_bits();
                             assert!(
                                 same,
-                                "{} {} N={n} lane {l}: step {step} differs",
+                                "{} {} {:?} N={n} lane {l}: step {step} differs",
                                 isa.name(),
-                                model.control().kind()
+                                model.potential().name(),
+                                model.control().function_name()
                             );
                         }
                     }
                     assert_eq!(group.steps_done(), 2000);
+                    for (_, _, w) in &alone {
+                        collisions += usize::from(w.first_collision().is_some());
+                        contacts += usize::from(w.contact().is_some());
+                    }
                 }
             }
         }
+        eprintln!("{collisions} collisions, {contacts} contacts");
+        assert!(collisions > 0 && contacts > 0, "{collisions} collisions, {contacts} contacts");
     }
 
     /// `normals(step)` is the lanes' streams at that step; `step_with` is `Scheme::step`.
@@ -630,7 +766,8 @@ mod tests {
         g.set_isa(Isa::Portable);
         g.step_with(&scheme, &xi);
         let (speeds, gaps, lead) = (&mut h.speeds, &mut h.gaps, &mut h.lead);
-        kernel(&Coefs::<f64>::of(&scheme), speeds, gaps, lead, &xi);
+        let (k, m) = (Coefs::<f64>::of(&scheme), &mut [0.0; LANES]);
+        with_terms!(scheme.kinds(), kernel::<f64>(&k, speeds, gaps, lead, m, &xi));
         assert_eq!((g.speeds, g.gaps, g.lead), (h.speeds, h.gaps, h.lead));
     }
 

@@ -27,6 +27,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod collision;
 mod error;
 mod functions;
 mod group;
@@ -38,8 +39,11 @@ mod scheme;
 mod simd;
 mod state;
 mod stream;
+mod tanh;
+mod terms;
 mod ziggurat;
 
+pub use collision::CollisionWatch;
 pub use error::{ErrorKind, ParamError};
 pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::{LANES, ReplicaGroup};

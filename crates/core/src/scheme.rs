@@ -1,29 +1,107 @@
 //! The drift of Eq. (ModMicro) and the paper's scheme (seed, section 4): explicit
 //! Euler–Maruyama for the speeds, then the positions with the new speeds.
 
-use crate::params::{Drift, Model};
+use crate::functions::{Potential, SpeedFunction};
+use crate::params::{Control, Drift, Model};
 use crate::simd::Real;
 use crate::state::State;
+use crate::tanh::tanh_f64;
+use crate::terms::{Interaction, Steering, with_terms};
 
 /// One step of the seed's scheme for a model and a step δt:
 ///
 /// p⁺_n = p_n + a_n(Δq, p) δt + σ √δt ξ_n,  q⁺_n = q_n + δt p⁺_n  (so Δq⁺_n = Δq_n + δt (p⁺_{n+1} − p⁺_n)),
 ///
-/// with the drift of Eq. (ModMicro) for U(x) = (αx)²/2,
-/// a_n = γ (u_n − p_n) + β (Δp_n − Δp_{n−1}) + α² (Δq_n − Δq_{n−1}),
-/// written as a_n = c0 + c_gap Δq_n − γ p_n + β (p_{n+1} − 2p_n + p_{n−1}) + α² (Δq_n − Δq_{n−1})
-/// (see [`Drift`]), one branch-free formula for the three controls.
+/// with the drift of Eq. (ModMicro),
+/// a_n = γ (u_n − p_n) + β (Δp_n − Δp_{n−1}) + U'(Δq_n) − U'(Δq_{n−1}).
+///
+/// For the paper's linear model (U(x) = (αx)²/2, u affine in Δq_n) it is written
+/// a_n = c0 + c_gap Δq_n − γ p_n + β (p_{n+1} − 2p_n + p_{n−1}) + α² (Δq_n − Δq_{n−1})
+/// (see [`Drift`]), one branch-free formula for the three controls. For the general class
+/// the control term is γ (V(Δq_n) − p_n) with bando's or the saturated V, and the log
+/// barrier's U'(x) = α²x − κ/(x − d) is evaluated once per gap and carried to the next
+/// vehicle. The model class is chosen once per call, never per vehicle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scheme {
     d: Drift,
     dt: f64,
     noise: f64,
+    kinds: (PotentialKind, ControlKind),
+    law: Law,
+}
+
+/// The potential of a scheme, as the kernels know it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PotentialKind {
+    /// U(x) = (αx)²/2.
+    Quadratic,
+    /// U(x) = (αx)²/2 − κ ln(x − d).
+    Barrier,
+}
+
+/// The control of a scheme, as the kernels know it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ControlKind {
+    /// None, open loop or the linear closed loop (the affine part of [`Drift`]).
+    Affine,
+    /// γ (V(Δq_n) − p_n), bando's V.
+    Bando,
+    /// γ (V(Δq_n) − p_n), the saturated V.
+    Saturated,
+}
+
+/// The parameters of the nonlinear terms (0 where the model has none).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Law {
+    barrier: f64,
+    contact: f64,
+    half_max_speed: f64,
+    critical_gap: f64,
+    inv_width: f64,
+    bando_offset: f64,
+    vehicle_length: f64,
+    inv_time_gap: f64,
+    max_speed: f64,
 }
 
 impl Scheme {
     /// The scheme of `model` with step `dt` (validated by [`crate::TimeGrid`]).
     pub fn new(model: &Model, dt: f64) -> Self {
-        Scheme { d: model.drift(), dt, noise: model.sigma() * dt.sqrt() }
+        let mut law = Law::default();
+        let potential = match model.potential() {
+            Potential::Quadratic => PotentialKind::Quadratic,
+            Potential::LogBarrier { barrier, contact } => {
+                (law.barrier, law.contact) = (barrier, contact);
+                PotentialKind::Barrier
+            }
+        };
+        let control = match model.control() {
+            Control::None | Control::OpenLoop { .. } | Control::ClosedLoop { .. } => {
+                ControlKind::Affine
+            }
+            Control::Feedback { function, .. } => match function {
+                SpeedFunction::Bando { max_speed, critical_gap, width } => {
+                    law.half_max_speed = 0.5 * max_speed;
+                    law.critical_gap = critical_gap;
+                    law.inv_width = 1.0 / width;
+                    law.bando_offset = tanh_f64(critical_gap * law.inv_width);
+                    ControlKind::Bando
+                }
+                SpeedFunction::Saturated { time_gap, vehicle_length, max_speed } => {
+                    law.vehicle_length = vehicle_length;
+                    law.inv_time_gap = 1.0 / time_gap;
+                    law.max_speed = max_speed;
+                    ControlKind::Saturated
+                }
+            },
+        };
+        Scheme {
+            d: model.drift(),
+            dt,
+            noise: model.sigma() * dt.sqrt(),
+            kinds: (potential, control),
+            law,
+        }
     }
 
     /// δt.
@@ -36,35 +114,65 @@ impl Scheme {
         self.noise
     }
 
-    /// Advances `state` by one step with the standard normals `xi` (one per vehicle).
+    /// The model class of the kernels.
+    pub(crate) fn kinds(&self) -> (PotentialKind, ControlKind) {
+        self.kinds
+    }
+
+    /// The contact distance d of the log barrier, or −∞ (no contact) for the quadratic
+    /// potential: a gap ≤ d cannot be continued (see [`crate::CollisionWatch`]).
+    pub fn contact(&self) -> f64 {
+        match self.kinds.0 {
+            PotentialKind::Quadratic => f64::NEG_INFINITY,
+            PotentialKind::Barrier => self.law.contact,
+        }
+    }
+
+    /// Advances `state` by one step with the standard normals `xi` (one per vehicle), and
+    /// returns the smallest new gap min_n Δq⁺_n (for [`crate::CollisionWatch`]).
     ///
     /// # Panics
     /// If `xi` does not have one normal per vehicle.
     #[inline]
-    pub fn step(&self, state: &mut State, xi: &[f64]) {
-        let lead = step_ring(self, &mut state.gaps, &mut state.speeds, xi);
+    pub fn step(&self, state: &mut State, xi: &[f64]) -> f64 {
+        let (gaps, speeds) = (&mut state.gaps, &mut state.speeds);
+        let (lead, min_gap) = with_terms!(self.kinds, step_ring(self, gaps, speeds, xi));
         state.lead += lead;
+        min_gap
     }
 }
 
 /// The coefficients of the scheme as values of `V` (scalars, or vectors of lanes).
 #[derive(Clone, Copy)]
 pub(crate) struct Coefs<V> {
-    c0: V,
-    c_gap: V,
-    gamma: V,
+    pub(crate) c0: V,
+    pub(crate) c_gap: V,
+    pub(crate) gamma: V,
     beta: V,
-    alpha2: V,
+    pub(crate) alpha2: V,
     two: V,
     /// δt.
     pub(crate) dt: V,
     noise: V,
+    pub(crate) zero: V,
+    pub(crate) barrier: V,
+    pub(crate) contact: V,
+    pub(crate) half_max_speed: V,
+    pub(crate) critical_gap: V,
+    pub(crate) inv_width: V,
+    pub(crate) bando_offset: V,
+    pub(crate) vehicle_length: V,
+    pub(crate) inv_time_gap: V,
+    pub(crate) max_speed: V,
+    /// +∞, the start of the minimum of the new gaps.
+    pub(crate) infinity: V,
 }
 
 impl<V: Real> Coefs<V> {
     #[inline(always)]
     pub(crate) fn of(s: &Scheme) -> Self {
         let Drift { c0, c_gap, gamma, beta, alpha2 } = s.d;
+        let l = s.law;
         Coefs {
             c0: V::splat(c0),
             c_gap: V::splat(c_gap),
@@ -74,19 +182,40 @@ impl<V: Real> Coefs<V> {
             two: V::splat(2.0),
             dt: V::splat(s.dt),
             noise: V::splat(s.noise),
+            zero: V::splat(0.0),
+            barrier: V::splat(l.barrier),
+            contact: V::splat(l.contact),
+            half_max_speed: V::splat(l.half_max_speed),
+            critical_gap: V::splat(l.critical_gap),
+            inv_width: V::splat(l.inv_width),
+            bando_offset: V::splat(l.bando_offset),
+            vehicle_length: V::splat(l.vehicle_length),
+            inv_time_gap: V::splat(l.inv_time_gap),
+            max_speed: V::splat(l.max_speed),
+            infinity: V::splat(f64::INFINITY),
         }
     }
 
     /// The new speed p⁺ = p + δt a + σ√δt ξ of a vehicle with gap g = Δq_n, the gap behind
-    /// g_prev = Δq_{n−1}, the speeds p_{n−1}, p_n, p_{n+1} and the normal ξ, with
-    /// a = c0 + c_gap g − γ p + β (p_{n+1} − 2 p + p_{n−1}) + α² (g − g_prev):
+    /// g_prev = Δq_{n−1}, their forces f = U'(g), f_prev = U'(g_prev) (from
+    /// [`Interaction::force`]), the speeds p_{n−1}, p_n, p_{n+1} and the normal ξ, with
+    /// a = C(g, p) + β (p_{n+1} − 2 p + p_{n−1}) + I(g, g_prev) (see [`crate::terms`]):
     /// one expression, in one order of operations, for every kernel, so that they round alike.
+    /// For the linear model it is c0 + c_gap g − γ p + β (p_{n+1} − 2 p + p_{n−1}) + α² (g − g_prev).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn speed(&self, g: V, g_prev: V, p_prev: V, p: V, p_next: V, xi: V) -> V {
-        let a = self.c0 + self.c_gap * g - self.gamma * p
+    pub(crate) fn speed<I: Interaction, C: Steering>(
+        &self,
+        (g, g_prev): (V, V),
+        (f, f_prev): (V, V),
+        p_prev: V,
+        p: V,
+        p_next: V,
+        xi: V,
+    ) -> V {
+        let a = C::control(self, g, p)
             + self.beta * (p_next - self.two * p + p_prev)
-            + self.alpha2 * (g - g_prev);
+            + I::interaction(self, g, g_prev, f, f_prev);
         p + self.dt * a + self.noise * xi
     }
 
@@ -97,30 +226,50 @@ impl<V: Real> Coefs<V> {
     }
 }
 
-/// The kernel over one ring; returns δt p⁺_1, the displacement of vehicle 1.
+/// The kernel over one ring; returns δt p⁺_1, the displacement of vehicle 1, and the smallest
+/// new gap.
 ///
 /// The speeds first, from the old state, then the gaps from the new speeds. The ring
 /// boundary is peeled off (vehicle 1 reads p_N and Δq_N, vehicle N reads p_1, gap N reads
 /// p⁺_1), so the interior loops have no branch and no modular index.
 #[inline]
-fn step_ring(s: &Scheme, gaps: &mut [f64], speeds: &mut [f64], xi: &[f64]) -> f64 {
+fn step_ring<I: Interaction, C: Steering>(
+    s: &Scheme,
+    gaps: &mut [f64],
+    speeds: &mut [f64],
+    xi: &[f64],
+) -> (f64, f64) {
     let n = speeds.len();
     assert!(n >= 2 && gaps.len() == n && xi.len() == n);
     let k = Coefs::<f64>::of(s);
     let p_first = speeds[0];
     let mut p_prev = speeds[n - 1];
-    let mut g_prev = gaps[n - 1];
+    let g_last = gaps[n - 1];
+    let f_last = I::force(&k, g_last);
+    let (mut g_prev, mut f_prev) = (g_last, f_last);
     for i in 0..n - 1 {
         let (p, g) = (speeds[i], gaps[i]);
-        speeds[i] = k.speed(g, g_prev, p_prev, p, speeds[i + 1], xi[i]);
-        (p_prev, g_prev) = (p, g);
+        let f = I::force(&k, g);
+        speeds[i] = k.speed::<I, C>((g, g_prev), (f, f_prev), p_prev, p, speeds[i + 1], xi[i]);
+        (p_prev, g_prev, f_prev) = (p, g, f);
     }
-    speeds[n - 1] = k.speed(gaps[n - 1], g_prev, p_prev, speeds[n - 1], p_first, xi[n - 1]);
+    let last = k.speed::<I, C>(
+        (g_last, g_prev),
+        (f_last, f_prev),
+        p_prev,
+        speeds[n - 1],
+        p_first,
+        xi[n - 1],
+    );
+    speeds[n - 1] = last;
+    let mut min_gap = k.infinity;
     for i in 0..n - 1 {
         gaps[i] = k.gap(gaps[i], speeds[i], speeds[i + 1]);
+        min_gap = Real::min(min_gap, gaps[i]);
     }
     gaps[n - 1] = k.gap(gaps[n - 1], speeds[n - 1], speeds[0]);
-    k.dt * speeds[0]
+    min_gap = Real::min(min_gap, gaps[n - 1]);
+    (k.dt * speeds[0], min_gap)
 }
 
 #[cfg(test)]
@@ -180,18 +329,34 @@ mod tests {
         }
     }
 
-    fn models() -> Vec<Model> {
+    /// Every potential × every control (none, open loop, the linear closed loop, bando,
+    /// saturated).
+    pub(crate) fn models() -> Vec<Model> {
+        use crate::functions::{Potential, SpeedFunction};
         let none = Control::None;
         let open = Control::open_loop(0.3, 1.7).unwrap();
         let closed = Control::closed_loop(0.8, 1.3, 4.0).unwrap();
-        [none, open, closed]
+        let bando = Control::feedback(0.8, SpeedFunction::bando(2.0, 7.0, 1.5).unwrap()).unwrap();
+        let saturated =
+            Control::feedback(0.8, SpeedFunction::saturated(1.3, 4.0, 3.0).unwrap()).unwrap();
+        let barrier = Potential::log_barrier(0.5, 2.0).unwrap();
+        [Potential::Quadratic, barrier]
             .into_iter()
-            .map(|c| Model::new(7, 50.0, 0.7, 0.6, 0.9, c).unwrap())
+            .flat_map(|u| {
+                [none, open, closed, bando, saturated].into_iter().map(move |c| {
+                    Model::new(7, 50.0, 0.7, 0.6, 0.9, c).unwrap().with_potential(u).unwrap()
+                })
+            })
             .collect()
     }
 
+    /// The fast kernel against the reference over 10⁴ steps of δt = 0.01, for every potential
+    /// × control: within 1e-12 relative to 1 + max |q_n|. The reference uses std's tanh and
+    /// divisions by w and T where the kernel has its own tanh (≤ 4 ulp) and multiplies by 1/w
+    /// and 1/T, so each step differs by a few ulp; the models are stable, so the differences
+    /// do not grow beyond the rounding of the positions themselves.
     #[test]
-    fn fast_kernel_matches_the_reference_for_every_control() {
+    fn fast_kernel_matches_the_reference_for_every_model() {
         let dt = 0.01;
         for model in models() {
             let mut fast = State::uniform(&model, None).unwrap();
@@ -214,14 +379,11 @@ mod tests {
             for n in 0..7 {
                 let (dq, dp) =
                     ((positions[n] - slow.q[n]).abs(), (fast.speeds()[n] - slow.p[n]).abs());
-                assert!(dq <= 1e-12 * scale, "{}: q_{n} differs by {dq:e}", model.control().kind());
-                assert!(dp <= 1e-12 * scale, "{}: p_{n} differs by {dp:e}", model.control().kind());
+                let name = (model.potential().name(), model.control().function_name());
+                assert!(dq <= 1e-12 * scale, "{name:?}: q_{n} differs by {dq:e}");
+                assert!(dp <= 1e-12 * scale, "{name:?}: p_{n} differs by {dp:e}");
                 let dg = (fast.gaps()[n] - slow.gap(n)).abs();
-                assert!(
-                    dg <= 1e-12 * scale,
-                    "{}: gap {n} differs by {dg:e}",
-                    model.control().kind()
-                );
+                assert!(dg <= 1e-12 * scale, "{name:?}: gap {n} differs by {dg:e}");
             }
         }
     }

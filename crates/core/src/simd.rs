@@ -4,12 +4,18 @@
 //! doubles whose operations are the IEEE-754 operations of each lane: the same expression
 //! evaluated on any of them rounds identically, lane by lane. Nothing here fuses a
 //! multiplication and an addition.
+//!
+//! Beside the arithmetic, [`Real`] has the few lane-wise operations of the nonlinear kernels
+//! (minimum, maximum, absolute value, sign transfer, selection and a power of two from the
+//! bits of a rounded value), each defined so that the scalar version gives the bits of the
+//! vector instruction, NaN operands included: `min(a, b)` is `a < b ? a : b` (`minpd`),
+//! `max(a, b)` is `a > b ? a : b` (`maxpd`).
 
-use std::ops::{Add, Mul, Sub};
+use std::ops::{Add, Div, Mul, Sub};
 
 /// A scalar or a vector of `WIDTH` doubles.
 pub(crate) trait Real:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self>
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
 {
     /// Lanes per value.
     const WIDTH: usize;
@@ -19,6 +25,19 @@ pub(crate) trait Real:
     fn load(src: &[f64]) -> Self;
     /// Into the first `WIDTH` values of `dst`.
     fn store(self, dst: &mut [f64]);
+    /// Lane-wise `self < o ? self : o` (the semantics of `minpd`).
+    fn min(self, o: Self) -> Self;
+    /// Lane-wise `self > o ? self : o` (the semantics of `maxpd`).
+    fn max(self, o: Self) -> Self;
+    /// Lane-wise |self| (the sign bit cleared).
+    fn abs(self) -> Self;
+    /// Lane-wise the magnitude of `self` with the sign bit of `sign`.
+    fn copysign(self, sign: Self) -> Self;
+    /// Lane-wise `self < limit ? a : b`.
+    fn select_lt(self, limit: Self, a: Self, b: Self) -> Self;
+    /// Lane-wise 2^k from the bits of s = k + 1.5·2⁵², for integers 0 ≤ k < 1024 (the low
+    /// 12 bits of s's bit pattern are k): the bits ((bits(s) + 1023) << 52).
+    fn pow2_of_rounded(self) -> Self;
 }
 
 impl Real for f64 {
@@ -35,6 +54,30 @@ impl Real for f64 {
     fn store(self, dst: &mut [f64]) {
         dst[0] = self;
     }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        if self < o { self } else { o }
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        if self > o { self } else { o }
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f64::copysign(self, sign)
+    }
+    #[inline(always)]
+    fn select_lt(self, limit: Self, a: Self, b: Self) -> Self {
+        if self < limit { a } else { b }
+    }
+    #[inline(always)]
+    fn pow2_of_rounded(self) -> Self {
+        f64::from_bits(self.to_bits().wrapping_add(1023) << 52)
+    }
 }
 
 /// Vector types with `std::arch` operations. Their methods are `#[inline(always)]` wrappers
@@ -44,11 +87,13 @@ impl Real for f64 {
 pub(crate) mod x86 {
     use super::Real;
     use std::arch::x86_64::*;
-    use std::ops::{Add, Mul, Sub};
+    use std::ops::{Add, Div, Mul, Sub};
 
     macro_rules! vector {
         ($name:ident, $raw:ty, $width:expr, $feature:literal,
-         $add:ident, $sub:ident, $mul:ident, $splat:ident, $load:ident, $store:ident) => {
+         $add:ident, $sub:ident, $mul:ident, $div:ident, $splat:ident, $load:ident, $store:ident,
+         $min:ident, $max:ident, $and:ident, $andnot:ident, $or:ident, $lt:expr, $blend:ident,
+         $cast_i:ident, $cast_d:ident, $add64:ident, $splat64:ident, $shl64:ident) => {
             #[doc = concat!($width, " doubles (", $feature, ").")]
             #[derive(Clone, Copy, Debug)]
             pub(crate) struct $name(pub(crate) $raw);
@@ -77,6 +122,14 @@ pub(crate) mod x86 {
                     $name(unsafe { $mul(self.0, o.0) })
                 }
             }
+            impl Div for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn div(self, o: $name) -> $name {
+                    // SAFETY: as for `add`.
+                    $name(unsafe { $div(self.0, o.0) })
+                }
+            }
             impl Real for $name {
                 const WIDTH: usize = $width;
                 #[inline(always)]
@@ -96,8 +149,60 @@ pub(crate) mod x86 {
                     // SAFETY: `dst` holds WIDTH doubles (unaligned store); feature as above.
                     unsafe { $store(dst.as_mut_ptr(), self.0) }
                 }
+                #[inline(always)]
+                fn min(self, o: Self) -> Self {
+                    // SAFETY: as for `add`.
+                    $name(unsafe { $min(self.0, o.0) })
+                }
+                #[inline(always)]
+                fn max(self, o: Self) -> Self {
+                    // SAFETY: as for `add`.
+                    $name(unsafe { $max(self.0, o.0) })
+                }
+                #[inline(always)]
+                fn abs(self) -> Self {
+                    // SAFETY: as for `add`.
+                    $name(unsafe { $andnot($splat(-0.0), self.0) })
+                }
+                #[inline(always)]
+                fn copysign(self, sign: Self) -> Self {
+                    // SAFETY: as for `add`.
+                    unsafe {
+                        let s = $splat(-0.0);
+                        $name($or($andnot(s, self.0), $and(s, sign.0)))
+                    }
+                }
+                #[inline(always)]
+                fn select_lt(self, limit: Self, a: Self, b: Self) -> Self {
+                    // SAFETY: as for `add`.
+                    unsafe {
+                        let lt = $lt(self.0, limit.0);
+                        $name($blend(b.0, a.0, lt))
+                    }
+                }
+                #[inline(always)]
+                fn pow2_of_rounded(self) -> Self {
+                    // SAFETY: as for `add` (the 64-bit integer operations are SSE2 or AVX2).
+                    unsafe {
+                        let bits = $add64($cast_i(self.0), $splat64(1023));
+                        $name($cast_d($shl64::<52>(bits)))
+                    }
+                }
             }
         };
+    }
+
+    /// SSE2 has no variable blend (that is SSE4.1): (m & a) | (!m & b).
+    #[inline(always)]
+    unsafe fn blend_sse2(b: __m128d, a: __m128d, mask: __m128d) -> __m128d {
+        // SAFETY: SSE2 is the x86-64 baseline.
+        unsafe { _mm_or_pd(_mm_and_pd(mask, a), _mm_andnot_pd(mask, b)) }
+    }
+
+    #[inline(always)]
+    unsafe fn lt_avx(a: __m256d, b: __m256d) -> __m256d {
+        // SAFETY: as for `add`.
+        unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(a, b) }
     }
 
     vector!(
@@ -108,9 +213,22 @@ pub(crate) mod x86 {
         _mm_add_pd,
         _mm_sub_pd,
         _mm_mul_pd,
+        _mm_div_pd,
         _mm_set1_pd,
         _mm_loadu_pd,
-        _mm_storeu_pd
+        _mm_storeu_pd,
+        _mm_min_pd,
+        _mm_max_pd,
+        _mm_and_pd,
+        _mm_andnot_pd,
+        _mm_or_pd,
+        _mm_cmplt_pd,
+        blend_sse2,
+        _mm_castpd_si128,
+        _mm_castsi128_pd,
+        _mm_add_epi64,
+        _mm_set1_epi64x,
+        _mm_slli_epi64
     );
     vector!(
         F64x4,
@@ -120,8 +238,21 @@ pub(crate) mod x86 {
         _mm256_add_pd,
         _mm256_sub_pd,
         _mm256_mul_pd,
+        _mm256_div_pd,
         _mm256_set1_pd,
         _mm256_loadu_pd,
-        _mm256_storeu_pd
+        _mm256_storeu_pd,
+        _mm256_min_pd,
+        _mm256_max_pd,
+        _mm256_and_pd,
+        _mm256_andnot_pd,
+        _mm256_or_pd,
+        lt_avx,
+        _mm256_blendv_pd,
+        _mm256_castpd_si256,
+        _mm256_castsi256_pd,
+        _mm256_add_epi64,
+        _mm256_set1_epi64x,
+        _mm256_slli_epi64
     );
 }

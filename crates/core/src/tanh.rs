@@ -1,0 +1,156 @@
+//! tanh for every kernel: one source, written over [`Real`], so that the scalar kernel and the
+//! SSE2 and AVX2 lanes give the same bits (bando's V(h) = (v_max/2)[tanh((h − h_c)/w) +
+//! tanh(h_c/w)]).
+//!
+//! For |x| < 0.625 the rational approximation of Cephes (`tanh.c`, S. L. Moshier),
+//! tanh x = x + x·z·P(z)/Q(z) with z = x², written as one quotient (x·Q + x·z·P)/Q; above,
+//! tanh |x| = (s − 1)/(s + 1) with s = exp(2 min(|x|, 20)), whose cancellation is harmless
+//! there (s ≥ e^1.25); tanh 20 rounds to 1. Both branches are computed and one is selected
+//! per lane (no branch), and the sign is copied from x. NaN gives NaN, ±∞ gives ±1.
+//!
+//! Accuracy (tested against `f64::tanh` on a dense grid of [−30, 30] and across binades down
+//! to 1e-300): relative error below 4 ulp (2⁻⁵⁰ ≈ 8.9e-16) everywhere.
+
+use crate::simd::Real;
+
+/// Cephes' P, highest degree first.
+const P: [f64; 3] =
+    [-9.643_991_794_250_523e-1, -9.928_772_310_019_186e1, -1.614_687_684_417_079_5e3];
+/// Cephes' Q without its leading 1, highest degree first.
+const Q: [f64; 3] = [1.128_116_784_916_329_3e2, 2.235_488_390_601_004_5e3, 4.844_063_053_251_255e3];
+
+/// The rounding constant 1.5·2⁵²: t + R − R rounds t to an integer, and the low bits of
+/// t + R are that integer.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+/// log₂ e.
+const LOG2E: f64 = std::f64::consts::LOG2_E;
+/// ln 2 = LN2_HI + LN2_LO, LN2_HI with 15 significant bits so that k·LN2_HI is exact.
+const LN2_HI: f64 = 6.931_457_519_531_25e-1;
+const LN2_LO: f64 = 1.428_606_820_309_417_2e-6;
+
+/// exp(y) for 0 ≤ y ≤ 40: y = k ln 2 + r with |r| ≤ ln 2 / 2, exp r by its Taylor polynomial
+/// of degree 13 (remainder below 4e-18), times 2^k from the bits.
+#[inline(always)]
+fn exp_small<V: Real>(y: V) -> V {
+    let s = y * V::splat(LOG2E) + V::splat(ROUND);
+    let k = s - V::splat(ROUND);
+    let r = (y - k * V::splat(LN2_HI)) - k * V::splat(LN2_LO);
+    let mut p = V::splat(1.0 / 6_227_020_800.0); // 1/13!
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + V::splat(c);
+    }
+    p * s.pow2_of_rounded()
+}
+
+/// tanh x, lane by lane (see the module).
+#[inline(always)]
+pub(crate) fn tanh<V: Real>(x: V) -> V {
+    let a = x.abs();
+    let z = a * a;
+    let p = (V::splat(P[0]) * z + V::splat(P[1])) * z + V::splat(P[2]);
+    let q = ((z + V::splat(Q[0])) * z + V::splat(Q[1])) * z + V::splat(Q[2]);
+    // min(20, a) keeps a NaN (minpd returns its second operand when one is NaN).
+    let s = exp_small(V::splat(2.0) * V::splat(20.0).min(a));
+    let one = V::splat(1.0);
+    let small = V::splat(0.625);
+    let num = a.select_lt(small, a * q + a * z * p, s - one);
+    let den = a.select_lt(small, q, s + one);
+    (num / den).copysign(x)
+}
+
+/// tanh x of the scalar kernel (the same bits as every vector lane).
+pub(crate) fn tanh_f64(x: f64) -> f64 {
+    tanh(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(got: f64, want: f64) -> f64 {
+        if want == 0.0 {
+            return if got == 0.0 { 0.0 } else { f64::INFINITY };
+        }
+        ((got - want) / want).abs() / f64::EPSILON
+    }
+
+    /// The stated bound, 4 ulp, on a dense grid of [−30, 30], across binades down to 1e-300,
+    /// at the branch point 0.625 and at the clamp 20; exact values at 0, ±∞ and NaN.
+    #[test]
+    fn tanh_is_within_4_ulp_of_std() {
+        let mut worst = (0.0f64, 0.0f64);
+        let mut check = |x: f64| {
+            let e = ulps(tanh_f64(x), x.tanh());
+            if e > worst.0 {
+                worst = (e, x);
+            }
+        };
+        for i in -3_000_000..=3_000_000 {
+            check(i as f64 * 1e-5);
+        }
+        for e in -300..2 {
+            for m in [1.0, 1.234_567, 3.3, 7.77] {
+                check(m * 10f64.powi(e));
+                check(-m * 10f64.powi(e));
+            }
+        }
+        for x in [0.625, 20.0, 18.0, 19.5, 40.0, 1e300, f64::MAX, f64::MIN_POSITIVE] {
+            for x in [x, x.next_up(), x.next_down(), -x] {
+                check(x);
+            }
+        }
+        assert!(worst.0 <= 4.0, "{} ulp at x = {}", worst.0, worst.1);
+        assert_eq!(tanh_f64(0.0).to_bits(), 0.0f64.to_bits());
+        assert_eq!(tanh_f64(-0.0).to_bits(), (-0.0f64).to_bits());
+        assert_eq!(tanh_f64(f64::INFINITY), 1.0);
+        assert_eq!(tanh_f64(f64::NEG_INFINITY), -1.0);
+        assert!(tanh_f64(f64::NAN).is_nan());
+    }
+
+    /// The SSE2 and AVX2 lanes give the scalar bits.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_lanes_give_the_scalar_bits() {
+        use crate::simd::x86::{F64x2, F64x4};
+        let xs: Vec<f64> = (0..4000)
+            .map(|i| (i as f64 - 2000.0) * 0.0137)
+            .chain([f64::NAN, f64::INFINITY, -0.0, 0.625, 1e-310])
+            .collect();
+        let want: Vec<u64> = xs.iter().map(|&x| tanh_f64(x).to_bits()).collect();
+        let mut got = vec![0.0; xs.len()];
+        for (c, out) in xs.chunks(2).zip(got.chunks_mut(2)) {
+            if c.len() == 2 {
+                tanh(F64x2::load(c)).store(out);
+            } else {
+                out[0] = tanh_f64(c[0]);
+            }
+        }
+        assert!(got.iter().zip(&want).all(|(g, w)| g.to_bits() == *w), "SSE2");
+        if std::arch::is_x86_feature_detected!("avx2") {
+            #[target_feature(enable = "avx2")]
+            fn run(xs: &[f64], got: &mut [f64]) {
+                for (c, out) in xs.chunks_exact(4).zip(got.chunks_exact_mut(4)) {
+                    tanh(F64x4::load(c)).store(out);
+                }
+            }
+            let mut got = want.iter().map(|&w| f64::from_bits(w)).collect::<Vec<_>>();
+            // SAFETY: AVX2 was detected just above.
+            unsafe { run(&xs, &mut got) };
+            assert!(got.iter().zip(&want).all(|(g, w)| g.to_bits() == *w), "AVX2");
+        }
+    }
+}
