@@ -37,6 +37,7 @@ fn ensemble(replicas: u64, horizon: f64) -> Ensemble {
         model: closed_loop(),
         grid: TimeGrid::new(0.001, horizon, 0.1).unwrap(),
         initial_speed: None,
+        perturbation: None,
         seed: 1,
         replicas,
         stationary_from: horizon / 2.0,

@@ -262,6 +262,7 @@ fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[
         model: s.model,
         grid,
         initial_speed: s.initial_speed,
+        perturbation: s.perturbation,
         seed,
         replicas: s.replicas,
         stationary_from: t,

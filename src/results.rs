@@ -52,6 +52,7 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
         model: s.model,
         grid: s.grid,
         initial_speed: s.initial_speed,
+        perturbation: s.perturbation,
         seed: s.seed,
         replicas: s.replicas,
         stationary_from: s.stationary_from,

@@ -4,6 +4,7 @@ mod util;
 
 mod determinism;
 mod files;
+mod general_model;
 mod plot;
 mod reliability;
 mod shards;

@@ -133,6 +133,7 @@ pub fn simulate(
         model,
         grid,
         initial_speed: p0,
+        perturbation: None,
         seed,
         replicas,
         stationary_from: grid.horizon(),

@@ -172,6 +172,7 @@ mod tests {
             model,
             grid: TimeGrid::new(0.01, 1.0, 0.1).unwrap(),
             initial_speed: None,
+            perturbation: None,
             seed: 3,
             replicas: 100,
             stationary_from: 0.5,

@@ -23,7 +23,8 @@ pub const DIVERGED: f64 = 1e150;
 /// The number of observables per record time.
 pub const NOBS: usize = OBSERVABLES.len();
 
-/// What to run: a model on a time grid from the uniform start, `replicas` replicas of `seed`.
+/// What to run: a model on a time grid from the uniform start (or a perturbed one),
+/// `replicas` replicas of `seed`.
 #[derive(Debug, Clone)]
 pub struct Ensemble {
     /// The model.
@@ -32,6 +33,9 @@ pub struct Ensemble {
     pub grid: TimeGrid,
     /// The initial speed (None: the uniform-flow speed).
     pub initial_speed: Option<f64>,
+    /// The perturbation (mode j, amplitude a) of the uniform start's gaps, as in
+    /// [`State::perturbed`] (None: the uniform start of [`State::uniform`]).
+    pub perturbation: Option<(usize, f64)>,
     /// The seed of the counter-based streams.
     pub seed: u64,
     /// The number of replicas of the whole run (≥ 1).
@@ -53,6 +57,20 @@ impl Ensemble {
     /// The replicas of block `b`.
     pub fn block_replicas(&self, b: u64) -> Range<u64> {
         b * BLOCK..((b + 1) * BLOCK).min(self.replicas)
+    }
+
+    /// The initial state of every replica: [`State::perturbed`] with `perturbation` when it
+    /// is set, else [`State::uniform`].
+    ///
+    /// # Errors
+    /// If the initial speed is not finite, or the mode or amplitude are out of range.
+    pub fn start(&self) -> Result<State, phcf_core::ParamError> {
+        match self.perturbation {
+            Some((mode, amplitude)) => {
+                State::perturbed(&self.model, self.initial_speed, mode, amplitude)
+            }
+            None => State::uniform(&self.model, self.initial_speed),
+        }
     }
 
     /// The first record in the estimation window (t ≥ stationary_from).
@@ -249,9 +267,10 @@ pub fn simulate_block(
     let mut rows = BlockRows::default();
     let scheme = Scheme::new(&ens.model, ens.grid.dt());
     let replicas = ens.block_replicas(b);
+    let start = ens.start().expect("the initial state is validated with the scenario");
     let mut bufs = Buffers {
-        state: State::uniform(&ens.model, ens.initial_speed)
-            .expect("the initial speed is validated with the scenario"),
+        state: start.clone(),
+        start,
         positions: Vec::with_capacity(ens.model.vehicles()),
     };
     match kernel() {
@@ -298,8 +317,10 @@ fn kernel() -> Kernel {
     })
 }
 
-/// Scratch space of a block: a state and the positions of a kept trajectory.
+/// Scratch space of a block: the initial state, a state and the positions of a kept
+/// trajectory.
 struct Buffers {
+    start: State,
     state: State,
     positions: Vec<f64>,
 }
@@ -316,8 +337,7 @@ fn replica_alone(
 ) {
     let n = ens.model.vehicles();
     let mut xi = vec![0.0; n];
-    let mut state = State::uniform(&ens.model, ens.initial_speed)
-        .expect("the initial speed is validated with the scenario");
+    let mut state = bufs.start.clone();
     let mut stream = ReplicaStream::new(ens.seed, r as u32);
     let mut trace = ReplicaTrace::new(predictions, ens.window_start());
     for record in 0..ens.grid.records() {
@@ -347,8 +367,9 @@ fn replica_group(
     rows: &mut BlockRows,
     bufs: &mut Buffers,
 ) {
-    let mut group = ReplicaGroup::new(&ens.model, ens.initial_speed, ens.seed, first as u32, lanes)
-        .expect("the initial speed is validated with the scenario");
+    let c = ens.model.default_collision_gap();
+    let mut group =
+        ReplicaGroup::from_state(&ens.model, &bufs.start, c, ens.seed, first as u32, lanes);
     group.set_isa(isa);
     let window = ens.window_start();
     let mut traces: Vec<_> = (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
