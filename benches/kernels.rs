@@ -38,6 +38,7 @@ fn ensemble(replicas: u64, horizon: f64) -> Ensemble {
         grid: TimeGrid::new(0.001, horizon, 0.1).unwrap(),
         initial_speed: None,
         perturbation: None,
+        collision_gap: 5.0,
         seed: 1,
         replicas,
         stationary_from: horizon / 2.0,

@@ -263,6 +263,7 @@ fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[
         grid,
         initial_speed: s.initial_speed,
         perturbation: s.perturbation,
+        collision_gap: s.collision_gap,
         seed,
         replicas: s.replicas,
         stationary_from: t,

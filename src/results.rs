@@ -53,6 +53,7 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
         grid: s.grid,
         initial_speed: s.initial_speed,
         perturbation: s.perturbation,
+        collision_gap: s.collision_gap,
         seed: s.seed,
         replicas: s.replicas,
         stationary_from: s.stationary_from,
@@ -110,6 +111,13 @@ pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir:
             "warning: {} replicas diverged (non-finite state), the first at t = {}; they count \
              only up to then",
             e.diverged, e.earliest_divergence
+        );
+    }
+    if e.collided > 0 {
+        eprintln!(
+            "warning: {} replicas collided (a gap reached the log barrier's contact distance d), \
+             the first at t = {}; they count only up to then",
+            e.collided, e.earliest_contact
         );
     }
     println!("\nwrote {}", dir.display());

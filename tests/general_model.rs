@@ -4,7 +4,7 @@
 //! `model.linearised()`.
 
 use crate::weak_common::threads;
-use phcf_core::{Control, Model, Potential, Scheme, SpeedFunction, State, TimeGrid};
+use phcf_core::{Control, Model, Potential, ReplicaStream, Scheme, SpeedFunction, State, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
 use std::sync::atomic::AtomicBool;
 
@@ -20,6 +20,7 @@ fn ensemble(model: Model, grid: TimeGrid, replicas: u64, seed: u64) -> Ensemble 
         grid,
         initial_speed: None,
         perturbation: None,
+        collision_gap: model.default_collision_gap(),
         seed,
         replicas,
         stationary_from: grid.horizon() / 2.0,
@@ -80,4 +81,128 @@ fn the_runner_starts_from_the_perturbed_state() {
         }
         assert!(rows[0][0][2] > 0.0, "the start is perturbed");
     }
+}
+
+/// The collision state of one replica computed in the test from its per-step states
+/// (`ReplicaStream` + `Scheme::step`, the minimum gap taken here from the state): the first
+/// step with a gap below `c` (or at contact), and the step of the contact (gap ≤ d), if any.
+fn collisions_by_hand(ens: &Ensemble, r: u32, c: f64, d: f64) -> (Option<u64>, Option<u64>) {
+    let scheme = Scheme::new(&ens.model, ens.grid.dt());
+    let mut s = ens.start().unwrap();
+    let mut stream = ReplicaStream::new(ens.seed, r);
+    let mut xi = vec![0.0; ens.model.vehicles()];
+    let mut first = None;
+    for k in 0..=ens.grid.steps() {
+        if k > 0 {
+            stream.fill_step(&mut xi);
+            scheme.step(&mut s, &xi);
+        }
+        let m = s.gaps().iter().copied().fold(f64::INFINITY, f64::min);
+        if first.is_none() && (m < c || m <= d) {
+            first = Some(k);
+        }
+        if m <= d {
+            return (first, Some(k));
+        }
+    }
+    (first, None)
+}
+
+/// collision_probability, earliest_collision_time and collided_replicas of the runner against
+/// an independent count from the per-step states of every replica: equal exactly (the same
+/// states), for the paper's closed loop (collision gap 5.6, above ℓ = 5) and for a weak log
+/// barrier that the explicit step overshoots (κ = 0.02, d = 5.5 < L/N = 7.05, collision gap
+/// 5.8), to t = 20. A collided replica contributes its records before the contact only, and nothing to
+/// the estimators; the binomial standard error is √(p(1 − p)/R).
+#[test]
+fn collisions_match_an_independent_count_from_per_step_states() {
+    let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+    let model = Model::new(7, 7.05 * 7.0, 0.5, 1.0, 1.0, closed).unwrap();
+    let barrier = model.with_potential(Potential::log_barrier(0.02, 5.5).unwrap()).unwrap();
+    for (model, c, d) in [(model, 5.6, f64::NEG_INFINITY), (barrier, 5.8, 5.5)] {
+        let grid = TimeGrid::new(0.01, 20.0, 0.5).unwrap();
+        let mut ens = ensemble(model, grid, 150, 11);
+        ens.collision_gap = c;
+        let (acc, rows) = run(&ens);
+        let e = &acc.estimators;
+        let (mut count, mut earliest, mut contacts) = (0u64, f64::INFINITY, 0u64);
+        for r in 0..ens.replicas as u32 {
+            let (first, contact) = collisions_by_hand(&ens, r, c, d);
+            if let Some(k) = first {
+                count += 1;
+                earliest = earliest.min(grid.time(k));
+            }
+            let records = match contact {
+                Some(k) => {
+                    contacts += 1;
+                    // The records at steps before the contact.
+                    k.div_ceil(grid.record_every()) as usize
+                }
+                None => grid.records(),
+            };
+            assert_eq!(
+                rows[r as usize].len(),
+                records,
+                "{}: replica {r}",
+                model.potential().name()
+            );
+        }
+        let name = model.potential().name();
+        assert!(0 < count && count < ens.replicas, "{name}: {count} collisions, the test can fail");
+        assert_eq!(e.replicas, ens.replicas);
+        assert_eq!((e.collisions, e.earliest_collision), (count, earliest), "{name}");
+        assert_eq!(e.collided, contacts, "{name}");
+        if d.is_finite() {
+            assert!(0 < contacts && contacts < ens.replicas, "{name}: {contacts} contacts");
+        }
+        let rows = phcf_ensemble::summary(e, &predictions(&ens));
+        let get = |q: &str| rows.iter().find(|r| r.quantity == q).unwrap().clone();
+        let p = count as f64 / ens.replicas as f64;
+        let row = get("collision_probability");
+        assert_eq!((row.estimate, row.theory), (p, None));
+        assert_eq!(row.std_error, (p * (1.0 - p) / ens.replicas as f64).sqrt());
+        assert_eq!(get("earliest_collision_time").estimate, earliest);
+        assert_eq!(get("collided_replicas").estimate, contacts as f64);
+        // Collided replicas are not in the estimators, nor in the last record.
+        assert_eq!(e.window_speed_variance.count, ens.replicas - contacts - e.diverged);
+        assert_eq!(acc.at(grid.records() - 1, 0).count, ens.replicas - contacts - e.diverged);
+    }
+}
+
+/// The collision state (collisions, contacts, their earliest times, the replica count) goes
+/// through checkpoints and shards exactly: the full run, encoded and decoded, and the blocks
+/// of two shards (0..2 and 2..5) simulated apart, encoded, decoded and folded in block order
+/// (as `phcf merge` does) give the bytes of the single run, for a weak log barrier with
+/// contacts.
+#[test]
+fn shards_and_checkpoints_carry_the_collision_state_exactly() {
+    use phcf_ensemble::{decode_accumulator, encode_accumulator, simulate_block};
+    let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+    let model = Model::new(7, 7.05 * 7.0, 0.5, 1.0, 1.0, closed).unwrap();
+    let model = model.with_potential(Potential::log_barrier(0.02, 5.5).unwrap()).unwrap();
+    let mut ens = ensemble(model, TimeGrid::new(0.01, 20.0, 0.5).unwrap(), 300, 4);
+    (ens.collision_gap, ens.per_replica) = (5.8, false);
+    let pred = predictions(&ens);
+    let through_bytes = |acc: &Accumulator| {
+        let bytes = encode_accumulator(acc);
+        let (back, rest) = decode_accumulator(&bytes).unwrap();
+        assert!(rest.is_empty() && encode_accumulator(&back) == bytes);
+        back
+    };
+    let mut full = Accumulator::new(&ens, &pred, 0..ens.blocks());
+    let hooks = Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut |_| Ok(()) };
+    phcf_ensemble::run(&ens, &pred, threads(), &mut full, hooks).unwrap();
+    let full = through_bytes(&full);
+    let e = &full.estimators;
+    assert!(e.collided > 0 && e.collisions > e.collided && e.collisions < ens.replicas);
+    let shards = [0..2, 2..ens.blocks()];
+    let parts: Vec<Accumulator> = shards
+        .into_iter()
+        .flat_map(|blocks| {
+            blocks.map(|b| through_bytes(&simulate_block(&ens, &pred, b, &|_| {}).0))
+        })
+        .collect();
+    let mut merged = Accumulator::new(&ens, &pred, 0..ens.blocks());
+    parts.iter().for_each(|b| merged.merge(b));
+    assert!(encode_accumulator(&merged) == encode_accumulator(&full));
 }

@@ -229,6 +229,12 @@ fn interrupted_runs_resume_bit_for_bit() {
         }
         assert!(!out.join(".phcf-work").exists(), "{signal}: work folder left behind");
     }
+    // The checkpoints carried a collision state that matters (gaps below ℓ = 5 in part of the
+    // replicas), and it resumed exactly (summary.parquet above).
+    let (summary, _) = read(&full, "summary.parquet");
+    let p = quantity(&summary, "collision_probability").0;
+    assert!(p > 0.0 && p < 1.0, "collision_probability {p}");
+    assert!(quantity(&summary, "earliest_collision_time").0 > 0.0);
 }
 
 /// A strongly unstable closed loop (max Re λ = 0.139) over a long horizon overflows: replicas

@@ -4,14 +4,23 @@
 //! value of the pinned columns is a breaking change for users with results on disk.
 //!
 //! Only the columns that existed when the digests were recorded are hashed, by name and in that
-//! order, so columns appended later (the contract is extended, never changed) do not move them.
+//! order, so columns appended later (the contract is extended, never changed) do not move them;
+//! likewise only the rows of summary.parquet whose quantity existed then ([`SUMMARY_ROWS`]), in
+//! file order, so rows appended later (e.g. the collision rows) do not move them either.
 
 use crate::util::*;
 use phcf_output::{Column, Table, schema};
 
-/// FNV-1a (64 bit) over the bytes of the named columns: floats by their bit patterns, strings
-/// by their UTF-8 bytes with a terminator, optional floats with a marker for null.
-fn digest(t: &Table, columns: &[&str]) -> u64 {
+/// FNV-1a (64 bit) over the bytes of the named columns (of every row, or of the rows whose
+/// `quantity` is in `rows`): floats by their bit patterns, strings by their UTF-8 bytes with a
+/// terminator, optional floats with a marker for null.
+fn digest(t: &Table, columns: &[&str], rows: Option<&[&str]>) -> u64 {
+    let keep: Vec<bool> = match (rows, t.column("quantity")) {
+        (Some(names), Some(Column::Utf8(q))) => q.iter().map(|q| names.contains(&&q[..])).collect(),
+        (Some(_), _) => panic!("a row filter needs the quantity column"),
+        (None, _) => Vec::new(),
+    };
+    let kept = |i: usize| keep.is_empty() || keep[i];
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {
         for &b in bytes {
@@ -22,14 +31,28 @@ fn digest(t: &Table, columns: &[&str]) -> u64 {
     for &name in columns {
         eat(name.as_bytes());
         match t.column(name).unwrap_or_else(|| panic!("column {name}")) {
-            Column::F64(v) => v.iter().for_each(|x| eat(&x.to_bits().to_le_bytes())),
-            Column::OptF64(v) => v.iter().for_each(|x| match x {
-                Some(x) => eat(&x.to_bits().to_le_bytes()),
-                None => eat(b"null"),
-            }),
-            Column::U64(v) => v.iter().for_each(|x| eat(&x.to_le_bytes())),
-            Column::U32(v) => v.iter().for_each(|x| eat(&x.to_le_bytes())),
-            Column::Utf8(v) => v.iter().for_each(|s| {
+            Column::F64(v) => v
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| kept(*i))
+                .for_each(|(_, x)| eat(&x.to_bits().to_le_bytes())),
+            Column::OptF64(v) => {
+                v.iter().enumerate().filter(|(i, _)| kept(*i)).for_each(|(_, x)| match x {
+                    Some(x) => eat(&x.to_bits().to_le_bytes()),
+                    None => eat(b"null"),
+                })
+            }
+            Column::U64(v) => v
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| kept(*i))
+                .for_each(|(_, x)| eat(&x.to_le_bytes())),
+            Column::U32(v) => v
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| kept(*i))
+                .for_each(|(_, x)| eat(&x.to_le_bytes())),
+            Column::Utf8(v) => v.iter().enumerate().filter(|(i, _)| kept(*i)).for_each(|(_, s)| {
                 eat(s.as_bytes());
                 eat(&[0]);
             }),
@@ -40,6 +63,20 @@ fn digest(t: &Table, columns: &[&str]) -> u64 {
 
 const TIMESERIES: &[&str] = &["t", "observable", "count", "mean", "variance", "min", "max"];
 const SUMMARY: &[&str] = &["quantity", "estimate", "std_error", "theory", "z"];
+/// The quantities of summary.parquet when the digests were recorded.
+const SUMMARY_ROWS: &[&str] = &[
+    "mean_speed_limit_mean",
+    "mean_speed_limit_variance",
+    "speed_variance_limit_mean",
+    "gap_variance_limit_mean",
+    "mean_speed_diffusion",
+    "speed_variance_growth_rate",
+    "mean_speed_ks",
+    "max_re_lambda",
+    "stable",
+    "diverged_replicas",
+    "earliest_divergence_time",
+];
 const HISTOGRAMS: &[&str] =
     &["observable", "bin_lo", "bin_hi", "count", "density", "theory_density"];
 const TRAJECTORIES: &[&str] = &["replica", "t", "vehicle", "position", "speed"];
@@ -115,13 +152,14 @@ fn linear_model_outputs_are_value_stable() {
             out.to_str().unwrap(),
         ]);
         let files = [
-            (schema::TIMESERIES_FILE, TIMESERIES),
-            (schema::SUMMARY_FILE, SUMMARY),
-            (schema::HISTOGRAMS_FILE, HISTOGRAMS),
-            (schema::TRAJECTORIES_FILE, TRAJECTORIES),
-            (schema::REPLICAS_FILE, REPLICAS),
+            (schema::TIMESERIES_FILE, TIMESERIES, None),
+            (schema::SUMMARY_FILE, SUMMARY, Some(SUMMARY_ROWS)),
+            (schema::HISTOGRAMS_FILE, HISTOGRAMS, None),
+            (schema::TRAJECTORIES_FILE, TRAJECTORIES, None),
+            (schema::REPLICAS_FILE, REPLICAS, None),
         ];
-        let d: Vec<u64> = files.iter().map(|(f, cols)| digest(&read(&out, f).0, cols)).collect();
+        let d: Vec<u64> =
+            files.iter().map(|(f, cols, rows)| digest(&read(&out, f).0, cols, *rows)).collect();
         got.push((name, d));
     }
     let shown: Vec<String> = got.iter().map(|(n, d)| format!("(\"{n}\", {:x?})", d)).collect();

@@ -134,6 +134,7 @@ pub fn simulate(
         grid,
         initial_speed: p0,
         perturbation: None,
+        collision_gap: model.default_collision_gap(),
         seed,
         replicas,
         stationary_from: grid.horizon(),

@@ -9,7 +9,7 @@ use crate::moments::Moments;
 use crate::runner::Accumulator;
 use std::fmt;
 
-const MAGIC: u64 = 0x5048_4346_4143_0001; // "PHCFAC", version 1
+const MAGIC: u64 = 0x5048_4346_4143_0002; // "PHCFAC", version 2 (with the collision counts)
 
 /// A byte string that is not an encoded accumulator.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -114,6 +114,11 @@ pub fn encode_accumulator(acc: &Accumulator) -> Vec<u8> {
     }
     w.u(e.diverged);
     w.f(e.earliest_divergence);
+    w.u(e.replicas);
+    w.u(e.collisions);
+    w.f(e.earliest_collision);
+    w.u(e.collided);
+    w.f(e.earliest_contact);
     w.0
 }
 
@@ -153,6 +158,11 @@ pub fn decode_accumulator(bytes: &[u8]) -> Result<(Accumulator, &[u8]), CodecErr
         hist_gap: h3,
         diverged: r.u()?,
         earliest_divergence: r.f()?,
+        replicas: r.u()?,
+        collisions: r.u()?,
+        earliest_collision: r.f()?,
+        collided: r.u()?,
+        earliest_contact: r.f()?,
     };
     Ok((Accumulator { blocks: start..end, next, timeseries, estimators }, r.0))
 }
@@ -162,25 +172,31 @@ mod tests {
     use super::*;
     use crate::estimators::Predictions;
     use crate::runner::{Ensemble, simulate_block};
-    use phcf_core::{Control, Model, TimeGrid};
+    use phcf_core::{Control, Model, Potential, TimeGrid};
 
     #[test]
     fn round_trip_is_exact_and_truncation_is_an_error() {
+        // A weak barrier that the explicit step overshoots: collisions and contacts to carry.
         let model =
             Model::new(5, 30.0, 0.8, 0.5, 1.0, Control::open_loop(0.5, 1.0).unwrap()).unwrap();
+        let model = model.with_potential(Potential::log_barrier(0.01, 5.0).unwrap()).unwrap();
         let ens = Ensemble {
             model,
             grid: TimeGrid::new(0.01, 1.0, 0.1).unwrap(),
             initial_speed: None,
             perturbation: None,
+            collision_gap: 5.5,
             seed: 3,
             replicas: 100,
             stationary_from: 0.5,
             trajectories: 0,
             per_replica: false,
         };
-        let p = Predictions::new(&ens);
+        let linear = Ensemble { model: model.linearised().unwrap(), ..ens.clone() };
+        let p = Predictions::new(&linear);
         let (block, _) = simulate_block(&ens, &p, 1, &|_| {});
+        let e = &block.estimators;
+        assert!(e.collided > 0 && e.collisions > 0, "{} {}", e.collided, e.collisions);
         let mut bytes = encode_accumulator(&block);
         bytes.extend(encode_accumulator(&block));
         let (back, rest) = decode_accumulator(&bytes).unwrap();

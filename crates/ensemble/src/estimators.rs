@@ -4,7 +4,10 @@
 //! Every replica contributes one value per estimator (a time average over the window
 //! [stationary_from, horizon], a slope, or its final state); the estimate is the mean of
 //! these values across replicas and its standard error the sample standard deviation over
-//! √R. Replicas that diverge (a non-finite state) contribute to none of them and are counted.
+//! √R. Replicas that diverge (a non-finite state) contribute to none of them and are counted;
+//! so do replicas that collided under the log barrier (a gap reached its contact distance d).
+//! The collision probability counts, over all replicas, those in which some gap fell below
+//! the collision gap at some step before they stopped.
 
 use crate::histogram::{Histogram, normal_cdf};
 use crate::moments::Moments;
@@ -61,6 +64,8 @@ pub struct ReplicaTrace<'a> {
     log_v: f64,
     t_log_v: f64,
     diverged: Option<f64>,
+    collision: Option<f64>,
+    collided: Option<f64>,
 }
 
 impl<'a> ReplicaTrace<'a> {
@@ -77,6 +82,8 @@ impl<'a> ReplicaTrace<'a> {
             log_v: 0.0,
             t_log_v: 0.0,
             diverged: None,
+            collision: None,
+            collided: None,
         }
     }
 
@@ -103,8 +110,30 @@ impl<'a> ReplicaTrace<'a> {
         self.diverged = Some(t);
     }
 
-    /// Adds the replica's values to `est`, given its final `state`.
+    /// Marks the first time `t` at which a gap of the replica fell below the collision gap.
+    pub fn collision(&mut self, t: f64) {
+        self.collision = Some(t);
+    }
+
+    /// Marks the replica as collided at time `t` (a gap reached the log barrier's contact
+    /// distance: the step could not be continued; it contributes nothing from then on).
+    pub fn collided(&mut self, t: f64) {
+        self.collided = Some(t);
+    }
+
+    /// Adds the replica's values to `est`, given its final `state` (unused for a replica that
+    /// diverged or collided).
     pub fn finish(self, state: &State, est: &mut Estimators) {
+        est.replicas += 1;
+        if let Some(t) = self.collision {
+            est.collisions += 1;
+            est.earliest_collision = est.earliest_collision.min(t);
+        }
+        if let Some(t) = self.collided {
+            est.collided += 1;
+            est.earliest_contact = est.earliest_contact.min(t);
+            return;
+        }
         if let Some(t) = self.diverged {
             est.diverged += 1;
             est.earliest_divergence = est.earliest_divergence.min(t);
@@ -164,6 +193,16 @@ pub struct Estimators {
     pub diverged: u64,
     /// The earliest record time at which one was seen non-finite (+∞ if none).
     pub earliest_divergence: f64,
+    /// The number of replicas finished (diverged and collided ones included).
+    pub replicas: u64,
+    /// The number of replicas in which some gap fell below the collision gap at some step.
+    pub collisions: u64,
+    /// The earliest time of such a step (+∞ if none).
+    pub earliest_collision: f64,
+    /// The number of replicas that collided under the log barrier (stopped at a contact).
+    pub collided: u64,
+    /// The earliest time of a contact (+∞ if none).
+    pub earliest_contact: f64,
 }
 
 impl Estimators {
@@ -183,6 +222,11 @@ impl Estimators {
             hist_gap: Histogram::new(p.gap_mean, p.final_gap_sd),
             diverged: 0,
             earliest_divergence: f64::INFINITY,
+            replicas: 0,
+            collisions: 0,
+            earliest_collision: f64::INFINITY,
+            collided: 0,
+            earliest_contact: f64::INFINITY,
         }
     }
 
@@ -202,6 +246,19 @@ impl Estimators {
         self.hist_gap.merge(&o.hist_gap);
         self.diverged += o.diverged;
         self.earliest_divergence = self.earliest_divergence.min(o.earliest_divergence);
+        self.replicas += o.replicas;
+        self.collisions += o.collisions;
+        self.earliest_collision = self.earliest_collision.min(o.earliest_collision);
+        self.collided += o.collided;
+        self.earliest_contact = self.earliest_contact.min(o.earliest_contact);
+    }
+
+    /// The collision probability: the fraction of replicas with a collision, and its binomial
+    /// standard error √(p(1 − p)/R) (NaN without replicas).
+    pub fn collision_probability(&self) -> (f64, f64) {
+        let r = self.replicas as f64;
+        let p = self.collisions as f64 / r;
+        (p, (p * (1.0 - p) / r).sqrt())
     }
 
     /// The KS distance sup_u |F_R(u) − u| of the transformed final p̄, at the bin edges.
@@ -289,6 +346,28 @@ pub fn summary(est: &Estimators, p: &Predictions) -> Vec<SummaryRow> {
     rows.push(SummaryRow {
         quantity: "earliest_divergence_time",
         estimate: if est.diverged > 0 { est.earliest_divergence } else { f64::NAN },
+        std_error: 0.0,
+        theory: None,
+        z: None,
+    });
+    let (p, se) = est.collision_probability();
+    rows.push(SummaryRow {
+        quantity: "collision_probability",
+        estimate: p,
+        std_error: se,
+        theory: None,
+        z: None,
+    });
+    rows.push(SummaryRow {
+        quantity: "earliest_collision_time",
+        estimate: if est.collisions > 0 { est.earliest_collision } else { f64::NAN },
+        std_error: 0.0,
+        theory: None,
+        z: None,
+    });
+    rows.push(SummaryRow {
+        quantity: "collided_replicas",
+        estimate: est.collided as f64,
         std_error: 0.0,
         theory: None,
         z: None,

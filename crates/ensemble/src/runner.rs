@@ -4,8 +4,8 @@ use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
 use phcf_core::{
-    Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, Scheme, State,
-    TimeGrid,
+    CollisionWatch, Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup, ReplicaStream,
+    Scheme, State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -40,6 +40,9 @@ pub struct Ensemble {
     pub seed: u64,
     /// The number of replicas of the whole run (≥ 1).
     pub replicas: u64,
+    /// The gap below which two vehicles have collided (the scenario's
+    /// `analysis.collision_gap`), checked at every step ([`CollisionWatch`]).
+    pub collision_gap: f64,
     /// The start of the window of the limit estimates, in model time (< horizon).
     pub stationary_from: f64,
     /// Keep the trajectories of replicas 0..trajectories.
@@ -340,18 +343,40 @@ fn replica_alone(
     let mut state = bufs.start.clone();
     let mut stream = ReplicaStream::new(ens.seed, r as u32);
     let mut trace = ReplicaTrace::new(predictions, ens.window_start());
-    for record in 0..ens.grid.records() {
+    let mut watch = CollisionWatch::new(&ens.model, ens.collision_gap);
+    let mut contact = watch.observe_state(0, &state);
+    let mut step = 0;
+    'records: for record in 0..ens.grid.records() {
         if record > 0 {
             for _ in 0..ens.grid.record_every() {
                 stream.fill_step(&mut xi);
-                scheme.step(&mut state, &xi);
+                let min_gap = scheme.step(&mut state, &xi);
+                step += 1;
+                contact = watch.observe(step, min_gap);
+                if contact {
+                    break 'records;
+                }
             }
+        }
+        if contact {
+            break;
         }
         if !record_replica(ens, record, r, &state, &mut trace, acc, rows, &mut bufs.positions) {
             break;
         }
     }
+    watched(ens, &watch, step, &mut trace);
     trace.finish(&state, &mut acc.estimators);
+}
+
+/// Hands the collisions of `watch` up to step `last` (where the replica stopped) to `trace`.
+fn watched(ens: &Ensemble, watch: &CollisionWatch, last: u64, trace: &mut ReplicaTrace<'_>) {
+    if let Some(k) = watch.first_collision().filter(|&k| k <= last) {
+        trace.collision(ens.grid.time(k));
+    }
+    if let Some(k) = watch.contact().filter(|&k| k <= last) {
+        trace.collided(ens.grid.time(k));
+    }
 }
 
 /// The replicas `first .. first + lanes` of `(isa, first, lanes)` together. Per record time
@@ -367,13 +392,15 @@ fn replica_group(
     rows: &mut BlockRows,
     bufs: &mut Buffers,
 ) {
-    let c = ens.model.default_collision_gap();
+    let c = ens.collision_gap;
     let mut group =
         ReplicaGroup::from_state(&ens.model, &bufs.start, c, ens.seed, first as u32, lanes);
     group.set_isa(isa);
     let window = ens.window_start();
     let mut traces: Vec<_> = (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
     let mut alive = vec![true; lanes];
+    // The step at which each lane stopped (diverged or collided), or the last one.
+    let mut last = vec![ens.grid.steps(); lanes];
     // Rows are kept per replica (and appended in replica order) only when there are any.
     let keep_rows = ens.per_replica || first < ens.trajectories;
     let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
@@ -384,8 +411,13 @@ fn replica_group(
             }
             group.advance(scheme, ens.grid.record_every());
         }
+        let step = record as u64 * ens.grid.record_every();
         for lane in 0..lanes {
             if !alive[lane] {
+                continue;
+            }
+            if let Some(k) = group.watch(lane).contact() {
+                (alive[lane], last[lane]) = (false, k);
                 continue;
             }
             group.state_into(lane, &mut bufs.state);
@@ -394,9 +426,13 @@ fn replica_group(
             let state = &bufs.state;
             let (trace, positions) = (&mut traces[lane], &mut bufs.positions);
             alive[lane] = record_replica(ens, record, r, state, trace, acc, rows, positions);
+            if !alive[lane] {
+                last[lane] = step;
+            }
         }
     }
-    for (lane, trace) in traces.into_iter().enumerate() {
+    for (lane, mut trace) in traces.into_iter().enumerate() {
+        watched(ens, group.watch(lane), last[lane], &mut trace);
         group.state_into(lane, &mut bufs.state);
         trace.finish(&bufs.state, &mut acc.estimators);
         if keep_rows {
