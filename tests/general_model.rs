@@ -206,3 +206,89 @@ fn shards_and_checkpoints_carry_the_collision_state_exactly() {
     parts.iter().for_each(|b| merged.merge(b));
     assert!(encode_accumulator(&merged) == encode_accumulator(&full));
 }
+
+/// An independent implementation of Bando et al.'s optimal-velocity model (Phys. Rev. E 51
+/// (1995) 1035), dx_n/dt = v_n, dv_n/dt = a [V(x_{n+1} − x_n) − v_n] + σ dW_n/dt with
+/// V(h) = tanh(h − 2) + tanh(2) (std's tanh) on a ring of length L, positions on the real
+/// line, discretised by the seed's scheme (Euler–Maruyama for v, then x with the new v).
+struct Bando1995 {
+    a: f64,
+    sigma: f64,
+    length: f64,
+    x: Vec<f64>,
+    v: Vec<f64>,
+}
+
+impl Bando1995 {
+    fn step(&mut self, dt: f64, xi: &[f64]) {
+        let n = self.x.len();
+        let ov = |h: f64| (h - 2.0).tanh() + 2.0f64.tanh();
+        let headway = |i: usize| {
+            if i + 1 < n { self.x[i + 1] - self.x[i] } else { self.length + self.x[0] - self.x[i] }
+        };
+        let v: Vec<f64> = (0..n)
+            .map(|i| {
+                self.v[i]
+                    + self.a * (ov(headway(i)) - self.v[i]) * dt
+                    + self.sigma * dt.sqrt() * xi[i]
+            })
+            .collect();
+        for (x, v) in self.x.iter_mut().zip(&v) {
+            *x += dt * v;
+        }
+        self.v = v;
+    }
+}
+
+/// With α = β = 0 and bando's V of 1995 (v_max = 2, h_c = 2, w = 1) the model is Bando's
+/// optimal-velocity model with sensitivity a = γ. On a ring of N = 20, L = 40 (h* = 2,
+/// V'(h*) = 1) the uniform flow is unstable for a = 1 < V'(h*)(1 + cos 2π/N) = 1.95 (jams
+/// form) and stable for a = 2.5. At every step of 2·10⁴ steps of δt = 0.01 (σ = 0.1, from a
+/// perturbed start) the kernel's one-step map equals the independent one from the kernel's
+/// state, to 1e-13 relative to 1 + max|x_n| (the tanh's differ by ≤ 4 ulp, (h − h_c)/w by one
+/// rounding, the positions by the rounding of their sums); over the whole stable run the two
+/// trajectories agree to 1e-10 (the rounding differences do not grow in a stable flow).
+#[test]
+fn bando_is_the_optimal_velocity_model_of_1995() {
+    for (a, stable) in [(1.0, false), (2.5, true)] {
+        let control = Control::feedback(a, bando_1995()).unwrap();
+        let model = Model::new(20, 40.0, 0.0, 0.0, 0.1, control).unwrap();
+        let dt = 0.01;
+        let scheme = Scheme::new(&model, dt);
+        let mut s = State::perturbed(&model, None, 1, 0.1).unwrap();
+        let mut stream = ReplicaStream::new(7, 0);
+        let mut xi = vec![0.0; 20];
+        let mut positions = Vec::new();
+        s.positions_into(&mut positions);
+        let mut alone =
+            Bando1995 { a, sigma: 0.1, length: 40.0, x: positions.clone(), v: s.speeds().to_vec() };
+        let mut worst = 0.0f64;
+        for k in 0..20_000 {
+            stream.fill_step(&mut xi);
+            s.positions_into(&mut positions);
+            let mut one = Bando1995 { x: positions.clone(), v: s.speeds().to_vec(), ..alone };
+            one.step(dt, &xi);
+            alone.step(dt, &xi);
+            scheme.step(&mut s, &xi);
+            s.positions_into(&mut positions);
+            let scale = 1.0 + positions.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for n in 0..20 {
+                let (dx, dv) = ((positions[n] - one.x[n]).abs(), (s.speeds()[n] - one.v[n]).abs());
+                assert!(
+                    dx.max(dv) <= 1e-13 * scale,
+                    "a = {a}, step {k}, vehicle {n}: {dx:e} {dv:e}"
+                );
+                worst = worst.max(
+                    (positions[n] - alone.x[n]).abs().max((s.speeds()[n] - alone.v[n]).abs())
+                        / scale,
+                );
+            }
+        }
+        if stable {
+            assert!(worst <= 1e-10, "a = {a}: the trajectories part by {worst:e}");
+        }
+        // The verdict of the linearisation: a jam (gap spread ≫ the start's 0.1) iff unstable.
+        let spread = s.gaps().iter().fold(0.0f64, |m, g| m.max((g - 2.0).abs()));
+        assert_eq!(spread > 0.5, !stable, "a = {a}: gap spread {spread}");
+    }
+}
