@@ -6,6 +6,7 @@
 use crate::weak_common::threads;
 use phcf_core::{Control, Model, Potential, ReplicaStream, Scheme, SpeedFunction, State, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
+use phcf_theory::Complex;
 use std::sync::atomic::AtomicBool;
 
 /// Bando's function of the 1995 paper, V(h) = tanh(h − 2) + tanh(2).
@@ -290,5 +291,160 @@ fn bando_is_the_optimal_velocity_model_of_1995() {
         // The verdict of the linearisation: a jam (gap spread ≫ the start's 0.1) iff unstable.
         let spread = s.gaps().iter().fold(0.0f64, |m, g| m.max((g - 2.0).abs()));
         assert_eq!(spread > 0.5, !stable, "a = {a}: gap spread {spread}");
+    }
+}
+
+/// ẑ_j = (Δq̂_j, p̂_j), mode j of the deviation of `s` from the uniform flow (h*, p*), with
+/// phcf_theory's unitary DFT x̂_j = N^{-1/2} Σ_n x_n ω^{-jn}.
+fn mode_of(s: &State, h: f64, p: f64, j: usize) -> [Complex<f64>; 2] {
+    let n = s.vehicles();
+    let mut z = [Complex::new(0.0, 0.0); 2];
+    for k in 0..n {
+        let w = Complex::from_polar(1.0, -std::f64::consts::TAU * ((j * k) % n) as f64 / n as f64);
+        z[0] += w * (s.gaps()[k] - h);
+        z[1] += w * (s.speeds()[k] - p);
+    }
+    z.map(|c| c / (n as f64).sqrt())
+}
+
+fn norm2(z: [Complex<f64>; 2]) -> f64 {
+    (z[0].norm_sqr() + z[1].norm_sqr()).sqrt()
+}
+
+/// The spectral norm of a 2×2 complex matrix A: √λ_max(AᴴA), in closed form.
+fn spectral_norm(a: &phcf_theory::ModeMatrix) -> f64 {
+    let h = a.adjoint() * a;
+    let (tr, det) =
+        ((h[(0, 0)] + h[(1, 1)]).re, (h[(0, 0)] * h[(1, 1)] - h[(0, 1)] * h[(1, 0)]).re);
+    (0.5 * (tr + (tr * tr - 4.0 * det).max(0.0).sqrt())).sqrt()
+}
+
+/// sup |V''| of a speed function (bando: (v_max/2)/w² · max|2 tanh x sech² x| = (v_max/2)/w² ·
+/// 4/(3√3); 0 for the affine controls) and sup |U'''| over gaps ≥ h* − D (the barrier's
+/// U'''(x) = −2κ/(x − d)³ is largest in magnitude at the smallest gap; 0 for the quadratic).
+fn curvatures(model: &Model, h_min: f64) -> (f64, f64) {
+    let s_v = match model.control() {
+        Control::Feedback { function: SpeedFunction::Bando { max_speed, width, .. }, .. } => {
+            0.5 * max_speed / (width * width) * 4.0 / (3.0 * 3f64.sqrt())
+        }
+        _ => 0.0,
+    };
+    let s_u = match model.potential() {
+        Potential::LogBarrier { barrier, contact } => {
+            assert!(h_min > contact, "the bound needs the gaps above d");
+            2.0 * barrier / (h_min - contact).powi(3)
+        }
+        Potential::Quadratic => 0.0,
+    };
+    (s_v, s_u)
+}
+
+/// σ = 0 from a perturbed start (mode j, amplitude ε): the mode of the nonlinear model follows
+/// the scheme's one-step map M_j of the linearisation (phcf_theory::scheme_step on
+/// `model.linearised()`), ẑ_j(k) = M_j^k ẑ_j(0), up to the nonlinear correction, which is
+/// bounded along the run: with u_i the deviation before step i, the step of the nonlinear
+/// model is the linear one plus r_i, whose speed part is δt(a(u_i) − a_lin(u_i)) and gap part
+/// δt (ω^j − 1) times that, so ẑ_j(k) − M_j^k ẑ_j(0) = Σ_{i<k} M_j^{k−1−i} r̂_i and
+/// |ẑ_j(k) − M_j^k ẑ_j(0)| ≤ Σ_{i<k} ‖M_j^{k−1−i}‖₂ · δt √(1 + 4δt²) ‖a(u_i) − a_lin(u_i)‖₂
+/// (|r̂_i| ≤ its 2-norm over vehicles, Parseval), where by Taylor's theorem
+/// |a_n − a_lin,n| ≤ ½γ sup|V''| δ_n² + ½ sup|U'''| (δ_n² + δ_{n−1}²) with δ_n = Δq_n − h*
+/// (the sups over the gaps visited). That bound is O(ε²) against the mode's O(ε); a rounding
+/// allowance of 1e-12 is added. The linearisation itself (a linear model) is run too: there the
+/// bound is the rounding allowance alone, which pins the DFT convention. For each case the
+/// mode decays (spectral radius ρ_j < 1) or grows (ρ_j > 1) as phcf_theory says: from the
+/// middle of the run to its end (when the dominant eigenvalue of M_j has taken over) the
+/// nonlinear |ẑ_j| moves that way by more than the sum of the two bounds.
+#[test]
+fn small_perturbations_follow_the_linearised_scheme() {
+    let bando = |gamma| Control::feedback(gamma, bando_1995()).unwrap();
+    let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+    let barrier = Potential::log_barrier(10.0, 3.0).unwrap();
+    let with_barrier =
+        Model::new(20, 141.0, 0.5, 1.0, 0.0, closed).unwrap().with_potential(barrier).unwrap();
+    let cases = [
+        (
+            "bando, stable (γ = 2.5)",
+            Model::new(20, 40.0, 0.0, 0.0, 0.0, bando(2.5)).unwrap(),
+            0.002,
+            40.0,
+        ),
+        (
+            "bando, unstable (γ = 1)",
+            Model::new(20, 40.0, 0.0, 0.0, 0.0, bando(1.0)).unwrap(),
+            0.001,
+            20.0,
+        ),
+        ("log barrier, closed loop", with_barrier, 0.005, 40.0),
+        ("its linearisation", with_barrier.linearised().unwrap(), 0.005, 40.0),
+    ];
+    let dt = 0.01;
+    for (name, model, eps, horizon) in cases {
+        let linear = model.linearised().unwrap();
+        let radius = phcf_theory::scheme_stability(&linear, dt).spectral_radius;
+        let (h, p) = (model.mean_gap(), model.uniform_speed());
+        let gamma = model.gamma();
+        let steps = (horizon / dt).round() as usize;
+        for j in [1, 3] {
+            let m = phcf_theory::scheme_step(&linear, dt, j);
+            let mut powers = vec![phcf_theory::ModeMatrix::identity()];
+            for _ in 0..steps {
+                let next = m * powers[powers.len() - 1];
+                powers.push(next);
+            }
+            let scheme = Scheme::new(&model, dt);
+            let mut s = State::perturbed(&model, None, j, eps).unwrap();
+            let z0 = mode_of(&s, h, p, j);
+            let mut b = Vec::with_capacity(steps);
+            let norms: Vec<f64> = powers.iter().map(spectral_norm).collect();
+            let mut middle = (0.0, 0.0);
+            let xi = vec![0.0; 20];
+            for k in 1..=steps {
+                let dev: Vec<f64> = s.gaps().iter().map(|g| g - h).collect();
+                let d = dev.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let (s_v, s_u) = curvatures(&model, h - d);
+                let sum2: f64 = (0..20)
+                    .map(|n| {
+                        let prev = dev[(n + 19) % 20];
+                        let e = 0.5 * gamma * s_v * dev[n] * dev[n]
+                            + 0.5 * s_u * (dev[n] * dev[n] + prev * prev);
+                        e * e
+                    })
+                    .sum();
+                b.push(dt * (1.0 + 4.0 * dt * dt).sqrt() * sum2.sqrt());
+                scheme.step(&mut s, &xi);
+                if k % 100 == 0 || k == steps {
+                    let pk = &powers[k];
+                    let want = [
+                        pk[(0, 0)] * z0[0] + pk[(0, 1)] * z0[1],
+                        pk[(1, 0)] * z0[0] + pk[(1, 1)] * z0[1],
+                    ];
+                    let got = mode_of(&s, h, p, j);
+                    let err = norm2([got[0] - want[0], got[1] - want[1]]);
+                    let bound: f64 = (0..k).map(|i| norms[k - 1 - i] * b[i]).sum::<f64>() + 1e-12;
+                    assert!(
+                        err <= bound,
+                        "{name}, mode {j}, t = {}: |ẑ − M^k ẑ0| = {err:e} > {bound:e}",
+                        k as f64 * dt
+                    );
+                    if k == steps / 2 {
+                        middle = (norm2(got), bound);
+                    }
+                    if k == steps {
+                        let ((mid, mid_bound), now) = (middle, norm2(got));
+                        let grows = radius[j] > 1.0;
+                        eprintln!(
+                            "{name}, mode {j}: ρ_j = {:.6}, |ẑ| {:.3e} → {mid:.3e} → {now:.3e} (bounds {mid_bound:.1e}, {bound:.1e})",
+                            radius[j],
+                            norm2(z0)
+                        );
+                        let moved = if grows { now - mid } else { mid - now };
+                        assert!(
+                            moved > bound + mid_bound,
+                            "{name}, mode {j}: moved {moved:e}, bounds {mid_bound:e} + {bound:e}"
+                        );
+                    }
+                }
+            }
+        }
     }
 }
