@@ -250,6 +250,7 @@ impl Bando1995 {
 /// rounding, the positions by the rounding of their sums); over the whole stable run the two
 /// trajectories agree to 1e-10 (the rounding differences do not grow in a stable flow).
 #[test]
+#[allow(clippy::needless_range_loop)] // vehicle n of three vectors at once
 fn bando_is_the_optimal_velocity_model_of_1995() {
     for (a, stable) in [(1.0, false), (2.5, true)] {
         let control = Control::feedback(a, bando_1995()).unwrap();
