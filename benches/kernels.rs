@@ -10,11 +10,18 @@
 //!   group of 8 replicas (`ReplicaGroup::normals`), and Philox4x32-10 block by block.
 //! - `step/*`: one step of a block of 64 replicas without the generator (fixed normals).
 //! - `replica/*`: one replica, and one group of 8, over 10⁴ steps with the generator.
+//! - `model/*` (issue 12): the general model class against the linear one on the same ring
+//!   (Fig. 3's N, L, α, β, γ, σ, δt): `linear` (the paper's closed loop), `bando`
+//!   (V(h) = (v_max/2)[tanh((h − h_c)/w) + tanh(h_c/w)], v_max = 4.1, h_c = 7.05, w = 2) and
+//!   `log_barrier` (the closed loop with U(x) = (αx)²/2 − κ ln(x − d), κ = 1, d = 3): a group
+//!   of 8 over 10⁴ steps with the generator on each instruction set, one replica alone, and
+//!   the whole run (512 replicas × 2000 steps, 2 threads).
 //!
 //! `cargo bench --bench kernels` runs them; BENCHMARKS.md holds the figures.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use phcf_core::{
-    Control, Isa, LANES, Model, ReplicaGroup, ReplicaStream, Scheme, State, TimeGrid, philox4x32_10,
+    Control, Isa, LANES, Model, Potential, ReplicaGroup, ReplicaStream, Scheme, SpeedFunction,
+    State, TimeGrid, philox4x32_10,
 };
 use phcf_ensemble::{Accumulator, Ensemble, Hooks, Predictions};
 use std::hint::black_box;
@@ -26,6 +33,18 @@ const N: usize = 20;
 fn closed_loop() -> Model {
     let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
     Model::new(N, 141.0, 0.5, 1.0, 1.0, control).unwrap()
+}
+
+/// The three models of the `model/*` benches, on Fig. 3's ring.
+fn models() -> [(&'static str, Model); 3] {
+    let bando = SpeedFunction::bando(4.1, 7.05, 2.0).unwrap();
+    let bando = Model::new(N, 141.0, 0.5, 1.0, 1.0, Control::feedback(1.0, bando).unwrap());
+    let barrier = Potential::log_barrier(1.0, 3.0).unwrap();
+    [
+        ("linear", closed_loop()),
+        ("bando", bando.unwrap()),
+        ("log_barrier", closed_loop().with_potential(barrier).unwrap()),
+    ]
 }
 
 fn isas() -> Vec<Isa> {
@@ -183,5 +202,53 @@ fn replica(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, run, generator, step, replica);
+fn model(c: &mut Criterion) {
+    let steps = 10_000u64;
+    let mut g = c.benchmark_group("model");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    for (name, model) in models() {
+        let scheme = Scheme::new(&model, 0.001);
+        g.throughput(Throughput::Elements(steps * (N * LANES) as u64));
+        for isa in isas() {
+            g.bench_function(format!("group_of_8_{name}_n20_1e4_steps_{}", isa.name()), |b| {
+                b.iter(|| {
+                    let mut group = ReplicaGroup::new(&model, None, 1, 0, LANES).unwrap();
+                    group.set_isa(isa);
+                    group.advance(&scheme, steps);
+                    black_box(group.state(0))
+                })
+            });
+        }
+        g.throughput(Throughput::Elements(steps * N as u64));
+        g.bench_function(format!("replica_{name}_n20_1e4_steps"), |b| {
+            b.iter(|| {
+                let mut state = State::uniform(&model, None).unwrap();
+                let mut stream = ReplicaStream::new(1, 0);
+                let mut xi = [0.0; N];
+                for _ in 0..steps {
+                    stream.fill_step(&mut xi);
+                    scheme.step(&mut state, &xi);
+                }
+                black_box(state)
+            })
+        });
+        let ens =
+            Ensemble { model, collision_gap: model.default_collision_gap(), ..ensemble(512, 2.0) };
+        let linear = Ensemble { model: model.linearised().unwrap(), ..ens.clone() };
+        let predictions = Predictions::new(&linear);
+        g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+        g.bench_function(format!("run_{name}_512x2000_threads_2"), |b| {
+            b.iter(|| {
+                let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
+                let cancel = AtomicBool::new(false);
+                let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
+                phcf_ensemble::run(&ens, &predictions, 2, &mut acc, hooks).unwrap();
+                black_box(acc.timeseries[acc.timeseries.len() - 1])
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, run, generator, step, replica, model);
 criterion_main!(benches);

@@ -5,8 +5,11 @@
 //! For |x| < 0.625 the rational approximation of Cephes (`tanh.c`, S. L. Moshier),
 //! tanh x = x + x·z·P(z)/Q(z) with z = x², written as one quotient (x·Q + x·z·P)/Q; above,
 //! tanh |x| = (s − 1)/(s + 1) with s = exp(2 min(|x|, 20)), whose cancellation is harmless
-//! there (s ≥ e^1.25); tanh 20 rounds to 1. Both branches are computed and one is selected
-//! per lane (no branch), and the sign is copied from x. NaN gives NaN, ±∞ gives ±1.
+//! there (s ≥ e^1.25); tanh 20 rounds to 1. The exponential is Cephes' (`exp.c`):
+//! y = k ln 2 + r, |r| ≤ ln 2/2, e^r = (R_Q + r R_P)/(R_Q − r R_P) with R_P, R_Q polynomials
+//! in r², so s = 2^k (R_Q + r R_P)/(R_Q − r R_P) and (s − 1)/(s + 1) is one quotient too.
+//! Both branches are computed and one is selected per lane (no branch), with one division,
+//! and the sign is copied from x. NaN gives NaN, ±∞ gives ±1.
 //!
 //! Accuracy (tested against `f64::tanh` on a dense grid of [−30, 30] and across binades down
 //! to 1e-300): relative error below 4 ulp (2⁻⁵⁰ ≈ 8.9e-16) everywhere.
@@ -27,48 +30,40 @@ const LOG2E: f64 = std::f64::consts::LOG2_E;
 /// ln 2 = LN2_HI + LN2_LO, LN2_HI with 15 significant bits so that k·LN2_HI is exact.
 const LN2_HI: f64 = 6.931_457_519_531_25e-1;
 const LN2_LO: f64 = 1.428_606_820_309_417_2e-6;
-
-/// exp(y) for 0 ≤ y ≤ 40: y = k ln 2 + r with |r| ≤ ln 2 / 2, exp r by its Taylor polynomial
-/// of degree 13 (remainder below 4e-18), times 2^k from the bits.
-#[inline(always)]
-fn exp_small<V: Real>(y: V) -> V {
-    let s = y * V::splat(LOG2E) + V::splat(ROUND);
-    let k = s - V::splat(ROUND);
-    let r = (y - k * V::splat(LN2_HI)) - k * V::splat(LN2_LO);
-    let mut p = V::splat(1.0 / 6_227_020_800.0); // 1/13!
-    for c in [
-        1.0 / 479_001_600.0,
-        1.0 / 39_916_800.0,
-        1.0 / 3_628_800.0,
-        1.0 / 362_880.0,
-        1.0 / 40_320.0,
-        1.0 / 5040.0,
-        1.0 / 720.0,
-        1.0 / 120.0,
-        1.0 / 24.0,
-        1.0 / 6.0,
-        0.5,
-        1.0,
-        1.0,
-    ] {
-        p = p * r + V::splat(c);
-    }
-    p * s.pow2_of_rounded()
-}
+/// Cephes' exp numerator R_P(r²), highest degree first.
+const EXP_P: [f64; 3] =
+    [1.261_771_930_748_105_9e-4, 3.029_944_077_074_419_6e-2, 9.999_999_999_999_999_9e-1];
+/// Cephes' exp denominator R_Q(r²), highest degree first.
+const EXP_Q: [f64; 4] = [
+    3.001_985_051_386_644_5e-6,
+    2.524_483_403_496_841e-3,
+    2.272_655_482_081_550_3e-1,
+    2.000_000_000_000_000_0,
+];
 
 /// tanh x, lane by lane (see the module).
 #[inline(always)]
 pub(crate) fn tanh<V: Real>(x: V) -> V {
     let a = x.abs();
+    // |x| < 0.625: (x·Q + x·z·P)/Q.
     let z = a * a;
     let p = (V::splat(P[0]) * z + V::splat(P[1])) * z + V::splat(P[2]);
     let q = ((z + V::splat(Q[0])) * z + V::splat(Q[1])) * z + V::splat(Q[2]);
-    // min(20, a) keeps a NaN (minpd returns its second operand when one is NaN).
-    let s = exp_small(V::splat(2.0) * V::splat(20.0).min(a));
-    let one = V::splat(1.0);
+    // Otherwise: s = exp(y), y = 2 min(20, |x|) (minpd keeps a NaN in its second operand),
+    // y = k ln 2 + r, s = 2^k (R_Q + r R_P)/(R_Q − r R_P).
+    let y = V::splat(2.0) * V::splat(20.0).min(a);
+    let t = y * V::splat(LOG2E) + V::splat(ROUND);
+    let k = t - V::splat(ROUND);
+    let r = (y - k * V::splat(LN2_HI)) - k * V::splat(LN2_LO);
+    let rr = r * r;
+    let rp = r * ((V::splat(EXP_P[0]) * rr + V::splat(EXP_P[1])) * rr + V::splat(EXP_P[2]));
+    let rq = ((V::splat(EXP_Q[0]) * rr + V::splat(EXP_Q[1])) * rr + V::splat(EXP_Q[2])) * rr
+        + V::splat(EXP_Q[3]);
+    let up = t.pow2_of_rounded() * (rq + rp);
+    let down = rq - rp;
     let small = V::splat(0.625);
-    let num = a.select_lt(small, a * q + a * z * p, s - one);
-    let den = a.select_lt(small, q, s + one);
+    let num = a.select_lt(small, a * q + a * z * p, up - down);
+    let den = a.select_lt(small, q, up + down);
     (num / den).copysign(x)
 }
 
@@ -113,6 +108,7 @@ mod tests {
                 check(x);
             }
         }
+        eprintln!("tanh: worst {} ulp at x = {}", worst.0, worst.1);
         assert!(worst.0 <= 4.0, "{} ulp at x = {}", worst.0, worst.1);
         assert_eq!(tanh_f64(0.0).to_bits(), 0.0f64.to_bits());
         assert_eq!(tanh_f64(-0.0).to_bits(), (-0.0f64).to_bits());
