@@ -31,8 +31,7 @@ const LOG2E: f64 = std::f64::consts::LOG2_E;
 const LN2_HI: f64 = 6.931_457_519_531_25e-1;
 const LN2_LO: f64 = 1.428_606_820_309_417_2e-6;
 /// Cephes' exp numerator R_P(r²), highest degree first.
-const EXP_P: [f64; 3] =
-    [1.261_771_930_748_105_9e-4, 3.029_944_077_074_419_6e-2, 9.999_999_999_999_999_9e-1];
+const EXP_P: [f64; 3] = [1.261_771_930_748_105_9e-4, 3.029_944_077_074_419_6e-2, 1.0]; // Cephes: 9.99…9910e-1, which rounds to 1
 /// Cephes' exp denominator R_Q(r²), highest degree first.
 const EXP_Q: [f64; 4] = [
     3.001_985_051_386_644_5e-6,
