@@ -416,15 +416,27 @@ fn kernel<V: Real, I: Interaction, C: Steering>(
         let new_last =
             k.speed::<I, C>((g_last, g_prev), (f_last, f_prev), p_prev, p, p_first, ld(&xi[n - 1]));
         st(&mut speeds[n - 1], new_last);
-        let mut m = k.infinity;
-        for i in 0..n - 1 {
+        // The smallest new gap in four running minima (gap i into minimum i mod 4), as in
+        // `step_ring`: four chains of `min` instead of one.
+        let mut m = [k.infinity; 4];
+        let mut i = 0;
+        while i + 4 <= n - 1 {
+            for (u, m) in m.iter_mut().enumerate() {
+                let new = k.gap(ld(&gaps[i + u]), ld(&speeds[i + u]), ld(&speeds[i + u + 1]));
+                st(&mut gaps[i + u], new);
+                *m = m.min(new);
+            }
+            i += 4;
+        }
+        for i in i..n - 1 {
             let new = k.gap(ld(&gaps[i]), ld(&speeds[i]), ld(&speeds[i + 1]));
             st(&mut gaps[i], new);
-            m = m.min(new);
+            m[i % 4] = m[i % 4].min(new);
         }
         let new = k.gap(g_last, new_last, ld(&speeds[0]));
         st(&mut gaps[n - 1], new);
-        m.min(new).store(&mut min_gap[h..]);
+        m[(n - 1) % 4] = m[(n - 1) % 4].min(new);
+        Coefs::min4(m).store(&mut min_gap[h..]);
         (ld(lead) + k.dt * ld(&speeds[0])).store(&mut lead[h..]);
     }
 }

@@ -219,6 +219,14 @@ impl<V: Real> Coefs<V> {
         p + self.dt * a + self.noise * xi
     }
 
+    /// The minimum of the four running minima of the new gaps (gap i goes into minimum
+    /// i mod 4, in every kernel: four independent chains instead of one long dependent one),
+    /// in one order for every kernel.
+    #[inline(always)]
+    pub(crate) fn min4(m: [V; 4]) -> V {
+        m[0].min(m[1]).min(m[2].min(m[3]))
+    }
+
     /// The new gap Δq⁺_n = Δq_n + δt (p⁺_{n+1} − p⁺_n).
     #[inline(always)]
     pub(crate) fn gap(&self, g: V, p_new: V, p_next_new: V) -> V {
@@ -262,14 +270,14 @@ fn step_ring<I: Interaction, C: Steering>(
         xi[n - 1],
     );
     speeds[n - 1] = last;
-    let mut min_gap = k.infinity;
+    let mut m = [k.infinity; 4];
     for i in 0..n - 1 {
         gaps[i] = k.gap(gaps[i], speeds[i], speeds[i + 1]);
-        min_gap = Real::min(min_gap, gaps[i]);
+        m[i % 4] = Real::min(m[i % 4], gaps[i]);
     }
     gaps[n - 1] = k.gap(gaps[n - 1], speeds[n - 1], speeds[0]);
-    min_gap = Real::min(min_gap, gaps[n - 1]);
-    (k.dt * speeds[0], min_gap)
+    m[(n - 1) % 4] = Real::min(m[(n - 1) % 4], gaps[n - 1]);
+    (k.dt * speeds[0], Coefs::min4(m))
 }
 
 #[cfg(test)]
