@@ -420,7 +420,7 @@ fn kernel<V: Real, I: Interaction, C: Steering>(
         // `step_ring`: four chains of `min` instead of one.
         let mut m = [k.infinity; 4];
         let mut i = 0;
-        while i + 4 <= n - 1 {
+        while i + 4 < n {
             for (u, m) in m.iter_mut().enumerate() {
                 let new = k.gap(ld(&gaps[i + u]), ld(&speeds[i + u]), ld(&speeds[i + u + 1]));
                 st(&mut gaps[i + u], new);
