@@ -1,8 +1,8 @@
 //! The collision watch of one replica: checked at every step of the scheme, not only at the
 //! record times.
 
+use crate::functions::Potential;
 use crate::params::Model;
-use crate::scheme::Scheme;
 
 /// Whether, and when first, a replica's gaps fell below the collision gap, and whether a gap
 /// reached the contact distance d of the log barrier (the step cannot be continued: the
@@ -25,7 +25,10 @@ impl CollisionWatch {
     /// A watch of `model` with the gap `collision_gap` (the scenario's
     /// `analysis.collision_gap`; [`Model::default_collision_gap`] by default), before any step.
     pub fn new(model: &Model, collision_gap: f64) -> Self {
-        let contact = Scheme::new(model, 1.0).contact();
+        let contact = match model.potential() {
+            Potential::LogBarrier { contact, .. } => contact,
+            Potential::Quadratic => f64::NEG_INFINITY,
+        };
         CollisionWatch { collision_gap, contact, first_collision: None, contact_step: None }
     }
 
@@ -78,7 +81,7 @@ impl CollisionWatch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Control, Potential};
+    use crate::Control;
 
     #[test]
     fn collisions_and_contacts_are_kept_from_their_first_step() {
