@@ -450,57 +450,92 @@ fn small_perturbations_follow_the_linearised_scheme() {
     }
 }
 
-/// The small-noise limit: Var p̄/σ² and E[V]/σ² of bando's model approach the stationary values
-/// of its linearisation (phcf_theory, the scheme's exact window averages on
-/// `model.linearised()`, as `Predictions` computes them) as σ → 0, at σ = 0.02 and 0.05.
+/// The small-noise limit: Var p̄/σ² and E[V]/σ² approach the stationary values of the
+/// linearisation (phcf_theory, the scheme's exact window averages on `model.linearised()`, as
+/// `Predictions` computes them) as σ → 0, at σ = 0.02 and 0.05, for bando and for the log
+/// barrier.
 ///
-/// The model sits at bando's inflection point h* = h_c = 2 (N = 20, L = 40, α = 0.5, β = 1,
+/// Bando sits at its inflection point h* = h_c = 2 (N = 20, L = 40, α = 0.5, β = 1,
 /// γ = 2.5, stable), where V'' = 0 and V − V(h*) is odd in the gap deviation δ, so the drift
 /// differs from the linearisation's by the cubic remainder |R(δ)| ≤ γ S₃ |δ|³/6,
 /// S₃ = sup|V'''| = v_max/(2w³)·2 = 2. Against the linear term γV'(h*)δ at the stationary
 /// spread s_g of the gaps (a Gaussian δ: E|δ|⁴/E|δ|² = 3s_g²) its relative size is
 /// S₃ s_g²/(2V'(h*)), and a second moment moves by at most twice the relative change of the
 /// drift at first order: the bound of the O(σ²) correction is taken as
-/// B(σ) = 3 · S₃ s_g²(σ)/V'(h*) (a first-order perturbation estimate with a factor-3 margin,
-/// not a rigorous inequality), s_g² from the linearisation's stationary law (∝ σ²).
-/// Tolerance: |estimate − theory| ≤ z·SE + B(σ)·theory, SE across 512 replicas (independent
-/// window averages), z = Φ⁻¹(1 − α/8) for a total false-alarm probability α = 10⁻⁴ over the
-/// 2 σ × 2 quantities (Bonferroni).
+/// B(σ) = 3 · S₃ s_g²(σ)/V'(h*).
+///
+/// The log barrier is Fig. 3's closed loop with κ = 10, d = 3 (stable; D = h* − d = 4.05):
+/// U'(h* + δ) − U'(h*) − U''(h*)δ = −κδ²/(D²(D + δ)) exactly, whose size against U''(h*)δ is
+/// κ|δ|/(D²(D − |δ|)U''(h*)); its first-order effect on a second moment vanishes (an even
+/// term, odd Gaussian moments), so B(σ) = 3κ s_g/(D²(D − 4s_g)U''(h*)), the first-order
+/// relative size of the drift's remainder at s_g with a factor 3, is a conservative bound
+/// (O(σ), larger than the O(σ²) correction).
+///
+/// Both are first-order perturbation estimates with a margin, not rigorous inequalities;
+/// s_g² is the linearisation's stationary gap variance (∝ σ²). Tolerance:
+/// |estimate − theory| ≤ z·SE + B(σ)·theory, SE across 512 replicas (independent window
+/// averages), z = Φ⁻¹(1 − α/16) for a total false-alarm probability α = 10⁻⁴ over the
+/// 2 models × 2 σ × 2 quantities (Bonferroni).
 #[test]
 fn small_noise_moments_approach_the_linearisation() {
     use crate::weak_common::{ALPHA, z_crit};
-    let z = z_crit(ALPHA, 4);
+    let z = z_crit(ALPHA, 8);
+    let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+    let (kappa, d) = (10.0, 3.0);
+    let barrier = Potential::log_barrier(kappa, d).unwrap();
     for sigma in [0.02, 0.05] {
-        let control = Control::feedback(2.5, bando_1995()).unwrap();
-        let model = Model::new(20, 40.0, 0.5, 1.0, sigma, control).unwrap();
-        let linear = model.linearised().unwrap();
-        let grid = TimeGrid::new(0.01, 150.0, 0.5).unwrap();
-        let mut ens = ensemble(model, grid, 512, 21);
-        (ens.stationary_from, ens.per_replica) = (50.0, false);
-        let pred = predictions(&ens);
-        let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
-        let hooks =
-            Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut |_| Ok(()) };
-        phcf_ensemble::run(&ens, &pred, threads(), &mut acc, hooks).unwrap();
-        let s_g2 = phcf_theory::scheme_stationary(&linear, grid.dt()).vehicle_gap_variance.unwrap();
-        let v1 = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap().derivative(2.0).unwrap();
-        let bound = 3.0 * 2.0 * s_g2 / v1;
-        let e = &acc.estimators;
-        for (name, m, theory) in [
-            ("Var p̄", &e.window_mean_speed_dev2, pred.limit_mean_speed_variance.unwrap()),
-            ("E[V]", &e.window_speed_variance, pred.limit_speed_variance.unwrap()),
-        ] {
-            let s2 = sigma * sigma;
-            let (est, se) = (m.mean() / s2, m.std_error() / s2);
-            let theory = theory / s2;
-            let tol = z * se + bound * theory;
-            eprintln!(
-                "σ = {sigma}: {name}/σ² = {est:.5} ± {se:.1e}, linearised {theory:.5}, B = {bound:.1e}"
-            );
-            assert!(
-                (est - theory).abs() <= tol,
-                "σ = {sigma}: {name}/σ² = {est} vs {theory} ± {tol}"
-            );
+        let bando = Control::feedback(2.5, bando_1995()).unwrap();
+        let bando = Model::new(20, 40.0, 0.5, 1.0, sigma, bando).unwrap();
+        let with_barrier = Model::new(20, 141.0, 0.5, 1.0, sigma, closed)
+            .unwrap()
+            .with_potential(barrier)
+            .unwrap();
+        for model in [bando, with_barrier] {
+            let linear = model.linearised().unwrap();
+            let grid = TimeGrid::new(0.01, 150.0, 0.5).unwrap();
+            let mut ens = ensemble(model, grid, 512, 21);
+            (ens.stationary_from, ens.per_replica) = (50.0, false);
+            let pred = predictions(&ens);
+            let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
+            let hooks =
+                Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut |_| Ok(()) };
+            phcf_ensemble::run(&ens, &pred, threads(), &mut acc, hooks).unwrap();
+            let s_g2 =
+                phcf_theory::scheme_stationary(&linear, grid.dt()).vehicle_gap_variance.unwrap();
+            let h = model.mean_gap();
+            let bound = match model.potential() {
+                Potential::Quadratic => {
+                    let v1 = bando_1995().derivative(h).unwrap();
+                    3.0 * 2.0 * s_g2 / v1
+                }
+                Potential::LogBarrier { .. } => {
+                    let (dd, s_g) = (h - d, s_g2.sqrt());
+                    let u2 = model.potential().second_derivative(0.25, h);
+                    3.0 * kappa * s_g / (dd * dd * (dd - 4.0 * s_g) * u2)
+                }
+            };
+            let e = &acc.estimators;
+            let name = model
+                .control()
+                .function_name()
+                .filter(|_| model.potential() == Potential::Quadratic);
+            let name = name.unwrap_or(model.potential().name());
+            for (q, m, theory) in [
+                ("Var p̄", &e.window_mean_speed_dev2, pred.limit_mean_speed_variance.unwrap()),
+                ("E[V]", &e.window_speed_variance, pred.limit_speed_variance.unwrap()),
+            ] {
+                let s2 = sigma * sigma;
+                let (est, se) = (m.mean() / s2, m.std_error() / s2);
+                let theory = theory / s2;
+                let tol = z * se + bound * theory;
+                eprintln!(
+                    "{name}, σ = {sigma}: {q}/σ² = {est:.5} ± {se:.1e}, linearised {theory:.5}, B = {bound:.1e}"
+                );
+                assert!(
+                    (est - theory).abs() <= tol,
+                    "{name}, σ = {sigma}: {q}/σ² = {est} vs {theory} ± {tol}"
+                );
+            }
         }
     }
 }
