@@ -272,6 +272,8 @@ fn measure(
         model: s.model,
         grid,
         initial_speed: s.initial_speed,
+        perturbation: s.perturbation,
+        collision_gap: s.collision_gap,
         seed,
         replicas: s.replicas,
         stationary_from: t,

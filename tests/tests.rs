@@ -5,6 +5,7 @@ mod util;
 mod determinism;
 mod exact;
 mod files;
+mod general_model;
 mod mlmc;
 mod overrides;
 mod plot;

@@ -146,6 +146,8 @@ pub fn simulate_with(
         model,
         grid,
         initial_speed: p0,
+        perturbation: None,
+        collision_gap: model.default_collision_gap(),
         seed,
         replicas,
         stationary_from: grid.horizon(),

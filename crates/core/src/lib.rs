@@ -27,6 +27,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod collision;
 mod error;
 mod exact;
 mod functions;
@@ -39,8 +40,11 @@ mod scheme;
 mod simd;
 mod state;
 mod stream;
+mod tanh;
+mod terms;
 mod ziggurat;
 
+pub use collision::CollisionWatch;
 pub use error::{ErrorKind, ParamError};
 pub use exact::{EXACT_LANES, EXACT_STREAM_TAG, ExactStep, exact_stream_step};
 pub use functions::{Kink, Potential, SpeedFunction};

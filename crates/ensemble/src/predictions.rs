@@ -144,6 +144,8 @@ mod tests {
             model,
             grid: TimeGrid::new(0.01, 2.0, 0.1).unwrap(),
             initial_speed: None,
+            perturbation: None,
+            collision_gap: 0.0,
             seed: 1,
             replicas: 10,
             stationary_from: 1.0,

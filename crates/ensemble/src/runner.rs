@@ -4,8 +4,8 @@ use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
 use phcf_core::{
-    Integrator, Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, Scheme,
-    State, TimeGrid,
+    CollisionWatch, Integrator, Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup,
+    ReplicaStream, Scheme, State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -23,7 +23,8 @@ pub const DIVERGED: f64 = 1e150;
 /// The number of observables per record time.
 pub const NOBS: usize = OBSERVABLES.len();
 
-/// What to run: a model on a time grid from the uniform start, `replicas` replicas of `seed`.
+/// What to run: a model on a time grid from the uniform start (or a perturbed one),
+/// `replicas` replicas of `seed`.
 #[derive(Debug, Clone)]
 pub struct Ensemble {
     /// The model.
@@ -32,10 +33,16 @@ pub struct Ensemble {
     pub grid: TimeGrid,
     /// The initial speed (None: the uniform-flow speed).
     pub initial_speed: Option<f64>,
+    /// The perturbation (mode j, amplitude a) of the uniform start's gaps, as in
+    /// [`State::perturbed`] (None: the uniform start of [`State::uniform`]).
+    pub perturbation: Option<(usize, f64)>,
     /// The seed of the counter-based streams.
     pub seed: u64,
     /// The number of replicas of the whole run (≥ 1).
     pub replicas: u64,
+    /// The gap below which two vehicles have collided (the scenario's
+    /// `analysis.collision_gap`), checked at every step ([`CollisionWatch`]).
+    pub collision_gap: f64,
     /// The start of the window of the limit estimates, in model time (< horizon).
     pub stationary_from: f64,
     /// Keep the trajectories of replicas 0..trajectories.
@@ -56,6 +63,20 @@ impl Ensemble {
     /// The replicas of block `b`.
     pub fn block_replicas(&self, b: u64) -> Range<u64> {
         b * BLOCK..((b + 1) * BLOCK).min(self.replicas)
+    }
+
+    /// The initial state of every replica: [`State::perturbed`] with `perturbation` when it
+    /// is set, else [`State::uniform`].
+    ///
+    /// # Errors
+    /// If the initial speed is not finite, or the mode or amplitude are out of range.
+    pub fn start(&self) -> Result<State, phcf_core::ParamError> {
+        match self.perturbation {
+            Some((mode, amplitude)) => {
+                State::perturbed(&self.model, self.initial_speed, mode, amplitude)
+            }
+            None => State::uniform(&self.model, self.initial_speed),
+        }
     }
 
     /// The first record in the estimation window (t ≥ stationary_from).
@@ -256,9 +277,10 @@ pub fn simulate_block(
     }
     let scheme = Scheme::new(&ens.model, ens.grid.dt());
     let replicas = ens.block_replicas(b);
+    let start = ens.start().expect("the initial state is validated with the scenario");
     let mut bufs = Buffers {
-        state: State::uniform(&ens.model, ens.initial_speed)
-            .expect("the initial speed is validated with the scenario"),
+        state: start.clone(),
+        start,
         positions: Vec::with_capacity(ens.model.vehicles()),
     };
     match kernel() {
@@ -305,8 +327,10 @@ fn kernel() -> Kernel {
     })
 }
 
-/// Scratch space of a block: a state and the positions of a kept trajectory.
+/// Scratch space of a block: the initial state, a state and the positions of a kept
+/// trajectory.
 struct Buffers {
+    start: State,
     state: State,
     positions: Vec<f64>,
 }
@@ -323,22 +347,43 @@ fn replica_alone(
 ) {
     let n = ens.model.vehicles();
     let mut xi = vec![0.0; n];
-    let mut state = State::uniform(&ens.model, ens.initial_speed)
-        .expect("the initial speed is validated with the scenario");
+    let mut state = bufs.start.clone();
     let mut stream = ReplicaStream::new(ens.seed, r as u32);
     let mut trace = ReplicaTrace::new(predictions, ens.window_start());
-    for record in 0..ens.grid.records() {
+    let mut watch = CollisionWatch::new(&ens.model, ens.collision_gap);
+    let mut contact = watch.observe_state(0, &state);
+    let mut step = 0;
+    'records: for record in 0..ens.grid.records() {
         if record > 0 {
             for _ in 0..ens.grid.record_every() {
                 stream.fill_step(&mut xi);
-                scheme.step(&mut state, &xi);
+                let min_gap = scheme.step(&mut state, &xi);
+                step += 1;
+                contact = watch.observe(step, min_gap);
+                if contact {
+                    break 'records;
+                }
             }
+        }
+        if contact {
+            break;
         }
         if !record_replica(ens, record, r, &state, &mut trace, acc, rows, &mut bufs.positions) {
             break;
         }
     }
+    watched(ens, &watch, step, &mut trace);
     trace.finish(&state, &mut acc.estimators);
+}
+
+/// Hands the collisions of `watch` up to step `last` (where the replica stopped) to `trace`.
+fn watched(ens: &Ensemble, watch: &CollisionWatch, last: u64, trace: &mut ReplicaTrace<'_>) {
+    if let Some(k) = watch.first_collision().filter(|&k| k <= last) {
+        trace.collision(ens.grid.time(k));
+    }
+    if let Some(k) = watch.contact().filter(|&k| k <= last) {
+        trace.collided(ens.grid.time(k));
+    }
 }
 
 /// The replicas `first .. first + lanes` of `(isa, first, lanes)` together. Per record time
@@ -354,12 +399,15 @@ fn replica_group(
     rows: &mut BlockRows,
     bufs: &mut Buffers,
 ) {
-    let mut group = ReplicaGroup::new(&ens.model, ens.initial_speed, ens.seed, first as u32, lanes)
-        .expect("the initial speed is validated with the scenario");
+    let c = ens.collision_gap;
+    let mut group =
+        ReplicaGroup::from_state(&ens.model, &bufs.start, c, ens.seed, first as u32, lanes);
     group.set_isa(isa);
     let window = ens.window_start();
     let mut traces: Vec<_> = (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
     let mut alive = vec![true; lanes];
+    // The step at which each lane stopped (diverged or collided), or the last one.
+    let mut last = vec![ens.grid.steps(); lanes];
     // Rows are kept per replica (and appended in replica order) only when there are any.
     let keep_rows = ens.per_replica || first < ens.trajectories;
     let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
@@ -370,8 +418,13 @@ fn replica_group(
             }
             group.advance(scheme, ens.grid.record_every());
         }
+        let step = record as u64 * ens.grid.record_every();
         for lane in 0..lanes {
             if !alive[lane] {
+                continue;
+            }
+            if let Some(k) = group.watch(lane).contact() {
+                (alive[lane], last[lane]) = (false, k);
                 continue;
             }
             group.state_into(lane, &mut bufs.state);
@@ -380,9 +433,13 @@ fn replica_group(
             let state = &bufs.state;
             let (trace, positions) = (&mut traces[lane], &mut bufs.positions);
             alive[lane] = record_replica(ens, record, r, state, trace, acc, rows, positions);
+            if !alive[lane] {
+                last[lane] = step;
+            }
         }
     }
-    for (lane, trace) in traces.into_iter().enumerate() {
+    for (lane, mut trace) in traces.into_iter().enumerate() {
+        watched(ens, group.watch(lane), last[lane], &mut trace);
         group.state_into(lane, &mut bufs.state);
         trace.finish(&bufs.state, &mut acc.estimators);
         if keep_rows {
