@@ -4,6 +4,7 @@
 Usage: check_output.py RUN_DIR
 Exits non-zero with a message on the first problem.
 """
+import math
 import sys
 import tomllib
 from pathlib import Path
@@ -14,7 +15,8 @@ import pyarrow.parquet as pq
 SCHEMAS = {
     "timeseries.parquet": {"t": pl.Float64, "observable": pl.String, "count": pl.UInt64,
                            "mean": pl.Float64, "variance": pl.Float64, "min": pl.Float64,
-                           "max": pl.Float64},
+                           "max": pl.Float64, "q05": pl.Float64, "q25": pl.Float64,
+                           "q50": pl.Float64, "q75": pl.Float64, "q95": pl.Float64},
     "summary.parquet": {"quantity": pl.String, "estimate": pl.Float64, "std_error": pl.Float64,
                         "theory": pl.Float64, "z": pl.Float64},
     "histograms.parquet": {"observable": pl.String, "bin_lo": pl.Float64, "bin_hi": pl.Float64,
@@ -84,6 +86,16 @@ def main(run):
         if abs(var_py - var_rs) > 1e-9 * max(1.0, abs(var_rs)):
             fail(f"Var[p̄(T)] from replicas.parquet {var_py} != timeseries.parquet {var_rs}")
         print(f"{run.name}: Var[p̄(t={t_end})] = {var_rs:.6g} (Polars recomputes {var_py:.6g})")
+        # The quantile columns: one of the values, of rank within 0.5 % of ceil(phi n).
+        final = reps.filter(pl.col("t") == t_end)["speed_variance"]
+        row = ts.filter((pl.col("t") == t_end) & (pl.col("observable") == "speed_variance"))
+        n = final.len()
+        for q, phi in [("q05", 0.05), ("q25", 0.25), ("q50", 0.5), ("q75", 0.75), ("q95", 0.95)]:
+            v = row[q].item()
+            below, upto = (final < v).sum(), (final <= v).sum()
+            r = max(1, math.ceil(phi * n))
+            if not (below + 1 <= r + 0.005 * n and upto >= r - 0.005 * n):
+                fail(f"{q} of V(t={t_end}) = {v}: ranks {below + 1}..{upto}, target {r}")
     summary = pl.read_parquet(run / "summary.parquet")
     print(summary)
     print(f"{run.name}: OK ({replicas} replicas, metadata in file and schema)")

@@ -1,7 +1,7 @@
 //! The ensemble's results as the tables of the output folder (DESIGN.md, "Output folder").
 
 use phcf_core::{OBSERVABLES, TimeGrid};
-use phcf_ensemble::{Accumulator, BlockRows, NOBS, SummaryRow};
+use phcf_ensemble::{Accumulator, BlockRows, NOBS, QUANTILES, SummaryRow};
 use phcf_output::{Column, Table};
 
 /// `timeseries.parquet`: one row per (record time, observable).
@@ -9,6 +9,7 @@ pub fn timeseries(acc: &Accumulator, grid: &TimeGrid) -> Table {
     let rows = grid.records() * NOBS;
     let (mut t, mut obs, mut count) = (Vec::with_capacity(rows), Vec::new(), Vec::new());
     let (mut mean, mut var, mut min, mut max) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut q: [Vec<f64>; 5] = Default::default();
     for record in 0..grid.records() {
         for (k, name) in OBSERVABLES.iter().enumerate() {
             let m = acc.at(record, k);
@@ -19,16 +20,22 @@ pub fn timeseries(acc: &Accumulator, grid: &TimeGrid) -> Table {
             var.push(m.variance());
             min.push(m.min());
             max.push(m.max());
+            let values = acc.quantiles_at(record, k).quantiles();
+            q.iter_mut().zip(values).for_each(|(col, v)| col.push(v));
         }
     }
-    Table::new()
+    let mut table = Table::new()
         .with("t", Column::F64(t))
         .with("observable", Column::Utf8(obs))
         .with("count", Column::U64(count))
         .with("mean", Column::F64(mean))
         .with("variance", Column::F64(var))
         .with("min", Column::F64(min))
-        .with("max", Column::F64(max))
+        .with("max", Column::F64(max));
+    for ((name, _), col) in QUANTILES.iter().zip(q) {
+        table = table.with(*name, Column::F64(col));
+    }
+    table
 }
 
 /// `summary.parquet`: one row per estimated quantity.

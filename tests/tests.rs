@@ -5,6 +5,7 @@ mod util;
 mod determinism;
 mod files;
 mod plot;
+mod quantiles;
 mod reliability;
 mod shards;
 mod statistics;

@@ -6,10 +6,14 @@
 use crate::estimators::Estimators;
 use crate::histogram::Histogram;
 use crate::moments::Moments;
+use crate::quantiles::{QuantileSketch, Tuple};
 use crate::runner::Accumulator;
 use std::fmt;
 
-const MAGIC: u64 = 0x5048_4346_4143_0001; // "PHCFAC", version 1
+const MAGIC: u64 = 0x5048_4346_4143_0002; // "PHCFAC", version 2 (1 had no quantile section)
+
+/// The tag of the section of quantile sketches (after the estimators).
+const QUANTILE_SECTION: u64 = 0x5148_4346_5153_0001; // "PHCFQS", version 1
 
 /// A byte string that is not an encoded accumulator.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -42,6 +46,17 @@ impl Writer {
         self.u(h.total);
         self.u(h.counts.len() as u64);
         h.counts.iter().for_each(|&c| self.u(c));
+    }
+    /// count, the tuples (value bits, g | Δ << 32), the pending values.
+    fn sketch(&mut self, s: &QuantileSketch) {
+        self.u(s.count);
+        self.u(s.tuples.len() as u64);
+        for t in &s.tuples {
+            self.f(t.value);
+            self.u(u64::from(t.g) | (u64::from(t.delta) << 32));
+        }
+        self.u(s.pending.len() as u64);
+        s.pending.iter().for_each(|&x| self.f(x));
     }
 }
 
@@ -79,6 +94,22 @@ impl Reader<'_> {
         let counts = (0..n).map(|_| self.u()).collect::<Result<_, _>>()?;
         Ok(Histogram { mean, sd, counts, total })
     }
+    fn sketch(&mut self) -> Result<QuantileSketch, CodecError> {
+        let count = self.u()?;
+        let n = self.len(1 << 32)?;
+        let tuples = (0..n)
+            .map(|_| {
+                let (value, gd) = (self.f()?, self.u()?);
+                Ok(Tuple { value, g: gd as u32, delta: (gd >> 32) as u32 })
+            })
+            .collect::<Result<Vec<_>, CodecError>>()?;
+        let n = self.len(1 << 32)?;
+        let pending = (0..n).map(|_| self.f()).collect::<Result<_, _>>()?;
+        if tuples.iter().map(|t| u64::from(t.g)).sum::<u64>() != count {
+            return Err(CodecError("quantile sketch: tuples do not sum to its count".into()));
+        }
+        Ok(QuantileSketch { count, tuples, pending })
+    }
 }
 
 /// The bytes of `acc`.
@@ -114,6 +145,9 @@ pub fn encode_accumulator(acc: &Accumulator) -> Vec<u8> {
     }
     w.u(e.diverged);
     w.f(e.earliest_divergence);
+    w.u(QUANTILE_SECTION);
+    w.u(acc.quantiles.len() as u64);
+    acc.quantiles.iter().for_each(|s| w.sketch(s));
     w.0
 }
 
@@ -154,7 +188,12 @@ pub fn decode_accumulator(bytes: &[u8]) -> Result<(Accumulator, &[u8]), CodecErr
         diverged: r.u()?,
         earliest_divergence: r.f()?,
     };
-    Ok((Accumulator { blocks: start..end, next, timeseries, estimators }, r.0))
+    if r.u()? != QUANTILE_SECTION {
+        return Err(CodecError("no quantile section".into()));
+    }
+    let n = r.len(1 << 27)?;
+    let quantiles = (0..n).map(|_| r.sketch()).collect::<Result<_, _>>()?;
+    Ok((Accumulator { blocks: start..end, next, timeseries, estimators, quantiles }, r.0))
 }
 
 #[cfg(test)]
@@ -187,6 +226,19 @@ mod tests {
         let (again, rest) = decode_accumulator(rest).unwrap();
         assert!(rest.is_empty() && again == block);
         assert!(decode_accumulator(&bytes[..bytes.len() / 3]).is_err());
+        // A fold of blocks: its quantile summaries (compressed tuples) come back exactly.
+        let mut acc = Accumulator::new(&ens, &p, 0..2);
+        acc.merge(&simulate_block(&ens, &p, 0, &|_| {}).0);
+        acc.merge(&block);
+        for chunk in 0..20 {
+            let mut b = QuantileSketch::default();
+            (0..64).for_each(|i| b.push(f64::from(i * 37 % 64 + chunk)));
+            acc.quantiles[0].merge(&b);
+        }
+        assert!(acc.quantiles[0].tuples.iter().any(|t| t.g > 1 && t.delta > 0));
+        let bytes = encode_accumulator(&acc);
+        let (back, rest) = decode_accumulator(&bytes).unwrap();
+        assert!(rest.is_empty() && back == acc);
         assert!(decode_accumulator(b"not an accumulator at all").is_err());
     }
 }

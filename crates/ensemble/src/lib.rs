@@ -14,6 +14,7 @@ mod estimators;
 mod histogram;
 mod moments;
 mod predictions;
+mod quantiles;
 mod runner;
 
 pub use codec::{CodecError, decode_accumulator, encode_accumulator};
@@ -23,6 +24,7 @@ pub use estimators::{
 };
 pub use histogram::{BINS, HALF_WIDTH, Histogram, normal_cdf};
 pub use moments::Moments;
+pub use quantiles::{QUANTILES, QuantileSketch, RANK_ERROR, Tuple};
 pub use runner::{
     Accumulator, BLOCK, BlockRows, DIVERGED, Ensemble, Hooks, NOBS, Observer, ReplicaRow,
     TrajectoryRow, run, run_observed, simulate_block,

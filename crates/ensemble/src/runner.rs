@@ -3,6 +3,7 @@
 use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
+use crate::quantiles::QuantileSketch;
 use phcf_core::{
     Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, Scheme, State,
     TimeGrid,
@@ -109,6 +110,8 @@ pub struct Accumulator {
     pub timeseries: Vec<Moments>,
     /// The accumulators of the estimators.
     pub estimators: Estimators,
+    /// Quantile sketches per record time and observable, indexed like `timeseries`.
+    pub quantiles: Vec<QuantileSketch>,
 }
 
 impl Accumulator {
@@ -119,6 +122,7 @@ impl Accumulator {
             blocks,
             timeseries: vec![Moments::default(); ens.grid.records() * NOBS],
             estimators: Estimators::new(predictions),
+            quantiles: vec![QuantileSketch::default(); ens.grid.records() * NOBS],
         }
     }
 
@@ -134,12 +138,24 @@ impl Accumulator {
             a.merge(b);
         }
         self.estimators.merge(&block.estimators);
+        // Each sketch folds on its own, so the sketches are spread over the current rayon
+        // pool: the same bits for any number of threads.
+        self.quantiles
+            .par_iter_mut()
+            .zip(block.quantiles.par_iter())
+            .with_min_len(256)
+            .for_each(|(a, b)| a.merge(b));
         self.next = block.blocks.end;
     }
 
     /// The moments of observable `obs` at record `record`.
     pub fn at(&self, record: usize, obs: usize) -> &Moments {
         &self.timeseries[record * NOBS + obs]
+    }
+
+    /// The quantile sketch of observable `obs` at record `record`.
+    pub fn quantiles_at(&self, record: usize, obs: usize) -> &QuantileSketch {
+        &self.quantiles[record * NOBS + obs]
     }
 }
 
@@ -226,7 +242,7 @@ pub fn run_observed(
         });
         for (block, rows) in &results {
             observer.block(block, rows).map_err(EnsembleError::Sink)?;
-            acc.merge(block);
+            pool.install(|| acc.merge(block));
         }
         observer.folded(acc).map_err(EnsembleError::Sink)?;
     }
@@ -272,6 +288,7 @@ pub fn simulate_block(
             }
         }
     }
+    acc.quantiles.iter_mut().for_each(QuantileSketch::seal);
     (acc, rows)
 }
 
@@ -410,6 +427,7 @@ fn record_replica(
     }
     for (k, &x) in obs.iter().enumerate() {
         acc.timeseries[record * NOBS + k].push(x);
+        acc.quantiles[record * NOBS + k].push(x);
     }
     trace.record(record, t, &obs);
     if ens.per_replica {

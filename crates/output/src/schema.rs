@@ -21,7 +21,8 @@ use crate::ColumnType::{self, F64, OptF64, U32, U64, Utf8};
 pub type Schema = &'static [(&'static str, ColumnType)];
 
 /// `timeseries.parquet`, one row per (record time, observable): the across-replica count of
-/// finite values, mean, unbiased variance, min and max.
+/// finite values, mean, unbiased variance, min and max, then the 5, 25, 50, 75 and 95 %
+/// quantiles across replicas (from a summary with rank error ≤ 0.5 % of the count).
 pub const TIMESERIES: Schema = &[
     ("t", F64),
     ("observable", Utf8),
@@ -30,6 +31,11 @@ pub const TIMESERIES: Schema = &[
     ("variance", F64),
     ("min", F64),
     ("max", F64),
+    ("q05", F64),
+    ("q25", F64),
+    ("q50", F64),
+    ("q75", F64),
+    ("q95", F64),
 ];
 
 /// `summary.parquet`, one row per estimated quantity; `theory` and `z` are null where there is
