@@ -55,8 +55,8 @@ enum Command {
         /// Override any scenario key, `table.key=value` (repeatable, applied in order).
         #[arg(long = "set", value_name = "TABLE.KEY=VALUE")]
         sets: Vec<String>,
-        /// Write `trajectories.parquet` for replicas 0..K.
-        #[arg(long, value_name = "K", default_value_t = 0)]
+        /// Write `trajectories.parquet` for replicas 0..K (default 1: replica 0; 0: none).
+        #[arg(long, value_name = "K", default_value_t = 1)]
         trajectories: u64,
         /// Write `replicas.parquet`: every replica's observables at every record time.
         #[arg(long)]

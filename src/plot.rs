@@ -6,14 +6,16 @@
 //!   the ring (position qₙ mod L against t), coloured by speed; needs `trajectories.parquet`
 //!   (`phcf run --trajectories K`);
 //! - `timeseries`: the lower panels, the mean speed p̄(t), the speed variance V(t) and the speed
-//!   of vehicle 1 of that replica, beside the ensemble mean ± 2 standard deviations across
-//!   replicas (`timeseries.parquet`) and the exact moments of the scheme (phcf-theory's
-//!   transient moments from the uniform start); needs `replicas.parquet` (`--per-replica`);
+//!   of vehicle 1 of that replica, beside the ensemble mean and its 5–95 % and 25–75 % bands
+//!   across replicas (the quantile columns of `timeseries.parquet`; mean ± 2 sd in older
+//!   folders) and the exact moments of the scheme (phcf-theory's transient moments from the
+//!   uniform start); needs `replicas.parquet` (`--per-replica`) or the replica's trajectories;
 //! - `histogram`: the limit laws at the horizon, the histograms of p̄, pₙ − p̄ and Δqₙ
 //!   (`histograms.parquet`) against their Gaussian law under the scheme.
 //!
-//! Everything is read and checked before anything is drawn: a missing file is a bad input
-//! (exit 2) that names the `phcf run` flag that writes it. Files are written under a temporary
+//! Everything is read and checked before anything is drawn. A figure whose file is missing is
+//! left out and named on stderr with the `phcf run` flag that writes it; only when no figure
+//! asked for can be drawn is it a bad input (exit 2). Files are written under a temporary
 //! name and renamed into place, so a reader never sees half a figure.
 
 use crate::fail::{Fail, bad_input};
@@ -78,7 +80,10 @@ pub struct PlotArgs {
     pub figures: Vec<Figure>,
 }
 
-/// Reads the run folder, then draws the figures asked for into the output folder.
+/// Reads the run folder, then draws every figure asked for that its files allow into the
+/// output folder. A figure the folder cannot give is named on stderr with the `phcf run` flag
+/// that would give it; it is a bad input (exit 2, nothing written) only when no figure at all
+/// can be drawn.
 pub fn plot(args: PlotArgs) -> Result<(), Fail> {
     let run = Run::open(&args.dir)?;
     let replica = args.replica;
@@ -89,29 +94,25 @@ pub fn plot(args: PlotArgs) -> Result<(), Fail> {
         )));
     }
     let wants = |f: Figure| args.figures.contains(&f);
-    for (figure, file, how) in [
-        (Figure::Spacetime, schema::TRAJECTORIES_FILE, "--trajectories K"),
-        (Figure::Timeseries, schema::REPLICAS_FILE, "--per-replica"),
-        (Figure::Histogram, schema::HISTOGRAMS_FILE, "a current phcf"),
-    ] {
-        if wants(figure) && !run.dir.join(file).is_file() {
-            let what = match figure {
-                Figure::Spacetime => "the space-time diagram".to_string(),
-                Figure::Timeseries => format!("the time series of replica {replica}"),
-                Figure::Histogram => "the limit laws".to_string(),
-            };
-            return Err(bad_input(format!(
-                "{}: no {file}: run with {how} to draw {what} (or leave it out with --figure)",
-                run.dir.display()
-            )));
-        }
+    // Read everything first; a figure whose files are missing is left out, with its reason.
+    let mut missing: Vec<String> = Vec::new();
+    let spacetime = unless_missing(
+        &mut missing,
+        wants(Figure::Spacetime).then(|| Trajectories::read(&run, replica)).transpose(),
+    )?;
+    let series = unless_missing(
+        &mut missing,
+        wants(Figure::Timeseries).then(|| Series::read(&run, replica)).transpose(),
+    )?;
+    let hists = unless_missing(
+        &mut missing,
+        wants(Figure::Histogram).then(|| Histograms::read(&run)).transpose(),
+    )?;
+    if spacetime.is_none() && series.is_none() && hists.is_none() {
+        return Err(bad_input(missing.join("; ")));
     }
     // The exact moments of the scheme, step by step to the horizon: only when drawn.
-    let theory = (wants(Figure::Timeseries) || wants(Figure::Histogram)).then(|| run.theory());
-    let spacetime =
-        wants(Figure::Spacetime).then(|| Trajectories::read(&run, replica)).transpose()?;
-    let series = wants(Figure::Timeseries).then(|| Series::read(&run, replica)).transpose()?;
-    let hists = wants(Figure::Histogram).then(|| Histograms::read(&run)).transpose()?;
+    let theory = (series.is_some() || hists.is_some()).then(|| run.theory());
 
     let out = args.out.clone().unwrap_or_else(|| run.dir.clone());
     std::fs::create_dir_all(&out)
@@ -133,7 +134,30 @@ pub fn plot(args: PlotArgs) -> Result<(), Fail> {
     for path in written {
         println!("wrote {}", path.display());
     }
+    for why in missing {
+        eprintln!("not drawn: {why}");
+    }
     Ok(())
+}
+
+/// A figure's data, or `None` with the reason pushed onto `missing` when the folder cannot
+/// give it (a bad input of that figure alone); other failures pass through.
+fn unless_missing<T>(
+    missing: &mut Vec<String>,
+    read: Result<Option<T>, Fail>,
+) -> Result<Option<T>, Fail> {
+    match read {
+        Err(Fail::BadInput(why)) => {
+            missing.push(why);
+            Ok(None)
+        }
+        other => other,
+    }
+}
+
+/// The reason a figure cannot be drawn from `run`: its file is missing.
+fn no_file(run: &Run, file: &str, how: &str, what: &str) -> Fail {
+    bad_input(format!("{}: no {file}: run with {how} to draw {what}", run.dir.display()))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -144,8 +168,18 @@ struct Run {
     dir: PathBuf,
     scenario: Scenario,
     meta: BTreeMap<String, String>,
-    /// `timeseries.parquet` by observable: (t, mean, variance) per record.
-    ensemble: BTreeMap<String, Vec<(f64, f64, f64)>>,
+    /// `timeseries.parquet` by observable, per record.
+    ensemble: BTreeMap<String, Vec<EnsembleRow>>,
+}
+
+/// One row of `timeseries.parquet`.
+#[derive(Clone, Copy)]
+struct EnsembleRow {
+    t: f64,
+    mean: f64,
+    variance: f64,
+    /// q05, q25, q50, q75, q95 (None in folders written before the quantile columns).
+    quantiles: Option<[f64; 5]>,
 }
 
 type DrawResult = Result<(), Box<dyn Error>>;
@@ -197,12 +231,24 @@ impl Run {
         let scenario = scenario::parse(text, &origin, &[]).map_err(|e| bad_input(e.to_string()))?;
         let (t, obs) = (f64s(&ts, file, "t")?, strs(&ts, file, "observable")?);
         let (mean, var) = (f64s(&ts, file, "mean")?, f64s(&ts, file, "variance")?);
-        let mut ensemble: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
+        let q: Option<Vec<&[f64]>> = ["q05", "q25", "q50", "q75", "q95"]
+            .iter()
+            .map(|name| match ts.column(name) {
+                Some(Column::F64(v)) => Some(v.as_slice()),
+                _ => None,
+            })
+            .collect();
+        let mut ensemble: BTreeMap<String, Vec<EnsembleRow>> = BTreeMap::new();
         for i in 0..ts.num_rows() {
-            ensemble.entry(obs[i].clone()).or_default().push((t[i], mean[i], var[i]));
+            ensemble.entry(obs[i].clone()).or_default().push(EnsembleRow {
+                t: t[i],
+                mean: mean[i],
+                variance: var[i],
+                quantiles: q.as_ref().map(|q| [q[0][i], q[1][i], q[2][i], q[3][i], q[4][i]]),
+            });
         }
         for rows in ensemble.values_mut() {
-            rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+            rows.sort_by(|a, b| a.t.total_cmp(&b.t));
         }
         Ok(Run { dir: dir.to_path_buf(), scenario, meta, ensemble })
     }
@@ -214,7 +260,12 @@ impl Run {
         phcf_theory::scheme_transient(&s.model, &s.grid, p0)
     }
 
-    fn ensemble(&self, observable: &str) -> &[(f64, f64, f64)] {
+    /// True when `timeseries.parquet` has the quantile columns.
+    fn has_quantiles(&self) -> bool {
+        self.ensemble.values().flatten().all(|r| r.quantiles.is_some())
+    }
+
+    fn ensemble(&self, observable: &str) -> &[EnsembleRow] {
         self.ensemble.get(observable).map_or(&[], Vec::as_slice)
     }
 
@@ -288,6 +339,9 @@ struct Trajectories {
 impl Trajectories {
     fn read(run: &Run, replica: u64) -> Result<Trajectories, Fail> {
         let file = schema::TRAJECTORIES_FILE;
+        if !run.dir.join(file).is_file() {
+            return Err(no_file(run, file, "--trajectories K", "the space-time diagram"));
+        }
         let (t, _) = read(&run.dir, file)?;
         let reps = u64s(&t, file, "replica")?;
         let veh = u64s(&t, file, "vehicle")?;
@@ -328,8 +382,23 @@ struct Series {
 }
 
 impl Series {
+    /// From `replicas.parquet`, else from the trajectories of the replica.
     fn read(run: &Run, replica: u64) -> Result<Series, Fail> {
         let file = schema::REPLICAS_FILE;
+        if !run.dir.join(file).is_file() {
+            let traj = run.dir.join(schema::TRAJECTORIES_FILE).is_file();
+            return match Trajectories::read(run, replica) {
+                Ok(tr) => Ok(Series::of_trajectories(&tr)),
+                Err(e) if traj => Err(e),
+                Err(_) => Err(bad_input(format!(
+                    "{}: no {file} nor {}: run with --per-replica or --trajectories {} to draw \
+                     the time series of replica {replica}",
+                    run.dir.display(),
+                    schema::TRAJECTORIES_FILE,
+                    replica + 1
+                ))),
+            };
+        }
         let (t, _) = read(&run.dir, file)?;
         let reps = u64s(&t, file, "replica")?;
         let cols = [
@@ -358,6 +427,30 @@ impl Series {
             vehicle_speed: col(3),
         })
     }
+
+    /// p̄ = (1/N) Σ pₙ, V = (1/(N − 1)) Σ (pₙ − p̄)² and p₁ at every record time of a kept
+    /// trajectory (DESIGN.md, the observables; the engine's values up to rounding).
+    fn of_trajectories(tr: &Trajectories) -> Series {
+        let n = tr.vehicles.len();
+        let records = tr.vehicles.iter().map(Vec::len).min().unwrap_or(0);
+        let mut s = Series {
+            replica: tr.replica,
+            t: Vec::with_capacity(records),
+            mean_speed: Vec::with_capacity(records),
+            speed_variance: Vec::with_capacity(records),
+            vehicle_speed: Vec::with_capacity(records),
+        };
+        for k in 0..records {
+            let speeds = tr.vehicles.iter().map(|v| v[k].2);
+            let mean = speeds.clone().sum::<f64>() / n as f64;
+            let var = speeds.map(|p| (p - mean) * (p - mean)).sum::<f64>() / (n as f64 - 1.0);
+            s.t.push(tr.vehicles[0][k].0);
+            s.mean_speed.push(mean);
+            s.speed_variance.push(var);
+            s.vehicle_speed.push(tr.vehicles[0][k].2);
+        }
+        s
+    }
 }
 
 /// One histogram of `histograms.parquet`: (bin_lo, bin_hi, density) per bin.
@@ -375,6 +468,9 @@ struct Histograms {
 impl Histograms {
     fn read(run: &Run) -> Result<Histograms, Fail> {
         let file = schema::HISTOGRAMS_FILE;
+        if !run.dir.join(file).is_file() {
+            return Err(no_file(run, file, "a current phcf", "the limit laws"));
+        }
         let (t, _) = read(&run.dir, file)?;
         let obs = strs(&t, file, "observable")?;
         let (lo, hi) = (f64s(&t, file, "bin_lo")?, f64s(&t, file, "bin_hi")?);
@@ -796,20 +892,25 @@ impl Draw for TimeSeries<'_> {
             &run.parameters(),
         )?;
         let (strip, body) = body.split_vertically(30);
-        legend_row(
-            &strip,
-            tx,
-            &[
-                (
-                    Swatch::Band(BAND.mix(0.35)),
-                    format!("ensemble mean ± 2 sd across {} replicas", run.scenario.replicas),
-                ),
-                (Swatch::Line(ENSEMBLE, 1), "ensemble mean".into()),
-                (Swatch::Line(REPLICA, 2), format!("replica {}", s.replica)),
-                (Swatch::Dashed(THEORY, 2, 8, 5), "theory: expectation under the scheme".into()),
-                (Swatch::Dashed(THEORY, 1, 2, 4), "theory: expectation ± 2 sd".into()),
-            ],
-        )?;
+        let replicas = run.scenario.replicas;
+        let mut legend = if run.has_quantiles() {
+            vec![
+                (Swatch::Band(BAND.mix(0.25)), format!("5–95 % of {replicas} replicas")),
+                (Swatch::Band(BAND.mix(0.6)), "25–75 %".to_string()),
+            ]
+        } else {
+            vec![(
+                Swatch::Band(BAND.mix(0.35)),
+                format!("ensemble mean ± 2 sd across {replicas} replicas"),
+            )]
+        };
+        legend.extend([
+            (Swatch::Line(ENSEMBLE, 1), "ensemble mean".to_string()),
+            (Swatch::Line(REPLICA, 2), format!("replica {}", s.replica)),
+            (Swatch::Dashed(THEORY, 2, 8, 5), "theory: expectation under the scheme".into()),
+            (Swatch::Dashed(THEORY, 1, 2, 4), "theory: expectation ± 2 sd".into()),
+        ]);
+        legend_row(&strip, tx, &legend)?;
         let panels = [
             Panel {
                 title: "mean speed p̄(t) = (1/N) Σ pₙ",
@@ -853,15 +954,27 @@ impl TimeSeries<'_> {
         let horizon = run.scenario.grid.horizon();
         let ens = run.ensemble(p.observable);
         let sd = |v: f64| if v.is_finite() && v >= 0.0 { v.sqrt() } else { f64::NAN };
-        let band_lo: Vec<(f64, f64)> = ens.iter().map(|r| (r.0, r.1 - 2.0 * sd(r.2))).collect();
-        let band_hi: Vec<(f64, f64)> = ens.iter().map(|r| (r.0, r.1 + 2.0 * sd(r.2))).collect();
+        // The bands of the ensemble, (lower, upper, opacity), widest first: the 5–95 % and
+        // 25–75 % quantiles across replicas, or mean ± 2 sd in folders without quantiles.
+        let bands: Vec<(Vec<(f64, f64)>, Vec<(f64, f64)>, f64)> = if run.has_quantiles() {
+            let q = |k: usize| -> Vec<(f64, f64)> {
+                ens.iter().map(|r| (r.t, r.quantiles.map_or(f64::NAN, |q| q[k]))).collect()
+            };
+            vec![(q(0), q(4), 0.25), (q(1), q(3), 0.45)]
+        } else {
+            let lo = ens.iter().map(|r| (r.t, r.mean - 2.0 * sd(r.variance))).collect();
+            let hi = ens.iter().map(|r| (r.t, r.mean + 2.0 * sd(r.variance))).collect();
+            vec![(lo, hi, 0.35)]
+        };
         let theory_band: Option<(Vec<f64>, Vec<f64>)> = p.theory_variance.map(|var| {
             let up = p.theory_mean.iter().zip(var).map(|(m, v)| m + 2.0 * sd(*v)).collect();
             let down = p.theory_mean.iter().zip(var).map(|(m, v)| m - 2.0 * sd(*v)).collect();
             (up, down)
         });
         let mut all: Vec<f64> = p.replica.to_vec();
-        all.extend(band_lo.iter().chain(&band_hi).map(|r| r.1));
+        for (lo, hi, _) in &bands {
+            all.extend(lo.iter().chain(hi).map(|r| r.1));
+        }
         all.extend(p.theory_mean);
         if let Some((up, down)) = &theory_band {
             all.extend(up.iter().chain(down));
@@ -887,13 +1000,16 @@ impl TimeSeries<'_> {
             .label_style(TICK)
             .draw()?;
 
-        // The band of the ensemble: mean ± 2 sd across replicas (none where the variance is
-        // NaN, with fewer than two replicas counting).
+        // The bands of the ensemble (none where a bound is NaN: mean ± 2 sd with fewer than two
+        // replicas counting, or no replica left).
         let finite = |r: &(f64, f64)| r.0.is_finite() && r.1.is_finite();
-        if !band_lo.is_empty() && band_lo.iter().chain(&band_hi).all(finite) {
-            let poly: Vec<(f64, f64)> =
-                band_lo.iter().copied().chain(band_hi.iter().rev().copied()).collect();
-            chart.draw_series(std::iter::once(Polygon::new(poly, BAND.mix(0.35).filled())))?;
+        for (lo, hi, opacity) in &bands {
+            if !lo.is_empty() && lo.iter().chain(hi).all(finite) {
+                let poly: Vec<(f64, f64)> =
+                    lo.iter().copied().chain(hi.iter().rev().copied()).collect();
+                let fill = BAND.mix(*opacity).filled();
+                chart.draw_series(std::iter::once(Polygon::new(poly, fill)))?;
+            }
         }
         let line = |t: &[f64], y: &[f64], style: ShapeStyle| {
             pieces(t, y)
@@ -907,8 +1023,8 @@ impl TimeSeries<'_> {
                 .map(|pts| DashedPathElement::new(pts, dash, space, THEORY.stroke_width(width)))
                 .collect::<Vec<_>>()
         };
-        let ens_t: Vec<f64> = ens.iter().map(|r| r.0).collect();
-        let ens_m: Vec<f64> = ens.iter().map(|r| r.1).collect();
+        let ens_t: Vec<f64> = ens.iter().map(|r| r.t).collect();
+        let ens_m: Vec<f64> = ens.iter().map(|r| r.mean).collect();
         chart.draw_series(line(&s.t, p.replica, REPLICA.stroke_width(1)))?;
         chart.draw_series(line(&ens_t, &ens_m, ENSEMBLE.stroke_width(1)))?;
         if let Some((up, down)) = &theory_band {

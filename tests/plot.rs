@@ -89,38 +89,64 @@ fn every_figure_is_a_png_and_an_svg_of_the_documented_size() {
     phcf_ok(&["plot", run.to_str().unwrap(), "--replica", "1", "--figure", "spacetime"]);
     let png = std::fs::read(run.join("spacetime.png")).unwrap();
     assert_eq!(png_size(&png), (1200, 640));
-    // A replica whose trajectories were not kept is a bad input.
-    let refused = phcf(&["plot", run.to_str().unwrap(), "--replica", "2"]);
+    // A replica whose trajectories were not kept: the other figures draw, stderr names the
+    // flag; asked for the space-time diagram alone, it is a bad input.
+    let partly = phcf_ok(&["plot", run.to_str().unwrap(), "--replica", "2"]);
+    let msg = String::from_utf8_lossy(&partly.stderr);
+    assert!(msg.contains("--trajectories 3") && msg.lines().count() == 1, "{msg}");
+    assert!(String::from_utf8_lossy(&partly.stdout).contains("timeseries.png"));
+    let refused = phcf(&["plot", run.to_str().unwrap(), "--replica", "2", "--figure", "spacetime"]);
     assert_eq!(refused.status.code(), Some(2));
     let msg = String::from_utf8_lossy(&refused.stderr);
     assert!(msg.contains("--trajectories 3") && msg.lines().count() == 1, "{msg}");
 }
 
 #[test]
-fn a_folder_without_the_files_a_figure_needs_is_a_bad_input() {
-    let dir = temp_dir("plot-missing");
+fn the_default_run_draws_every_figure() {
+    // `phcf run` keeps replica 0's trajectories by default: the space-time diagram, and the
+    // time series of replica 0 from them (no replicas.parquet).
+    let dir = temp_dir("plot-default");
     let (run, figs) = (dir.join("run"), dir.join("figures"));
     small_run(&run, &[]);
+    assert!(run.join("trajectories.parquet").is_file() && !run.join("replicas.parquet").exists());
+    let out = phcf_ok(&["plot", run.to_str().unwrap(), "--out", figs.to_str().unwrap()]);
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    for (name, w, h) in FIGURES {
+        let png = std::fs::read(figs.join(format!("{name}.png"))).expect(name);
+        assert_eq!(png_size(&png), (w, h), "{name}.png");
+    }
+}
+
+#[test]
+fn a_folder_without_the_files_a_figure_needs_draws_the_others() {
+    let dir = temp_dir("plot-missing");
+    let (run, figs) = (dir.join("run"), dir.join("figures"));
+    small_run(&run, &["--trajectories", "0"]);
     let plot = |extra: &[&str]| {
         let mut args = vec!["plot", run.to_str().unwrap(), "--out", figs.to_str().unwrap()];
         args.extend_from_slice(extra);
         phcf(&args)
     };
-    for (extra, flag) in [
-        (&[][..], "run with --trajectories K to draw the space-time diagram"),
-        (&["--figure", "timeseries"][..], "run with --per-replica"),
+    // Nothing it was asked for can be drawn: a bad input, one line, nothing written.
+    for (extra, flags) in [
+        (&["--figure", "spacetime"][..], &["run with --trajectories K to draw the space-time"][..]),
+        (&["--figure", "timeseries"][..], &["run with --per-replica or --trajectories 1"][..]),
+        (&["--figure", "spacetime,timeseries"][..], &["--trajectories K", "--per-replica"][..]),
     ] {
         let refused = plot(extra);
         assert_eq!(refused.status.code(), Some(2), "{extra:?}");
         let msg = String::from_utf8_lossy(&refused.stderr);
-        assert!(msg.contains(flag) && msg.lines().count() == 1, "{extra:?}: {msg}");
+        assert!(flags.iter().all(|f| msg.contains(f)) && msg.lines().count() == 1, "{msg}");
         assert!(!figs.exists(), "nothing is written on bad input");
     }
-    // What the folder does hold still draws.
-    let out = plot(&["--figure", "histogram"]);
+    // By default it draws what the folder holds, names the rest on stderr and exits 0.
+    let out = plot(&[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let msg = String::from_utf8_lossy(&out.stderr);
+    assert!(msg.contains("--trajectories K") && msg.contains("--per-replica"), "{msg}");
+    assert_eq!(msg.lines().count(), 2, "{msg}");
     assert_eq!(png_size(&std::fs::read(figs.join("histogram.png")).unwrap()), (1500, 540));
-    assert!(!figs.join("spacetime.png").exists());
+    assert!(!figs.join("spacetime.png").exists() && !figs.join("timeseries.png").exists());
 
     // Not a run folder at all.
     let refused = phcf(&["plot", dir.to_str().unwrap()]);
