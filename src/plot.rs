@@ -184,6 +184,9 @@ struct EnsembleRow {
 
 type DrawResult = Result<(), Box<dyn Error>>;
 
+/// A curve of (t, y) points.
+type Curve = Vec<(f64, f64)>;
+
 fn read(dir: &Path, file: &str) -> Result<(Table, BTreeMap<String, String>), Fail> {
     read_table(&dir.join(file)).map_err(|e| bad_input(format!("{}: {e}", dir.join(file).display())))
 }
@@ -956,7 +959,7 @@ impl TimeSeries<'_> {
         let sd = |v: f64| if v.is_finite() && v >= 0.0 { v.sqrt() } else { f64::NAN };
         // The bands of the ensemble, (lower, upper, opacity), widest first: the 5–95 % and
         // 25–75 % quantiles across replicas, or mean ± 2 sd in folders without quantiles.
-        let bands: Vec<(Vec<(f64, f64)>, Vec<(f64, f64)>, f64)> = if run.has_quantiles() {
+        let bands: Vec<(Curve, Curve, f64)> = if run.has_quantiles() {
             let q = |k: usize| -> Vec<(f64, f64)> {
                 ens.iter().map(|r| (r.t, r.quantiles.map_or(f64::NAN, |q| q[k]))).collect()
             };
