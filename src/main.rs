@@ -3,6 +3,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 mod convergence;
+mod explain;
 mod fail;
 mod plot;
 mod results;

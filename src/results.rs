@@ -1,6 +1,7 @@
 //! The results of a run, shared by `phcf run` and `phcf merge`: the ensemble and metadata of a
 //! scenario, the three result files and the tables on stdout.
 
+use crate::explain;
 use crate::fail::{Fail, bad_input};
 use crate::tables;
 use crate::work::Work;
@@ -82,14 +83,27 @@ pub fn write_results(
 pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir: &Path) {
     let last = ens.grid.records() - 1;
     println!(
-        "{} replicas, t = {}: ensemble mean ± standard error",
+        "{} replicas, t = {}: the observables across the replicas",
         ens.replicas,
         ens.grid.horizon()
     );
+    println!(
+        "  {:<16} {:>14}   {:<12} {:>10}  {:<22} {:>8}",
+        "observable", "mean", "± SE", "median", "[5 %, 95 %]", "count"
+    );
     for (k, name) in OBSERVABLES.iter().enumerate() {
         let m = acc.at(last, k);
-        println!("  {name:<16} {:>14.6} ± {:<12.3e} (count {})", m.mean(), m.std_error(), m.count);
+        let q = acc.quantiles_at(last, k).quantiles();
+        let range = format!("[{:.4}, {:.4}]", q[0], q[4]);
+        println!(
+            "  {name:<16} {:>14.6} ± {:<12.3e} {:>10.4}  {range:<22} {:>8}",
+            m.mean(),
+            m.std_error(),
+            q[2],
+            m.count
+        );
     }
+    explain::observables().iter().for_each(|l| println!("{l}"));
     println!();
     println!("{:<28} {:>14} {:>12} {:>14} {:>8}", "quantity", "estimate", "± SE", "theory", "z");
     for r in summary(&acc.estimators, predictions) {
@@ -103,6 +117,7 @@ pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir:
             eprintln!("warning: {} is {z:.1} standard errors from theory", r.quantity);
         }
     }
+    explain::estimators(ens).iter().for_each(|l| println!("{l}"));
     let e = &acc.estimators;
     if e.diverged > 0 {
         eprintln!(

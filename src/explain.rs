@@ -1,0 +1,36 @@
+//! What the columns of the final tables on stdout mean: one line per group of quantities,
+//! printed under each table every time (README, "The tables on stdout", says why not a flag).
+
+use phcf_ensemble::Ensemble;
+
+/// The lines under the table of the observables at the horizon.
+pub fn observables() -> Vec<String> {
+    vec![
+        "  mean ± SE across the replicas; median, [5 %, 95 %]: quantiles of their values; count: \
+         still finite"
+            .to_string(),
+    ]
+}
+
+/// The lines under the table of the estimators (`summary.parquet`).
+pub fn estimators(ens: &Ensemble) -> Vec<String> {
+    let (from, horizon, dt) = (ens.stationary_from, ens.grid.horizon(), ens.grid.dt());
+    vec![
+        "  estimate ± SE: the mean over the replicas of a per-replica value ± its standard error"
+            .to_string(),
+        format!(
+            "  *_limit_*: averages over t ∈ [{from}, {horizon}]; diffusion: (p̄(T) − E p̄(T))²/T; \
+             growth_rate: slope of log V"
+        ),
+        format!(
+            "  theory: exact under the scheme at δt = {dt} (- if none); z = (estimate − theory)/SE, \
+             |z| > 4 warns"
+        ),
+        "  mean_speed_ks: KS distance of the final p̄ to its Gaussian law; ± SE column: its 1 % \
+         critical value"
+            .to_string(),
+        "  max_re_lambda, stable (1 or 0): theory only; diverged_replicas, earliest_divergence_time: \
+         counts"
+            .to_string(),
+    ]
+}
