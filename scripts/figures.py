@@ -8,7 +8,8 @@ Writes into OUT_DIR, as `phcf plot` does with plotters:
 - spacetime.png: the positions q_n mod L of one replica's vehicles against t, coloured by speed
   (the upper panels of the seed's figures; needs `phcf run --trajectories K`);
 - timeseries.png: the mean speed, the speed variance and the speed of vehicle 1 of that replica
-  (needs `--per-replica`), beside the ensemble mean +- 2 sd across replicas;
+  (needs `--per-replica`), beside the ensemble's 5-95 % and 25-75 % bands across replicas
+  (mean +- 2 sd for folders written before the quantile columns);
 - histogram.png: the final-time histograms of p-bar, p_n - p-bar and the gaps against the
   Gaussian law of the scheme (`theory_density` of histograms.parquet).
 
@@ -143,8 +144,14 @@ def timeseries(run, replica, out):
     for ax, (obs, title, ylabel) in zip(axes, panels):
         ens = run.ts.filter(pl.col("observable") == obs).sort("t")
         t, mean, sd = ens["t"].to_numpy(), ens["mean"].to_numpy(), np.sqrt(ens["variance"])
-        ax.fill_between(t, mean - 2 * sd, mean + 2 * sd, color="#7896c8", alpha=0.35, lw=0,
-                        label=f"ensemble mean ± 2 sd across {run.replicas} replicas")
+        if "q05" in ens.columns:  # the quantile columns; mean ± 2 sd in older folders
+            ax.fill_between(t, ens["q05"], ens["q95"], color="#7896c8", alpha=0.25, lw=0,
+                            label=f"5–95 % of {run.replicas} replicas")
+            ax.fill_between(t, ens["q25"], ens["q75"], color="#7896c8", alpha=0.45, lw=0,
+                            label="25–75 %")
+        else:
+            ax.fill_between(t, mean - 2 * sd, mean + 2 * sd, color="#7896c8", alpha=0.35, lw=0,
+                            label=f"ensemble mean ± 2 sd across {run.replicas} replicas")
         ax.plot(one["t"], one[obs], color="#1f5ab4", lw=0.8, label=f"replica {replica}")
         ax.plot(t, mean, color="k", lw=0.8, label="ensemble mean")
         if obs in ("mean_speed", "vehicle_speed"):
