@@ -24,6 +24,9 @@ fn one_two_and_seven_threads_give_identical_files() {
                 "--out",
                 out.to_str().unwrap(),
             ]);
+            // The quantile columns are compared too: with 200 replicas ⌊2εn⌋ = 2, so the
+            // quantile summary compresses across the 4 blocks.
+            assert!(read(&out, "timeseries.parquet").0.column("q50").is_some());
             let files: Vec<_> = ["timeseries.parquet", "summary.parquet", "histograms.parquet"]
                 .iter()
                 .map(|f| bits(&read(&out, f).0))

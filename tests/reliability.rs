@@ -215,6 +215,8 @@ fn interrupted_runs_resume_bit_for_bit() {
         "trajectories.parquet",
         "replicas.parquet",
     ];
+    // The checkpoint carries the quantile summaries exactly (768 replicas: they compress).
+    assert!(read(&full, "timeseries.parquet").0.column("q05").is_some());
     for signal in ["-INT", "-KILL"] {
         let out: PathBuf = dir.join(signal.trim_start_matches('-'));
         let code = interrupt_and_resume(&out, signal);

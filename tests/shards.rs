@@ -49,6 +49,8 @@ fn one_three_and_five_shards_merge_to_the_single_run_bit_for_bit() {
             args.extend(shards.iter().rev().map(|p| p.to_str().unwrap())); // any order
             args.extend(["--out", merged.to_str().unwrap()]);
             phcf_ok(&args);
+            // Including the quantile columns (600 replicas: the summary compresses).
+            assert!(read(&merged, "timeseries.parquet").0.column("q95").is_some());
             for f in FILES {
                 assert!(
                     bits(&read(&single, f).0) == bits(&read(&merged, f).0),

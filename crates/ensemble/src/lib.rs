@@ -6,6 +6,11 @@
 //! folded in replica order with Chan's formula. The streams depend only on (seed, replica,
 //! step), so the output is bit-identical for any thread count, and memory grows with record
 //! times × observables and the blocks in flight, not with the number of replicas.
+//!
+//! Beside the moments, each (record time, observable) keeps a [`QuantileSketch`] (Greenwald and
+//! Khanna's summary, rank error ≤ [`RANK_ERROR`] of the count, deterministic): a block holds its
+//! values exactly and the run folds the blocks into the summary in the same replica order, so
+//! the quantiles are bit-identical for any thread count, shard split and resume too.
 #![deny(missing_docs)]
 
 mod codec;
