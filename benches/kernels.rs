@@ -10,13 +10,16 @@
 //!   group of 8 replicas (`ReplicaGroup::normals`), and Philox4x32-10 block by block.
 //! - `step/*`: one step of a block of 64 replicas without the generator (fixed normals).
 //! - `replica/*`: one replica, and one group of 8, over 10⁴ steps with the generator.
+//! - `fold/*`: the ordered fold of one block's quantile sketches (64 values each) into the
+//!   summaries of the seed's horizon (2501 record times × 6 observables) holding 1024 values
+//!   each, on 1 thread: the serial work of the quantile columns per block.
 //!
 //! `cargo bench --bench kernels` runs them; BENCHMARKS.md holds the figures.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use phcf_core::{
     Control, Isa, LANES, Model, ReplicaGroup, ReplicaStream, Scheme, State, TimeGrid, philox4x32_10,
 };
-use phcf_ensemble::{Accumulator, Ensemble, Hooks, Predictions};
+use phcf_ensemble::{Accumulator, Ensemble, Hooks, Predictions, QuantileSketch};
 use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -181,5 +184,36 @@ fn replica(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, run, generator, step, replica);
+fn fold(c: &mut Criterion) {
+    let sketches = 2501 * 6;
+    let mut stream = ReplicaStream::new(1, 0);
+    let mut xs = vec![0.0; 64];
+    let mut block = || {
+        let mut b = vec![QuantileSketch::default(); sketches];
+        for s in &mut b {
+            stream.fill_step(&mut xs);
+            xs.iter().for_each(|&x| s.push(x));
+            s.seal();
+        }
+        b
+    };
+    let mut running = vec![QuantileSketch::default(); sketches];
+    for _ in 0..16 {
+        running.iter_mut().zip(&block()).for_each(|(a, b)| a.merge(b));
+    }
+    let next = block();
+    let mut g = c.benchmark_group("fold");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    g.throughput(Throughput::Elements(sketches as u64 * 64));
+    g.bench_function("quantiles_block_into_2501x6", |b| {
+        b.iter_batched_ref(
+            || running.clone(),
+            |acc| acc.iter_mut().zip(&next).for_each(|(a, b)| a.merge(b)),
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, run, generator, step, replica, fold);
 criterion_main!(benches);

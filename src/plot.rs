@@ -360,6 +360,15 @@ impl Trajectories {
             }
             vehicles[v - 1].push((ts[i], pos[i], speed[i]));
         }
+        if t.num_rows() == 0 {
+            return Err(bad_input(format!(
+                "--replica {replica}: {} holds no trajectories (a shard keeps only its own \
+                 replicas): plot the folder of the run or shard that holds replica {replica}, \
+                 or run with --trajectories {}",
+                run.dir.join(file).display(),
+                replica + 1
+            )));
+        }
         if vehicles[0].is_empty() {
             return Err(bad_input(format!(
                 "--replica {replica}: {} holds the trajectories of replicas 0..{kept}: pass a \
