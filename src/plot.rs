@@ -1180,3 +1180,29 @@ impl Draw for LimitLaws<'_> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_time_series_of_a_trajectory_are_the_observables_of_its_speeds() {
+        // Three vehicles, two record times; speeds (1, 2, 6) and (0, 0, 3):
+        // p̄ = 3 and 1, V = ((−2)² + (−1)² + 3²)/2 = 7 and (1 + 1 + 4)/2 = 3, p₁ = 1 and 0.
+        let at = |t: f64, p: f64| (t, 0.0, p);
+        let tr = Trajectories {
+            replica: 4,
+            vehicles: vec![
+                vec![at(0.0, 1.0), at(0.5, 0.0)],
+                vec![at(0.0, 2.0), at(0.5, 0.0)],
+                vec![at(0.0, 6.0), at(0.5, 3.0)],
+            ],
+        };
+        let s = Series::of_trajectories(&tr);
+        assert_eq!(s.replica, 4);
+        assert_eq!(s.t, [0.0, 0.5]);
+        assert_eq!(s.mean_speed, [3.0, 1.0]);
+        assert_eq!(s.speed_variance, [7.0, 3.0]);
+        assert_eq!(s.vehicle_speed, [1.0, 0.0]);
+    }
+}
