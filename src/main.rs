@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 mod convergence;
 mod diagram;
+mod explain;
 mod fail;
 mod grid;
 mod mlmc;
@@ -60,8 +61,8 @@ enum Command {
         threads: Option<usize>,
         #[command(flatten)]
         overrides: scenario_args::OverrideArgs,
-        /// Write `trajectories.parquet` for replicas 0..K.
-        #[arg(long, value_name = "K", default_value_t = 0)]
+        /// Write `trajectories.parquet` for replicas 0..K (default 1: replica 0; 0: none).
+        #[arg(long, value_name = "K", default_value_t = 1)]
         trajectories: u64,
         /// Write `replicas.parquet`: every replica's observables at every record time.
         #[arg(long)]

@@ -9,6 +9,7 @@ mod general_model;
 mod mlmc;
 mod overrides;
 mod plot;
+mod quantiles;
 mod reliability;
 mod scenarios;
 mod shards;
