@@ -27,6 +27,8 @@
 //! ```
 #![deny(missing_docs)]
 
+mod baoab;
+mod baoab_group;
 mod error;
 mod functions;
 mod group;
@@ -40,6 +42,8 @@ mod state;
 mod stream;
 mod ziggurat;
 
+pub use baoab::{Baoab, BaoabScratch};
+pub use baoab_group::BaoabGroup;
 pub use error::{ErrorKind, ParamError};
 pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::{LANES, ReplicaGroup};

@@ -278,16 +278,20 @@ pub enum Integrator {
     /// positions with the new speeds (seed, section 4). The default.
     #[default]
     EulerMaruyama,
+    /// `baoab`: the weak-order-2 splitting B A O A B of [`crate::Baoab`] (half kicks by the
+    /// forces, half drifts of the gaps, the exact Ornstein–Uhlenbeck step of the friction).
+    Baoab,
 }
 
 impl Integrator {
     /// Every integrator, in the order of the scenario's allowed values.
-    pub const ALL: [Integrator; 1] = [Integrator::EulerMaruyama];
+    pub const ALL: [Integrator; 2] = [Integrator::EulerMaruyama, Integrator::Baoab];
 
     /// The scenario name of the integrator.
     pub fn name(&self) -> &'static str {
         match self {
             Integrator::EulerMaruyama => "euler-maruyama",
+            Integrator::Baoab => "baoab",
         }
     }
 }

@@ -1,0 +1,157 @@
+//! BAOAB for [`LANES`] replicas at once, structure of arrays across replicas.
+
+use crate::baoab::Baoab;
+use crate::error::ParamError;
+use crate::group::{LANES, ReplicaGroup};
+use crate::isa::Isa;
+use crate::params::Model;
+use crate::state::State;
+
+type Lanes = [f64; LANES];
+
+/// Up to [`LANES`] replicas with consecutive indices advanced together by [`Baoab`]
+/// (`speeds[n][lane]`, one SIMD lane per replica).
+///
+/// The normals of every lane come from [`ReplicaGroup::normals`] (those of
+/// [`crate::ReplicaStream`] for the lane's replica), and the kernel is the one of
+/// [`Baoab::step`] with the lanes as the inner index: the same IEEE-754 operations in the same
+/// order, so **every lane is bit-identical to the replica run alone**, whatever the [`Isa`].
+///
+/// ```
+/// use phcf_core::{Baoab, BaoabGroup, Control, Model, ReplicaStream, State};
+///
+/// let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0)?)?;
+/// let baoab = Baoab::new(&model, 0.05);
+/// let mut group = BaoabGroup::new(&model, &baoab, None, 42, 100, 8)?; // replicas 100..108
+/// group.advance(&baoab, 200);
+///
+/// let (mut alone, mut scratch) = (State::uniform(&model, None)?, baoab.scratch());
+/// let mut stream = ReplicaStream::new(42, 103);
+/// let mut xi = vec![0.0; 20];
+/// for _ in 0..200 {
+///     stream.fill_step(&mut xi);
+///     baoab.step(&mut alone, &xi, &mut scratch);
+/// }
+/// assert_eq!(group.state(3), alone);
+/// # Ok::<(), phcf_core::ParamError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct BaoabGroup {
+    normals: ReplicaGroup,
+    step: u64,
+    gaps: Vec<Lanes>,
+    speeds: Vec<Lanes>,
+    lead: Lanes,
+    /// F(Δq) of the current gaps.
+    force: Vec<Lanes>,
+    pad: Vec<Lanes>,
+    xi_pad: Vec<Lanes>,
+    isa: Isa,
+}
+
+impl BaoabGroup {
+    /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) at the uniform
+    /// start of [`State::uniform`] with `initial_speed`, at step 0, for the scheme `baoab` of
+    /// `model`, computed with [`Isa::best`].
+    ///
+    /// # Errors
+    /// If `initial_speed` is not finite.
+    ///
+    /// # Panics
+    /// As [`ReplicaGroup::new`].
+    pub fn new(
+        model: &Model,
+        baoab: &Baoab,
+        initial_speed: Option<f64>,
+        seed: u64,
+        first: u32,
+        lanes: usize,
+    ) -> Result<Self, ParamError> {
+        let normals = ReplicaGroup::new(model, initial_speed, seed, first, lanes)?;
+        let start = State::uniform(model, initial_speed)?;
+        let n = model.vehicles();
+        let gaps: Vec<Lanes> = start.gaps.iter().map(|&g| [g; LANES]).collect();
+        let mut force = vec![[0.0; LANES]; n];
+        baoab.forces(&gaps, &mut force);
+        let pad = vec![[0.0; LANES]; n + 2 * baoab.band()];
+        Ok(BaoabGroup {
+            normals,
+            step: 0,
+            gaps,
+            speeds: start.speeds.iter().map(|&p| [p; LANES]).collect(),
+            lead: [start.lead; LANES],
+            force,
+            xi_pad: pad.clone(),
+            pad,
+            isa: Isa::best(),
+        })
+    }
+
+    /// The number of replicas in the group.
+    pub fn lanes(&self) -> usize {
+        self.normals.lanes()
+    }
+
+    /// The number of steps done.
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+
+    /// Computes the group with `isa` (the values do not change).
+    ///
+    /// # Panics
+    /// If this machine does not support `isa`.
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.normals.set_isa(isa);
+        self.isa = isa;
+    }
+
+    /// The state of lane `lane`, into `state` (its buffers are reused).
+    pub fn state_into(&self, lane: usize, state: &mut State) {
+        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
+        state.gaps.clear();
+        state.gaps.extend(self.gaps.iter().map(|g| g[lane]));
+        state.speeds.clear();
+        state.speeds.extend(self.speeds.iter().map(|p| p[lane]));
+        state.lead = self.lead[lane];
+    }
+
+    /// The state of lane `lane`.
+    pub fn state(&self, lane: usize) -> State {
+        let mut s = State { gaps: Vec::new(), speeds: Vec::new(), lead: 0.0 };
+        self.state_into(lane, &mut s);
+        s
+    }
+
+    /// Advances every lane by `steps` steps of `baoab` (the scheme the group was made for).
+    pub fn advance(&mut self, baoab: &Baoab, steps: u64) {
+        assert_eq!(self.pad.len(), self.gaps.len() + 2 * baoab.band(), "the group's scheme");
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+                // SAFETY: AVX2 was detected on this machine just above.
+                unsafe { self.advance_avx2(baoab, steps) }
+            }
+            _ => self.advance_portable(baoab, steps),
+        }
+    }
+
+    #[inline(always)]
+    fn advance_portable(&mut self, baoab: &Baoab, steps: u64) {
+        for _ in 0..steps {
+            let xi = self.normals.normals(self.step);
+            let pads = (&mut self.pad[..], &mut self.xi_pad[..]);
+            let (g, p, lead, f) =
+                (&mut self.gaps, &mut self.speeds, &mut self.lead, &mut self.force);
+            baoab.step_lanes(g, p, lead, xi, f, pads);
+            self.step += 1;
+        }
+    }
+
+    /// [`Self::advance_portable`] compiled for AVX2 (no FMA: the same roundings).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn advance_avx2(&mut self, baoab: &Baoab, steps: u64) {
+        self.advance_portable(baoab, steps);
+    }
+}
