@@ -232,8 +232,8 @@ impl Baoab {
                 let (up, down) = (&pad[c + m], &pad[c - m]);
                 let (xu, xd) = (&xi_pad[c + m], &xi_pad[c - m]);
                 for l in 0..L {
-                    acc[l] = acc[l] + a[m] * (up[l] + down[l]);
-                    eta[l] = eta[l] + s[m] * (xu[l] + xd[l]);
+                    acc[l] += a[m] * (up[l] + down[l]);
+                    eta[l] += s[m] * (xu[l] + xd[l]);
                 }
             }
             for l in 0..L {
@@ -268,7 +268,7 @@ fn fill<const L: usize>(
 fn kick<const L: usize>(speeds: &mut [[f64; L]], force: &[[f64; L]], half: f64) {
     for (p, f) in speeds.iter_mut().zip(force) {
         for l in 0..L {
-            p[l] = p[l] + half * f[l];
+            p[l] += half * f[l];
         }
     }
 }
@@ -280,11 +280,11 @@ fn drift<const L: usize>(gaps: &mut [[f64; L]], speeds: &[[f64; L]], lead: &mut 
     for i in 0..n {
         let next = if i + 1 < n { i + 1 } else { 0 };
         for l in 0..L {
-            gaps[i][l] = gaps[i][l] + h * (speeds[next][l] - speeds[i][l]);
+            gaps[i][l] += h * (speeds[next][l] - speeds[i][l]);
         }
     }
     for l in 0..L {
-        lead[l] = lead[l] + h * speeds[0][l];
+        lead[l] += h * speeds[0][l];
     }
 }
 
