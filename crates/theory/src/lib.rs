@@ -16,6 +16,10 @@
 //!   ([`scheme_step`], [`scheme_noise`]), which gives the moments a simulation at step δt must
 //!   match exactly.
 //!
+//! - the BAOAB splitting of [`phcf_core::Baoab`] is likewise an exact linear recursion per mode
+//!   ([`baoab_step`], [`baoab_noise`]), with p̄ the exact OU process ([`baoab_transient`],
+//!   [`baoab_stationary`]); [`stability_limit`] is the largest stable step of each scheme.
+//!
 //! From these: the eigenvalues and stability verdicts ([`eigenvalues`], [`stability`],
 //! [`scheme_stability`]), the Gaussian limit laws ([`stationary`], [`scheme_stationary`]), the
 //! transient moments from the uniform start ([`scheme_transient`], [`continuous_transient`]) and
@@ -47,6 +51,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod baoab;
 #[cfg(test)]
 mod dense;
 mod eigen;
@@ -59,6 +64,10 @@ mod stability;
 mod stationary;
 mod transient;
 
+pub use baoab::{
+    baoab_moments, baoab_noise, baoab_stability, baoab_stationary, baoab_step, baoab_transient,
+    stability_limit, stability_of, stationary_of, transient_of,
+};
 pub use eigen::{eigenvalues, max_re_lambda};
 pub use modes::{ModeMatrix, mode_drift, mode_noise};
 pub use moments::Moments;

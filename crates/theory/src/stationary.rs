@@ -35,7 +35,11 @@ pub struct Stationary {
 }
 
 impl Stationary {
-    fn assemble(model: &Model, mean: Option<(f64, f64)>, modes: Option<Vec<ModeMatrix>>) -> Self {
+    pub(crate) fn assemble(
+        model: &Model,
+        mean: Option<(f64, f64)>,
+        modes: Option<Vec<ModeMatrix>>,
+    ) -> Self {
         let sums = modes.as_deref().map(DeviationSums::new);
         let both = mean.zip(sums);
         Stationary {

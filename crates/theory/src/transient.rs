@@ -31,7 +31,7 @@ pub struct Transient {
 }
 
 impl Transient {
-    fn push(&mut self, model: &Model, t: f64, m: &Moments) {
+    pub(crate) fn push(&mut self, model: &Model, t: f64, m: &Moments) {
         self.times.push(t);
         self.mean_speed.push(m.mean_speed);
         self.mean_speed_variance.push(m.mean_speed_variance);
@@ -47,11 +47,11 @@ impl Transient {
 /// The modes j = 1, …, ⌊N/2⌋ are computed; mode N − j is their exact conjugate, because
 /// M_{N−j} = conj(M_j), Q_{N−j} = conj(Q_j) (and B likewise) hold exactly in floating point
 /// (see `modes::wave`) and conjugation commutes with every arithmetic operation.
-fn half(n: usize) -> std::ops::RangeInclusive<usize> {
+pub(crate) fn half(n: usize) -> std::ops::RangeInclusive<usize> {
     1..=n / 2
 }
 
-fn expand(n: usize, half: &[ModeMatrix]) -> Vec<ModeMatrix> {
+pub(crate) fn expand(n: usize, half: &[ModeMatrix]) -> Vec<ModeMatrix> {
     (1..n)
         .map(|j| if j <= n / 2 { half[j - 1] } else { half[n - j - 1].map(|z| z.conj()) })
         .collect()

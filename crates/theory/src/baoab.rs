@@ -1,0 +1,260 @@
+//! The BAOAB scheme of [`phcf_core::Baoab`] mode by mode: its one-step map, its noise, its exact
+//! moments from the uniform start, its limit law and its stability; and the largest stable step
+//! of each scheme.
+
+use crate::eigen::quadratic_roots;
+use crate::lyapunov::discrete_lyapunov;
+use crate::modes::{ModeMatrix, characteristic, mode_drift, wave};
+use crate::moments::Moments;
+use crate::scheme::{SchemeStability, check_dt, scheme_stability};
+use crate::stationary::Stationary;
+use crate::transient::{Transient, expand, half};
+use nalgebra::Complex;
+use phcf_core::{Integrator, Model, TimeGrid};
+
+/// (e^{−λh}, σ²(1 − e^{−2λh})/(2λ)) at λ = γ + βμ_j: the O step of mode j (σ²h for λ = 0).
+fn ou(model: &Model, dt: f64, mu: f64) -> (f64, f64) {
+    let lambda = model.gamma() + model.beta() * mu;
+    let s2 = model.sigma() * model.sigma();
+    let var = if lambda > 0.0 { -(-2.0 * lambda * dt).exp_m1() / (2.0 * lambda) } else { dt };
+    ((-lambda * dt).exp(), s2 * var)
+}
+
+/// The half kick and the half drift of mode j: K = [[1, 0], [h b/2, 1]], D = [[1, h e/2], [0, 1]]
+/// with B_j = [[0, e], [b, d]] ([`mode_drift`]).
+fn kick_drift(model: &Model, dt: f64, j: usize) -> (ModeMatrix, ModeMatrix) {
+    let b = mode_drift(model, j);
+    let (e, g) = (b[(0, 1)], b[(1, 0)]);
+    let (one, zero, h) = (Complex::new(1.0, 0.0), Complex::ZERO, Complex::new(0.5 * dt, 0.0));
+    (ModeMatrix::new(one, zero, g * h, one), ModeMatrix::new(one, e * h, zero, one))
+}
+
+/// M_j, the one-step map of mode j ≥ 1 of BAOAB for the linear model:
+/// M_j = K D O D K with the half kick K, the half drift D (see `kick_drift`) and the exact OU
+/// step O = diag(1, e^{−(γ + βμ_j)δt}) of the friction.
+///
+/// # Panics
+/// If j ≥ N or δt is not finite and > 0.
+pub fn baoab_step(model: &Model, dt: f64, j: usize) -> ModeMatrix {
+    check_dt(dt);
+    let (k, d) = kick_drift(model, dt, j);
+    let (a, _) = ou(model, dt, wave(model.vehicles(), j).mu);
+    let one = Complex::new(1.0, 0.0);
+    let o = ModeMatrix::new(one, Complex::ZERO, Complex::ZERO, Complex::new(a, 0.0));
+    k * d * o * d * k
+}
+
+/// Q_j, the covariance of the noise of mode j in one step of BAOAB: the O step's noise
+/// (0, s_j ξ̂_j), E|ξ̂_j|² = 1, s_j² = σ²(1 − e^{−2λ_j δt})/(2λ_j), carried by the second half
+/// drift and kick: Q_j = (K D) diag(0, s_j²) (K D)*.
+///
+/// # Panics
+/// If j ≥ N or δt is not finite and > 0.
+pub fn baoab_noise(model: &Model, dt: f64, j: usize) -> ModeMatrix {
+    check_dt(dt);
+    let (k, d) = kick_drift(model, dt, j);
+    let (_, s2) = ou(model, dt, wave(model.vehicles(), j).mu);
+    let z = Complex::ZERO;
+    let kd = k * d;
+    kd * ModeMatrix::new(z, z, z, Complex::new(s2, 0.0)) * kd.adjoint()
+}
+
+/// The stability of BAOAB at step δt, from the eigenvalues of every M_j. Mode 0 (p̄) is the
+/// exact OU step of the friction, so `mean_speed_converges` is γ > 0 at every δt.
+///
+/// # Panics
+/// If δt is not finite and > 0.
+pub fn baoab_stability(model: &Model, dt: f64) -> SchemeStability {
+    check_dt(dt);
+    let n = model.vehicles();
+    let spectral_radius: Vec<f64> = (0..n)
+        .map(|j| if j == 0 { 1.0 } else { spectral_radius(&baoab_step(model, dt, j)) })
+        .collect();
+    let (worst_mode, growth_rate) = (1..n)
+        .map(|j| (j, spectral_radius[j].ln() / dt))
+        .fold((0, f64::NEG_INFINITY), |b, x| if x.1 > b.1 { x } else { b });
+    SchemeStability {
+        dt,
+        spectral_radius,
+        growth_rate,
+        worst_mode,
+        stable: growth_rate < 0.0,
+        mean_speed_converges: model.gamma() > 0.0,
+    }
+}
+
+/// ρ(M), from the roots of m² − tr M m + det M.
+fn spectral_radius(m: &ModeMatrix) -> f64 {
+    let [a, b] = quadratic_roots(-m.trace(), m.determinant());
+    a.norm().max(b.norm())
+}
+
+/// The exact moment recursion of BAOAB from the uniform start: p̄ is the exact OU step,
+/// m⁺ = p* + e^{−γδt}(m − p*), v⁺ = e^{−2γδt} v + σ²(1 − e^{−2γδt})/(2γN) (σ²δt/N for γ = 0),
+/// and every mode P⁺ = M_j P M_j* + Q_j.
+struct Recursion<'a> {
+    model: &'a Model,
+    mean: f64,
+    var: f64,
+    decay: f64,
+    target: f64,
+    fresh: f64,
+    maps: Vec<(ModeMatrix, ModeMatrix)>,
+    cov: Vec<ModeMatrix>,
+}
+
+impl<'a> Recursion<'a> {
+    fn new(model: &'a Model, dt: f64, p0: f64) -> Self {
+        check_dt(dt);
+        let n = model.vehicles();
+        let (decay, s2) = ou(model, dt, 0.0);
+        Recursion {
+            model,
+            mean: p0,
+            var: 0.0,
+            decay,
+            target: if model.gamma() > 0.0 { model.uniform_speed() } else { 0.0 },
+            fresh: s2 / n as f64,
+            maps: half(n).map(|j| (baoab_step(model, dt, j), baoab_noise(model, dt, j))).collect(),
+            cov: vec![ModeMatrix::zeros(); n / 2],
+        }
+    }
+
+    fn step(&mut self) {
+        self.mean = self.target + self.decay * (self.mean - self.target);
+        self.var = self.decay * self.decay * self.var + self.fresh;
+        for (p, (m, q)) in self.cov.iter_mut().zip(&self.maps) {
+            *p = m * *p * m.adjoint() + q;
+        }
+    }
+
+    fn moments(&self) -> Moments {
+        let modes = expand(self.model.vehicles(), &self.cov);
+        Moments { mean_speed: self.mean, mean_speed_variance: self.var, modes }
+    }
+}
+
+/// The exact moments of BAOAB after `steps` steps of δt from the uniform start at speed p0.
+///
+/// # Panics
+/// If δt is not finite and > 0.
+pub fn baoab_moments(model: &Model, dt: f64, steps: u64, p0: f64) -> Moments {
+    let mut r = Recursion::new(model, dt, p0);
+    for _ in 0..steps {
+        r.step();
+    }
+    r.moments()
+}
+
+/// The exact expected observables of BAOAB at every record time of `grid` (t = 0 included),
+/// from the uniform start at speed p0 (O(steps · N), stable or not).
+pub fn baoab_transient(model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
+    let mut r = Recursion::new(model, grid.dt(), p0);
+    let mut out = Transient::default();
+    out.push(model, 0.0, &r.moments());
+    for record in 1..grid.records() {
+        for _ in 0..grid.record_every() {
+            r.step();
+        }
+        out.push(model, grid.record_time(record), &r.moments());
+    }
+    out
+}
+
+/// The stationary moments of BAOAB at step δt: p̄ has the continuous limit
+/// N(p*, σ²/(2γN)) exactly (γ > 0); each deviation mode solves P = M_j P M_j* + Q_j when every
+/// ρ(M_j) < 1.
+///
+/// # Panics
+/// If δt is not finite and > 0.
+pub fn baoab_stationary(model: &Model, dt: f64) -> Stationary {
+    let n = model.vehicles();
+    let s = baoab_stability(model, dt);
+    let mean = s.mean_speed_converges.then(|| {
+        let s2 = model.sigma() * model.sigma();
+        (model.uniform_speed(), s2 / (2.0 * model.gamma() * n as f64))
+    });
+    let modes = if s.stable {
+        (1..n)
+            .map(|j| discrete_lyapunov(&baoab_step(model, dt, j), &baoab_noise(model, dt, j)))
+            .collect()
+    } else {
+        None
+    };
+    Stationary::assemble(model, mean, modes)
+}
+
+/// The transient moments of `integrator` at step δt (what a simulation must match).
+pub fn transient_of(integrator: Integrator, model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
+    match integrator {
+        Integrator::EulerMaruyama => crate::scheme_transient(model, grid, p0),
+        Integrator::Baoab => baoab_transient(model, grid, p0),
+    }
+}
+
+/// The stationary moments of `integrator` at step δt.
+pub fn stationary_of(integrator: Integrator, model: &Model, dt: f64) -> Stationary {
+    match integrator {
+        Integrator::EulerMaruyama => crate::scheme_stationary(model, dt),
+        Integrator::Baoab => baoab_stationary(model, dt),
+    }
+}
+
+/// The stability of `integrator` at step δt.
+pub fn stability_of(integrator: Integrator, model: &Model, dt: f64) -> SchemeStability {
+    match integrator {
+        Integrator::EulerMaruyama => scheme_stability(model, dt),
+        Integrator::Baoab => baoab_stability(model, dt),
+    }
+}
+
+/// ρ(M_j) above 1 by more than this counts as growth (neutral modes have ρ = 1 to rounding).
+const NEUTRAL: f64 = 1e-9;
+
+/// Whether `integrator` at δt keeps bounded every mode that is bounded in continuous time
+/// (Re λ_{j,k} ≤ 0 for both roots; modes that grow in continuous time are left out), and, for
+/// the paper's scheme, p̄ (0 < γδt < 2 when γ > 0; BAOAB's p̄ is exact at every δt).
+fn keeps_stable_modes(integrator: Integrator, model: &Model, dt: f64, bounded: &[usize]) -> bool {
+    let gdt = model.gamma() * dt;
+    if integrator == Integrator::EulerMaruyama && gdt >= 2.0 {
+        return false;
+    }
+    let radius = stability_of(integrator, model, dt).spectral_radius;
+    bounded.iter().all(|&j| radius[j] <= 1.0 + NEUTRAL)
+}
+
+/// The largest stable step of `integrator` for the linear `model`: the smallest δt > 0 at which
+/// a mode that is bounded in continuous time grows (or, for the paper's scheme, p̄ diverges:
+/// γδt ≥ 2), found on a geometric scan from 10⁻⁴ by factors 1.05 and refined by bisection to a
+/// relative 10⁻¹⁰. `None` when no δt up to 10⁴ is unstable (or every mode grows in continuous
+/// time and γ = 0, so that there is nothing to keep).
+pub fn stability_limit(integrator: Integrator, model: &Model) -> Option<f64> {
+    let bounded: Vec<usize> = (1..model.vehicles())
+        .filter(|&j| {
+            let (a, b) = characteristic(model, j);
+            quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
+        })
+        .collect();
+    let ok = |dt: f64| keeps_stable_modes(integrator, model, dt, &bounded);
+    let mut lo = 1e-4;
+    if !ok(lo) {
+        return Some(lo);
+    }
+    let mut hi = lo;
+    while ok(hi) {
+        lo = hi;
+        hi *= 1.05;
+        if hi > 1e4 {
+            return None;
+        }
+    }
+    while hi - lo > 1e-10 * lo {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid) { lo = mid } else { hi = mid }
+    }
+    Some(lo)
+}
+
+#[cfg(test)]
+#[path = "baoab_tests.rs"]
+mod tests;
