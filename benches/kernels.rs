@@ -36,6 +36,7 @@ fn ensemble(replicas: u64, horizon: f64) -> Ensemble {
     Ensemble {
         model: closed_loop(),
         grid: TimeGrid::new(0.001, horizon, 0.1).unwrap(),
+        scheme: Default::default(),
         initial_speed: None,
         seed: 1,
         replicas,

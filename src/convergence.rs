@@ -1,4 +1,5 @@
-//! `phcf convergence`: the weak error of the paper's scheme, and its order.
+//! `phcf convergence`: the weak error of the scenario's scheme (`time.scheme`: the paper's by
+//! default, or `baoab`), and its order.
 //!
 //! For each step δt_i of `--dt`, the scenario's ensemble is run from its uniform start to the
 //! fixed time T (`--time`, default the scenario's horizon), and two weak quantities are
@@ -11,7 +12,7 @@
 //!   moment m₄.
 //!
 //! Beside each estimate: the exact value of the scheme at that δt (phcf-theory's
-//! `scheme_transient`, what the simulation estimates without bias), the continuous-time value
+//! `scheme_transient`, or `baoab_transient` for `time.scheme = "baoab"`, what the simulation estimates without bias), the continuous-time value
 //! (`continuous_moments`, the limit δt → 0), and the weak error = estimate − continuous (its SE
 //! is the estimate's). The bias = scheme − continuous is the error without Monte-Carlo noise.
 //!
@@ -33,7 +34,8 @@
 //!   O(δt²) term curves log|e|, because the weights favour the coarse steps.
 //!
 //! A quantity the scheme computes exactly (Var[p̄] without control: the drift telescopes and
-//! Var[p̄(kδt)] = σ²kδt/N for every δt) has no bias; its exact fit is NaN.
+//! Var[p̄(kδt)] = σ²kδt/N for every δt; under BAOAB p̄ is the exact OU process for every
+//! control) has no bias; its exact fit is NaN.
 //!
 //! Step i (0-based, in the order given) uses the seed S + i, so the estimates of different
 //! steps are independent, as the weighted fit assumes.
@@ -52,7 +54,7 @@ use phcf_core::{OBSERVABLES, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
 use phcf_output::{Column, Metadata, Table, write_table};
 use phcf_scenario::{self as scenario, Scenario};
-use phcf_theory::{continuous_moments, scheme_transient};
+use phcf_theory::{continuous_moments, transient_of};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -261,6 +263,7 @@ fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[
     let ens = Ensemble {
         model: s.model,
         grid,
+        scheme: s.scheme,
         initial_speed: s.initial_speed,
         seed,
         replicas: s.replicas,
@@ -280,7 +283,7 @@ fn measure(s: &Scenario, dt: f64, t: f64, seed: u64, threads: usize) -> Result<[
     phcf_ensemble::run(&ens, &pred, threads, &mut acc, hooks)
         .map_err(|e| Fail::Run(e.to_string()))?;
     let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
-    let exact = scheme_transient(&s.model, &grid, p0);
+    let exact = transient_of(s.scheme, &s.model, &grid, p0);
     let cont = continuous_moments(&s.model, t, p0);
     let v = acc.at(1, index("speed_variance"));
     let (s2, s2_se) = sample_variance(&pbar);

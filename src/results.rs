@@ -51,6 +51,7 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
     Ensemble {
         model: s.model,
         grid: s.grid,
+        scheme: s.scheme,
         initial_speed: s.initial_speed,
         seed: s.seed,
         replicas: s.replicas,

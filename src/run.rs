@@ -134,7 +134,7 @@ pub fn run(args: RunArgs) -> Result<(), Fail> {
         };
         work.create(&s.resolved, &options)?;
     }
-    for w in warnings::physical(s, &predictions) {
+    for w in warnings::step_size(s).into_iter().chain(warnings::physical(s, &predictions)) {
         eprintln!("warning: {w}");
     }
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));

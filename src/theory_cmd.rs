@@ -1,7 +1,8 @@
 //! `phcf theory`: the predictions of section 3 for a scenario, without simulating.
 
+use phcf_core::Integrator;
 use phcf_scenario::Scenario;
-use phcf_theory::{Criterion, scheme_stability, scheme_stationary, stability, stationary};
+use phcf_theory::{Criterion, stability, stability_limit, stability_of, stationary, stationary_of};
 use serde_json::{Value, json};
 
 /// The theory of a scenario as JSON (the `--format json` output; the table prints the same).
@@ -9,9 +10,17 @@ pub fn theory_json(s: &Scenario) -> Value {
     let m = &s.model;
     let dt = s.grid.dt();
     let st = stability(m);
-    let ss = scheme_stability(m, dt);
+    let ss = stability_of(s.scheme, m, dt);
     let cont = stationary(m);
-    let disc = scheme_stationary(m, dt);
+    let disc = stationary_of(s.scheme, m, dt);
+    // The largest stable δt of each scheme (of the linearisation for a nonlinear model).
+    let limits_dt: serde_json::Map<String, Value> = Integrator::ALL
+        .iter()
+        .map(|&i| {
+            let limit = m.linearised().ok().and_then(|l| stability_limit(i, &l));
+            (i.name().to_string(), json!(limit))
+        })
+        .collect();
     let criterion = match st.criterion {
         Criterion::ExactCondition => "exact closed-loop condition (Frank's criterion, every j)",
         Criterion::Eigenvalues => "eigenvalues of the modes j >= 1",
@@ -40,7 +49,9 @@ pub fn theory_json(s: &Scenario) -> Value {
             "gamma_T_plus_2_alpha_T_squared": c.value, "holds": c.holds })),
         "mean_speed_converges": st.mean_speed_converges,
         "speed_variance_growth_rate": if st.stable { 0.0 } else { 2.0 * st.max_re_lambda },
+        "stability_limit": limits_dt,
         "scheme": {
+            "name": s.scheme.name(),
             "dt": dt,
             "stable": ss.stable,
             "growth_rate_of_modes": ss.growth_rate,
@@ -77,12 +88,21 @@ pub fn print_table(v: &Value) {
     println!("mean speed           {mean}");
     println!("growth rate of V     {}", f(&v["speed_variance_growth_rate"]));
     println!("D in Var p̄ ≈ D t     {}", f(&v["mean_speed_diffusion"]));
+    let limits: Vec<String> = Integrator::ALL
+        .iter()
+        .map(|i| {
+            let limit = &v["stability_limit"][i.name()];
+            let shown = if limit.is_null() { "none".to_string() } else { f(limit) };
+            format!("{} {shown}", i.name())
+        })
+        .collect();
+    println!("largest stable δt    {}", limits.join(", "));
     println!();
     println!(
         "{:<26} {:>14} {:>14}",
         "limit",
         "continuous",
-        format!("scheme δt={}", v["scheme"]["dt"])
+        format!("{} δt={}", v["scheme"]["name"].as_str().unwrap_or("scheme"), v["scheme"]["dt"])
     );
     let (c, d) = (&v["limits"], &v["scheme"]["limits"]);
     for key in [

@@ -34,3 +34,18 @@ pub fn physical(s: &Scenario, p: &Predictions) -> Vec<String> {
     }
     Vec::new()
 }
+
+/// The warning for a step beyond the largest stable step of the scenario's scheme
+/// (phcf-theory's `stability_limit`, of the linearisation for a nonlinear model), if any.
+pub fn step_size(s: &Scenario) -> Option<String> {
+    let linear = s.model.linearised().ok()?;
+    let limit = phcf_theory::stability_limit(s.scheme, &linear)?;
+    let dt = s.grid.dt();
+    (dt > limit).then(|| {
+        format!(
+            "time.dt = {dt} is beyond the stability limit of the {} scheme for this model \
+             (δt < {limit:.6}): modes that decay in continuous time grow in the simulation",
+            s.scheme.name()
+        )
+    })
+}

@@ -132,6 +132,7 @@ pub fn simulate(
     let ens = Ensemble {
         model,
         grid,
+        scheme: Default::default(),
         initial_speed: p0,
         seed,
         replicas,

@@ -171,6 +171,7 @@ mod tests {
         let ens = Ensemble {
             model,
             grid: TimeGrid::new(0.01, 1.0, 0.1).unwrap(),
+            scheme: Default::default(),
             initial_speed: None,
             seed: 3,
             replicas: 100,

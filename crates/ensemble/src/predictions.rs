@@ -2,14 +2,14 @@
 
 use crate::estimators::Predictions;
 use crate::runner::Ensemble;
-use phcf_theory::{scheme_stability, scheme_stationary, scheme_transient, stability};
+use phcf_theory::{stability, stability_of, stationary_of, transient_of};
 
 /// |growth rate| below which the deviation process is called marginal (no theory value).
 const MARGINAL: f64 = 1e-12;
 
 impl Predictions {
-    /// The predictions for `ens`: the scheme's exact moments at its step δt (what a finite-δt
-    /// simulation must match), and the continuous-time stability verdict and max Re λ.
+    /// The predictions for `ens`: the exact moments of its scheme (`ens.scheme`: the paper's or
+    /// BAOAB) at its step δt (what a finite-δt simulation must match), and the continuous-time stability verdict and max Re λ.
     ///
     /// The theory of a limit estimate (a per-replica average over the window) is the window
     /// average of the scheme's exact transient moment, which is the estimator's exact
@@ -18,9 +18,9 @@ impl Predictions {
     pub fn new(ens: &Ensemble) -> Self {
         let (model, grid) = (&ens.model, &ens.grid);
         let p0 = ens.initial_speed.unwrap_or(model.uniform_speed());
-        let tr = scheme_transient(model, grid, p0);
-        let st = scheme_stationary(model, grid.dt());
-        let ss = scheme_stability(model, grid.dt());
+        let tr = transient_of(ens.scheme, model, grid, p0);
+        let st = stationary_of(ens.scheme, model, grid.dt());
+        let ss = stability_of(ens.scheme, model, grid.dt());
         let exact = stability(model);
         let last = tr.mean_speed.len() - 1;
         let window = ens.window_start();

@@ -4,8 +4,8 @@ use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
 use phcf_core::{
-    Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, Scheme, State,
-    TimeGrid,
+    Baoab, BaoabGroup, Integrator, Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup,
+    ReplicaStream, Scheme, State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -30,6 +30,8 @@ pub struct Ensemble {
     pub model: Model,
     /// The time grid.
     pub grid: TimeGrid,
+    /// The integrator (`time.scheme`).
+    pub scheme: Integrator,
     /// The initial speed (None: the uniform-flow speed).
     pub initial_speed: Option<f64>,
     /// The seed of the counter-based streams.
@@ -235,8 +237,9 @@ pub fn run_observed(
 
 /// Simulates block `b`: its replicas in order, pushing into the block's own accumulator.
 ///
-/// The replicas run [`LANES`] at a time in a [`ReplicaGroup`] (structure of arrays across
-/// replicas, SIMD on the best [`Isa`] of the machine), or one by one; every path gives the
+/// The replicas run [`LANES`] at a time in a [`ReplicaGroup`] (the paper's scheme) or a
+/// [`BaoabGroup`] (`ens.scheme` = BAOAB), structure of arrays across replicas, SIMD on the best
+/// [`Isa`] of the machine, or one by one; every path gives the
 /// same bits (see [`ReplicaGroup`]), so the choice only changes the speed. `PHCF_KERNEL` =
 /// `scalar`, `portable` or `avx2` forces one, for benchmarks.
 pub fn simulate_block(
@@ -247,17 +250,57 @@ pub fn simulate_block(
 ) -> (Accumulator, BlockRows) {
     let mut acc = Accumulator::new(ens, predictions, b..b + 1);
     let mut rows = BlockRows::default();
-    let scheme = Scheme::new(&ens.model, ens.grid.dt());
     let replicas = ens.block_replicas(b);
     let mut bufs = Buffers {
         state: State::uniform(&ens.model, ens.initial_speed)
             .expect("the initial speed is validated with the scenario"),
         positions: Vec::with_capacity(ens.model.vehicles()),
     };
+    let out = (&mut acc, &mut rows, &mut bufs);
+    match ens.scheme {
+        Integrator::EulerMaruyama => {
+            let scheme = Scheme::new(&ens.model, ens.grid.dt());
+            let alone = |state: &mut State, xi: &[f64]| scheme.step(state, xi);
+            let group = |isa: Isa, first: u64, lanes: usize| {
+                let mut g =
+                    ReplicaGroup::new(&ens.model, ens.initial_speed, ens.seed, first as u32, lanes)
+                        .expect("the initial speed is validated with the scenario");
+                g.set_isa(isa);
+                EulerGroup(g, &scheme)
+            };
+            replicas_of(ens, predictions, replicas, progress, out, alone, group);
+        }
+        Integrator::Baoab => {
+            let baoab = Baoab::new(&ens.model, ens.grid.dt());
+            let mut scratch = baoab.scratch();
+            let alone = |state: &mut State, xi: &[f64]| baoab.step(state, xi, &mut scratch);
+            let group = |isa: Isa, first: u64, lanes: usize| {
+                let (m, p0, seed) = (&ens.model, ens.initial_speed, ens.seed);
+                let mut g = BaoabGroup::new(m, &baoab, p0, seed, first as u32, lanes)
+                    .expect("the initial speed is validated with the scenario");
+                g.set_isa(isa);
+                SplitGroup(g, &baoab)
+            };
+            replicas_of(ens, predictions, replicas, progress, out, alone, group);
+        }
+    }
+    (acc, rows)
+}
+
+/// The replicas of a block, one by one with `alone` or in groups made by `group`.
+fn replicas_of<G: Lanes>(
+    ens: &Ensemble,
+    predictions: &Predictions,
+    replicas: Range<u64>,
+    progress: &(dyn Fn(u64) + Sync),
+    (acc, rows, bufs): (&mut Accumulator, &mut BlockRows, &mut Buffers),
+    mut alone: impl FnMut(&mut State, &[f64]),
+    group: impl Fn(Isa, u64, usize) -> G,
+) {
     match kernel() {
         Kernel::Scalar => {
             for r in replicas {
-                replica_alone(ens, predictions, &scheme, r, &mut acc, &mut rows, &mut bufs);
+                replica_alone(ens, predictions, &mut alone, r, acc, rows, bufs);
                 progress(1);
             }
         }
@@ -265,20 +308,51 @@ pub fn simulate_block(
             let mut first = replicas.start;
             while first < replicas.end {
                 let lanes = ((replicas.end - first) as usize).min(LANES);
-                let group = (isa, first, lanes);
-                replica_group(ens, predictions, &scheme, group, &mut acc, &mut rows, &mut bufs);
+                let g = group(isa, first, lanes);
+                replica_group(ens, predictions, g, (first, lanes), acc, rows, bufs);
                 progress(lanes as u64);
                 first += lanes as u64;
             }
         }
     }
-    (acc, rows)
+}
+
+/// Replicas advanced together, one per lane.
+trait Lanes {
+    /// Advances every lane by `steps` steps.
+    fn advance(&mut self, steps: u64);
+    /// The state of lane `lane`, into `state`.
+    fn state_into(&self, lane: usize, state: &mut State);
+}
+
+/// A [`ReplicaGroup`] with its scheme.
+struct EulerGroup<'a>(ReplicaGroup, &'a Scheme);
+
+impl Lanes for EulerGroup<'_> {
+    fn advance(&mut self, steps: u64) {
+        self.0.advance(self.1, steps);
+    }
+    fn state_into(&self, lane: usize, state: &mut State) {
+        self.0.state_into(lane, state);
+    }
+}
+
+/// A [`BaoabGroup`] with its scheme.
+struct SplitGroup<'a>(BaoabGroup, &'a Baoab);
+
+impl Lanes for SplitGroup<'_> {
+    fn advance(&mut self, steps: u64) {
+        self.0.advance(self.1, steps);
+    }
+    fn state_into(&self, lane: usize, state: &mut State) {
+        self.0.state_into(lane, state);
+    }
 }
 
 /// How [`simulate_block`] advances replicas.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Kernel {
-    /// One replica at a time: [`ReplicaStream`] and [`Scheme::step`].
+    /// One replica at a time: [`ReplicaStream`] and [`Scheme::step`] (or [`Baoab::step`]).
     Scalar,
     /// [`LANES`] replicas at a time on an instruction set.
     Group(Isa),
@@ -308,7 +382,7 @@ struct Buffers {
 fn replica_alone(
     ens: &Ensemble,
     predictions: &Predictions,
-    scheme: &Scheme,
+    step: &mut impl FnMut(&mut State, &[f64]),
     r: u64,
     acc: &mut Accumulator,
     rows: &mut BlockRows,
@@ -324,7 +398,7 @@ fn replica_alone(
         if record > 0 {
             for _ in 0..ens.grid.record_every() {
                 stream.fill_step(&mut xi);
-                scheme.step(&mut state, &xi);
+                step(&mut state, &xi);
             }
         }
         if !record_replica(ens, record, r, &state, &mut trace, acc, rows, &mut bufs.positions) {
@@ -334,22 +408,19 @@ fn replica_alone(
     trace.finish(&state, &mut acc.estimators);
 }
 
-/// The replicas `first .. first + lanes` of `(isa, first, lanes)` together. Per record time
+/// The replicas `first .. first + lanes` of `group` together. Per record time
 /// the lanes are recorded in replica order, and each replica's rows and estimators are
 /// handed over in replica order at the end, so the accumulator and the rows receive exactly
 /// what [`replica_alone`] gives them replica after replica.
 fn replica_group(
     ens: &Ensemble,
     predictions: &Predictions,
-    scheme: &Scheme,
-    (isa, first, lanes): (Isa, u64, usize),
+    mut group: impl Lanes,
+    (first, lanes): (u64, usize),
     acc: &mut Accumulator,
     rows: &mut BlockRows,
     bufs: &mut Buffers,
 ) {
-    let mut group = ReplicaGroup::new(&ens.model, ens.initial_speed, ens.seed, first as u32, lanes)
-        .expect("the initial speed is validated with the scenario");
-    group.set_isa(isa);
     let window = ens.window_start();
     let mut traces: Vec<_> = (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
     let mut alive = vec![true; lanes];
@@ -361,7 +432,7 @@ fn replica_group(
             if !alive.contains(&true) {
                 break;
             }
-            group.advance(scheme, ens.grid.record_every());
+            group.advance(ens.grid.record_every());
         }
         for lane in 0..lanes {
             if !alive[lane] {

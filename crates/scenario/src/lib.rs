@@ -361,7 +361,12 @@ const SPECS: [Spec; 20] = [
     key("time", "dt", Ty::Real, "a number > 0"),
     key("time", "horizon", Ty::Real, "a number >= time.dt, a whole number of steps"),
     key("time", "record_every", Ty::Real, "a whole number of steps dividing time.horizon"),
-    key("time", "scheme", Ty::Str, r#""euler-maruyama" (the paper's scheme, the default)"#),
+    key(
+        "time",
+        "scheme",
+        Ty::Str,
+        r#""euler-maruyama" (the paper's scheme, the default) or "baoab""#,
+    ),
     key("ensemble", "replicas", Ty::Int, "an integer >= 1"),
     key("ensemble", "seed", Ty::Int, "an integer from 0 to 2^63 - 1"),
     key("analysis", "stationary_from", Ty::Real, "a number >= 0 and < time.horizon, optional"),
