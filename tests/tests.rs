@@ -10,6 +10,7 @@ mod shards;
 mod statistics;
 mod summary;
 mod value_stability;
+mod weak_baoab;
 mod weak_common;
 mod weak_limits;
 mod weak_order;

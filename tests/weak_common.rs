@@ -13,7 +13,7 @@
 //! - a Kolmogorov–Smirnov distance: the Dvoretzky–Kiefer–Wolfowitz–Massart inequality
 //!   P(D_R > ε) ≤ 2e^{−2Rε²}, valid for every R (no asymptotics).
 
-use phcf_core::{Model, OBSERVABLES, TimeGrid};
+use phcf_core::{Integrator, Model, OBSERVABLES, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Moments, Predictions, normal_cdf};
 use std::sync::atomic::AtomicBool;
 
@@ -129,10 +129,23 @@ pub fn simulate(
     replicas: u64,
     per_replica: bool,
 ) -> Run {
+    simulate_with(Integrator::EulerMaruyama, model, grid, p0, seed, replicas, per_replica)
+}
+
+/// [`simulate`] with the integrator `scheme`.
+pub fn simulate_with(
+    scheme: Integrator,
+    model: Model,
+    grid: TimeGrid,
+    p0: Option<f64>,
+    seed: u64,
+    replicas: u64,
+    per_replica: bool,
+) -> Run {
     let ens = Ensemble {
         model,
         grid,
-        scheme: Default::default(),
+        scheme,
         initial_speed: p0,
         seed,
         replicas,
