@@ -10,11 +10,14 @@
 //!   group of 8 replicas (`ReplicaGroup::normals`), and Philox4x32-10 block by block.
 //! - `step/*`: one step of a block of 64 replicas without the generator (fixed normals).
 //! - `replica/*`: one replica, and one group of 8, over 10⁴ steps with the generator.
+//! - `baoab/*`: the same for the BAOAB scheme (issue 17) at δt = 0.001 and 0.05 (its band K
+//!   of the O step depends on βδt), and the whole run with `time.scheme = "baoab"`.
 //!
 //! `cargo bench --bench kernels` runs them; BENCHMARKS.md holds the figures.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use phcf_core::{
-    Control, Isa, LANES, Model, ReplicaGroup, ReplicaStream, Scheme, State, TimeGrid, philox4x32_10,
+    Baoab, BaoabGroup, Control, Integrator, Isa, LANES, Model, ReplicaGroup, ReplicaStream, Scheme,
+    State, TimeGrid, philox4x32_10,
 };
 use phcf_ensemble::{Accumulator, Ensemble, Hooks, Predictions};
 use std::hint::black_box;
@@ -182,5 +185,54 @@ fn replica(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, run, generator, step, replica);
+fn baoab(c: &mut Criterion) {
+    let model = closed_loop();
+    let steps = 10_000u64;
+    let mut g = c.benchmark_group("baoab");
+    for dt in [0.001, 0.05] {
+        let b = Baoab::new(&model, dt);
+        g.throughput(Throughput::Elements(steps * N as u64));
+        g.bench_function(format!("replica_n20_1e4_steps_dt_{dt}_band_{}", b.band()), |bench| {
+            bench.iter(|| {
+                let mut state = State::uniform(&model, None).unwrap();
+                let mut scratch = b.scratch();
+                let mut stream = ReplicaStream::new(1, 0);
+                let mut xi = [0.0; N];
+                for _ in 0..steps {
+                    stream.fill_step(&mut xi);
+                    b.step(&mut state, &xi, &mut scratch);
+                }
+                black_box(state)
+            })
+        });
+        g.throughput(Throughput::Elements(steps * (N * LANES) as u64));
+        for isa in isas() {
+            let name = format!("group_of_8_n20_1e4_steps_dt_{dt}_{}", isa.name());
+            g.bench_function(name, |bench| {
+                bench.iter(|| {
+                    let mut group = BaoabGroup::new(&model, &b, None, 1, 0, LANES).unwrap();
+                    group.set_isa(isa);
+                    group.advance(&b, steps);
+                    black_box(group.state(0))
+                })
+            });
+        }
+    }
+    let ens = Ensemble { scheme: Integrator::Baoab, ..ensemble(512, 2.0) };
+    let predictions = Predictions::new(&ens);
+    g.sample_size(10).measurement_time(Duration::from_secs(15));
+    g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+    g.bench_function("run_closed_loop_512x2000_threads_1", |b| {
+        b.iter(|| {
+            let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
+            let cancel = AtomicBool::new(false);
+            let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
+            phcf_ensemble::run(&ens, &predictions, 1, &mut acc, hooks).unwrap();
+            black_box(acc.timeseries[acc.timeseries.len() - 1])
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, run, generator, step, replica, baoab);
 criterion_main!(benches);

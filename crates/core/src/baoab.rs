@@ -199,48 +199,58 @@ impl Baoab {
         let h = self.half;
         kick(speeds, force, h);
         drift(gaps, speeds, lead, h);
-        self.relax(speeds, xi, pad, xi_pad);
+        self.relax(speeds, xi, (pad, xi_pad));
         drift(gaps, speeds, lead, h);
         self.forces(gaps, force);
         kick(speeds, force, h);
     }
 
     /// O: p_n ← ((Σ_k a_k (p_{n+k} + p_{n−k})) + (Σ_k s_k (ξ_{n+k} + ξ_{n−k}))) + (1 − e^{−γh}) p*,
-    /// each sum from its k = 0 term a_0 p_n (resp. s_0 ξ_n) up to k = K.
+    /// each sum from its k = 0 term a_0 p_n (resp. s_0 ξ_n) up to k = K, accumulated in the
+    /// order of k, vehicle by vehicle with the lanes in registers.
     #[inline(always)]
     fn relax<const L: usize>(
         &self,
         speeds: &mut [[f64; L]],
         xi: &[[f64; L]],
-        pad: &mut [[f64; L]],
-        xi_pad: &mut [[f64; L]],
+        (pad, xi_pad): (&mut [[f64; L]], &mut [[f64; L]]),
     ) {
-        let n = speeds.len();
         let k = self.band();
         wrap(speeds, pad, k);
         wrap(xi, xi_pad, k);
-        let (a, s) = (&self.decay, &self.noise);
-        for (i, p) in speeds.iter_mut().enumerate() {
-            let c = i + k;
-            let mut acc = [0.0; L];
-            let mut eta = [0.0; L];
+        relax_band(k, speeds, pad, xi_pad, (&self.decay, &self.noise, self.shift));
+    }
+}
+
+/// The sums of [`Baoab::relax`] over the padded rows, band K = `k`.
+#[inline(always)]
+fn relax_band<const L: usize>(
+    k: usize,
+    speeds: &mut [[f64; L]],
+    pad: &[[f64; L]],
+    xi_pad: &[[f64; L]],
+    (a, s, shift): (&[f64], &[f64], f64),
+) {
+    let (a, s) = (&a[..=k], &s[..=k]);
+    let coefs = || a[1..].iter().zip(&s[1..]);
+    for (i, p) in speeds.iter_mut().enumerate() {
+        let (win, xw) = (&pad[i..i + 2 * k + 1], &xi_pad[i..i + 2 * k + 1]);
+        let (mut acc, mut eta) = ([0.0; L], [0.0; L]);
+        for l in 0..L {
+            acc[l] = a[0] * win[k][l];
+            eta[l] = s[0] * xw[k][l];
+        }
+        let rows = win[k + 1..].iter().zip(win[..k].iter().rev());
+        let noise = xw[k + 1..].iter().zip(xw[..k].iter().rev());
+        for (((u, d), (xu, xd)), (am, sm)) in rows.zip(noise).zip(coefs()) {
             for l in 0..L {
-                acc[l] = a[0] * pad[c][l];
-                eta[l] = s[0] * xi_pad[c][l];
-            }
-            for m in 1..=k {
-                let (up, down) = (&pad[c + m], &pad[c - m]);
-                let (xu, xd) = (&xi_pad[c + m], &xi_pad[c - m]);
-                for l in 0..L {
-                    acc[l] += a[m] * (up[l] + down[l]);
-                    eta[l] += s[m] * (xu[l] + xd[l]);
-                }
-            }
-            for l in 0..L {
-                p[l] = acc[l] + eta[l] + self.shift;
+                acc[l] += am * (u[l] + d[l]);
+                eta[l] += sm * (xu[l] + xd[l]);
             }
         }
-        debug_assert_eq!(pad.len(), n + 2 * k);
+        for l in 0..L {
+            p[l] = acc[l] + eta[l] + shift;
+        }
     }
 }
 
