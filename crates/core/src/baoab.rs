@@ -273,25 +273,26 @@ fn fill<const L: usize>(
     }
 }
 
-/// B: p ← p + (h/2) F.
+/// B: p ← p + (h/2) F (over the flattened rows, so that it vectorises).
 #[inline(always)]
 fn kick<const L: usize>(speeds: &mut [[f64; L]], force: &[[f64; L]], half: f64) {
-    for (p, f) in speeds.iter_mut().zip(force) {
-        for l in 0..L {
-            p[l] += half * f[l];
-        }
+    for (p, f) in speeds.as_flattened_mut().iter_mut().zip(force.as_flattened()) {
+        *p += half * f;
     }
 }
 
-/// A: Δq_n ← Δq_n + (h/2)(p_{n+1} − p_n), q_1 ← q_1 + (h/2) p_1.
+/// A: Δq_n ← Δq_n + (h/2)(p_{n+1} − p_n), q_1 ← q_1 + (h/2) p_1 (over the flattened rows: row
+/// n + 1 is L values on; the last row wraps to the first).
 #[inline(always)]
 fn drift<const L: usize>(gaps: &mut [[f64; L]], speeds: &[[f64; L]], lead: &mut [f64; L], h: f64) {
-    let n = gaps.len();
-    for i in 0..n {
-        let next = if i + 1 < n { i + 1 } else { 0 };
-        for l in 0..L {
-            gaps[i][l] += h * (speeds[next][l] - speeds[i][l]);
-        }
+    let w = gaps.len() * L;
+    let (g, p) = (gaps.as_flattened_mut(), speeds.as_flattened());
+    let (inner, last) = g.split_at_mut(w - L);
+    for ((gi, next), cur) in inner.iter_mut().zip(&p[L..]).zip(&p[..w - L]) {
+        *gi += h * (next - cur);
+    }
+    for ((gi, next), cur) in last.iter_mut().zip(&p[..L]).zip(&p[w - L..]) {
+        *gi += h * (next - cur);
     }
     for l in 0..L {
         lead[l] += h * speeds[0][l];
