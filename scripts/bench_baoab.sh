@@ -3,7 +3,7 @@
 P=./target/release/phcf
 S=./scenarios/closed-loop.toml
 t() { local s=$(date +%s.%N); "$@" >/dev/null 2>&1; echo "$(echo "$(date +%s.%N) - $s" | bc)"; }
-for round in 1 2 3; do
+for round in $(seq 1 ${ROUNDS:-3}); do
   a=$(RAYON_NUM_THREADS=2 ./target/probe/release/limit step 1000 10000 | grep -o "wall=[0-9.]*" | cut -d= -f2)
   b=$(t $P run $S --replicas 1000 --set time.horizon=10 --set analysis.stationary_from=5 --threads 2 --quiet --force --out /tmp/ia)
   c=$(t $P run $S --replicas 1000 --set time.horizon=10 --set analysis.stationary_from=5 --set time.scheme=baoab --threads 2 --quiet --force --out /tmp/ib)

@@ -232,7 +232,7 @@ fn relax_band<const L: usize>(
     (a, s, shift): (&[f64], &[f64], f64),
 ) {
     let (a, s) = (&a[..=k], &s[..=k]);
-    let coefs = || a[1..].iter().zip(&s[1..]);
+    let (a1, s1) = (&a[1..], &s[1..]);
     for (i, p) in speeds.iter_mut().enumerate() {
         let (win, xw) = (&pad[i..i + 2 * k + 1], &xi_pad[i..i + 2 * k + 1]);
         let (mut acc, mut eta) = ([0.0; L], [0.0; L]);
@@ -240,12 +240,14 @@ fn relax_band<const L: usize>(
             acc[l] = a[0] * win[k][l];
             eta[l] = s[0] * xw[k][l];
         }
-        let rows = win[k + 1..].iter().zip(win[..k].iter().rev());
-        let noise = xw[k + 1..].iter().zip(xw[..k].iter().rev());
-        for (((u, d), (xu, xd)), (am, sm)) in rows.zip(noise).zip(coefs()) {
+        // Rows K + 1 + m and K − 1 − m of the window are x_{n+m+1} and x_{n−m−1}.
+        let (up, down, xu, xd) = (&win[k + 1..], &win[..k], &xw[k + 1..], &xw[..k]);
+        for m in 0..k {
+            let (u, d, yu, yd) = (&up[m], &down[k - 1 - m], &xu[m], &xd[k - 1 - m]);
+            let (am, sm) = (a1[m], s1[m]);
             for l in 0..L {
                 acc[l] += am * (u[l] + d[l]);
-                eta[l] += sm * (xu[l] + xd[l]);
+                eta[l] += sm * (yu[l] + yd[l]);
             }
         }
         for l in 0..L {
