@@ -379,3 +379,19 @@ fn baoab_runs_are_bit_identical_across_threads_and_shards() {
         assert!(base == bits(&read(&merged, f).0), "{f}: 3 shards merged differ");
     }
 }
+
+/// `phcf theory` reports the largest stable step of each scheme: for the open loop of Fig. 2
+/// (no gap feedback) BAOAB's is the Störmer–Verlet bound δt α √μ_max < 2, i.e. 1/α = 2 on the
+/// even ring (the O step is exact at any δt); the paper's scheme's is smaller.
+#[test]
+fn theory_reports_the_stability_limit_of_each_scheme() {
+    let out = phcf_ok(&["theory", scenario("open-loop").to_str().unwrap(), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let baoab = v["stability_limit"]["baoab"].as_f64().unwrap();
+    let em = v["stability_limit"]["euler-maruyama"].as_f64().unwrap();
+    assert!((baoab - 2.0).abs() < 1e-8, "BAOAB limit {baoab}");
+    assert!(em > 0.1 && em < baoab, "Euler–Maruyama limit {em}");
+    let out = phcf_ok(&["theory", scenario("open-loop").to_str().unwrap()]);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("largest stable δt    euler-maruyama"), "{table}");
+}
