@@ -4,21 +4,21 @@
 //! number is then of kind `linearised`; for the linear model the continuous-time values are
 //! `exact` and the scheme's values `scheme`. At a kink of V there is a note instead of numbers.
 
-use phcf_core::{Control, Model};
+use phcf_core::{Control, Integrator, Model};
 use phcf_scenario::Scenario;
 use phcf_theory::{
-    Criterion, Linearisation, dominant_wave, kink_note, long_wave_speed, mode_waves,
-    scheme_stability, scheme_stationary, stability, stationary,
+    Criterion, Linearisation, dominant_wave, kink_note, long_wave_speed, mode_waves, stability,
+    stability_limit, stability_of, stationary, stationary_of,
 };
 use serde_json::{Value, json};
 
 /// The theory of a scenario as JSON (the `--format json` output; the table prints the same).
 pub fn theory_json(s: &Scenario) -> Value {
-    model_json(&s.name, &s.model, s.grid.dt())
+    model_json(&s.name, &s.model, s.scheme, s.grid.dt())
 }
 
-/// The theory of `model` at step δt as JSON.
-pub fn model_json(name: &str, model: &Model, dt: f64) -> Value {
+/// The theory of `model` under `scheme` at step δt as JSON.
+pub fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64) -> Value {
     let control = model.control().kind();
     let function = model.control().function_name();
     let potential = model.potential().name();
@@ -31,9 +31,17 @@ pub fn model_json(name: &str, model: &Model, dt: f64) -> Value {
     };
     let m = lin.model();
     let st = stability(m);
-    let ss = scheme_stability(m, dt);
+    let ss = stability_of(scheme, m, dt);
     let cont = stationary(m);
-    let disc = scheme_stationary(m, dt);
+    let disc = stationary_of(scheme, m, dt);
+    // The largest stable δt of each scheme (of the linearisation for a nonlinear model).
+    let limits_dt: serde_json::Map<String, Value> = Integrator::ALL
+        .iter()
+        .map(|&i| {
+            let limit = stability_limit(i, m);
+            (i.name().to_string(), json!(limit))
+        })
+        .collect();
     let criterion = match st.criterion {
         Criterion::ExactCondition => "exact closed-loop condition (Frank's criterion, every j)",
         Criterion::Eigenvalues => "eigenvalues of the modes j >= 1",
@@ -96,7 +104,9 @@ pub fn model_json(name: &str, model: &Model, dt: f64) -> Value {
             "long_wave_speed": long_wave_speed(m),
             "modes": waves,
         },
+        "stability_limit": limits_dt,
         "scheme": {
+            "name": scheme.name(),
             "dt": dt,
             "stable": ss.stable,
             "growth_rate_of_modes": ss.growth_rate,
@@ -161,6 +171,15 @@ pub fn print_table(v: &Value) {
     println!("mean speed           {mean}");
     println!("growth rate of V     {} ({kc})", f(&v["speed_variance_growth_rate"]));
     println!("D in Var p̄ ≈ D t     {} ({kc})", f(&v["mean_speed_diffusion"]));
+    let limits: Vec<String> = Integrator::ALL
+        .iter()
+        .map(|i| {
+            let limit = &v["stability_limit"][i.name()];
+            let shown = if limit.is_null() { "none".to_string() } else { f(limit) };
+            format!("{} {shown}", i.name())
+        })
+        .collect();
+    println!("largest stable δt    {}", limits.join(", "));
     let w = &v["waves"];
     println!(
         "wave speed           c_{} = {} (the dominant mode; {kc})",
@@ -173,7 +192,7 @@ pub fn print_table(v: &Value) {
         "{:<26} {:>14} {:>14}",
         format!("limit ({kc} / {ks})"),
         "continuous",
-        format!("scheme δt={}", v["scheme"]["dt"])
+        format!("{} δt={}", v["scheme"]["name"].as_str().unwrap_or("scheme"), v["scheme"]["dt"])
     );
     let (c, d) = (&v["limits"], &v["scheme"]["limits"]);
     for key in [
@@ -199,7 +218,7 @@ mod tests {
     fn the_linear_model_is_exact_with_the_waves_of_fig3() {
         let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
         let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
-        let v = model_json("fig3", &m, 0.001);
+        let v = model_json("fig3", &m, Integrator::EulerMaruyama, 0.001);
         assert_eq!(v["kind"], json!({ "continuous": "exact", "scheme": "scheme" }));
         assert_eq!(v["linearisation"]["slope"], json!(1.0));
         assert_eq!(v["linearisation"]["vehicle_length"], json!(5.0));
@@ -217,7 +236,7 @@ mod tests {
             .unwrap()
             .with_potential(Potential::log_barrier(0.5, 1.0).unwrap())
             .unwrap();
-        let v = model_json("bando", &m, 0.01);
+        let v = model_json("bando", &m, Integrator::EulerMaruyama, 0.01);
         assert_eq!(v["kind"], json!({ "continuous": "linearised", "scheme": "linearised" }));
         let l = &v["linearisation"];
         // h* = 2: U'' = 0.25 + 0.5/1², V = tanh 2, V' = 1, so T = 1 and ℓ = 2 − tanh 2.
@@ -228,7 +247,7 @@ mod tests {
         print_table(&v);
         let sat = SpeedFunction::saturated(1.0, 2.0, 3.0).unwrap();
         let m = Model::new(20, 40.0, 0.5, 0.0, 0.1, Control::feedback(1.0, sat).unwrap()).unwrap();
-        let v = model_json("kink", &m, 0.01);
+        let v = model_json("kink", &m, Integrator::EulerMaruyama, 0.01);
         assert!(v["note"].as_str().unwrap().contains("not differentiable"), "{v}");
         assert!(v.get("stable").is_none() && v.get("waves").is_none());
         print_table(&v);

@@ -17,6 +17,7 @@ mod statistics;
 mod summary;
 mod sweep;
 mod value_stability;
+mod weak_baoab;
 mod weak_common;
 mod weak_limits;
 mod weak_order;

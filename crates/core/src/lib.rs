@@ -27,6 +27,8 @@
 //! ```
 #![deny(missing_docs)]
 
+mod baoab;
+mod baoab_group;
 mod collision;
 mod error;
 mod exact;
@@ -44,6 +46,8 @@ mod tanh;
 mod terms;
 mod ziggurat;
 
+pub use baoab::{Baoab, BaoabScratch};
+pub use baoab_group::BaoabGroup;
 pub use collision::CollisionWatch;
 pub use error::{ErrorKind, ParamError};
 pub use exact::{EXACT_LANES, EXACT_STREAM_TAG, ExactStep, exact_stream_step};

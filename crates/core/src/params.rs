@@ -282,17 +282,22 @@ pub enum Integrator {
     /// (one step per record, the law of the continuous-time model; [`crate::ExactStep`]).
     /// Only for a linear model ([`Model::is_linear`]).
     Exact,
+    /// `baoab`: the weak-order-2 splitting B A O A B of [`crate::Baoab`] (half kicks by the
+    /// forces, half drifts of the gaps, the exact Ornstein–Uhlenbeck step of the friction).
+    Baoab,
 }
 
 impl Integrator {
     /// Every integrator, in the order of the scenario's allowed values.
-    pub const ALL: [Integrator; 2] = [Integrator::EulerMaruyama, Integrator::Exact];
+    pub const ALL: [Integrator; 3] =
+        [Integrator::EulerMaruyama, Integrator::Exact, Integrator::Baoab];
 
     /// The scenario name of the integrator.
     pub fn name(&self) -> &'static str {
         match self {
             Integrator::EulerMaruyama => "euler-maruyama",
             Integrator::Exact => "exact",
+            Integrator::Baoab => "baoab",
         }
     }
 
@@ -304,8 +309,8 @@ impl Integrator {
                 ErrorKind::OutOfRange,
                 "time.scheme",
                 "\"exact\"",
-                "\"euler-maruyama\" for this model (\"exact\" needs the quadratic potential and \
-                 a linear control)",
+                "\"euler-maruyama\" or \"baoab\" for this model (\"exact\" needs the quadratic \
+                 potential and a linear control)",
             ));
         }
         Ok(())
@@ -466,7 +471,7 @@ mod tests {
         assert_eq!(e.key(), "time.scheme");
         assert!(e.to_string().starts_with("time.scheme = \"exact\": must be \"euler-maruyama\""));
         assert!(Integrator::EulerMaruyama.check(&nonlinear).is_ok());
-        assert_eq!(Integrator::ALL.map(|i| i.name()), ["euler-maruyama", "exact"]);
+        assert_eq!(Integrator::ALL.map(|i| i.name()), ["euler-maruyama", "exact", "baoab"]);
     }
 
     #[test]

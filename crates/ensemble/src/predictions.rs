@@ -4,19 +4,19 @@ use crate::estimators::{Predictions, WaveSetup};
 use crate::runner::Ensemble;
 use phcf_core::Integrator;
 use phcf_theory::{
-    Linearisation, Transient, continuous_transient, dominant_wave, kink_note, mode_waves,
-    scheme_stability, scheme_stationary, scheme_transient, stability, stationary,
+    Linearisation, dominant_wave, kink_note, mode_waves, stability, stability_of, stationary_of,
+    transient_of,
 };
 
 /// |growth rate| below which the deviation process is called marginal (no theory value).
 const MARGINAL: f64 = 1e-12;
 
 impl Predictions {
-    /// The predictions for `ens`: the scheme's exact moments at its step δt (what a finite-δt
-    /// simulation must match), and the continuous-time stability verdict and max Re λ. Under
-    /// the exact sampler (`Integrator::Exact`) the moments are those of the continuous-time
-    /// model itself (transient at the record times, stationary, growth rate 2 max Re λ), which
-    /// is what it samples (kind `exact`).
+    /// The predictions for `ens`: the exact moments of its scheme (`ens.scheme`: the paper's or
+    /// BAOAB) at its step δt (what a finite-δt simulation must match), and the continuous-time
+    /// stability verdict and max Re λ. Under the exact sampler (`Integrator::Exact`) the
+    /// moments are those of the continuous-time model itself (transient at the record times,
+    /// stationary, growth rate max Re λ), which is what it samples (kind `exact`).
     ///
     /// The theory of a limit estimate (a per-replica average over the window) is the window
     /// average of the scheme's exact transient moment, which is the estimator's exact
@@ -63,18 +63,12 @@ impl Predictions {
         let (model, grid) = (lin.model(), &ens.grid);
         let p0 = ens.initial_speed.unwrap_or(model.uniform_speed());
         let exact = stability(model);
-        let (tr, st, rate, scheme_kind) = match ens.scheme {
-            Integrator::EulerMaruyama => {
-                let ss = scheme_stability(model, grid.dt());
-                let rate = (ss.stable, ss.growth_rate);
-                let tr = scheme_transient(model, grid, p0);
-                (tr, scheme_stationary(model, grid.dt()), rate, lin.scheme())
-            }
-            Integrator::Exact => {
-                let tr = continuous_at_records(ens, model, p0);
-                (tr, stationary(model), (exact.stable, exact.max_re_lambda), lin.continuous())
-            }
-        };
+        let tr = transient_of(ens.scheme, model, grid, p0);
+        let st = stationary_of(ens.scheme, model, grid.dt());
+        let ss = stability_of(ens.scheme, model, grid.dt());
+        let rate = (ss.stable, ss.growth_rate);
+        let scheme_kind =
+            if ens.scheme == Integrator::Exact { lin.continuous() } else { lin.scheme() };
         let last = tr.mean_speed.len() - 1;
         let window = ens.window_start();
         // The expectation of a window average is the window average of the exact transient
@@ -114,13 +108,6 @@ impl Predictions {
             waves: waves(ens),
         }
     }
-}
-
-/// The continuous-time transient moments of `model` at the record times of `ens` (t = 0
-/// included).
-fn continuous_at_records(ens: &Ensemble, model: &phcf_core::Model, p0: f64) -> Transient {
-    let times: Vec<f64> = (0..ens.grid.records()).map(|i| ens.grid.record_time(i)).collect();
-    continuous_transient(model, &times, p0)
 }
 
 fn waves(ens: &Ensemble) -> WaveSetup {

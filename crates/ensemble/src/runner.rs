@@ -5,8 +5,8 @@ use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
 use crate::quantiles::QuantileSketch;
 use phcf_core::{
-    CollisionWatch, Integrator, Isa, LANES, Model, OBSERVABLES, Observables, ReplicaGroup,
-    ReplicaStream, Scheme, State, TimeGrid,
+    Baoab, BaoabGroup, CollisionWatch, Integrator, Isa, LANES, Model, OBSERVABLES, Observables,
+    ReplicaGroup, ReplicaStream, Scheme, State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -275,10 +275,11 @@ pub fn run_observed(
 
 /// Simulates block `b`: its replicas in order, pushing into the block's own accumulator.
 ///
-/// The replicas run [`LANES`] at a time in a [`ReplicaGroup`] (structure of arrays across
-/// replicas, SIMD on the best [`Isa`] of the machine), or one by one; every path gives the
-/// same bits (see [`ReplicaGroup`]), so the choice only changes the speed. `PHCF_KERNEL` =
-/// `scalar`, `portable` or `avx2` forces one, for benchmarks.
+/// The replicas run [`LANES`] at a time in a [`ReplicaGroup`] (the paper's scheme) or a
+/// [`BaoabGroup`] (`ens.scheme` = BAOAB), structure of arrays across replicas, SIMD on the best
+/// [`Isa`] of the machine, or one by one; every path gives the same bits (see
+/// [`ReplicaGroup`]), so the choice only changes the speed. `PHCF_KERNEL` = `scalar`,
+/// `portable` or `avx2` forces one, for benchmarks. The exact sampler has its own block.
 pub fn simulate_block(
     ens: &Ensemble,
     predictions: &Predictions,
@@ -287,11 +288,6 @@ pub fn simulate_block(
 ) -> (Accumulator, BlockRows) {
     let mut acc = Accumulator::new(ens, predictions, b..b + 1);
     let mut rows = BlockRows::default();
-    if ens.scheme == Integrator::Exact {
-        crate::exact::simulate_block_exact(ens, predictions, b, progress, &mut acc, &mut rows);
-        return (acc, rows);
-    }
-    let scheme = Scheme::new(&ens.model, ens.grid.dt());
     let replicas = ens.block_replicas(b);
     let start = ens.start().expect("the initial state is validated with the scenario");
     let mut bufs = Buffers {
@@ -299,10 +295,57 @@ pub fn simulate_block(
         start,
         positions: Vec::with_capacity(ens.model.vehicles()),
     };
+    let (m, c, seed) = (&ens.model, ens.collision_gap, ens.seed);
+    let out = (&mut acc, &mut rows, &mut bufs);
+    match ens.scheme {
+        Integrator::Exact => {
+            crate::exact::simulate_block_exact(ens, predictions, b, progress, &mut acc, &mut rows);
+            return (acc, rows);
+        }
+        Integrator::EulerMaruyama => {
+            let scheme = Scheme::new(m, ens.grid.dt());
+            let alone = |state: &mut State, xi: &[f64]| scheme.step(state, xi);
+            let group = |isa: Isa, first: u64, lanes: usize, start: &State| {
+                let mut g = ReplicaGroup::from_state(m, start, c, seed, first as u32, lanes);
+                g.set_isa(isa);
+                EulerGroup(g, &scheme)
+            };
+            replicas_of(ens, predictions, replicas, progress, out, alone, group);
+        }
+        Integrator::Baoab => {
+            let baoab = Baoab::new(m, ens.grid.dt());
+            let mut scratch = baoab.scratch();
+            let alone = |state: &mut State, xi: &[f64]| {
+                baoab.step(state, xi, &mut scratch);
+                state.gaps().iter().fold(f64::INFINITY, |m, &g| m.min(g))
+            };
+            let group = |isa: Isa, first: u64, lanes: usize, start: &State| {
+                let mut g = BaoabGroup::from_state(m, &baoab, start, c, seed, first as u32, lanes);
+                g.set_isa(isa);
+                SplitGroup(g, &baoab)
+            };
+            replicas_of(ens, predictions, replicas, progress, out, alone, group);
+        }
+    }
+    acc.quantiles.iter_mut().for_each(QuantileSketch::seal);
+    (acc, rows)
+}
+
+/// The replicas of a block, one by one with `alone` (one step, returning the smallest new
+/// gap) or in groups made by `group`.
+fn replicas_of<G: Lanes>(
+    ens: &Ensemble,
+    predictions: &Predictions,
+    replicas: Range<u64>,
+    progress: &(dyn Fn(u64) + Sync),
+    (acc, rows, bufs): (&mut Accumulator, &mut BlockRows, &mut Buffers),
+    mut alone: impl FnMut(&mut State, &[f64]) -> f64,
+    group: impl Fn(Isa, u64, usize, &State) -> G,
+) {
     match kernel() {
         Kernel::Scalar => {
             for r in replicas {
-                replica_alone(ens, predictions, &scheme, r, &mut acc, &mut rows, &mut bufs);
+                replica_alone(ens, predictions, &mut alone, r, acc, rows, bufs);
                 progress(1);
             }
         }
@@ -310,21 +353,59 @@ pub fn simulate_block(
             let mut first = replicas.start;
             while first < replicas.end {
                 let lanes = ((replicas.end - first) as usize).min(LANES);
-                let group = (isa, first, lanes);
-                replica_group(ens, predictions, &scheme, group, &mut acc, &mut rows, &mut bufs);
+                let g = group(isa, first, lanes, &bufs.start);
+                replica_group(ens, predictions, g, (first, lanes), acc, rows, bufs);
                 progress(lanes as u64);
                 first += lanes as u64;
             }
         }
     }
-    acc.quantiles.iter_mut().for_each(QuantileSketch::seal);
-    (acc, rows)
+}
+
+/// Replicas advanced together, one per lane, each with its collision watch.
+trait Lanes {
+    /// Advances every lane by `steps` steps.
+    fn advance(&mut self, steps: u64);
+    /// The state of lane `lane`, into `state`.
+    fn state_into(&self, lane: usize, state: &mut State);
+    /// The collision watch of lane `lane`.
+    fn watch(&self, lane: usize) -> &CollisionWatch;
+}
+
+/// A [`ReplicaGroup`] with its scheme.
+struct EulerGroup<'a>(ReplicaGroup, &'a Scheme);
+
+impl Lanes for EulerGroup<'_> {
+    fn advance(&mut self, steps: u64) {
+        self.0.advance(self.1, steps);
+    }
+    fn state_into(&self, lane: usize, state: &mut State) {
+        self.0.state_into(lane, state);
+    }
+    fn watch(&self, lane: usize) -> &CollisionWatch {
+        self.0.watch(lane)
+    }
+}
+
+/// A [`BaoabGroup`] with its scheme.
+struct SplitGroup<'a>(BaoabGroup, &'a Baoab);
+
+impl Lanes for SplitGroup<'_> {
+    fn advance(&mut self, steps: u64) {
+        self.0.advance(self.1, steps);
+    }
+    fn state_into(&self, lane: usize, state: &mut State) {
+        self.0.state_into(lane, state);
+    }
+    fn watch(&self, lane: usize) -> &CollisionWatch {
+        self.0.watch(lane)
+    }
 }
 
 /// How [`simulate_block`] advances replicas.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Kernel {
-    /// One replica at a time: [`ReplicaStream`] and [`Scheme::step`].
+    /// One replica at a time: [`ReplicaStream`] and [`Scheme::step`] (or [`Baoab::step`]).
     Scalar,
     /// [`LANES`] replicas at a time on an instruction set.
     Group(Isa),
@@ -356,7 +437,7 @@ struct Buffers {
 fn replica_alone(
     ens: &Ensemble,
     predictions: &Predictions,
-    scheme: &Scheme,
+    step_once: &mut impl FnMut(&mut State, &[f64]) -> f64,
     r: u64,
     acc: &mut Accumulator,
     rows: &mut BlockRows,
@@ -374,7 +455,7 @@ fn replica_alone(
         if record > 0 {
             for _ in 0..ens.grid.record_every() {
                 stream.fill_step(&mut xi);
-                let min_gap = scheme.step(&mut state, &xi);
+                let min_gap = step_once(&mut state, &xi);
                 step += 1;
                 contact = watch.observe(step, min_gap);
                 if contact {
@@ -403,23 +484,19 @@ fn watched(ens: &Ensemble, watch: &CollisionWatch, last: u64, trace: &mut Replic
     }
 }
 
-/// The replicas `first .. first + lanes` of `(isa, first, lanes)` together. Per record time
+/// The replicas `first .. first + lanes` of `group` together. Per record time
 /// the lanes are recorded in replica order, and each replica's rows and estimators are
 /// handed over in replica order at the end, so the accumulator and the rows receive exactly
 /// what [`replica_alone`] gives them replica after replica.
 fn replica_group(
     ens: &Ensemble,
     predictions: &Predictions,
-    scheme: &Scheme,
-    (isa, first, lanes): (Isa, u64, usize),
+    mut group: impl Lanes,
+    (first, lanes): (u64, usize),
     acc: &mut Accumulator,
     rows: &mut BlockRows,
     bufs: &mut Buffers,
 ) {
-    let c = ens.collision_gap;
-    let mut group =
-        ReplicaGroup::from_state(&ens.model, &bufs.start, c, ens.seed, first as u32, lanes);
-    group.set_isa(isa);
     let window = ens.window_start();
     let mut traces: Vec<_> = (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
     let mut alive = vec![true; lanes];
@@ -433,7 +510,7 @@ fn replica_group(
             if !alive.contains(&true) {
                 break;
             }
-            group.advance(scheme, ens.grid.record_every());
+            group.advance(ens.grid.record_every());
         }
         let step = record as u64 * ens.grid.record_every();
         for lane in 0..lanes {

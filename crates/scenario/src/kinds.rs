@@ -41,7 +41,7 @@ pub(crate) const SELECTORS: [Selector; 4] = [
         table: "time",
         key: "scheme",
         default: Some("euler-maruyama"),
-        names: &["euler-maruyama", "exact"],
+        names: &["euler-maruyama", "exact", "baoab"],
     },
 ];
 
@@ -66,7 +66,7 @@ const fn variant(
 }
 
 /// Every kind of every table with kinds.
-pub(crate) const VARIANTS: [Variant; 9] = [
+pub(crate) const VARIANTS: [Variant; 10] = [
     variant("model", &[("potential", "quadratic")], &[]),
     variant("model", &[("potential", "log-barrier")], &["barrier", "contact"]),
     Variant { table: "control", when: &[("kind", "none")], keys: &[], tolerated: &["gamma"] },
@@ -88,6 +88,7 @@ pub(crate) const VARIANTS: [Variant; 9] = [
     ),
     variant("time", &[("scheme", "euler-maruyama")], &[]),
     variant("time", &[("scheme", "exact")], &[]),
+    variant("time", &[("scheme", "baoab")], &[]),
 ];
 
 /// The tables that have kinds.
