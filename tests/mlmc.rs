@@ -164,3 +164,108 @@ fn mlmc_writes_its_files_and_json_and_is_thread_independent() {
         }
     }
 }
+
+/// Issue 14's check on a nonlinear model: on Bando's optimal-velocity model (the shipped
+/// `bando` scenario, the closed loop with the tanh speed function), the MLMC estimate of
+/// E[V(T)] (`speed_variance` at T = 5) agrees with a plain Monte-Carlo `phcf run` of the same
+/// scenario at the finest step δt_L that MLMC used (`dt_finest`).
+///
+/// Setting: σ = 0.5 (`--set model.sigma=0.5`, five times the file's) so that the speeds deviate
+/// by ≈ 0.4 and the gaps reach the curved part of V; T = 5 is short against the growth time
+/// 1/0.151 of the scenario's linear instability, so V(T) stays moderate (≈ 0.19) and no replica
+/// collides or diverges (asserted: `count` = replicas). ε = 10⁻³ gives SE_mlmc ≈ 7·10⁻⁴.
+///
+/// Bias: the MLMC estimator Σ_l mean(P_l − P_{l−1}) telescopes, so it is an *unbiased*
+/// estimator of E[P_L], the expectation of the scheme at δt_L — which is exactly what the run
+/// at δt = δt_L estimates, without bias. The MLMC bias estimate (`bias`, ≤ ε/√2 by design)
+/// bounds E[P_L] − E[P] against continuous time; both sides share that discretisation bias, so
+/// it cancels and the bias term of the tolerance is 0 (adding it would only weaken the test).
+///
+/// Statistic: the two estimates are independent (MLMC level streams and the run's replica
+/// streams are different Philox families; different seeds too), each a mean of many i.i.d.
+/// samples (≥ 10⁴ on level 0, which carries almost all of the MLMC variance, and 2·10⁴ run
+/// replicas), so D = MLMC − run is ≈ N(0, SE_mlmc² + SE_run²) with SE_run = √(variance/count)
+/// at t = T. One two-sided check at false-alarm probability 10⁻⁴: z = Φ⁻¹(1 − 5·10⁻⁵) = 3.89.
+///
+/// Power: the test must be able to fail. The discretisation bias between δt_0 = 0.1 and δt_L,
+/// Σ_{l≥1} mean(P_l − P_{l−1}), is asserted to exceed the tolerance: an MLMC whose levels did
+/// not converge to the run's scheme at δt_L (or a run on the level-0 step) would be caught.
+#[test]
+fn mlmc_on_bando_agrees_with_a_plain_run_at_its_finest_step() {
+    let dir = temp_dir("mlmc-bando");
+    let bando = scenario("bando");
+    let bando = bando.to_str().unwrap();
+    let (time, sigma) = ("5", "model.sigma=0.5");
+    let out = dir.join("mlmc");
+    let o = mlmc(
+        &[
+            bando,
+            "--quantity",
+            "speed_variance",
+            "--time",
+            time,
+            "--epsilon",
+            "0.001",
+            "--seed",
+            "7",
+            "--set",
+            sigma,
+            "--format",
+            "json",
+        ],
+        &out,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let s = &v["summary"][0];
+    let field = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("summary.{k}: {s}"));
+    let (est, se_mlmc, dt_finest) = (field("estimate"), field("std_error"), field("dt_finest"));
+    let levels = v["levels"].as_array().unwrap();
+    let corrections: f64 = levels[1..].iter().map(|l| l["mean_diff"].as_f64().unwrap()).sum();
+    // The same numbers are in summary.parquet.
+    let (summary, _) = read(&out, "summary.parquet");
+    assert_eq!(f64s(&summary, "dt_finest"), [dt_finest]);
+
+    let run_dir = dir.join("run");
+    let dt = format!("time.dt={dt_finest}");
+    let replicas: u64 = 20_000;
+    phcf_ok(&[
+        "run",
+        bando,
+        "--set",
+        sigma,
+        "--set",
+        &format!("time.horizon={time}"),
+        "--set",
+        "analysis.stationary_from=2",
+        "--set",
+        &dt,
+        "--replicas",
+        &replicas.to_string(),
+        "--seed",
+        "8",
+        "--trajectories",
+        "0",
+        "--quiet",
+        "--out",
+        run_dir.to_str().unwrap(),
+    ]);
+    let (ts, _) = read(&run_dir, "timeseries.parquet");
+    let &(t, count, mean, variance) =
+        series(&ts, "speed_variance").last().expect("speed_variance rows");
+    assert!((t - 5.0).abs() < 1e-9, "last record at {t}");
+    assert_eq!(count, replicas, "no replica collided or diverged");
+    let se_run = (variance / count as f64).sqrt();
+
+    let z = 3.89; // two-sided, false-alarm probability 1e-4
+    let tolerance = z * (se_mlmc * se_mlmc + se_run * se_run).sqrt();
+    let diff = est - mean;
+    eprintln!(
+        "bando E[V(5)]: mlmc {est:.6} ± {se_mlmc:.2e} (δt_L = {dt_finest}, {} levels), \
+         run {mean:.6} ± {se_run:.2e} ({count} replicas); diff {diff:.2e}, tolerance {tolerance:.2e} \
+         (z = {z}); corrections Σ_(l≥1) {corrections:.2e}",
+        levels.len()
+    );
+    assert!(diff.abs() <= tolerance, "mlmc {est} ± {se_mlmc} vs run {mean} ± {se_run}");
+    assert!(corrections.abs() > tolerance, "no power: Σ corrections {corrections} ≤ {tolerance}");
+}
