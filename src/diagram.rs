@@ -158,6 +158,48 @@ impl Sweep {
         v.as_float().or(v.as_integer().map(|i| i as f64))
     }
 
+    /// The subtitle: the fixed parameters (the swept keys are the axes, the values as typed),
+    /// the perturbed start if any, the replicas and the time grid.
+    fn subtitle(&self) -> String {
+        let fixed: Vec<String> = [
+            ("road.vehicles", "N"),
+            ("road.length", "L"),
+            ("model.alpha", "α"),
+            ("model.beta", "β"),
+            ("model.sigma", "σ"),
+            ("control.gamma", "γ"),
+            ("control.time_gap", "T"),
+            ("control.vehicle_length", "ℓ"),
+            ("control.max_speed", "v_max"),
+            ("control.critical_gap", "h_c"),
+            ("control.width", "w"),
+        ]
+        .iter()
+        .filter(|(k, _)| !self.keys.iter().any(|x| x == k))
+        .filter_map(|(k, sym)| self.base_value(k).map(|v| format!("{sym} = {v}")))
+        .collect();
+        let start = self.base.perturbation.map_or(String::new(), |(j, a)| {
+            format!("; start: gaps L/N + {a} cos(2π·{j}(n − 1)/N)")
+        });
+        format!(
+            "{}{start}; {} replicas per cell, δt = {}, t ≤ {}",
+            fixed.join(", "),
+            self.base.replicas,
+            self.base.grid.dt(),
+            self.base.grid.horizon()
+        )
+    }
+
+    /// The legend of the sufficient boundary: the seed's condition, for a nonlinear model that
+    /// of its linearisation at the uniform flow (T = 1/V'(h*), α² = U''(h*)).
+    fn sufficient_label(&self) -> &'static str {
+        if self.base.model.is_linear() {
+            "sufficient γT + 2(αT)² = 2"
+        } else {
+            "sufficient, linearised: γ/V' + 2U''/V'² = 2"
+        }
+    }
+
     /// Whether cell `c` contradicts the theory by more than 3 standard errors.
     fn contradicts(&self, c: &Cell) -> bool {
         if self.quantity == DEFAULT_QUANTITY {
@@ -333,32 +375,7 @@ impl Figure {
             (w / 2, 8),
             centred(22),
         ))?;
-        // The fixed parameters (the swept keys are the axes).
-        let fixed: Vec<String> = [
-            ("road.vehicles", "N"),
-            ("road.length", "L"),
-            ("model.alpha", "α"),
-            ("model.beta", "β"),
-            ("model.sigma", "σ"),
-            ("control.gamma", "γ"),
-            ("control.time_gap", "T"),
-            ("control.vehicle_length", "ℓ"),
-        ]
-        .iter()
-        .filter(|(k, _)| !s.keys.iter().any(|x| x == k))
-        .filter_map(|(k, sym)| s.base_value(k).map(|v| format!("{sym} = {}", tick(&v))))
-        .collect();
-        top.draw(&Text::new(
-            format!(
-                "{}; {} replicas per cell, δt = {}, t ≤ {}",
-                fixed.join(", "),
-                s.base.replicas,
-                s.base.grid.dt(),
-                s.base.grid.horizon()
-            ),
-            (w / 2, 39),
-            centred(16),
-        ))?;
+        top.draw(&Text::new(s.subtitle(), (w / 2, 39), centred(16)))?;
         let mut entries: Vec<(u8, String)> = Vec::new();
         if s.keys.len() == 2 {
             self.heat_map(&body, &mut entries)?;
@@ -458,7 +475,7 @@ impl Figure {
                     .iter()
                     .map(|seg| PathElement::new(seg.to_vec(), SUFFICIENT.stroke_width(2))),
             )?;
-            entries.push((1, "sufficient γT + 2(αT)² = 2".into()));
+            entries.push((1, s.sufficient_label().into()));
         }
         let bad: Vec<&Cell> = s.cells.iter().filter(|c| s.contradicts(c)).collect();
         chart.draw_series(
@@ -655,5 +672,46 @@ mod tests {
             ..xs.iter().cloned().fold(0.0, f64::max);
         assert!(span.start < x.0 + 0.02 && span.end > x.1 - 0.02, "{span:?}");
         assert!(zero_line(x, y, &vec![vec![1.0; FINE]; FINE]).is_empty());
+    }
+
+    fn sweep_of(text: &str, keys: &[&str], sets: &[&str]) -> Sweep {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let base = scenario::parse(text, "", &sets).unwrap();
+        Sweep {
+            keys: keys.iter().map(|k| k.to_string()).collect(),
+            cells: Vec::new(),
+            text: text.to_string(),
+            base,
+            quantity: DEFAULT_QUANTITY.to_string(),
+        }
+    }
+
+    /// Bando's model over (γ, v_max): the subtitle names its speed function's fixed keys (not
+    /// the linear law's T and ℓ, which it has not), prints a small σ as typed (not rounded to
+    /// 0) and the perturbed start; the sufficient boundary is labelled as the linearisation's.
+    /// The seed's closed loop keeps the seed's label and its T and ℓ.
+    #[test]
+    fn the_nonlinear_model_is_labelled_as_such() {
+        let bando = sweep_of(
+            include_str!("../scenarios/bando.toml"),
+            &["control.gamma", "control.max_speed"],
+            &["model.sigma=0.000001", "initial.mode=1", "initial.amplitude=0.0001"],
+        );
+        let sub = bando.subtitle();
+        for part in ["σ = 0.000001", "h_c = 7.05", "w = 1;", "+ 0.0001 cos(2π·1(n − 1)/N)"] {
+            assert!(sub.contains(part), "{part:?} not in {sub:?}");
+        }
+        for absent in ["T =", "ℓ =", "γ =", "v_max ="] {
+            assert!(!sub.contains(absent), "{absent:?} in {sub:?}");
+        }
+        assert!(bando.sufficient_label().contains("linearised: γ/V'"));
+        let seed = sweep_of(
+            include_str!("../scenarios/closed-loop.toml"),
+            &["control.gamma", "model.alpha"],
+            &[],
+        );
+        assert_eq!(seed.sufficient_label(), "sufficient γT + 2(αT)² = 2");
+        let sub = seed.subtitle();
+        assert!(sub.contains("T = ") && sub.contains("ℓ = ") && !sub.contains("start"), "{sub}");
     }
 }
