@@ -5,7 +5,8 @@
 //!   on a diverging colour map centred on 0 (blue < 0 < red, symmetric about 0). Over it the
 //!   exact stability boundary of phcf-theory (the zero line of [`phcf_theory::stability`]'s
 //!   margin, traced by marching squares on a 161 × 161 grid over the plot, not only at the
-//!   cells) and, for the closed loop, the seed's sufficient boundary γT + 2(αT)² = 2 (grey).
+//!   cells) and, for the closed loop, the seed's sufficient boundary γT + 2(αT)² = 2 (grey;
+//!   for a nonlinear model that of its linearisation at the uniform flow).
 //!   A cross marks each cell whose estimate contradicts the theory by more than 3 standard
 //!   errors: for the growth rate of V, a stable cell whose estimate exceeds +3 SE or an unstable
 //!   one below −3 SE; for any other quantity, |z| > 3. A ring marks the point of the sweep's
