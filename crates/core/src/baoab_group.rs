@@ -3,7 +3,7 @@
 use crate::baoab::Baoab;
 use crate::collision::CollisionWatch;
 use crate::error::ParamError;
-use crate::group::{LANES, ReplicaGroup};
+use crate::group::{LANES, ReplicaGroup, lane_state_into};
 use crate::isa::Isa;
 use crate::params::Model;
 use crate::state::State;
@@ -140,11 +140,7 @@ impl BaoabGroup {
     /// The state of lane `lane`, into `state` (its buffers are reused).
     pub fn state_into(&self, lane: usize, state: &mut State) {
         assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        state.gaps.clear();
-        state.gaps.extend(self.gaps.iter().map(|g| g[lane]));
-        state.speeds.clear();
-        state.speeds.extend(self.speeds.iter().map(|p| p[lane]));
-        state.lead = self.lead[lane];
+        lane_state_into(&self.gaps, &self.speeds, &self.lead, lane, state);
     }
 
     /// The state of lane `lane`.

@@ -182,11 +182,7 @@ impl ReplicaGroup {
     /// The state of lane `lane`, into `state` (its buffers are reused).
     pub fn state_into(&self, lane: usize, state: &mut State) {
         assert!(lane < self.lanes, "lane {lane} of a group of {}", self.lanes);
-        state.gaps.clear();
-        state.gaps.extend(self.gaps.iter().map(|g| g[lane]));
-        state.speeds.clear();
-        state.speeds.extend(self.speeds.iter().map(|p| p[lane]));
-        state.lead = self.lead[lane];
+        lane_state_into(&self.gaps, &self.speeds, &self.lead, lane, state);
     }
 
     /// The state of lane `lane`.
@@ -618,6 +614,22 @@ impl TryRng for LaneWords<'_> {
         }
         Ok(())
     }
+}
+
+/// The state of lane `lane` of a structure of arrays across lanes, into `state` (its buffers
+/// are reused): the one way every group hands out a replica.
+pub(crate) fn lane_state_into(
+    gaps: &[[f64; LANES]],
+    speeds: &[[f64; LANES]],
+    lead: &[f64; LANES],
+    lane: usize,
+    state: &mut State,
+) {
+    state.gaps.clear();
+    state.gaps.extend(gaps.iter().map(|g| g[lane]));
+    state.speeds.clear();
+    state.speeds.extend(speeds.iter().map(|p| p[lane]));
+    state.lead = lead[lane];
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use crate::modes::{ModeMatrix, characteristic, mode_drift, wave};
 use crate::moments::Moments;
 use crate::scheme::{SchemeStability, check_dt, scheme_stability};
 use crate::stationary::Stationary;
-use crate::transient::{Transient, expand, half};
+use crate::transient::{StepMoments, Transient, after_steps, at_records, expand, half};
 use nalgebra::Complex;
 use phcf_core::{Integrator, Model, TimeGrid};
 
@@ -134,31 +134,27 @@ impl<'a> Recursion<'a> {
     }
 }
 
+impl StepMoments for Recursion<'_> {
+    fn step(&mut self) {
+        Recursion::step(self);
+    }
+    fn moments(&self) -> Moments {
+        Recursion::moments(self)
+    }
+}
+
 /// The exact moments of BAOAB after `steps` steps of δt from the uniform start at speed p0.
 ///
 /// # Panics
 /// If δt is not finite and > 0.
 pub fn baoab_moments(model: &Model, dt: f64, steps: u64, p0: f64) -> Moments {
-    let mut r = Recursion::new(model, dt, p0);
-    for _ in 0..steps {
-        r.step();
-    }
-    r.moments()
+    after_steps(Recursion::new(model, dt, p0), steps)
 }
 
 /// The exact expected observables of BAOAB at every record time of `grid` (t = 0 included),
 /// from the uniform start at speed p0 (O(steps · N), stable or not).
 pub fn baoab_transient(model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
-    let mut r = Recursion::new(model, grid.dt(), p0);
-    let mut out = Transient::default();
-    out.push(model, 0.0, &r.moments());
-    for record in 1..grid.records() {
-        for _ in 0..grid.record_every() {
-            r.step();
-        }
-        out.push(model, grid.record_time(record), &r.moments());
-    }
-    out
+    at_records(model, grid, Recursion::new(model, grid.dt(), p0))
 }
 
 /// The stationary moments of BAOAB at step δt: p̄ has the continuous limit

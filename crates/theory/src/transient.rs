@@ -113,18 +113,44 @@ impl<'a> SchemeRecursion<'a> {
 /// # Panics
 /// If δt is not finite and > 0.
 pub fn scheme_moments(model: &Model, dt: f64, steps: u64, p0: f64) -> Moments {
-    let mut r = SchemeRecursion::new(model, dt, p0);
-    for _ in 0..steps {
-        r.step();
-    }
-    r.moments()
+    after_steps(SchemeRecursion::new(model, dt, p0), steps)
 }
 
 /// The exact expected observables of the scheme at every record time of `grid` (t = 0
 /// included), from the uniform start at speed p0: the per-mode recursion P⁺ = M_j P M_j* + Q_j
 /// iterated every step (O(steps · N)), stable or not.
 pub fn scheme_transient(model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
-    let mut r = SchemeRecursion::new(model, grid.dt(), p0);
+    at_records(model, grid, SchemeRecursion::new(model, grid.dt(), p0))
+}
+
+/// The exact moment recursion of a scheme's one-step map (per Fourier mode): one step of δt,
+/// and the moments now.
+pub(crate) trait StepMoments {
+    /// Advances the moments by one step.
+    fn step(&mut self);
+    /// The moments after the steps so far.
+    fn moments(&self) -> Moments;
+}
+
+impl StepMoments for SchemeRecursion<'_> {
+    fn step(&mut self) {
+        SchemeRecursion::step(self);
+    }
+    fn moments(&self) -> Moments {
+        SchemeRecursion::moments(self)
+    }
+}
+
+/// The moments of `r` after `steps` steps.
+pub(crate) fn after_steps(mut r: impl StepMoments, steps: u64) -> Moments {
+    for _ in 0..steps {
+        r.step();
+    }
+    r.moments()
+}
+
+/// The expected observables of `r` at every record time of `grid` (t = 0 included).
+pub(crate) fn at_records(model: &Model, grid: &TimeGrid, mut r: impl StepMoments) -> Transient {
     let mut out = Transient::default();
     out.push(model, 0.0, &r.moments());
     for record in 1..grid.records() {
