@@ -1,6 +1,7 @@
 //! What the columns of the final tables on stdout mean: one line per group of quantities,
 //! printed under each table every time (README, "The tables on stdout", says why not a flag).
 
+use phcf_core::Integrator;
 use phcf_ensemble::Ensemble;
 
 /// The lines under the table of the observables at the horizon.
@@ -12,10 +13,11 @@ pub fn observables() -> Vec<String> {
     ]
 }
 
-/// The lines under the table of the estimators (`summary.parquet`).
-pub fn estimators(ens: &Ensemble) -> Vec<String> {
+/// The lines under the table of the estimators (`summary.parquet`); `linearised` when some
+/// theory value is of kind `linearised` (a nonlinear model).
+pub fn estimators(ens: &Ensemble, linearised: bool) -> Vec<String> {
     let (from, horizon, dt) = (ens.stationary_from, ens.grid.horizon(), ens.grid.dt());
-    vec![
+    let mut lines = vec![
         "  estimate ± SE: the mean over the replicas of a per-replica value ± its standard error"
             .to_string(),
         format!(
@@ -23,8 +25,12 @@ pub fn estimators(ens: &Ensemble) -> Vec<String> {
              growth_rate: slope of log V"
         ),
         format!(
-            "  theory: exact under the scheme at δt = {dt} (- if none); z = (estimate − theory)/SE, \
-             |z| > 4 warns"
+            "  theory, kind: exact (continuous time){}, linearised, or - if none; \
+             z = (estimate − theory)/SE, |z| > 4 warns",
+            match ens.scheme {
+                Integrator::Exact => String::new(),
+                s => format!(", scheme (exact under {} at δt = {dt})", s.name()),
+            }
         ),
         "  mean_speed_ks: KS distance of the final p̄ to its Gaussian law; ± SE column: its 1 % \
          critical value"
@@ -32,5 +38,13 @@ pub fn estimators(ens: &Ensemble) -> Vec<String> {
         "  max_re_lambda, stable (1 or 0): theory only; diverged_replicas, earliest_divergence_time: \
          counts"
             .to_string(),
-    ]
+    ];
+    if linearised {
+        lines.push(
+            "  linearised: the linearisation at the uniform flow, the small-noise limit of a \
+             nonlinear model; its z measures the nonlinearity, not an error (no warnings)"
+                .to_string(),
+        );
+    }
+    lines
 }

@@ -9,6 +9,7 @@ use phcf_core::{Integrator, OBSERVABLES};
 use phcf_ensemble::{Accumulator, Ensemble, Predictions, summary};
 use phcf_output::{Metadata, schema, write_table};
 use phcf_scenario::Scenario;
+use phcf_theory::TheoryKind;
 use std::path::{Path, PathBuf};
 
 /// The folder the results go to, checked before any work: an existing result is never
@@ -136,7 +137,11 @@ pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir:
         "{:<28} {:>14} {:>12} {:>14} {:>8}  kind",
         "quantity", "estimate", "± SE", "theory", "z"
     );
+    // A linearised theory is a small-noise approximation: its z measures the nonlinearity, so
+    // it does not warn row by row (one line under the table says so instead).
+    let mut linearised = false;
     for r in summary(&acc.estimators, predictions) {
+        linearised |= r.theory_kind == Some(TheoryKind::Linearised);
         let theory = r.theory.map_or("-".to_string(), |t| format!("{t:.6}"));
         let z = r.z.map_or("-".to_string(), |z| format!("{z:.2}"));
         let kind = r.theory_kind.map_or("-", |k| k.name());
@@ -144,14 +149,15 @@ pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir:
             "{:<28} {:>14.6} {:>12.3e} {:>14} {:>8}  {kind}",
             r.quantity, r.estimate, r.std_error, theory, z
         );
-        if let Some(z) = r.z.filter(|z| z.abs() > 4.0) {
+        let exact_kind = r.theory_kind != Some(TheoryKind::Linearised);
+        if let Some(z) = r.z.filter(|z| z.abs() > 4.0 && exact_kind) {
             eprintln!("warning: {} is {z:.1} standard errors from theory", r.quantity);
         }
     }
     if let Some(note) = &predictions.note {
         println!("note: {note}");
     }
-    explain::estimators(ens).iter().for_each(|l| println!("{l}"));
+    explain::estimators(ens, linearised).iter().for_each(|l| println!("{l}"));
     let e = &acc.estimators;
     if e.diverged > 0 {
         eprintln!(
