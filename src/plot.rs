@@ -19,7 +19,7 @@
 //! name and renamed into place, so a reader never sees half a figure.
 
 use crate::fail::{Fail, bad_input};
-use phcf_core::Control;
+use phcf_core::{Control, Potential, SpeedFunction};
 use phcf_output::{Column, Table, read_table, schema};
 use phcf_scenario::{self as scenario, Scenario};
 use phcf_theory::Transient;
@@ -305,9 +305,16 @@ impl Run {
                 "closed-loop control uₙ = (Δqₙ − ℓ)/T, γ = {gamma}, T = {time_gap}, \
                  ℓ = {vehicle_length}"
             ),
-            Control::Feedback { gamma, function } => {
-                format!("closed-loop control uₙ = V(Δqₙ), V {}, γ = {gamma}", function.name())
-            }
+            Control::Feedback { gamma, function } => match function {
+                SpeedFunction::Bando { max_speed, critical_gap, width } => format!(
+                    "closed-loop control uₙ = V(Δqₙ), Bando's V, γ = {gamma}, v_max = {max_speed}, \
+                     h_c = {critical_gap}, w = {width}"
+                ),
+                SpeedFunction::Saturated { time_gap, vehicle_length, max_speed } => format!(
+                    "closed-loop control uₙ = V(Δqₙ), saturated V, γ = {gamma}, T = {time_gap}, \
+                     ℓ = {vehicle_length}, v_max = {max_speed}"
+                ),
+            },
         }
     }
 
@@ -329,9 +336,15 @@ impl Run {
                 round(st.max_re_lambda, 5)
             )
         };
+        let barrier = match m.potential() {
+            Potential::Quadratic => String::new(),
+            Potential::LogBarrier { barrier, contact } => {
+                format!(", log barrier κ = {barrier}, d = {contact}")
+            }
+        };
         format!(
-            "scenario {}: N = {}, L = {}, α = {}, β = {}, σ = {}, δt = {}; {} replicas, seed {}; \
-             {verdict}",
+            "scenario {}: N = {}, L = {}, α = {}{barrier}, β = {}, σ = {}, δt = {}; {} replicas, \
+             seed {}; {verdict}",
             s.name,
             m.vehicles(),
             m.length(),
