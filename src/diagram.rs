@@ -17,6 +17,7 @@
 
 use crate::fail::{Fail, bad_input};
 use crate::grid::format_value;
+use crate::plot::{encode_png, register_fonts, write_figure};
 use crate::sweep::SWEEP_FILE;
 use phcf_ensemble::{Estimators, Predictions, summary};
 use phcf_output::{Column, Table, read_table};
@@ -584,15 +585,6 @@ impl Figure {
     }
 }
 
-fn register_fonts() -> Result<(), Fail> {
-    let bad = |_| Fail::Run("phcf plot: the embedded DejaVu Sans font does not load".into());
-    plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
-        .map_err(bad)?;
-    plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold())
-        .map_err(bad)?;
-    Ok(())
-}
-
 /// Renders the figure as `stability.png` and `stability.svg` into `out`, each under a
 /// temporary name then renamed.
 fn save(out: &Path, fig: &Figure) -> Result<Vec<PathBuf>, Fail> {
@@ -605,17 +597,7 @@ fn save(out: &Path, fig: &Figure) -> Result<Vec<PathBuf>, Fail> {
         Ok(())
     })()
     .map_err(fail)?;
-    let png = {
-        let mut bytes = Vec::new();
-        let mut enc = png::Encoder::new(&mut bytes, SIZE.0, SIZE.1);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::High);
-        let mut w = enc.write_header().map_err(|e| fail(e.into()))?;
-        w.write_image_data(&rgb).map_err(|e| fail(e.into()))?;
-        w.finish().map_err(|e| fail(e.into()))?;
-        bytes
-    };
+    let png = encode_png(&rgb, SIZE).map_err(|e| fail(e.into()))?;
     let mut svg = String::new();
     (|| -> DrawResult {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
@@ -624,18 +606,7 @@ fn save(out: &Path, fig: &Figure) -> Result<Vec<PathBuf>, Fail> {
         Ok(())
     })()
     .map_err(fail)?;
-    let mut written = Vec::new();
-    for (ext, bytes) in [("png", png), ("svg", svg.into_bytes())] {
-        let path = out.join(format!("stability.{ext}"));
-        let tmp = out.join(format!(".stability.{}.partial.{ext}", std::process::id()));
-        std::fs::write(&tmp, bytes).map_err(|e| Fail::Io(format!("{}: {e}", tmp.display())))?;
-        std::fs::rename(&tmp, &path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            Fail::Io(format!("{}: {e}", path.display()))
-        })?;
-        written.push(path);
-    }
-    Ok(written)
+    write_figure(out, "stability", png, svg)
 }
 
 #[cfg(test)]

@@ -547,7 +547,7 @@ impl Histograms {
 // Drawing
 
 /// DejaVu Sans, embedded: the figures render the same on any machine, with or without fonts.
-fn register_fonts() -> Result<(), Fail> {
+pub(crate) fn register_fonts() -> Result<(), Fail> {
     let bad = |_| Fail::Run("phcf plot: the embedded DejaVu Sans font does not load".into());
     plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
         .map_err(bad)?;
@@ -592,6 +592,17 @@ fn save(
         Ok(())
     })()
     .map_err(fail)?;
+    write_figure(out, name, png, svg)
+}
+
+/// Writes `name.png` and `name.svg` into `out`, each under a temporary name then renamed, so a
+/// reader never sees half a file.
+pub(crate) fn write_figure(
+    out: &Path,
+    name: &str,
+    png: Vec<u8>,
+    svg: String,
+) -> Result<Vec<PathBuf>, Fail> {
     let mut written = Vec::new();
     for (ext, bytes) in [("png", png), ("svg", svg.into_bytes())] {
         let path = out.join(format!("{name}.{ext}"));
@@ -605,7 +616,7 @@ fn save(
 
 /// An 8-bit RGB PNG, compressed harder than plotters' own encoder does (figures for a README
 /// stay small).
-fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, png::EncodingError> {
+pub(crate) fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, png::EncodingError> {
     let mut out = Vec::new();
     let mut enc = png::Encoder::new(&mut out, w, h);
     enc.set_color(png::ColorType::Rgb);
