@@ -33,38 +33,7 @@ fn check_exact(model: Model, p0: Option<f64>, grid: TimeGrid, seed: u64) {
     let sc = scheme_transient(&model, &grid, start);
     let z = z_crit(ALPHA / 2.0, 4 * (grid.records() - 1));
     let what = format!("{model:?}, record every {}", grid.record_time(1));
-    let mut power = 0.0f64;
-    for i in 1..grid.records() {
-        let t = grid.record_time(i);
-        for (name, theory) in [
-            ("speed_variance", ct.speed_variance[i]),
-            ("gap_variance", ct.gap_variance[i]),
-            ("mean_speed", ct.mean_speed[i]),
-        ] {
-            let m = run.at(i, name);
-            assert_eq!(m.count, replicas);
-            let zm = mean_z(m, theory);
-            assert!(
-                zm.abs() < z,
-                "{what} t = {t}: E[{name}] = {} ± {} vs continuous {theory}: z = {zm}",
-                m.mean(),
-                m.std_error()
-            );
-        }
-        let m = run.at(i, "mean_speed");
-        let zv = variance_z(m.variance(), ct.mean_speed_variance[i], m.count);
-        assert!(
-            zv.abs() < z,
-            "{what} t = {t}: Var p̄ = {} vs {}",
-            m.variance(),
-            ct.mean_speed_variance[i]
-        );
-        let v = run.at(i, "speed_variance");
-        let g = run.at(i, "gap_variance");
-        let pv = (sc.speed_variance[i] - ct.speed_variance[i]).abs() / v.std_error();
-        let pg = (sc.gap_variance[i] - ct.gap_variance[i]).abs() / g.std_error();
-        power = power.max(pv).max(pg);
-    }
+    let power = check_moments(&run, replicas, &ct, &sc, z, &what, "continuous");
     let last = grid.records() - 1;
     let pbar = run.values(last, "mean_speed");
     let d = ks_normal(&pbar, ct.mean_speed[last], ct.mean_speed_variance[last]);

@@ -28,32 +28,7 @@ fn check_baoab(model: Model, p0: Option<f64>, seed: u64, dt: f64) {
     let em = scheme_transient(&model, &grid, start);
     let z = z_crit(ALPHA, 4 * 50);
     let what = format!("{model:?} δt = {dt}");
-    let mut power = 0.0f64;
-    for i in 1..grid.records() {
-        let t = grid.record_time(i);
-        for (name, theory) in [
-            ("speed_variance", tr.speed_variance[i]),
-            ("gap_variance", tr.gap_variance[i]),
-            ("mean_speed", tr.mean_speed[i]),
-        ] {
-            let m = run.at(i, name);
-            assert_eq!(m.count, replicas);
-            let zm = mean_z(m, theory);
-            assert!(
-                zm.abs() < z,
-                "{what} t = {t}: E[{name}] = {} ± {} vs BAOAB {theory}: z = {zm}",
-                m.mean(),
-                m.std_error()
-            );
-        }
-        let m = run.at(i, "mean_speed");
-        let zv = variance_z(m.variance(), tr.mean_speed_variance[i], m.count);
-        assert!(zv.abs() < z, "{what} t = {t}: Var p̄ = {} vs BAOAB: z = {zv}", m.variance());
-        let (v, g) = (run.at(i, "speed_variance"), run.at(i, "gap_variance"));
-        let pv = (em.speed_variance[i] - tr.speed_variance[i]).abs() / v.std_error();
-        let pg = (em.gap_variance[i] - tr.gap_variance[i]).abs() / g.std_error();
-        power = power.max(pv).max(pg);
-    }
+    let power = check_moments(&run, replicas, &tr, &em, z, &what, "BAOAB");
     assert!(power > 2.0 * z, "{what}: the paper's scheme is only {power} SE from BAOAB");
 }
 

@@ -15,6 +15,7 @@
 
 use phcf_core::{Integrator, Model, OBSERVABLES, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Moments, Predictions, normal_cdf};
+use phcf_theory::Transient;
 use std::sync::atomic::AtomicBool;
 
 /// The false-alarm probability of every statistical test of the suite.
@@ -112,6 +113,54 @@ impl Run {
         let k = obs(name);
         self.replicas[record].iter().map(|v| v[k]).collect()
     }
+}
+
+/// At every record time after 0, E[V(t)], E[G(t)], E[p̄(t)] (CLT z of the replica mean) and
+/// Var[p̄(t)] (χ² law of the sample variance of the Gaussian p̄, Wilson–Hilferty) of `run` (each
+/// record with `replicas` finite values) against `theory`, at the critical value `z`; `what`
+/// names the case and `label` the theory in the messages. Returns the largest
+/// |other − theory|/SE of E[V] and E[G] over the record times: how far the moments `other` lie
+/// from what the test accepts (its power against them).
+pub fn check_moments(
+    run: &Run,
+    replicas: u64,
+    theory: &Transient,
+    other: &Transient,
+    z: f64,
+    what: &str,
+    label: &str,
+) -> f64 {
+    let mut power = 0.0f64;
+    for (i, &t) in theory.times.iter().enumerate().skip(1) {
+        for (name, expected) in [
+            ("speed_variance", theory.speed_variance[i]),
+            ("gap_variance", theory.gap_variance[i]),
+            ("mean_speed", theory.mean_speed[i]),
+        ] {
+            let m = run.at(i, name);
+            assert_eq!(m.count, replicas);
+            let zm = mean_z(m, expected);
+            assert!(
+                zm.abs() < z,
+                "{what} t = {t}: E[{name}] = {} ± {} vs {label} {expected}: z = {zm}",
+                m.mean(),
+                m.std_error()
+            );
+        }
+        let m = run.at(i, "mean_speed");
+        let zv = variance_z(m.variance(), theory.mean_speed_variance[i], m.count);
+        assert!(
+            zv.abs() < z,
+            "{what} t = {t}: Var p̄ = {} vs {label} {}: z = {zv}",
+            m.variance(),
+            theory.mean_speed_variance[i]
+        );
+        let (v, g) = (run.at(i, "speed_variance"), run.at(i, "gap_variance"));
+        let pv = (other.speed_variance[i] - theory.speed_variance[i]).abs() / v.std_error();
+        let pg = (other.gap_variance[i] - theory.gap_variance[i]).abs() / g.std_error();
+        power = power.max(pv).max(pg);
+    }
+    power
 }
 
 /// The worker threads of a test: the machine's cores.

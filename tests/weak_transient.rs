@@ -24,39 +24,7 @@ fn check_transient(model: Model, p0: Option<f64>, seed: u64) -> f64 {
     let ct = continuous_transient(&model, &tr.times, start);
     let z = z_crit(ALPHA, 4 * 50);
     let what = format!("{model:?}");
-    let mut power = 0.0f64;
-    for i in 1..grid.records() {
-        let t = grid.record_time(i);
-        for (name, theory) in [
-            ("speed_variance", tr.speed_variance[i]),
-            ("gap_variance", tr.gap_variance[i]),
-            ("mean_speed", tr.mean_speed[i]),
-        ] {
-            let m = run.at(i, name);
-            assert_eq!(m.count, replicas);
-            let zm = mean_z(m, theory);
-            assert!(
-                zm.abs() < z,
-                "{what} t = {t}: E[{name}] = {} ± {} vs scheme {theory}: z = {zm}",
-                m.mean(),
-                m.std_error()
-            );
-        }
-        let m = run.at(i, "mean_speed");
-        let zv = variance_z(m.variance(), tr.mean_speed_variance[i], m.count);
-        assert!(
-            zv.abs() < z,
-            "{what} t = {t}: Var p̄ = {} vs scheme {}: z = {zv}",
-            m.variance(),
-            tr.mean_speed_variance[i]
-        );
-        let v = run.at(i, "speed_variance");
-        let g = run.at(i, "gap_variance");
-        let pv = (ct.speed_variance[i] - tr.speed_variance[i]).abs() / v.std_error();
-        let pg = (ct.gap_variance[i] - tr.gap_variance[i]).abs() / g.std_error();
-        power = power.max(pv).max(pg);
-    }
-    power
+    check_moments(&run, replicas, &tr, &ct, z, &what, "scheme")
 }
 
 /// Each regime's test also requires that the continuous-time E[V] or E[G] lies more than 2z SE
