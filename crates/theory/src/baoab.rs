@@ -70,8 +70,16 @@ pub fn baoab_stability(model: &Model, dt: f64) -> SchemeStability {
     let spectral_radius: Vec<f64> = (0..n)
         .map(|j| if j == 0 { 1.0 } else { spectral_radius(&baoab_step(model, dt, j)) })
         .collect();
-    let (worst_mode, growth_rate) = (1..n)
-        .map(|j| (j, spectral_radius[j].ln() / dt))
+    let rates: Vec<f64> = spectral_radius.iter().map(|r| r.ln() / dt).collect();
+    from_modes(model, dt, spectral_radius, &rates)
+}
+
+/// The stability of a one-step map of `model` at δt whose mode j has the spectral radius
+/// `spectral_radius[j]` and grows at `rates[j]` per unit time (p̄ converges iff γ > 0: BAOAB's
+/// and the exact step's p̄ are the exact OU process).
+fn from_modes(model: &Model, dt: f64, spectral_radius: Vec<f64>, rates: &[f64]) -> SchemeStability {
+    let (worst_mode, growth_rate) = (1..model.vehicles())
+        .map(|j| (j, rates[j]))
         .fold((0, f64::NEG_INFINITY), |b, x| if x.1 > b.1 { x } else { b });
     SchemeStability {
         dt,
@@ -217,18 +225,9 @@ fn exact_stability(model: &Model, dt: f64) -> SchemeStability {
     check_dt(dt);
     let eig = crate::eigenvalues(model);
     let re = |j: usize| eig[j][0].re.max(eig[j][1].re);
-    let spectral_radius = (0..model.vehicles()).map(|j| (re(j) * dt).exp()).collect();
-    let (worst_mode, growth_rate) = (1..model.vehicles())
-        .map(|j| (j, re(j)))
-        .fold((0, f64::NEG_INFINITY), |b, x| if x.1 > b.1 { x } else { b });
-    SchemeStability {
-        dt,
-        spectral_radius,
-        growth_rate,
-        worst_mode,
-        stable: growth_rate < 0.0,
-        mean_speed_converges: model.gamma() > 0.0,
-    }
+    let rates: Vec<f64> = (0..model.vehicles()).map(re).collect();
+    let spectral_radius = rates.iter().map(|r| (r * dt).exp()).collect();
+    from_modes(model, dt, spectral_radius, &rates)
 }
 
 /// ρ(M_j) above 1 by more than this counts as growth (neutral modes have ρ = 1 to rounding).
