@@ -39,7 +39,8 @@ fn one_two_and_seven_threads_give_identical_files() {
     }
 }
 
-/// Every kernel (`PHCF_KERNEL` = scalar, portable, the best groups) gives the same bytes for
+/// Every kernel (`PHCF_KERNEL` = scalar, portable, avx2, avx512, the best groups; an
+/// instruction set this host lacks is skipped with a printed line) gives the same bytes for
 /// every integrator that steps (the paper's scheme and BAOAB) on the nonlinear models, from a
 /// perturbed start and with collisions checked at every step (a collision gap that the runs
 /// cross, so that the collision rows are not all zero).
@@ -53,7 +54,11 @@ fn every_kernel_and_scheme_gives_identical_files_for_the_general_model() {
     for (name, sets) in cases {
         for scheme in ["euler-maruyama", "baoab"] {
             let mut reference = None;
-            for kernel in ["scalar", "portable", "best"] {
+            for kernel in ["scalar", "portable", "avx2", "avx512", "best"] {
+                if !host_runs(kernel) {
+                    eprintln!("{name} {scheme}: this host has no {kernel}, skipped");
+                    continue;
+                }
                 let out = dir.join(format!("{name}-{scheme}-{kernel}"));
                 let mut args = vec![
                     "run".to_string(),
@@ -92,4 +97,22 @@ fn every_kernel_and_scheme_gives_identical_files_for_the_general_model() {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// True when this host runs the kernel `kernel` (`PHCF_KERNEL` would silently fall back to the
+/// best one otherwise, and the comparison would test nothing new).
+fn host_runs(kernel: &str) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    let (avx2, avx512) = (
+        std::arch::is_x86_feature_detected!("avx2"),
+        std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("avx512f"),
+    );
+    #[cfg(not(target_arch = "x86_64"))]
+    let (avx2, avx512) = (false, false);
+    match kernel {
+        "avx2" => avx2,
+        "avx512" => avx512,
+        _ => true,
+    }
 }

@@ -155,6 +155,11 @@ impl BaoabGroup {
         assert_eq!(self.pad.len(), self.gaps.len() + 2 * baoab.band(), "the group's scheme");
         match self.isa {
             #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
+                // SAFETY: AVX-512F was detected on this machine just above.
+                unsafe { self.advance_avx512(baoab, steps) }
+            }
+            #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
                 // SAFETY: AVX2 was detected on this machine just above.
                 unsafe { self.advance_avx2(baoab, steps) }
@@ -186,6 +191,14 @@ impl BaoabGroup {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn advance_avx2(&mut self, baoab: &Baoab, steps: u64) {
+        self.advance_portable(baoab, steps);
+    }
+
+    /// [`Self::advance_portable`] compiled for AVX-512F (no FMA: the same roundings); its
+    /// normals come from the AVX-512F words and draw of [`ReplicaGroup`].
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2")]
+    fn advance_avx512(&mut self, baoab: &Baoab, steps: u64) {
         self.advance_portable(baoab, steps);
     }
 }

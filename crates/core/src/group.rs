@@ -19,6 +19,10 @@ const _: () = assert!(LANES == 8);
 
 type Lanes = [f64; LANES];
 
+/// The AVX-512F ziggurat reads its table by gathers (else by scalar loads): see BENCHMARKS.md.
+#[cfg(target_arch = "x86_64")]
+const ZIGGURAT_GATHER: bool = true;
+
 /// Up to [`LANES`] replicas with consecutive indices, stored as structure of arrays across
 /// replicas (`speeds[n][lane]`), advanced together by the seed's scheme.
 ///
@@ -196,6 +200,11 @@ impl ReplicaGroup {
     pub fn advance(&mut self, scheme: &Scheme, steps: u64) {
         match self.isa {
             #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
+                // SAFETY: AVX-512F was detected on this machine just above.
+                unsafe { x86::advance_avx512(self, scheme, steps) }
+            }
+            #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
                 // SAFETY: AVX2 was detected on this machine just above.
                 unsafe { x86::advance_avx2(self, scheme, steps) }
@@ -214,6 +223,12 @@ impl ReplicaGroup {
     pub fn normals(&mut self, step: u64) -> &[[f64; LANES]] {
         let position = std::mem::replace(&mut self.step, step);
         match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: AVX-512F was detected on this machine just above.
+            Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => unsafe {
+                x86::words_avx512(self);
+                self.draw_avx512();
+            },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: AVX2 was detected on this machine just above.
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => unsafe {
@@ -248,6 +263,11 @@ impl ReplicaGroup {
         let ReplicaGroup { speeds, gaps, lead, min_gap, .. } = self;
         let kinds = scheme.kinds();
         match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
+                // SAFETY: AVX-512F was detected on this machine just above.
+                unsafe { x86::kernel_avx512(scheme, speeds, gaps, lead, min_gap, xi) }
+            }
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
                 // SAFETY: AVX2 was detected on this machine just above.
@@ -322,6 +342,24 @@ impl ReplicaGroup {
             }
             *passed = bits as u8;
             all &= bits as u8;
+        }
+        self.redo_rejected(all);
+    }
+
+    /// [`Self::draw`] with AVX-512F, the 8 lanes in one vector and the test's result in a
+    /// mask register.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn draw_avx512(&mut self) {
+        let n = self.xi.len();
+        let mut all = u8::MAX;
+        for ((x, w), passed) in self.xi.iter_mut().zip(&self.words[..n]).zip(&mut self.passed) {
+            let (v, ok) = ziggurat::fast_x8_avx512::<ZIGGURAT_GATHER>(w);
+            // SAFETY: `x` holds 8 doubles (unaligned store).
+            unsafe { std::arch::x86_64::_mm512_storeu_pd(x.as_mut_ptr(), v) };
+            *passed = ok;
+            all &= ok;
         }
         self.redo_rejected(all);
     }
@@ -455,10 +493,11 @@ fn steps_portable<I: Interaction, C: Steering>(g: &mut ReplicaGroup, scheme: &Sc
 mod x86 {
     use super::{Interaction, Lanes, ReplicaGroup, Steering, kernel, with_terms};
     use crate::philox::x86::{
-        rounds_of_step_avx2, rounds_sse2, words_avx2 as pack_avx2, words_sse2 as pack_sse2,
+        rounds_of_step_avx2, rounds_of_step_avx512, rounds_sse2, words_avx2 as pack_avx2,
+        words_avx512 as pack_avx512, words_sse2 as pack_sse2,
     };
     use crate::scheme::{Coefs, Scheme};
-    pub(super) use crate::simd::x86::{F64x2, F64x4};
+    pub(super) use crate::simd::x86::{F64x2, F64x4, F64x8};
     use std::arch::x86_64::*;
 
     /// The words of the current step with AVX2: 4 lanes per vector, two vectors per block
@@ -481,6 +520,49 @@ mod x86 {
                 }
             }
         }
+    }
+
+    /// The words of the current step with AVX-512F: the 8 lanes in one vector per block index,
+    /// up to four block indices through the rounds together.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn words_avx512(g: &mut ReplicaGroup) {
+        let r = g.replicas.map(u64::from);
+        // SAFETY: `r` holds 8 words (unaligned load).
+        let r = unsafe { _mm512_loadu_epi64(r.as_ptr().cast()) };
+        let (lo, hi) = (g.step as u32, (g.step >> 32) as u32);
+        let blocks = g.words.len() / 2;
+        let mut b = 0;
+        while b < blocks {
+            b += match blocks - b {
+                1 => pass_avx512::<1>(g, b, lo, hi, r),
+                2 => pass_avx512::<2>(g, b, lo, hi, r),
+                3 => pass_avx512::<3>(g, b, lo, hi, r),
+                _ => pass_avx512::<4>(g, b, lo, hi, r),
+            };
+        }
+    }
+
+    /// Blocks b .. b + K of the step into their rows of words; returns K.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn pass_avx512<const K: usize>(
+        g: &mut ReplicaGroup,
+        b: usize,
+        lo: u32,
+        hi: u32,
+        r: __m512i,
+    ) -> usize {
+        let c = rounds_of_step_avx512::<K>(b as u32, lo, hi, r, &g.keys);
+        let rows = &mut g.words[2 * b..2 * (b + K)];
+        for (v, rows) in rows.chunks_exact_mut(2).enumerate() {
+            let (w0, w1) = pack_avx512([c[0][v], c[1][v], c[2][v], c[3][v]]);
+            // SAFETY: the rows hold LANES = 8 words each (unaligned stores).
+            unsafe {
+                _mm512_storeu_epi64(rows[0].as_mut_ptr().cast(), w0);
+                _mm512_storeu_epi64(rows[1].as_mut_ptr().cast(), w1);
+            }
+        }
+        K
     }
 
     /// The words of the current step with SSE2: 2 lanes per vector, four vectors per block.
@@ -529,6 +611,49 @@ mod x86 {
             g.step += 1;
             g.watch_step();
         }
+    }
+
+    /// The steps with AVX-512F, the model class chosen once.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn advance_avx512(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+        with_terms!(scheme.kinds(), steps_avx512(g, scheme, steps))
+    }
+
+    #[target_feature(enable = "avx512f")]
+    fn steps_avx512<I: Interaction, C: Steering>(
+        g: &mut ReplicaGroup,
+        scheme: &Scheme,
+        steps: u64,
+    ) {
+        let k = Coefs::<F64x8>::of(scheme);
+        for _ in 0..steps {
+            words_avx512(g);
+            g.draw_avx512();
+            kernel::<F64x8, I, C>(
+                &k,
+                &mut g.speeds,
+                &mut g.gaps,
+                &mut g.lead,
+                &mut g.min_gap,
+                &g.xi,
+            );
+            g.step += 1;
+            g.watch_step();
+        }
+    }
+
+    /// The kernel alone with AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn kernel_avx512(
+        scheme: &Scheme,
+        speeds: &mut [Lanes],
+        gaps: &mut [Lanes],
+        lead: &mut Lanes,
+        min_gap: &mut Lanes,
+        xi: &[Lanes],
+    ) {
+        let k = Coefs::<F64x8>::of(scheme);
+        with_terms!(scheme.kinds(), kernel::<F64x8>(&k, speeds, gaps, lead, min_gap, xi))
     }
 
     /// The steps with SSE2 (the x86-64 baseline), the model class chosen once.
@@ -639,7 +764,10 @@ mod tests {
     use crate::stream::ReplicaStream;
 
     fn isas() -> Vec<Isa> {
-        [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()).collect()
+        if !Isa::Avx512.is_supported() {
+            eprintln!("group: no AVX-512F on this host, its lanes not checked");
+        }
+        Isa::supported()
     }
 
     /// Every potential × control; the last one is the paper's closed loop.

@@ -217,6 +217,95 @@ pub(crate) mod x86 {
         (w0, w1)
     }
 
+    /// One round on `K` vectors of 8 counters with AVX-512F (as [`round_avx2`]; the two xors
+    /// of each new word are one three-input `vpternlogq`).
+    #[allow(clippy::needless_range_loop)] // lanes index several columns
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn round_avx512<const K: usize>(
+        c: &mut [[__m512i; K]; 4],
+        k: &[u64; 2],
+        m0: __m512i,
+        m1: __m512i,
+    ) {
+        let k0 = _mm512_set1_epi64(k[0] as i64);
+        let k1 = _mm512_set1_epi64(k[1] as i64);
+        for v in 0..K {
+            let p0 = _mm512_mul_epu32(m0, c[0][v]);
+            let p1 = _mm512_mul_epu32(m1, c[2][v]);
+            let hi1 = _mm512_shuffle_epi32::<0b11_11_01_01>(p1);
+            let hi0 = _mm512_srli_epi64::<32>(p0);
+            // 0x96: a ^ b ^ c.
+            c[0][v] = _mm512_ternarylogic_epi64::<0x96>(hi1, c[1][v], k0);
+            c[1][v] = p1;
+            c[2][v] = _mm512_ternarylogic_epi64::<0x96>(hi0, c[3][v], k1);
+            c[3][v] = p0;
+        }
+    }
+
+    /// [`rounds_of_step_avx2`] with AVX-512F for the `K` blocks `b, b + 1, …` of one step: the
+    /// eight replicas `r` in the lanes of one vector, the `K` blocks' vectors through each
+    /// round together (their multiplications pipeline). `c[j][v]` is word j of block b + v.
+    #[allow(clippy::needless_range_loop)] // lanes index several columns
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub(crate) fn rounds_of_step_avx512<const K: usize>(
+        b: u32,
+        lo: u32,
+        hi: u32,
+        r: __m512i,
+        keys: &[[u64; 2]; 10],
+    ) -> [[__m512i; K]; 4] {
+        let k = |round: usize, j: usize| keys[round][j] as u32;
+        let mul = |m: u32, x: u32| {
+            let p = u64::from(m) * u64::from(x);
+            ((p >> 32) as u32, p as u32)
+        };
+        let splat = |x: u32| _mm512_set1_epi64(i64::from(x));
+        let (m0, m1) = (_mm512_set1_epi64(i64::from(M0)), _mm512_set1_epi64(i64::from(M1)));
+        let mut c = [[_mm512_setzero_si512(); K]; 4];
+        for v in 0..K {
+            let b = b.wrapping_add(v as u32);
+            // Round 1: c = [b, lo, hi, r]; only c2 = hi0 ^ r ^ k01 depends on the lane.
+            let (hi0, lo0) = mul(M0, b);
+            let (hi1, lo1) = mul(M1, hi);
+            let c0 = hi1 ^ lo ^ k(0, 0);
+            let c1 = lo1;
+            let c2v = _mm512_xor_si512(r, splat(hi0 ^ k(0, 1)));
+            let c3 = lo0;
+            // Round 2: p0 = M0 c0 is the step's; p1 = M1 c2 is per lane.
+            let (hi0, lo0) = mul(M0, c0);
+            let p1 = _mm512_mul_epu32(m1, c2v);
+            let c0v = _mm512_xor_si512(_mm512_srli_epi64::<32>(p1), splat(c1 ^ k(1, 0)));
+            let c1v = p1;
+            let c2 = hi0 ^ c3 ^ k(1, 1);
+            let c3 = lo0;
+            // Round 3: p0 = M0 c0 per lane; p1 = M1 c2 is the (step, b)'s.
+            let p0 = _mm512_mul_epu32(m0, c0v);
+            let (hi1, lo1) = mul(M1, c2);
+            c[0][v] = _mm512_xor_si512(c1v, splat(hi1 ^ k(2, 0)));
+            c[1][v] = splat(lo1);
+            c[2][v] = _mm512_xor_si512(_mm512_srli_epi64::<32>(p0), splat(c3 ^ k(2, 1)));
+            c[3][v] = p0;
+        }
+        // Rounds 4–10 on vectors.
+        for k in &keys[3..] {
+            round_avx512(&mut c, k, m0, m1);
+        }
+        c
+    }
+
+    /// The words (w0, w1) of 8 counters after the AVX-512F rounds: w0 = x1·2³² + x0,
+    /// w1 = x3·2³² + x2.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub(crate) fn words_avx512(c: [__m512i; 4]) -> (__m512i, __m512i) {
+        let odd = 0b1010_1010_1010_1010;
+        let w0 = _mm512_mask_blend_epi32(odd, c[0], _mm512_slli_epi64::<32>(c[1]));
+        let w1 = _mm512_mask_blend_epi32(odd, c[2], _mm512_slli_epi64::<32>(c[3]));
+        (w0, w1)
+    }
+
     /// Ten rounds on `K` vectors of 2 counters (SSE2).
     #[allow(clippy::needless_range_loop)] // lanes index several columns
     #[target_feature(enable = "sse2")]
@@ -400,6 +489,69 @@ mod tests {
                     u64::from(x[3]) << 32 | u64::from(x[2]),
                 );
                 assert_eq!(got[l], want, "b {b}, step ({lo}, {hi}), lane {l}");
+            }
+        }
+    }
+
+    /// The AVX-512F step rounds give the block of every (b, step, replica), for 1 to 4
+    /// blocks per pass.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx512_rounds_of_a_step_match_block_by_block() {
+        use std::arch::x86_64::*;
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            eprintln!("philox: no AVX-512F on this host, its rounds not checked");
+            return;
+        }
+        #[target_feature(enable = "avx512f")]
+        fn run<const K: usize>(
+            b: u32,
+            lo: u32,
+            hi: u32,
+            r: [u32; 8],
+            keys: &[[u64; 2]; 10],
+        ) -> Vec<[(u64, u64); 8]> {
+            let r = r.map(u64::from);
+            // SAFETY: `r` holds 8 words (unaligned load).
+            let r = unsafe { _mm512_loadu_epi64(r.as_ptr().cast()) };
+            let c = x86::rounds_of_step_avx512::<K>(b, lo, hi, r, keys);
+            (0..K)
+                .map(|v| {
+                    let (w0, w1) = x86::words_avx512([c[0][v], c[1][v], c[2][v], c[3][v]]);
+                    // SAFETY: a vector of eight 64-bit lanes is eight u64.
+                    let (a, b) = unsafe {
+                        (
+                            std::mem::transmute::<__m512i, [u64; 8]>(w0),
+                            std::mem::transmute::<__m512i, [u64; 8]>(w1),
+                        )
+                    };
+                    std::array::from_fn(|l| (a[l], b[l]))
+                })
+                .collect()
+        }
+        let key = [0x1234_5678, 0x9abc_def0];
+        let keys = round_keys(key);
+        let r: [u32; 8] = std::array::from_fn(|l| 1000 + 7 * l as u32);
+        for (b, lo, hi) in [(0, 0, 0), (9, 12345, 0), (3, u32::MAX, 7), (u32::MAX, 1, u32::MAX)] {
+            // SAFETY: AVX-512F was detected above.
+            let got = unsafe {
+                [run::<1>(b, lo, hi, r, &keys), run::<2>(b, lo, hi, r, &keys)]
+                    .into_iter()
+                    .chain([run::<3>(b, lo, hi, r, &keys), run::<4>(b, lo, hi, r, &keys)])
+            };
+            for (k, got) in got.enumerate() {
+                assert_eq!(got.len(), k + 1);
+                for (v, got) in got.iter().enumerate() {
+                    let b = b.wrapping_add(v as u32);
+                    for (l, &r) in r.iter().enumerate() {
+                        let x = philox4x32_10([b, lo, hi, r], key);
+                        let want = (
+                            u64::from(x[1]) << 32 | u64::from(x[0]),
+                            u64::from(x[3]) << 32 | u64::from(x[2]),
+                        );
+                        assert_eq!(got[l], want, "K {}, b {b}, step ({lo}, {hi}), lane {l}", k + 1);
+                    }
+                }
             }
         }
     }

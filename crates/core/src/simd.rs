@@ -1,7 +1,7 @@
 //! The arithmetic of the kernels, written once for scalars and for vectors of lanes.
 //!
-//! [`Real`] is implemented by `f64` and, on x86-64, by vectors of 2 (SSE2) and 4 (AVX)
-//! doubles whose operations are the IEEE-754 operations of each lane: the same expression
+//! [`Real`] is implemented by `f64` and, on x86-64, by vectors of 2 (SSE2), 4 (AVX) and 8
+//! (AVX-512F) doubles whose operations are the IEEE-754 operations of each lane: the same expression
 //! evaluated on any of them rounds identically, lane by lane. Nothing here fuses a
 //! multiplication and an addition.
 //!
@@ -205,6 +205,48 @@ pub(crate) mod x86 {
         unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(a, b) }
     }
 
+    /// AVX-512F has no floating-point bitwise operations (those are AVX-512DQ): the same bits
+    /// through the integer ones.
+    #[inline(always)]
+    unsafe fn and_512(a: __m512d, b: __m512d) -> __m512d {
+        // SAFETY: only used in functions compiled for AVX-512F (see the module).
+        unsafe {
+            _mm512_castsi512_pd(_mm512_and_si512(_mm512_castpd_si512(a), _mm512_castpd_si512(b)))
+        }
+    }
+
+    /// `!a & b`, as `andnpd`.
+    #[inline(always)]
+    unsafe fn andnot_512(a: __m512d, b: __m512d) -> __m512d {
+        // SAFETY: as for `and_512`.
+        unsafe {
+            let (a, b) = (_mm512_castpd_si512(a), _mm512_castpd_si512(b));
+            _mm512_castsi512_pd(_mm512_andnot_si512(a, b))
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn or_512(a: __m512d, b: __m512d) -> __m512d {
+        // SAFETY: as for `and_512`.
+        unsafe {
+            _mm512_castsi512_pd(_mm512_or_si512(_mm512_castpd_si512(a), _mm512_castpd_si512(b)))
+        }
+    }
+
+    /// The lanes where a < b (ordered, quiet), as a mask register.
+    #[inline(always)]
+    unsafe fn lt_512(a: __m512d, b: __m512d) -> __mmask8 {
+        // SAFETY: as for `and_512`.
+        unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b) }
+    }
+
+    /// `mask ? a : b` lane by lane (the argument order of `blendvpd`).
+    #[inline(always)]
+    unsafe fn blend_512(b: __m512d, a: __m512d, mask: __mmask8) -> __m512d {
+        // SAFETY: as for `and_512`.
+        unsafe { _mm512_mask_blend_pd(mask, b, a) }
+    }
+
     vector!(
         F64x2,
         __m128d,
@@ -254,5 +296,30 @@ pub(crate) mod x86 {
         _mm256_add_epi64,
         _mm256_set1_epi64x,
         _mm256_slli_epi64
+    );
+    vector!(
+        F64x8,
+        __m512d,
+        8,
+        "AVX-512F",
+        _mm512_add_pd,
+        _mm512_sub_pd,
+        _mm512_mul_pd,
+        _mm512_div_pd,
+        _mm512_set1_pd,
+        _mm512_loadu_pd,
+        _mm512_storeu_pd,
+        _mm512_min_pd,
+        _mm512_max_pd,
+        and_512,
+        andnot_512,
+        or_512,
+        lt_512,
+        blend_512,
+        _mm512_castpd_si512,
+        _mm512_castsi512_pd,
+        _mm512_add_epi64,
+        _mm512_set1_epi64,
+        _mm512_slli_epi64
     );
 }

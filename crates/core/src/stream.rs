@@ -116,7 +116,8 @@ impl ReplicaStream {
         let blocks = blocks.clamp(1, CAP / 2);
         match self.isa {
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+            // One replica's step needs at most 16 blocks: AVX-512 runs the AVX2 refill.
+            Isa::Avx2 | Isa::Avx512 if std::arch::is_x86_feature_detected!("avx2") => {
                 // SAFETY: AVX2 was detected on this machine just above.
                 unsafe { self.refill_avx2(blocks) }
             }
@@ -348,7 +349,7 @@ mod tests {
     /// lengths across the buffer's sizes (1 to 70 normals: one refill, several, odd ends).
     #[test]
     fn batched_stream_is_the_contract_for_every_isa() {
-        for isa in [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()) {
+        for isa in Isa::supported() {
             for n in 1..=70 {
                 let replica = 3 * n as u32;
                 let mut s = ReplicaStream::new(0x1234_5678_9abc, replica);

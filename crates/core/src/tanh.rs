@@ -116,11 +116,11 @@ mod tests {
         assert!(tanh_f64(f64::NAN).is_nan());
     }
 
-    /// The SSE2 and AVX2 lanes give the scalar bits.
+    /// The SSE2, AVX2 and AVX-512F lanes give the scalar bits.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn vector_lanes_give_the_scalar_bits() {
-        use crate::simd::x86::{F64x2, F64x4};
+        use crate::simd::x86::{F64x2, F64x4, F64x8};
         let xs: Vec<f64> = (0..4000)
             .map(|i| (i as f64 - 2000.0) * 0.0137)
             .chain([f64::NAN, f64::INFINITY, -0.0, 0.625, 1e-310])
@@ -146,6 +146,24 @@ mod tests {
             // SAFETY: AVX2 was detected just above.
             unsafe { run(&xs, &mut got) };
             assert!(got.iter().zip(&want).all(|(g, w)| g.to_bits() == *w), "AVX2");
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            #[target_feature(enable = "avx512f")]
+            fn run(xs: &[f64], got: &mut [f64]) {
+                for (c, out) in xs.chunks(8).zip(got.chunks_mut(8)) {
+                    if c.len() == 8 {
+                        crate::tanh::tanh(F64x8::load(c)).store(out);
+                    } else {
+                        c.iter().zip(out).for_each(|(&x, o)| *o = tanh_f64(x));
+                    }
+                }
+            }
+            let mut got = vec![0.0; xs.len()];
+            // SAFETY: AVX-512F was detected just above.
+            unsafe { run(&xs, &mut got) };
+            assert!(got.iter().zip(&want).all(|(g, w)| g.to_bits() == *w), "AVX-512F");
+        } else {
+            eprintln!("tanh: no AVX-512F on this host, its lanes not checked");
         }
     }
 }

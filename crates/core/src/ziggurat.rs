@@ -121,6 +121,40 @@ pub(crate) fn fast_x4_avx2(w: &[u64]) -> (std::arch::x86_64::__m256d, i32) {
     (x, _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(abs, next)))
 }
 
+/// [`fast`] on 8 words with AVX-512F: the same two floating-point operations per lane, the
+/// table read by two gathers (`GATHER`) or by scalar loads. Returns x and the mask of the
+/// lanes whose normal is x (bit l for word l).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+pub(crate) fn fast_x8_avx512<const GATHER: bool>(w: &[u64; 8]) -> (std::arch::x86_64::__m512d, u8) {
+    use std::arch::x86_64::*;
+    let t = &ZIG_NORM_X;
+    // SAFETY: `w` holds 8 words (unaligned load).
+    let wv = unsafe { _mm512_loadu_epi64(w.as_ptr().cast()) };
+    let (xi, next) = if GATHER {
+        let i = _mm512_and_si512(wv, _mm512_set1_epi64(0xff));
+        // SAFETY: every index is < 256, so i and i + 1 are in the table of 257.
+        unsafe {
+            (
+                _mm512_i64gather_pd::<8>(i, t.as_ptr()),
+                _mm512_i64gather_pd::<8>(i, t.as_ptr().add(1)),
+            )
+        }
+    } else {
+        let i = w.map(|w| (w & 0xff) as usize);
+        let at = |d: usize| {
+            let x = |l: usize| t[i[l] + d];
+            _mm512_set_pd(x(7), x(6), x(5), x(4), x(3), x(2), x(1), x(0))
+        };
+        (at(0), at(1))
+    };
+    let bits = _mm512_or_si512(_mm512_srli_epi64::<12>(wv), _mm512_set1_epi64(EXP_TWO as i64));
+    let u = _mm512_sub_pd(_mm512_castsi512_pd(bits), _mm512_set1_pd(3.0));
+    let x = _mm512_mul_pd(u, xi);
+    (x, _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), next))
+}
+
 /// The normal whose first word `w` failed [`fast`]: rand_distr's own sampler, fed `w` again
 /// and then the following words of `rng`.
 #[cold]
@@ -253,6 +287,52 @@ mod tests {
                     assert_eq!(got.to_bits(), want.to_bits(), "layer {i}, m {m}");
                     assert_eq!(a.used, b.used, "layer {i}, m {m}: words used differ");
                 }
+            }
+        }
+    }
+
+    /// The AVX-512F common case (gathers and scalar loads) is [`fast`] lane by lane, bit for
+    /// bit, on 8·10⁵ mixed words and on words at every layer boundary.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx512_lanes_are_the_scalar_test() {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            eprintln!("ziggurat: no AVX-512F on this host, its lanes not checked");
+            return;
+        }
+        #[target_feature(enable = "avx512f")]
+        fn check(w: &[u64; 8]) {
+            let want = w.map(fast);
+            for (name, (x, ok)) in
+                [("gather", fast_x8_avx512::<true>(w)), ("scalar", fast_x8_avx512::<false>(w))]
+            {
+                // SAFETY: a vector of eight doubles is eight f64.
+                let x = unsafe { std::mem::transmute::<std::arch::x86_64::__m512d, [f64; 8]>(x) };
+                for (l, (v, pass)) in want.iter().enumerate() {
+                    assert_eq!(x[l].to_bits(), v.to_bits(), "{name}: word {:#x}", w[l]);
+                    assert_eq!(ok >> l & 1 == 1, *pass, "{name}: word {:#x}", w[l]);
+                }
+            }
+        }
+        let mut words = Words::new(3);
+        let mut rejected = 0;
+        for _ in 0..100_000 {
+            let w: [u64; 8] = std::array::from_fn(|_| words.try_next_u64().unwrap());
+            rejected += w.iter().filter(|&&w| !fast(w).1).count();
+            // SAFETY: AVX-512F was detected above.
+            unsafe { check(&w) };
+        }
+        assert!(rejected > 1000, "only {rejected} words failed the test");
+        for i in 0..256u64 {
+            let ratio = ZIG_NORM_X[i as usize + 1] / ZIG_NORM_X[i as usize];
+            for sign in [-1.0, 1.0] {
+                let centre = ((sign * ratio + 1.0) * 2f64.powi(51)).round() as i64;
+                let w: [u64; 8] = std::array::from_fn(|d| {
+                    let m = (centre - 4 + d as i64).clamp(0, (1 << 52) - 1) as u64;
+                    m << 12 | i
+                });
+                // SAFETY: AVX-512F was detected above.
+                unsafe { check(&w) };
             }
         }
     }

@@ -279,7 +279,8 @@ pub fn run_observed(
 /// [`BaoabGroup`] (`ens.scheme` = BAOAB), structure of arrays across replicas, SIMD on the best
 /// [`Isa`] of the machine, or one by one; every path gives the same bits (see
 /// [`ReplicaGroup`]), so the choice only changes the speed. `PHCF_KERNEL` = `scalar`,
-/// `portable` or `avx2` forces one, for benchmarks. The exact sampler has its own block.
+/// `portable`, `avx2` or `avx512` forces one, for benchmarks. The exact sampler has its own
+/// block.
 pub fn simulate_block(
     ens: &Ensemble,
     predictions: &Predictions,
@@ -411,8 +412,8 @@ enum Kernel {
     Group(Isa),
 }
 
-/// The kernel of this process: `PHCF_KERNEL` = `scalar`, `portable` or `avx2` when set to a
-/// kernel this machine runs, else groups on [`Isa::best`].
+/// The kernel of this process: `PHCF_KERNEL` = `scalar`, `portable`, `avx2` or `avx512` when
+/// set to a kernel this machine runs, else groups on [`Isa::best`].
 fn kernel() -> Kernel {
     static KERNEL: OnceLock<Kernel> = OnceLock::new();
     *KERNEL.get_or_init(|| {
