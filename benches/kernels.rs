@@ -4,7 +4,7 @@
 //!
 //! - `run/*_threads_{1,2}`: the whole ensemble run through `phcf_ensemble::run` (streams,
 //!   scheme, observables every 100 steps, the ordered merge), 512 replicas × 2000 steps, with
-//!   the kernel of the process (`PHCF_KERNEL` = `scalar`, `portable` or `avx2`; default: the
+//!   the kernel of the process (`PHCF_KERNEL` = `scalar`, `portable`, `avx2` or `avx512`; default: the
 //!   replica groups on the best instruction set).
 //! - `generator/*`: the counter-based normals alone, per replica (`ReplicaStream`) and per
 //!   group of 8 replicas (`ReplicaGroup::normals`), and Philox4x32-10 block by block.
@@ -52,8 +52,9 @@ fn models() -> [(&'static str, Model); 3] {
     ]
 }
 
+/// Every instruction set of this machine (`portable`, `avx2`, `avx512`).
 fn isas() -> Vec<Isa> {
-    [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()).collect()
+    Isa::supported()
 }
 
 fn ensemble(replicas: u64, horizon: f64) -> Ensemble {

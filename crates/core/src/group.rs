@@ -23,6 +23,10 @@ type Lanes = [f64; LANES];
 #[cfg(target_arch = "x86_64")]
 const ZIGGURAT_GATHER: bool = true;
 
+/// The AVX-512F Philox computes up to this many block indices through the rounds together.
+#[cfg(target_arch = "x86_64")]
+const PHILOX_PASS: usize = 4;
+
 /// Up to [`LANES`] replicas with consecutive indices, stored as structure of arrays across
 /// replicas (`speeds[n][lane]`), advanced together by the seed's scheme.
 ///
@@ -387,7 +391,7 @@ impl ReplicaGroup {
         let n = xi.len();
         let (xi, passed) = (&mut xi[..n], &passed[..n]);
         let ok = |j: usize| passed[j] >> lane & 1 == 1;
-        let first = (0..n).find(|&j| !ok(j)).unwrap_or(n);
+        let first = first_rejected(passed, lane);
         let mut src = LaneWords {
             words,
             lane,
@@ -397,16 +401,44 @@ impl ReplicaGroup {
             ctr: [*step as u32, (*step >> 32) as u32, replicas[lane]],
             key: *key,
         };
+        // The cursor lives in a register; it goes through `src` only around the draws that
+        // read more words, so the copies carry no dependency through memory.
+        let mut pos = first;
         for j in first..n {
-            let pos = src.pos;
-            xi[j][lane] = if pos < n {
-                src.pos = pos + 1;
-                if ok(pos) { xi[pos][lane] } else { ziggurat::slow(src.words[pos][lane], &mut src) }
+            xi[j][lane] = if pos < n && ok(pos) {
+                pos += 1;
+                xi[pos - 1][lane]
             } else {
-                ziggurat::sample(&mut src)
+                src.pos = pos;
+                let x = if pos < n {
+                    src.pos = pos + 1;
+                    ziggurat::slow(src.words[pos][lane], &mut src)
+                } else {
+                    ziggurat::sample(&mut src)
+                };
+                pos = src.pos;
+                x
             };
         }
     }
+}
+
+/// The first j with bit `lane` of `passed[j]` clear (`passed.len()` if none), eight rows per
+/// test.
+#[inline(always)]
+fn first_rejected(passed: &[u8], lane: usize) -> usize {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    let mut chunks = passed.chunks_exact(8);
+    for (c, chunk) in chunks.by_ref().enumerate() {
+        // Byte k of `bits` is bit `lane` of row 8c + k; the lowest clear one is the first.
+        let bits = u64::from_le_bytes(chunk.try_into().unwrap()) >> lane & ONES;
+        if bits != ONES {
+            return 8 * c + ((bits ^ ONES).trailing_zeros() / 8) as usize;
+        }
+    }
+    let rest = chunks.remainder();
+    let at = rest.iter().position(|&p| p >> lane & 1 == 0).unwrap_or(rest.len());
+    passed.len() - rest.len() + at
 }
 
 /// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals `xi`:
@@ -491,7 +523,7 @@ fn steps_portable<I: Interaction, C: Steering>(g: &mut ReplicaGroup, scheme: &Sc
 /// The x86-64 paths: Philox across lanes with `std::arch`, the kernel on vectors of doubles.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Interaction, Lanes, ReplicaGroup, Steering, kernel, with_terms};
+    use super::{Interaction, Lanes, PHILOX_PASS, ReplicaGroup, Steering, kernel, with_terms};
     use crate::philox::x86::{
         rounds_of_step_avx2, rounds_of_step_avx512, rounds_sse2, words_avx2 as pack_avx2,
         words_avx512 as pack_avx512, words_sse2 as pack_sse2,
@@ -533,11 +565,15 @@ mod x86 {
         let blocks = g.words.len() / 2;
         let mut b = 0;
         while b < blocks {
-            b += match blocks - b {
+            b += match (blocks - b).min(PHILOX_PASS) {
                 1 => pass_avx512::<1>(g, b, lo, hi, r),
                 2 => pass_avx512::<2>(g, b, lo, hi, r),
                 3 => pass_avx512::<3>(g, b, lo, hi, r),
-                _ => pass_avx512::<4>(g, b, lo, hi, r),
+                4 => pass_avx512::<4>(g, b, lo, hi, r),
+                5 => pass_avx512::<5>(g, b, lo, hi, r),
+                6 => pass_avx512::<6>(g, b, lo, hi, r),
+                7 => pass_avx512::<7>(g, b, lo, hi, r),
+                _ => pass_avx512::<8>(g, b, lo, hi, r),
             };
         }
     }
@@ -864,6 +900,27 @@ mod tests {
         }
         eprintln!("{collisions} collisions, {contacts} contacts");
         assert!(collisions > 0 && contacts > 0, "{collisions} collisions, {contacts} contacts");
+    }
+
+    /// `first_rejected` is the first row whose bit is clear, for every lane, length and
+    /// position (against the plain scan).
+    #[test]
+    fn first_rejected_is_the_plain_scan() {
+        for n in 0..40 {
+            for at in 0..=n {
+                for lane in 0..LANES {
+                    let mut passed = vec![u8::MAX; n];
+                    if at < n {
+                        passed[at] &= !(1 << lane);
+                        // Clear bits of other lanes and later rows do not matter.
+                        passed[at / 2] &= !(1 << ((lane + 1) % LANES));
+                        passed[(at + 3).min(n - 1)] &= !(1 << lane);
+                    }
+                    let want = (0..n).find(|&j| passed[j] >> lane & 1 == 0).unwrap_or(n);
+                    assert_eq!(first_rejected(&passed, lane), want, "n {n}, at {at}, lane {lane}");
+                }
+            }
+        }
     }
 
     /// `normals(step)` is the lanes' streams at that step; `step_with` is `Scheme::step`.
