@@ -9,7 +9,8 @@
 //! - `generator/*`: the counter-based normals alone, per replica (`ReplicaStream`) and per
 //!   group of 8 replicas (`ReplicaGroup::normals`), and Philox4x32-10 block by block.
 //! - `step/*`: one step of a block of 64 replicas without the generator (fixed normals).
-//! - `replica/*`: one replica, and one group of 8, over 10⁴ steps with the generator.
+//! - `replica/*`: one replica, and one group of 8, over 10⁴ steps with the generator; a group
+//!   of 8 on a ring of N = 1000 (L = 7050) over 200 steps, the same vehicle-steps.
 //! - `model/*` (issue 12): the general model class against the linear one on the same ring
 //!   (Fig. 3's N, L, α, β, γ, σ, δt): `linear` (the paper's closed loop), `bando`
 //!   (V(h) = (v_max/2)[tanh((h − h_c)/w) + tanh(h_c/w)], v_max = 4.1, h_c = 7.05, w = 2) and
@@ -202,6 +203,23 @@ fn replica(c: &mut Criterion) {
                 let mut group = ReplicaGroup::new(&model, None, 1, 0, LANES).unwrap();
                 group.set_isa(isa);
                 group.advance(&scheme, steps);
+                black_box(group.state(0))
+            })
+        });
+    }
+    // A long ring (issue 19): the same density L/N = 7.05 with N = 1000, 200 steps (the
+    // same vehicle-steps as N = 20 over 10⁴), so that the per-vehicle-step figures compare.
+    let long = {
+        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        Model::new(1000, 7050.0, 0.5, 1.0, 1.0, control).unwrap()
+    };
+    let long_scheme = Scheme::new(&long, 0.001);
+    for isa in isas() {
+        g.bench_function(format!("group_of_8_closed_loop_n1000_200_steps_{}", isa.name()), |b| {
+            b.iter(|| {
+                let mut group = ReplicaGroup::new(&long, None, 1, 0, LANES).unwrap();
+                group.set_isa(isa);
+                group.advance(&long_scheme, 200);
                 black_box(group.state(0))
             })
         });

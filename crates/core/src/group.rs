@@ -12,18 +12,17 @@ use crate::terms::{Interaction, Steering, with_terms};
 use crate::ziggurat;
 use rand_core::{Infallible, TryRng};
 
-/// The replicas of a [`ReplicaGroup`] (its SIMD width: two AVX2 vectors of f64).
+/// The replicas of a [`ReplicaGroup`] (its SIMD width: two AVX2 vectors of f64, or one AVX-512
+/// vector).
 pub const LANES: usize = 8;
-// The AVX2 code holds the lanes in two vectors of 4, and `passed` keeps a bit per lane in a u8.
+// The AVX2 code holds the lanes in two vectors of 4, the AVX-512 code in one of 8, and `passed`
+// keeps a bit per lane in a u8.
 const _: () = assert!(LANES == 8);
 
 type Lanes = [f64; LANES];
 
-/// The AVX-512F ziggurat reads its table by gathers (else by scalar loads): see BENCHMARKS.md.
-#[cfg(target_arch = "x86_64")]
-const ZIGGURAT_GATHER: bool = true;
-
-/// The AVX-512F Philox computes up to this many block indices through the rounds together.
+/// The AVX-512F Philox computes up to this many block indices through the rounds together (2
+/// and 8 were slower, 6 the same on the machine measured: see BENCHMARKS.md).
 #[cfg(target_arch = "x86_64")]
 const PHILOX_PASS: usize = 4;
 
@@ -230,8 +229,8 @@ impl ReplicaGroup {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: AVX-512F was detected on this machine just above.
             Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => unsafe {
-                x86::words_avx512(self);
-                self.draw_avx512();
+                let all = x86::words_and_draw_avx512(self);
+                self.redo_rejected(all);
             },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: AVX2 was detected on this machine just above.
@@ -346,24 +345,6 @@ impl ReplicaGroup {
             }
             *passed = bits as u8;
             all &= bits as u8;
-        }
-        self.redo_rejected(all);
-    }
-
-    /// [`Self::draw`] with AVX-512F, the 8 lanes in one vector and the test's result in a
-    /// mask register.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    fn draw_avx512(&mut self) {
-        let n = self.xi.len();
-        let mut all = u8::MAX;
-        for ((x, w), passed) in self.xi.iter_mut().zip(&self.words[..n]).zip(&mut self.passed) {
-            let (v, ok) = ziggurat::fast_x8_avx512::<ZIGGURAT_GATHER>(w);
-            // SAFETY: `x` holds 8 doubles (unaligned store).
-            unsafe { std::arch::x86_64::_mm512_storeu_pd(x.as_mut_ptr(), v) };
-            *passed = ok;
-            all &= ok;
         }
         self.redo_rejected(all);
     }
@@ -520,7 +501,8 @@ fn steps_portable<I: Interaction, C: Steering>(g: &mut ReplicaGroup, scheme: &Sc
     }
 }
 
-/// The x86-64 paths: Philox across lanes with `std::arch`, the kernel on vectors of doubles.
+/// The x86-64 paths: Philox across lanes with `std::arch`, the kernel on vectors of doubles
+/// (SSE2: 2, AVX2: 4, AVX-512F: 8 lanes per vector).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::{Interaction, Lanes, PHILOX_PASS, ReplicaGroup, Steering, kernel, with_terms};
@@ -554,48 +536,59 @@ mod x86 {
         }
     }
 
-    /// The words of the current step with AVX-512F: the 8 lanes in one vector per block index,
-    /// up to four block indices through the rounds together.
+    /// The words of the current step with AVX-512F, the 8 lanes in one vector per block index
+    /// and up to [`PHILOX_PASS`] block indices through the rounds together, and on each row of
+    /// words as it is made the ziggurat's common case ([`ReplicaGroup::draw`] fused in, so
+    /// that the words are tested while in registers). Returns the AND of the rows' masks, for
+    /// [`ReplicaGroup::redo_rejected`].
     #[target_feature(enable = "avx512f")]
-    pub(super) fn words_avx512(g: &mut ReplicaGroup) {
+    pub(super) fn words_and_draw_avx512(g: &mut ReplicaGroup) -> u8 {
         let r = g.replicas.map(u64::from);
         // SAFETY: `r` holds 8 words (unaligned load).
         let r = unsafe { _mm512_loadu_epi64(r.as_ptr().cast()) };
         let (lo, hi) = (g.step as u32, (g.step >> 32) as u32);
         let blocks = g.words.len() / 2;
-        let mut b = 0;
+        let (mut b, mut all) = (0, u8::MAX);
         while b < blocks {
+            let at = (b, lo, hi, r);
             b += match (blocks - b).min(PHILOX_PASS) {
-                1 => pass_avx512::<1>(g, b, lo, hi, r),
-                2 => pass_avx512::<2>(g, b, lo, hi, r),
-                3 => pass_avx512::<3>(g, b, lo, hi, r),
-                4 => pass_avx512::<4>(g, b, lo, hi, r),
-                5 => pass_avx512::<5>(g, b, lo, hi, r),
-                6 => pass_avx512::<6>(g, b, lo, hi, r),
-                7 => pass_avx512::<7>(g, b, lo, hi, r),
-                _ => pass_avx512::<8>(g, b, lo, hi, r),
+                1 => pass_avx512::<1>(g, at, &mut all),
+                2 => pass_avx512::<2>(g, at, &mut all),
+                3 => pass_avx512::<3>(g, at, &mut all),
+                4 => pass_avx512::<4>(g, at, &mut all),
+                5 => pass_avx512::<5>(g, at, &mut all),
+                6 => pass_avx512::<6>(g, at, &mut all),
+                7 => pass_avx512::<7>(g, at, &mut all),
+                _ => pass_avx512::<8>(g, at, &mut all),
             };
         }
+        all
     }
 
-    /// Blocks b .. b + K of the step into their rows of words; returns K.
+    /// Blocks b .. b + K of the step into their rows of words, and the normals of the rows
+    /// below N into `xi` and `passed` (their masks ANDed into `all`); returns K.
     #[target_feature(enable = "avx512f")]
     #[inline]
     fn pass_avx512<const K: usize>(
         g: &mut ReplicaGroup,
-        b: usize,
-        lo: u32,
-        hi: u32,
-        r: __m512i,
+        (b, lo, hi, r): (usize, u32, u32, __m512i),
+        all: &mut u8,
     ) -> usize {
         let c = rounds_of_step_avx512::<K>(b as u32, lo, hi, r, &g.keys);
-        let rows = &mut g.words[2 * b..2 * (b + K)];
-        for (v, rows) in rows.chunks_exact_mut(2).enumerate() {
+        let n = g.xi.len();
+        for v in 0..K {
             let (w0, w1) = pack_avx512([c[0][v], c[1][v], c[2][v], c[3][v]]);
-            // SAFETY: the rows hold LANES = 8 words each (unaligned stores).
-            unsafe {
-                _mm512_storeu_epi64(rows[0].as_mut_ptr().cast(), w0);
-                _mm512_storeu_epi64(rows[1].as_mut_ptr().cast(), w1);
+            let j = 2 * (b + v);
+            for (row, w) in [(j, w0), (j + 1, w1)] {
+                // SAFETY: the row holds LANES = 8 words (unaligned store).
+                unsafe { _mm512_storeu_epi64(g.words[row].as_mut_ptr().cast(), w) };
+                if row < n {
+                    let (x, ok) = crate::ziggurat::fast_x8_avx512(w);
+                    // SAFETY: the row holds LANES = 8 doubles (unaligned store).
+                    unsafe { _mm512_storeu_pd(g.xi[row].as_mut_ptr(), x) };
+                    g.passed[row] = ok;
+                    *all &= ok;
+                }
             }
         }
         K
@@ -663,8 +656,8 @@ mod x86 {
     ) {
         let k = Coefs::<F64x8>::of(scheme);
         for _ in 0..steps {
-            words_avx512(g);
-            g.draw_avx512();
+            let all = words_and_draw_avx512(g);
+            g.redo_rejected(all);
             kernel::<F64x8, I, C>(
                 &k,
                 &mut g.speeds,

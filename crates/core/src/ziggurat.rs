@@ -122,34 +122,20 @@ pub(crate) fn fast_x4_avx2(w: &[u64]) -> (std::arch::x86_64::__m256d, i32) {
 }
 
 /// [`fast`] on 8 words with AVX-512F: the same two floating-point operations per lane, the
-/// table read by two gathers (`GATHER`) or by scalar loads. Returns x and the mask of the
-/// lanes whose normal is x (bit l for word l).
+/// table read by two gathers (scalar loads were 1.8× slower per normal on the machine
+/// measured, see BENCHMARKS.md). Returns x and the mask of the lanes whose normal is x (bit l
+/// for word l).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
-pub(crate) fn fast_x8_avx512<const GATHER: bool>(w: &[u64; 8]) -> (std::arch::x86_64::__m512d, u8) {
+pub(crate) fn fast_x8_avx512(w: std::arch::x86_64::__m512i) -> (std::arch::x86_64::__m512d, u8) {
     use std::arch::x86_64::*;
-    let t = &ZIG_NORM_X;
-    // SAFETY: `w` holds 8 words (unaligned load).
-    let wv = unsafe { _mm512_loadu_epi64(w.as_ptr().cast()) };
-    let (xi, next) = if GATHER {
-        let i = _mm512_and_si512(wv, _mm512_set1_epi64(0xff));
-        // SAFETY: every index is < 256, so i and i + 1 are in the table of 257.
-        unsafe {
-            (
-                _mm512_i64gather_pd::<8>(i, t.as_ptr()),
-                _mm512_i64gather_pd::<8>(i, t.as_ptr().add(1)),
-            )
-        }
-    } else {
-        let i = w.map(|w| (w & 0xff) as usize);
-        let at = |d: usize| {
-            let x = |l: usize| t[i[l] + d];
-            _mm512_set_pd(x(7), x(6), x(5), x(4), x(3), x(2), x(1), x(0))
-        };
-        (at(0), at(1))
-    };
-    let bits = _mm512_or_si512(_mm512_srli_epi64::<12>(wv), _mm512_set1_epi64(EXP_TWO as i64));
+    let t = ZIG_NORM_X.as_ptr();
+    let i = _mm512_and_si512(w, _mm512_set1_epi64(0xff));
+    // SAFETY: every index is < 256, so i and i + 1 are in the table of 257.
+    let (xi, next) =
+        unsafe { (_mm512_i64gather_pd::<8>(i, t), _mm512_i64gather_pd::<8>(i, t.add(1))) };
+    let bits = _mm512_or_si512(_mm512_srli_epi64::<12>(w), _mm512_set1_epi64(EXP_TWO as i64));
     let u = _mm512_sub_pd(_mm512_castsi512_pd(bits), _mm512_set1_pd(3.0));
     let x = _mm512_mul_pd(u, xi);
     (x, _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), next))
@@ -291,8 +277,8 @@ mod tests {
         }
     }
 
-    /// The AVX-512F common case (gathers and scalar loads) is [`fast`] lane by lane, bit for
-    /// bit, on 8·10⁵ mixed words and on words at every layer boundary.
+    /// The AVX-512F common case is [`fast`] lane by lane, bit for bit, on 8·10⁵ mixed words
+    /// and on words at every layer boundary.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx512_lanes_are_the_scalar_test() {
@@ -302,16 +288,15 @@ mod tests {
         }
         #[target_feature(enable = "avx512f")]
         fn check(w: &[u64; 8]) {
+            use std::arch::x86_64::*;
             let want = w.map(fast);
-            for (name, (x, ok)) in
-                [("gather", fast_x8_avx512::<true>(w)), ("scalar", fast_x8_avx512::<false>(w))]
-            {
-                // SAFETY: a vector of eight doubles is eight f64.
-                let x = unsafe { std::mem::transmute::<std::arch::x86_64::__m512d, [f64; 8]>(x) };
-                for (l, (v, pass)) in want.iter().enumerate() {
-                    assert_eq!(x[l].to_bits(), v.to_bits(), "{name}: word {:#x}", w[l]);
-                    assert_eq!(ok >> l & 1 == 1, *pass, "{name}: word {:#x}", w[l]);
-                }
+            // SAFETY: `w` holds 8 words (unaligned load).
+            let (x, ok) = fast_x8_avx512(unsafe { _mm512_loadu_epi64(w.as_ptr().cast()) });
+            // SAFETY: a vector of eight doubles is eight f64.
+            let x = unsafe { std::mem::transmute::<__m512d, [f64; 8]>(x) };
+            for (l, (v, pass)) in want.iter().enumerate() {
+                assert_eq!(x[l].to_bits(), v.to_bits(), "word {:#x}", w[l]);
+                assert_eq!(ok >> l & 1 == 1, *pass, "word {:#x}", w[l]);
             }
         }
         let mut words = Words::new(3);
