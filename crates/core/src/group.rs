@@ -895,6 +895,40 @@ mod tests {
         assert!(collisions > 0 && contacts > 0, "{collisions} collisions, {contacts} contacts");
     }
 
+    /// On long rings (several rejected words per lane and step, all redone) the normals are
+    /// still the lanes' streams, for every instruction set and lane count.
+    #[test]
+    fn normals_of_long_rings_are_the_streams() {
+        let (mut slow, mut total) = (0usize, 0usize);
+        for isa in isas() {
+            for (n, lanes) in [(1000, 8), (333, 3), (64, 8)] {
+                let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, Control::None).unwrap();
+                let mut g = ReplicaGroup::new(&model, None, 11, 70, lanes).unwrap();
+                g.set_isa(isa);
+                let mut xi = vec![0.0; n];
+                for step in (0..40).chain([1 << 32, u64::MAX - 1]) {
+                    let rows = g.normals(step).to_vec();
+                    for l in 0..lanes {
+                        let mut s = ReplicaStream::new(11, 70 + l as u32);
+                        s.seek(step);
+                        s.fill_step(&mut xi);
+                        let col: Vec<u64> = rows.iter().map(|r| r[l].to_bits()).collect();
+                        let want: Vec<u64> = xi.iter().map(|x| x.to_bits()).collect();
+                        assert!(col == want, "{}: N {n}, lane {l}, step {step}", isa.name());
+                    }
+                    slow += g
+                        .passed
+                        .iter()
+                        .map(|p| (!p & ((1u16 << lanes) - 1) as u8).count_ones() as usize)
+                        .sum::<usize>();
+                    total += n * lanes;
+                }
+            }
+        }
+        // About 1.2 % of first words fail the test; the redo path was exercised.
+        assert!(slow > total / 200, "{slow} rejected words of {total}");
+    }
+
     /// `first_rejected` is the first row whose bit is clear, for every lane, length and
     /// position (against the plain scan).
     #[test]
