@@ -300,9 +300,11 @@ pub(crate) mod x86 {
     #[target_feature(enable = "avx512f")]
     #[inline]
     pub(crate) fn words_avx512(c: [__m512i; 4]) -> (__m512i, __m512i) {
+        // One instruction per word: the odd dwords (the high halves) take the low dword of the
+        // other counter word, shuffled up (dword 2i → 2i + 1).
         let odd = 0b1010_1010_1010_1010;
-        let w0 = _mm512_mask_blend_epi32(odd, c[0], _mm512_slli_epi64::<32>(c[1]));
-        let w1 = _mm512_mask_blend_epi32(odd, c[2], _mm512_slli_epi64::<32>(c[3]));
+        let w0 = _mm512_mask_shuffle_epi32::<0b10_10_00_00>(c[0], odd, c[1]);
+        let w1 = _mm512_mask_shuffle_epi32::<0b10_10_00_00>(c[2], odd, c[3]);
         (w0, w1)
     }
 
