@@ -567,6 +567,7 @@ mod x86 {
 
     /// Blocks b .. b + K of the step into their rows of words, and the normals of the rows
     /// below N into `xi` and `passed` (their masks ANDed into `all`); returns K.
+    #[allow(clippy::needless_range_loop)] // v indexes the four columns
     #[target_feature(enable = "avx512f")]
     #[inline]
     fn pass_avx512<const K: usize>(
