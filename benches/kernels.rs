@@ -4,12 +4,13 @@
 //!
 //! - `run/*_threads_{1,2}`: the whole ensemble run through `phcf_ensemble::run` (streams,
 //!   scheme, observables every 100 steps, the ordered merge), 512 replicas × 2000 steps, with
-//!   the kernel of the process (`PHCF_KERNEL` = `scalar`, `portable` or `avx2`; default: the
+//!   the kernel of the process (`PHCF_KERNEL` = `scalar`, `portable`, `avx2` or `avx512`; default: the
 //!   replica groups on the best instruction set).
 //! - `generator/*`: the counter-based normals alone, per replica (`ReplicaStream`) and per
 //!   group of 8 replicas (`ReplicaGroup::normals`), and Philox4x32-10 block by block.
 //! - `step/*`: one step of a block of 64 replicas without the generator (fixed normals).
-//! - `replica/*`: one replica, and one group of 8, over 10⁴ steps with the generator.
+//! - `replica/*`: one replica, and one group of 8, over 10⁴ steps with the generator; a group
+//!   of 8 on a ring of N = 1000 (L = 7050) over 200 steps, the same vehicle-steps.
 //! - `model/*` (issue 12): the general model class against the linear one on the same ring
 //!   (Fig. 3's N, L, α, β, γ, σ, δt): `linear` (the paper's closed loop), `bando`
 //!   (V(h) = (v_max/2)[tanh((h − h_c)/w) + tanh(h_c/w)], v_max = 4.1, h_c = 7.05, w = 2) and
@@ -52,8 +53,9 @@ fn models() -> [(&'static str, Model); 3] {
     ]
 }
 
+/// Every instruction set of this machine (`portable`, `avx2`, `avx512`).
 fn isas() -> Vec<Isa> {
-    [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()).collect()
+    Isa::supported()
 }
 
 fn ensemble(replicas: u64, horizon: f64) -> Ensemble {
@@ -201,6 +203,23 @@ fn replica(c: &mut Criterion) {
                 let mut group = ReplicaGroup::new(&model, None, 1, 0, LANES).unwrap();
                 group.set_isa(isa);
                 group.advance(&scheme, steps);
+                black_box(group.state(0))
+            })
+        });
+    }
+    // A long ring (issue 19): the same density L/N = 7.05 with N = 1000, 200 steps (the
+    // same vehicle-steps as N = 20 over 10⁴), so that the per-vehicle-step figures compare.
+    let long = {
+        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        Model::new(1000, 7050.0, 0.5, 1.0, 1.0, control).unwrap()
+    };
+    let long_scheme = Scheme::new(&long, 0.001);
+    for isa in isas() {
+        g.bench_function(format!("group_of_8_closed_loop_n1000_200_steps_{}", isa.name()), |b| {
+            b.iter(|| {
+                let mut group = ReplicaGroup::new(&long, None, 1, 0, LANES).unwrap();
+                group.set_isa(isa);
+                group.advance(&long_scheme, 200);
                 black_box(group.state(0))
             })
         });

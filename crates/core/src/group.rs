@@ -12,12 +12,19 @@ use crate::terms::{Interaction, Steering, with_terms};
 use crate::ziggurat;
 use rand_core::{Infallible, TryRng};
 
-/// The replicas of a [`ReplicaGroup`] (its SIMD width: two AVX2 vectors of f64).
+/// The replicas of a [`ReplicaGroup`] (its SIMD width: two AVX2 vectors of f64, or one AVX-512
+/// vector).
 pub const LANES: usize = 8;
-// The AVX2 code holds the lanes in two vectors of 4, and `passed` keeps a bit per lane in a u8.
+// The AVX2 code holds the lanes in two vectors of 4, the AVX-512 code in one of 8, and `passed`
+// keeps a bit per lane in a u8.
 const _: () = assert!(LANES == 8);
 
 type Lanes = [f64; LANES];
+
+/// The AVX-512F Philox computes up to this many block indices through the rounds together (2
+/// and 8 were slower, 6 the same on the machine measured: see BENCHMARKS.md).
+#[cfg(target_arch = "x86_64")]
+const PHILOX_PASS: usize = 4;
 
 /// Up to [`LANES`] replicas with consecutive indices, stored as structure of arrays across
 /// replicas (`speeds[n][lane]`), advanced together by the seed's scheme.
@@ -196,6 +203,11 @@ impl ReplicaGroup {
     pub fn advance(&mut self, scheme: &Scheme, steps: u64) {
         match self.isa {
             #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
+                // SAFETY: AVX-512F was detected on this machine just above.
+                unsafe { x86::advance_avx512(self, scheme, steps) }
+            }
+            #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
                 // SAFETY: AVX2 was detected on this machine just above.
                 unsafe { x86::advance_avx2(self, scheme, steps) }
@@ -214,6 +226,12 @@ impl ReplicaGroup {
     pub fn normals(&mut self, step: u64) -> &[[f64; LANES]] {
         let position = std::mem::replace(&mut self.step, step);
         match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: AVX-512F was detected on this machine just above.
+            Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => unsafe {
+                let all = x86::words_and_draw_avx512(self);
+                self.redo_rejected(all);
+            },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: AVX2 was detected on this machine just above.
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => unsafe {
@@ -248,6 +266,11 @@ impl ReplicaGroup {
         let ReplicaGroup { speeds, gaps, lead, min_gap, .. } = self;
         let kinds = scheme.kinds();
         match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
+                // SAFETY: AVX-512F was detected on this machine just above.
+                unsafe { x86::kernel_avx512(scheme, speeds, gaps, lead, min_gap, xi) }
+            }
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
                 // SAFETY: AVX2 was detected on this machine just above.
@@ -349,7 +372,7 @@ impl ReplicaGroup {
         let n = xi.len();
         let (xi, passed) = (&mut xi[..n], &passed[..n]);
         let ok = |j: usize| passed[j] >> lane & 1 == 1;
-        let first = (0..n).find(|&j| !ok(j)).unwrap_or(n);
+        let first = first_rejected(passed, lane);
         let mut src = LaneWords {
             words,
             lane,
@@ -359,16 +382,44 @@ impl ReplicaGroup {
             ctr: [*step as u32, (*step >> 32) as u32, replicas[lane]],
             key: *key,
         };
+        // The cursor lives in a register; it goes through `src` only around the draws that
+        // read more words, so the copies carry no dependency through memory.
+        let mut pos = first;
         for j in first..n {
-            let pos = src.pos;
-            xi[j][lane] = if pos < n {
-                src.pos = pos + 1;
-                if ok(pos) { xi[pos][lane] } else { ziggurat::slow(src.words[pos][lane], &mut src) }
+            xi[j][lane] = if pos < n && ok(pos) {
+                pos += 1;
+                xi[pos - 1][lane]
             } else {
-                ziggurat::sample(&mut src)
+                src.pos = pos;
+                let x = if pos < n {
+                    src.pos = pos + 1;
+                    ziggurat::slow(src.words[pos][lane], &mut src)
+                } else {
+                    ziggurat::sample(&mut src)
+                };
+                pos = src.pos;
+                x
             };
         }
     }
+}
+
+/// The first j with bit `lane` of `passed[j]` clear (`passed.len()` if none), eight rows per
+/// test.
+#[inline(always)]
+fn first_rejected(passed: &[u8], lane: usize) -> usize {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    let mut chunks = passed.chunks_exact(8);
+    for (c, chunk) in chunks.by_ref().enumerate() {
+        // Byte k of `bits` is bit `lane` of row 8c + k; the lowest clear one is the first.
+        let bits = u64::from_le_bytes(chunk.try_into().unwrap()) >> lane & ONES;
+        if bits != ONES {
+            return 8 * c + ((bits ^ ONES).trailing_zeros() / 8) as usize;
+        }
+    }
+    let rest = chunks.remainder();
+    let at = rest.iter().position(|&p| p >> lane & 1 == 0).unwrap_or(rest.len());
+    passed.len() - rest.len() + at
 }
 
 /// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals `xi`:
@@ -450,15 +501,17 @@ fn steps_portable<I: Interaction, C: Steering>(g: &mut ReplicaGroup, scheme: &Sc
     }
 }
 
-/// The x86-64 paths: Philox across lanes with `std::arch`, the kernel on vectors of doubles.
+/// The x86-64 paths: Philox across lanes with `std::arch`, the kernel on vectors of doubles
+/// (SSE2: 2, AVX2: 4, AVX-512F: 8 lanes per vector).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Interaction, Lanes, ReplicaGroup, Steering, kernel, with_terms};
+    use super::{Interaction, Lanes, PHILOX_PASS, ReplicaGroup, Steering, kernel, with_terms};
     use crate::philox::x86::{
-        rounds_of_step_avx2, rounds_sse2, words_avx2 as pack_avx2, words_sse2 as pack_sse2,
+        rounds_of_step_avx2, rounds_of_step_avx512, rounds_sse2, words_avx2 as pack_avx2,
+        words_avx512 as pack_avx512, words_sse2 as pack_sse2,
     };
     use crate::scheme::{Coefs, Scheme};
-    pub(super) use crate::simd::x86::{F64x2, F64x4};
+    pub(super) use crate::simd::x86::{F64x2, F64x4, F64x8};
     use std::arch::x86_64::*;
 
     /// The words of the current step with AVX2: 4 lanes per vector, two vectors per block
@@ -481,6 +534,65 @@ mod x86 {
                 }
             }
         }
+    }
+
+    /// The words of the current step with AVX-512F, the 8 lanes in one vector per block index
+    /// and up to [`PHILOX_PASS`] block indices through the rounds together, and on each row of
+    /// words as it is made the ziggurat's common case ([`ReplicaGroup::draw`] fused in, so
+    /// that the words are tested while in registers). Returns the AND of the rows' masks, for
+    /// [`ReplicaGroup::redo_rejected`].
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn words_and_draw_avx512(g: &mut ReplicaGroup) -> u8 {
+        let r = g.replicas.map(u64::from);
+        // SAFETY: `r` holds 8 words (unaligned load).
+        let r = unsafe { _mm512_loadu_epi64(r.as_ptr().cast()) };
+        let (lo, hi) = (g.step as u32, (g.step >> 32) as u32);
+        let blocks = g.words.len() / 2;
+        let (mut b, mut all) = (0, u8::MAX);
+        while b < blocks {
+            let at = (b, lo, hi, r);
+            b += match (blocks - b).min(PHILOX_PASS) {
+                1 => pass_avx512::<1>(g, at, &mut all),
+                2 => pass_avx512::<2>(g, at, &mut all),
+                3 => pass_avx512::<3>(g, at, &mut all),
+                4 => pass_avx512::<4>(g, at, &mut all),
+                5 => pass_avx512::<5>(g, at, &mut all),
+                6 => pass_avx512::<6>(g, at, &mut all),
+                7 => pass_avx512::<7>(g, at, &mut all),
+                _ => pass_avx512::<8>(g, at, &mut all),
+            };
+        }
+        all
+    }
+
+    /// Blocks b .. b + K of the step into their rows of words, and the normals of the rows
+    /// below N into `xi` and `passed` (their masks ANDed into `all`); returns K.
+    #[allow(clippy::needless_range_loop)] // v indexes the four columns
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn pass_avx512<const K: usize>(
+        g: &mut ReplicaGroup,
+        (b, lo, hi, r): (usize, u32, u32, __m512i),
+        all: &mut u8,
+    ) -> usize {
+        let c = rounds_of_step_avx512::<K>(b as u32, lo, hi, r, &g.keys);
+        let n = g.xi.len();
+        for v in 0..K {
+            let (w0, w1) = pack_avx512([c[0][v], c[1][v], c[2][v], c[3][v]]);
+            let j = 2 * (b + v);
+            for (row, w) in [(j, w0), (j + 1, w1)] {
+                // SAFETY: the row holds LANES = 8 words (unaligned store).
+                unsafe { _mm512_storeu_epi64(g.words[row].as_mut_ptr().cast(), w) };
+                if row < n {
+                    let (x, ok) = crate::ziggurat::fast_x8_avx512(w);
+                    // SAFETY: the row holds LANES = 8 doubles (unaligned store).
+                    unsafe { _mm512_storeu_pd(g.xi[row].as_mut_ptr(), x) };
+                    g.passed[row] = ok;
+                    *all &= ok;
+                }
+            }
+        }
+        K
     }
 
     /// The words of the current step with SSE2: 2 lanes per vector, four vectors per block.
@@ -529,6 +641,49 @@ mod x86 {
             g.step += 1;
             g.watch_step();
         }
+    }
+
+    /// The steps with AVX-512F, the model class chosen once.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn advance_avx512(g: &mut ReplicaGroup, scheme: &Scheme, steps: u64) {
+        with_terms!(scheme.kinds(), steps_avx512(g, scheme, steps))
+    }
+
+    #[target_feature(enable = "avx512f")]
+    fn steps_avx512<I: Interaction, C: Steering>(
+        g: &mut ReplicaGroup,
+        scheme: &Scheme,
+        steps: u64,
+    ) {
+        let k = Coefs::<F64x8>::of(scheme);
+        for _ in 0..steps {
+            let all = words_and_draw_avx512(g);
+            g.redo_rejected(all);
+            kernel::<F64x8, I, C>(
+                &k,
+                &mut g.speeds,
+                &mut g.gaps,
+                &mut g.lead,
+                &mut g.min_gap,
+                &g.xi,
+            );
+            g.step += 1;
+            g.watch_step();
+        }
+    }
+
+    /// The kernel alone with AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn kernel_avx512(
+        scheme: &Scheme,
+        speeds: &mut [Lanes],
+        gaps: &mut [Lanes],
+        lead: &mut Lanes,
+        min_gap: &mut Lanes,
+        xi: &[Lanes],
+    ) {
+        let k = Coefs::<F64x8>::of(scheme);
+        with_terms!(scheme.kinds(), kernel::<F64x8>(&k, speeds, gaps, lead, min_gap, xi))
     }
 
     /// The steps with SSE2 (the x86-64 baseline), the model class chosen once.
@@ -639,7 +794,10 @@ mod tests {
     use crate::stream::ReplicaStream;
 
     fn isas() -> Vec<Isa> {
-        [Isa::Portable, Isa::Avx2].into_iter().filter(|i| i.is_supported()).collect()
+        if !Isa::Avx512.is_supported() {
+            eprintln!("group: no AVX-512F on this host, its lanes not checked");
+        }
+        Isa::supported()
     }
 
     /// Every potential × control; the last one is the paper's closed loop.
@@ -736,6 +894,61 @@ mod tests {
         }
         eprintln!("{collisions} collisions, {contacts} contacts");
         assert!(collisions > 0 && contacts > 0, "{collisions} collisions, {contacts} contacts");
+    }
+
+    /// On long rings (several rejected words per lane and step, all redone) the normals are
+    /// still the lanes' streams, for every instruction set and lane count.
+    #[test]
+    fn normals_of_long_rings_are_the_streams() {
+        let (mut slow, mut total) = (0usize, 0usize);
+        for isa in isas() {
+            for (n, lanes) in [(1000, 8), (333, 3), (64, 8)] {
+                let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, Control::None).unwrap();
+                let mut g = ReplicaGroup::new(&model, None, 11, 70, lanes).unwrap();
+                g.set_isa(isa);
+                let mut xi = vec![0.0; n];
+                for step in (0..40).chain([1 << 32, u64::MAX - 1]) {
+                    let rows = g.normals(step).to_vec();
+                    for l in 0..lanes {
+                        let mut s = ReplicaStream::new(11, 70 + l as u32);
+                        s.seek(step);
+                        s.fill_step(&mut xi);
+                        let col: Vec<u64> = rows.iter().map(|r| r[l].to_bits()).collect();
+                        let want: Vec<u64> = xi.iter().map(|x| x.to_bits()).collect();
+                        assert!(col == want, "{}: N {n}, lane {l}, step {step}", isa.name());
+                    }
+                    slow += g
+                        .passed
+                        .iter()
+                        .map(|p| (!p & ((1u16 << lanes) - 1) as u8).count_ones() as usize)
+                        .sum::<usize>();
+                    total += n * lanes;
+                }
+            }
+        }
+        // About 1.2 % of first words fail the test; the redo path was exercised.
+        assert!(slow > total / 200, "{slow} rejected words of {total}");
+    }
+
+    /// `first_rejected` is the first row whose bit is clear, for every lane, length and
+    /// position (against the plain scan).
+    #[test]
+    fn first_rejected_is_the_plain_scan() {
+        for n in 0..40 {
+            for at in 0..=n {
+                for lane in 0..LANES {
+                    let mut passed = vec![u8::MAX; n];
+                    if at < n {
+                        passed[at] &= !(1 << lane);
+                        // Clear bits of other lanes and later rows do not matter.
+                        passed[at / 2] &= !(1 << ((lane + 1) % LANES));
+                        passed[(at + 3).min(n - 1)] &= !(1 << lane);
+                    }
+                    let want = (0..n).find(|&j| passed[j] >> lane & 1 == 0).unwrap_or(n);
+                    assert_eq!(first_rejected(&passed, lane), want, "n {n}, at {at}, lane {lane}");
+                }
+            }
+        }
     }
 
     /// `normals(step)` is the lanes' streams at that step; `step_with` is `Scheme::step`.
