@@ -13,6 +13,7 @@ mod quantiles;
 mod reliability;
 mod scenarios;
 mod shards;
+mod stats_stability;
 mod statistics;
 mod summary;
 mod sweep;

@@ -1,0 +1,111 @@
+//! Value stability of the per-record statistics that `value_stability` does not pin: every
+//! column of `timeseries.parquet` (the quantile columns q05 … q95 included) and of
+//! `summary.parquet` (every row: `wave_speed`, `wave_mode`, the collision rows, …), and the
+//! histograms, of a small closed-loop run under the paper's scheme and under the exact
+//! sampler. The digests were recorded with the binary of commit b5d1a73 (before the quantile
+//! fold, the wave estimator, the observables and the exact block were made faster), so they
+//! assert that those speed-ups changed no output bit.
+//!
+//! 300 replicas (four full blocks of 64 and a partial one) make the quantile summaries cross
+//! n = 200, where ⌊2εn⌋ ≥ 2 first allows compression; `analysis.collision_gap = 6` makes the
+//! collision rows of the scheme non-trivial.
+
+use crate::util::*;
+use phcf_output::{Column, Table, schema};
+
+/// FNV-1a (64 bit) over every column of `t`, by name and in file order: floats by their bit
+/// patterns, strings by their UTF-8 bytes with a terminator, null with a marker.
+fn digest(t: &Table) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for (name, column) in &t.columns {
+        eat(name.as_bytes());
+        eat(&[0]);
+        match column {
+            Column::F64(v) => v.iter().for_each(|x| eat(&x.to_bits().to_le_bytes())),
+            Column::OptF64(v) => v.iter().for_each(|x| match x {
+                Some(x) => eat(&x.to_bits().to_le_bytes()),
+                None => eat(b"null"),
+            }),
+            Column::U64(v) => v.iter().for_each(|x| eat(&x.to_le_bytes())),
+            Column::U32(v) => v.iter().for_each(|x| eat(&x.to_le_bytes())),
+            Column::Utf8(v) => v.iter().for_each(|s| {
+                eat(s.as_bytes());
+                eat(&[0]);
+            }),
+            Column::OptUtf8(v) => v.iter().for_each(|s| match s {
+                Some(s) => {
+                    eat(s.as_bytes());
+                    eat(&[0]);
+                }
+                None => eat(b"null"),
+            }),
+        }
+    }
+    h
+}
+
+/// The digests of (timeseries, summary, histograms) per scheme, recorded with b5d1a73.
+const RECORDED: [(&str, [u64; 3]); 2] = [
+    ("euler-maruyama", [0x68e69aba61e4f68d, 0x8596e398522955fe, 0x104f3756e747d382]),
+    ("exact", [0x9eb4fd76ffd92c3c, 0x9413c3f344fdd3f1, 0x1e3accf5b09cdd7b]),
+];
+
+#[test]
+fn quantile_wave_and_collision_outputs_are_value_stable() {
+    let dir = temp_dir("stats-stability");
+    let mut got = Vec::new();
+    for (scheme, _) in RECORDED {
+        let out = dir.join(scheme);
+        let set = format!("time.scheme={scheme}");
+        phcf_ok(&[
+            "run",
+            scenario("closed-loop").to_str().unwrap(),
+            "--replicas",
+            "300",
+            "--seed",
+            "11",
+            "--set",
+            "time.horizon=10",
+            "--set",
+            "analysis.stationary_from=2",
+            "--set",
+            "analysis.collision_gap=6",
+            "--set",
+            &set,
+            "--trajectories",
+            "0",
+            "--threads",
+            "2",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        // The pinned rows are not vacuous: quantiles, a wave and collisions are there.
+        let (ts, _) = read(&out, schema::TIMESERIES_FILE);
+        assert!(f64s(&ts, "q05").iter().zip(f64s(&ts, "q95")).all(|(a, b)| a <= b));
+        let (summary, _) = read(&out, schema::SUMMARY_FILE);
+        let row = |q: &str| {
+            let i = strs(&summary, "quantity").iter().position(|x| x == q).unwrap();
+            f64s(&summary, "estimate")[i]
+        };
+        assert!(row("wave_speed").is_finite() && row("wave_mode") >= 1.0, "{scheme}: a wave");
+        // (The exact block counts no collisions: it samples the record times only.)
+        if scheme == "euler-maruyama" {
+            assert!(row("collision_probability") > 0.0, "{scheme}: collisions");
+        }
+        let files = [schema::TIMESERIES_FILE, schema::SUMMARY_FILE, schema::HISTOGRAMS_FILE];
+        let d: Vec<u64> = files.iter().map(|f| digest(&read(&out, f).0)).collect();
+        got.push((scheme, d));
+    }
+    let shown: Vec<String> = got.iter().map(|(n, d)| format!("(\"{n}\", {:x?})", d)).collect();
+    for ((name, want), (_, d)) in RECORDED.iter().zip(&got) {
+        assert_eq!(&want[..], &d[..], "{name}: the outputs changed; now {shown:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
