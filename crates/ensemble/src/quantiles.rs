@@ -82,7 +82,7 @@ impl QuantileSketch {
     /// Sorts the pending values (a block does this at its end, on its own thread, so that the
     /// ordered fold only merges).
     pub fn seal(&mut self) {
-        self.pending.sort_by(f64::total_cmp);
+        sort_total(&mut self.pending);
     }
 
     /// Folds in `other`, the values that come after this one's in replica order (a block's).
@@ -98,7 +98,7 @@ impl QuantileSketch {
         } else {
             let mut batch: Vec<f64> =
                 other.tuples.iter().map(|t| t.value).chain(other.pending.iter().copied()).collect();
-            batch.sort_by(f64::total_cmp);
+            sort_total(&mut batch);
             self.insert_sorted(&batch);
         }
     }
@@ -109,7 +109,7 @@ impl QuantileSketch {
             return;
         }
         let mut batch = std::mem::take(&mut self.pending);
-        batch.sort_by(f64::total_cmp);
+        sort_total(&mut batch);
         self.insert_sorted(&batch);
     }
 
@@ -126,39 +126,69 @@ impl QuantileSketch {
     /// g_i, v_i dropped) whenever g_i + g_{i+1} + Δ_{i+1} ≤ ⌊2εn⌋, from right to left; the
     /// first and the last tuple (the exact extremes) are kept. The neighbour's ranks do not
     /// change, and its g + Δ stays within the invariant by the condition. The tests check this
-    /// pass against the two passes written out (`reference_insert` there).
+    /// pass against the two passes written out (`reference_insert` there) and against the
+    /// pass as it was first written (with a new list per merge, `allocating_insert` there).
+    ///
+    /// In place: `tuples` grows to the old and new count (plus one slot), and the pass writes
+    /// the kept tuples from its end leftwards. When the p-th tuple of the merged order is
+    /// taken, i + j = total − p elements are left to read (i old, j new) and at most p − 1
+    /// tuples were kept before it, so every write is at an index ≥ total + 1 − p > i + j ≥ i:
+    /// never over an old tuple still to be read, nor over the successor old[i] whose g + Δ a
+    /// new value's Δ reads. The leftmost kept tuple `right` is written at `w` on every step
+    /// (branch-free: when the next tuple merges into it, the next write replaces it); a
+    /// sentinel of g = Δ = u32::MAX stands right of the first tuple so that it is kept; the
+    /// last tuple, if it merged, is taken out again (its g subtracted) and kept. The kept
+    /// tuples then move to the front.
     fn insert_sorted(&mut self, batch: &[f64]) {
         if batch.is_empty() {
             return;
         }
-        let old = &self.tuples;
         self.count += batch.len() as u64;
         let cap = self.capacity();
-        let total = old.len() + batch.len();
-        let mut kept: Vec<Tuple> = Vec::with_capacity(total);
-        let (mut i, mut j) = (old.len(), batch.len());
-        for produced in 1..=total {
-            let take_new = j > 0 && (i == 0 || !batch[j - 1].total_cmp(&old[i - 1].value).is_lt());
-            let t = if take_new {
-                j -= 1;
-                let delta = if i == 0 || i == old.len() { 0 } else { old[i].g + old[i].delta - 1 };
-                Tuple { value: batch[j], g: 1, delta }
-            } else {
-                i -= 1;
-                old[i]
-            };
-            let extreme = produced == 1 || produced == total;
-            match kept.last_mut() {
-                Some(right)
-                    if !extreme
-                        && u64::from(t.g) + u64::from(right.g) + u64::from(right.delta) <= cap =>
-                {
-                    right.g += t.g;
-                }
-                _ => kept.push(t),
-            }
+        // The sentinel's g + Δ exceeds every ⌊2εn⌋ of fewer than 2^33 / (2ε) values.
+        debug_assert!(cap < 1 << 33);
+        let olds = self.tuples.len();
+        let total = olds + batch.len();
+        let t = &mut self.tuples;
+        let sentinel = Tuple { value: f64::NAN, g: u32::MAX, delta: u32::MAX };
+        t.resize(total + 1, sentinel);
+        let (mut right, mut last, mut merged, mut w) = (sentinel, sentinel, false, total);
+        macro_rules! take {
+            ($x:expr) => {{
+                let x: Tuple = $x;
+                merged = u64::from(x.g) + u64::from(right.g) + u64::from(right.delta) <= cap;
+                t[w] = right;
+                w -= usize::from(!merged);
+                let joined = Tuple { g: right.g.wrapping_add(x.g), ..right };
+                right = if merged { joined } else { x };
+                last = x;
+            }};
         }
-        self.tuples = kept.iter().rev().copied().collect();
+        // The merged order from the right: each new value after the old tuples above it.
+        let mut i = olds;
+        for &x in batch.iter().rev() {
+            let key = total_key(x);
+            while i > 0 && key < total_key(t[i - 1].value) {
+                i -= 1;
+                take!(t[i]);
+            }
+            let delta = if i == 0 || i == olds { 0 } else { t[i].g + t[i].delta - 1 };
+            take!(Tuple { value: x, g: 1, delta });
+        }
+        while i > 0 {
+            i -= 1;
+            take!(t[i]);
+        }
+        if merged {
+            // The last of the merged order, the exact minimum: always kept.
+            right.g -= last.g;
+            t[w] = right;
+            w -= 1;
+            right = last;
+        }
+        t[w] = right;
+        t.copy_within(w..total, 0);
+        t.truncate(total - w);
     }
 
     /// ⌊2εn⌋, the largest g + Δ the invariant allows.
@@ -203,6 +233,36 @@ impl QuantileSketch {
     }
 }
 
+/// The key of `x` in the order of [`f64::total_cmp`] (the same transform of the bits).
+#[inline(always)]
+fn total_key(x: f64) -> i64 {
+    let bits = x.to_bits() as i64;
+    bits ^ ((((bits >> 63) as u64) >> 1) as i64)
+}
+
+/// Sorts by [`f64::total_cmp`]: the keys of [`total_key`] sorted as integers (unstable, which
+/// gives the sequence of a stable sort: values equal under `total_cmp` have the same bits),
+/// on the stack for a block's values.
+fn sort_total(xs: &mut [f64]) {
+    const STACK: usize = 64;
+    let mut stack = [0i64; STACK];
+    let mut heap = Vec::new();
+    let keys = if xs.len() <= STACK {
+        &mut stack[..xs.len()]
+    } else {
+        heap.resize(xs.len(), 0i64);
+        &mut heap[..]
+    };
+    for (k, &x) in keys.iter_mut().zip(xs.iter()) {
+        *k = total_key(x);
+    }
+    keys.sort_unstable();
+    // The transform of the bits is its own inverse (it keeps the sign bit).
+    for (x, &k) in xs.iter_mut().zip(keys.iter()) {
+        *x = f64::from_bits(total_key(f64::from_bits(k as u64)) as u64);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -237,6 +297,115 @@ mod tests {
         }
         kept.reverse();
         s.tuples = kept;
+    }
+
+    /// The one pass as it was first written (commit b5d1a73): a new list per merge, filled
+    /// from the right, then reversed into a second one.
+    fn allocating_insert(s: &mut QuantileSketch, batch: &[f64]) {
+        if batch.is_empty() {
+            return;
+        }
+        let old = &s.tuples;
+        s.count += batch.len() as u64;
+        let cap = s.capacity();
+        let total = old.len() + batch.len();
+        let mut kept: Vec<Tuple> = Vec::with_capacity(total);
+        let (mut i, mut j) = (old.len(), batch.len());
+        for produced in 1..=total {
+            let take_new = j > 0 && (i == 0 || !batch[j - 1].total_cmp(&old[i - 1].value).is_lt());
+            let t = if take_new {
+                j -= 1;
+                let delta = if i == 0 || i == old.len() { 0 } else { old[i].g + old[i].delta - 1 };
+                Tuple { value: batch[j], g: 1, delta }
+            } else {
+                i -= 1;
+                old[i]
+            };
+            let extreme = produced == 1 || produced == total;
+            match kept.last_mut() {
+                Some(right)
+                    if !extreme
+                        && u64::from(t.g) + u64::from(right.g) + u64::from(right.delta) <= cap =>
+                {
+                    right.g += t.g;
+                }
+                _ => kept.push(t),
+            }
+        }
+        s.tuples = kept.iter().rev().copied().collect();
+    }
+
+    /// The in-place pass and the sort give, after every merge, the summary of the first
+    /// implementation bit for bit: Gaussian values, heavy ties, ±0.0 mixed in (equal under
+    /// `==`, not under `total_cmp`), batches of 1 to 150 values (so the count steps across
+    /// n = 200, where compression starts, at many offsets), and sorted and reversed runs.
+    #[test]
+    fn the_in_place_fold_equals_the_first_implementation() {
+        let xs = normals(60_000, 9);
+        let sizes = normals(2_000, 10);
+        for case in 0..6 {
+            let values: Vec<f64> = match case {
+                0 => xs[..20_000].to_vec(),
+                1 => xs[..20_000].iter().map(|x| (x * 2.0).round()).collect(),
+                2 => xs[..20_000]
+                    .iter()
+                    .map(|&x| match ((x * 1e6).abs() as u64) % 4 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        _ => (x * 4.0).round() / 4.0,
+                    })
+                    .collect(),
+                3 => {
+                    let mut v = xs[20_000..40_000].to_vec();
+                    v.sort_by(f64::total_cmp);
+                    v
+                }
+                4 => {
+                    let mut v = xs[20_000..40_000].to_vec();
+                    v.sort_by(|a, b| b.total_cmp(a));
+                    v
+                }
+                _ => xs[40_000..].iter().map(|x| if *x > 1.0 { 7.0 } else { *x }).collect(),
+            };
+            for restart in 0..3 {
+                let (mut fast, mut first) = (QuantileSketch::default(), QuantileSketch::default());
+                let mut rest = &values[restart * 97..];
+                let mut k = 0;
+                while !rest.is_empty() {
+                    // Batch sizes 1..=150 from the normals, so the counts step across 200
+                    // at many offsets; every 7th batch a full block of 64.
+                    let size =
+                        if k % 7 == 0 { 64 } else { 1 + ((sizes[k].abs() * 60.0) as usize) % 150 };
+                    let (chunk, tail) = rest.split_at(size.min(rest.len()));
+                    rest = tail;
+                    k += 1;
+                    let mut block = QuantileSketch::default();
+                    chunk.iter().for_each(|&x| block.push(x));
+                    fast.merge(&block);
+                    let mut batch = chunk.to_vec();
+                    batch.sort_by(f64::total_cmp);
+                    allocating_insert(&mut first, &batch);
+                    assert_eq!(fast.count, first.count, "case {case}");
+                    let bits = |s: &QuantileSketch| -> Vec<(u64, u32, u32)> {
+                        s.tuples.iter().map(|t| (t.value.to_bits(), t.g, t.delta)).collect()
+                    };
+                    assert_eq!(bits(&fast), bits(&first), "case {case}, n = {}", fast.count);
+                }
+                assert!(first.count > 200 && !first.is_exact(), "case {case}: compressed");
+            }
+        }
+    }
+
+    #[test]
+    fn sorting_by_the_total_order_keys_is_total_cmp() {
+        let mut xs = normals(5_000, 11);
+        xs.extend([0.0, -0.0, 0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, 1e-310, -1e-310]);
+        xs.extend(normals(500, 12).iter().map(|x| x.round()));
+        let mut want = xs.clone();
+        want.sort_by(f64::total_cmp);
+        sort_total(&mut xs);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&xs), bits(&want));
     }
 
     #[test]

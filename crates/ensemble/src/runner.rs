@@ -157,19 +157,28 @@ impl Accumulator {
 
     /// Folds in the block that comes next in replica order.
     pub fn merge(&mut self, block: &Accumulator) {
-        debug_assert_eq!(block.blocks.start, self.next);
-        for (a, b) in self.timeseries.iter_mut().zip(&block.timeseries) {
-            a.merge(b);
+        self.merge_all(&[block]);
+    }
+
+    /// Folds in `blocks`, the blocks that come next in replica order, in their order: the
+    /// same as [`Accumulator::merge`] of each in turn (each statistic folds the blocks one
+    /// after the other), but each quantile summary folds all of them while it is in cache.
+    pub fn merge_all(&mut self, blocks: &[&Accumulator]) {
+        for block in blocks {
+            debug_assert_eq!(block.blocks.start, self.next);
+            for (a, b) in self.timeseries.iter_mut().zip(&block.timeseries) {
+                a.merge(b);
+            }
+            self.estimators.merge(&block.estimators);
+            self.next = block.blocks.end;
         }
-        self.estimators.merge(&block.estimators);
         // Each sketch folds on its own, so the sketches are spread over the current rayon
         // pool: the same bits for any number of threads.
-        self.quantiles
-            .par_iter_mut()
-            .zip(block.quantiles.par_iter())
-            .with_min_len(256)
-            .for_each(|(a, b)| a.merge(b));
-        self.next = block.blocks.end;
+        self.quantiles.par_iter_mut().enumerate().with_min_len(256).for_each(|(k, a)| {
+            for block in blocks {
+                a.merge(&block.quantiles[k]);
+            }
+        });
     }
 
     /// The moments of observable `obs` at record `record`.
@@ -266,8 +275,9 @@ pub fn run_observed(
         });
         for (block, rows) in &results {
             observer.block(block, rows).map_err(EnsembleError::Sink)?;
-            pool.install(|| acc.merge(block));
         }
+        let blocks: Vec<&Accumulator> = results.iter().map(|(block, _)| block).collect();
+        pool.install(|| acc.merge_all(&blocks));
         observer.folded(acc).map_err(EnsembleError::Sink)?;
     }
     Ok(())
@@ -289,6 +299,9 @@ pub fn simulate_block(
     let mut acc = Accumulator::new(ens, predictions, b..b + 1);
     let mut rows = BlockRows::default();
     let replicas = ens.block_replicas(b);
+    // Each sketch receives one value per replica and record: no regrowth while the block runs.
+    let values = (replicas.end - replicas.start) as usize;
+    acc.quantiles.iter_mut().for_each(|s| s.pending.reserve_exact(values));
     let start = ens.start().expect("the initial state is validated with the scenario");
     let mut bufs = Buffers {
         state: start.clone(),
