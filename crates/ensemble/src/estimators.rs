@@ -77,11 +77,11 @@ pub struct WaveSetup {
     pub gap: f64,
     /// N, the number of vehicles.
     pub vehicles: usize,
-    /// cos(2πjn/N) at index (j − 1)N + n, for j = 1..=J and n = 0..N (one row per mode, so
-    /// that each ẑ_j is a dot product over contiguous memory).
-    pub cos: Vec<f64>,
-    /// sin(2πjn/N), likewise: ω^{−jn} = cos − i sin.
-    pub sin: Vec<f64>,
+    /// cos(2πjn/N) and sin(2πjn/N) (ω^{−jn} = cos − i sin) for j = 1..=J and n = 0..N, eight
+    /// modes side by side: at ((g N + n) 2 + c) 8 + m for mode j = 8g + m + 1, c = 0 for cos
+    /// and 1 for sin (the last group padded with zeros), so that one vector operation
+    /// advances eight modes' sums.
+    pub table: Vec<f64>,
 }
 
 /// The most Fourier modes the `wave_speed` estimator follows (j = 1, …, 32): the cost per
@@ -97,10 +97,8 @@ impl WaveSetup {
         let angle = |j: usize, n: usize| {
             (2.0 * std::f64::consts::PI * ((j * n) % vehicles) as f64 / vehicles as f64).sin_cos()
         };
-        let grid = || (1..=modes).flat_map(|j| (0..vehicles).map(move |n| (j, n)));
-        let cos = grid().map(|(j, n)| angle(j, n).1).collect();
-        let sin = grid().map(|(j, n)| angle(j, n).0).collect();
-        WaveSetup { modes, gap, vehicles, cos, sin }
+        let table = crate::fourier::table(modes, vehicles, angle);
+        WaveSetup { modes, gap, vehicles, table }
     }
 
     /// k_j = 2πj/N, the wave number of mode j per vehicle.
@@ -172,13 +170,11 @@ impl<'a> ReplicaTrace<'a> {
     /// phcf-theory up to the factor N^{-1/2}; n from 0, which only shifts every phase by a
     /// constant), their phase increments since the last record and their power.
     fn record_waves(&mut self, pbar: f64, p: &[f64]) {
-        let w = &self.p.waves;
-        let n = p.len();
         let first = self.n == 0;
-        for (j, acc) in self.wave.iter_mut().enumerate() {
-            let row = j * n..(j + 1) * n;
-            let re = dot_deviations(p, pbar, &w.cos[row.clone()]);
-            let im = -dot_deviations(p, pbar, &w.sin[row]);
+        let mut z = [[0.0f64; 2]; WAVE_MODES];
+        let z = &mut z[..self.wave.len()];
+        crate::fourier::modes(&self.p.waves.table, p, pbar, z);
+        for (acc, &[re, im]) in self.wave.iter_mut().zip(z.iter()) {
             if !first {
                 // arg(ẑ conj ẑ_prev) ∈ (−π, π]: the phase change, unwrapped to the nearest turn.
                 let (pr, pi) = (acc[0], acc[1]);
@@ -258,25 +254,6 @@ impl<'a> ReplicaTrace<'a> {
             est.hist_gap.push(g);
         }
     }
-}
-
-/// Σ_n (p_n − p̄) t_n in four interleaved partial sums (so that it vectorises), added in a
-/// fixed order.
-#[inline]
-fn dot_deviations(p: &[f64], pbar: f64, t: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (pc, pr) = p.as_chunks::<4>();
-    let (tc, tr) = t.as_chunks::<4>();
-    for (pq, tq) in pc.iter().zip(tc) {
-        for k in 0..4 {
-            acc[k] += (pq[k] - pbar) * tq[k];
-        }
-    }
-    let mut tail = 0.0;
-    for (&pn, &tn) in pr.iter().zip(tr) {
-        tail += (pn - pbar) * tn;
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// The accumulators of the estimators, merged block by block in replica order.

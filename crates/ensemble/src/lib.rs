@@ -17,6 +17,7 @@ mod codec;
 mod error;
 mod estimators;
 mod exact;
+mod fourier;
 mod histogram;
 pub mod mlmc;
 mod moments;

@@ -152,7 +152,7 @@ impl QuantileSketch {
         let t = &mut self.tuples;
         let sentinel = Tuple { value: f64::NAN, g: u32::MAX, delta: u32::MAX };
         t.resize(total + 1, sentinel);
-        let (mut right, mut last, mut merged, mut w) = (sentinel, sentinel, false, total);
+        let (mut right, mut merged, mut w) = (sentinel, false, total);
         macro_rules! take {
             ($x:expr) => {{
                 let x: Tuple = $x;
@@ -161,7 +161,6 @@ impl QuantileSketch {
                 w -= usize::from(!merged);
                 let joined = Tuple { g: right.g.wrapping_add(x.g), ..right };
                 right = if merged { joined } else { x };
-                last = x;
             }};
         }
         // The merged order from the right: each new value after the old tuples above it.
@@ -180,7 +179,13 @@ impl QuantileSketch {
             take!(t[i]);
         }
         if merged {
-            // The last of the merged order, the exact minimum: always kept.
+            // The last of the merged order, the exact minimum, is always kept: the old first
+            // tuple unless the new minimum is below it (t[0] is still unwritten: w > 0).
+            let last = if olds > 0 && total_key(batch[0]) >= total_key(t[0].value) {
+                t[0]
+            } else {
+                Tuple { value: batch[0], g: 1, delta: 0 }
+            };
             right.g -= last.g;
             t[w] = right;
             w -= 1;

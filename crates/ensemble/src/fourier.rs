@@ -1,0 +1,161 @@
+//! The Fourier modes ẑ_j = Σ_n (p_n − p̄) ω^{−jn} of the `wave_speed` estimator, eight modes at
+//! a time.
+//!
+//! Each mode's sums are those of the first implementation (one mode at a time, kept as the
+//! reference in the tests): for each of re and im, four partial sums over the vehicles
+//! n ≡ 0, 1, 2, 3 (mod 4) of the first 4⌊N/4⌋, each in vehicle order, a tail over the rest
+//! in vehicle order, then (s₀ + s₁) + (s₂ + s₃) + tail, and im = −Σ (p_n − p̄) sin. The same
+//! IEEE operations (no fused multiply-add) in the same order per mode, so the bits do not
+//! depend on how many modes share a vector, nor on the instruction set: the modes are only
+//! laid side by side, so that one vector operation advances eight modes.
+
+/// Modes per group: one AVX-512 vector of f64.
+pub const GROUP: usize = 8;
+
+/// The table of the modes j = 1..=J of a ring of N vehicles, in groups of [`GROUP`] modes (the
+/// last padded with zeros): at ((g N + n) 2 + c) GROUP + m, cos (c = 0) or sin (c = 1) of
+/// 2π j n / N for mode j = g GROUP + m + 1.
+pub fn table(
+    modes: usize,
+    vehicles: usize,
+    angle: impl Fn(usize, usize) -> (f64, f64),
+) -> Vec<f64> {
+    let groups = modes.div_ceil(GROUP);
+    let mut t = vec![0.0; groups * vehicles * 2 * GROUP];
+    for j in 1..=modes {
+        let (g, m) = ((j - 1) / GROUP, (j - 1) % GROUP);
+        for n in 0..vehicles {
+            let (sin, cos) = angle(j, n);
+            t[((g * vehicles + n) * 2) * GROUP + m] = cos;
+            t[((g * vehicles + n) * 2 + 1) * GROUP + m] = sin;
+        }
+    }
+    t
+}
+
+/// (re ẑ_j, im ẑ_j) of the modes j = 1..=`out.len()` of the speeds `p` (mean `pbar`), from the
+/// [`table`] of those modes, into `out`.
+pub fn modes(table: &[f64], p: &[f64], pbar: f64, out: &mut [[f64; 2]]) {
+    assert_eq!(table.len(), out.len().div_ceil(GROUP) * p.len() * 2 * GROUP, "table of the modes");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: AVX-512F was detected on this machine just above.
+        unsafe { modes_avx512(table, p, pbar, out) };
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX was detected on this machine just above.
+        unsafe { modes_avx(table, p, pbar, out) };
+        return;
+    }
+    modes_body(table, p, pbar, out);
+}
+
+/// [`modes_body`] compiled for AVX-512F (the same operations, one vector per group).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn modes_avx512(table: &[f64], p: &[f64], pbar: f64, out: &mut [[f64; 2]]) {
+    modes_body(table, p, pbar, out);
+}
+
+/// [`modes_body`] compiled for AVX (the same operations, two vectors per group).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn modes_avx(table: &[f64], p: &[f64], pbar: f64, out: &mut [[f64; 2]]) {
+    modes_body(table, p, pbar, out);
+}
+
+#[inline(always)]
+fn modes_body(table: &[f64], p: &[f64], pbar: f64, out: &mut [[f64; 2]]) {
+    let n = p.len();
+    let full = n / 4 * 4;
+    for (tab, out) in table.chunks_exact(n * 2 * GROUP).zip(out.chunks_mut(GROUP)) {
+        let mut re = [[0.0f64; GROUP]; 4];
+        let mut im = [[0.0f64; GROUP]; 4];
+        let (body, tail) = tab.split_at(full * 2 * GROUP);
+        for (quad, pq) in body.chunks_exact(4 * 2 * GROUP).zip(p[..full].chunks_exact(4)) {
+            for k in 0..4 {
+                let d = pq[k] - pbar;
+                let row = &quad[k * 2 * GROUP..(k + 1) * 2 * GROUP];
+                for m in 0..GROUP {
+                    re[k][m] += d * row[m];
+                    im[k][m] += d * row[GROUP + m];
+                }
+            }
+        }
+        let (mut tre, mut tim) = ([0.0f64; GROUP], [0.0f64; GROUP]);
+        for (row, &pn) in tail.chunks_exact(2 * GROUP).zip(&p[full..]) {
+            let d = pn - pbar;
+            for m in 0..GROUP {
+                tre[m] += d * row[m];
+                tim[m] += d * row[GROUP + m];
+            }
+        }
+        for (m, o) in out.iter_mut().enumerate() {
+            let r = (re[0][m] + re[1][m]) + (re[2][m] + re[3][m]) + tre[m];
+            let i = (im[0][m] + im[1][m]) + (im[2][m] + im[3][m]) + tim[m];
+            *o = [r, -i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use phcf_core::ReplicaStream;
+
+    /// Σ_n (p_n − p̄) t_n as the first implementation computed it, one mode at a time: four
+    /// interleaved partial sums, added in a fixed order.
+    fn dot_deviations(p: &[f64], pbar: f64, t: &[f64]) -> f64 {
+        let mut acc = [0.0f64; 4];
+        let (pc, pr) = p.as_chunks::<4>();
+        let (tc, tr) = t.as_chunks::<4>();
+        for (pq, tq) in pc.iter().zip(tc) {
+            for k in 0..4 {
+                acc[k] += (pq[k] - pbar) * tq[k];
+            }
+        }
+        let mut tail = 0.0;
+        for (&pn, &tn) in pr.iter().zip(tr) {
+            tail += (pn - pbar) * tn;
+        }
+        (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    }
+
+    fn angle(n: usize) -> impl Fn(usize, usize) -> (f64, f64) {
+        move |j, k| (std::f64::consts::TAU * ((j * k) % n) as f64 / n as f64).sin_cos()
+    }
+
+    /// Every mode of every ring size (N = 2 … 67, and 1000; J = ⌊N/2⌋ up to 32, so full,
+    /// partial and several groups; N mod 4 = 0 … 3) equals the first implementation bit for
+    /// bit, on every instruction set this machine runs.
+    #[test]
+    fn the_modes_side_by_side_equal_one_mode_at_a_time() {
+        for n in (2..=67).chain([1000]) {
+            let modes_n = (n / 2).min(32);
+            let mut p = vec![0.0; n];
+            ReplicaStream::new(n as u64, 3).fill_step(&mut p);
+            let pbar = p.iter().sum::<f64>() / n as f64;
+            let t = table(modes_n, n, angle(n));
+            let want: Vec<[f64; 2]> = (1..=modes_n)
+                .map(|j| {
+                    let row = |c: usize| -> Vec<f64> {
+                        (0..n)
+                            .map(|k| if c == 0 { angle(n)(j, k).1 } else { angle(n)(j, k).0 })
+                            .collect()
+                    };
+                    [dot_deviations(&p, pbar, &row(0)), -dot_deviations(&p, pbar, &row(1))]
+                })
+                .collect();
+            let bits = |v: &[[f64; 2]]| -> Vec<[u64; 2]> {
+                v.iter().map(|z| [z[0].to_bits(), z[1].to_bits()]).collect()
+            };
+            let mut got = vec![[0.0; 2]; modes_n];
+            modes(&t, &p, pbar, &mut got);
+            assert_eq!(bits(&got), bits(&want), "N = {n}");
+            modes_body(&t, &p, pbar, &mut got);
+            assert_eq!(bits(&got), bits(&want), "N = {n}, portable");
+        }
+    }
+}
