@@ -21,6 +21,7 @@
 //! (N = 20: 2420 multiply-adds and 40 normals, against Δ/δt · N = 2000 normals and steps of the
 //! paper's scheme at δt = 0.001, Δ = 0.1).
 
+use crate::functions::Potential;
 use crate::params::Model;
 use crate::state::State;
 
@@ -124,6 +125,131 @@ impl ExactStep {
             state.speeds[k] = y[n - 1 + k][lane];
         }
         state.lead = y[2 * n - 1][lane];
+    }
+
+    /// The observables of every lane of y, in the order of [`crate::OBSERVABLES`], and
+    /// whether the lane's state is finite: for each lane the bits of
+    /// [`crate::Observables::of`] and [`State::is_finite`] on the state that
+    /// [`ExactStep::store`] gives (Δq_N = L − Σ_{n<N} Δq_n), with the same operations in the
+    /// same order per lane (the sums start at the neutral element of f64's `Sum`, as the
+    /// iterator sums there do), eight lanes per vector operation.
+    pub fn observables(
+        &self,
+        model: &Model,
+        y: &[[f64; EXACT_LANES]],
+    ) -> ([[f64; 6]; EXACT_LANES], [bool; EXACT_LANES]) {
+        assert!(y.len() == self.dim() && self.fits(model), "y of this transition's model");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F was detected on this machine just above.
+            return unsafe { self.observables_avx512(model, y) };
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: AVX was detected on this machine just above.
+            return unsafe { self.observables_avx(model, y) };
+        }
+        self.observables_body(model, y)
+    }
+
+    /// [`Self::observables_body`] compiled for AVX-512F (the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn observables_avx512(
+        &self,
+        model: &Model,
+        y: &[[f64; EXACT_LANES]],
+    ) -> ([[f64; 6]; EXACT_LANES], [bool; EXACT_LANES]) {
+        self.observables_body(model, y)
+    }
+
+    /// [`Self::observables_body`] compiled for AVX (the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn observables_avx(
+        &self,
+        model: &Model,
+        y: &[[f64; EXACT_LANES]],
+    ) -> ([[f64; 6]; EXACT_LANES], [bool; EXACT_LANES]) {
+        self.observables_body(model, y)
+    }
+
+    /// The lanes' observables, written as [`crate::Observables::of`] is, one loop over the
+    /// vehicles per sum.
+    #[inline(always)]
+    fn observables_body(
+        &self,
+        model: &Model,
+        y: &[[f64; EXACT_LANES]],
+    ) -> ([[f64; 6]; EXACT_LANES], [bool; EXACT_LANES]) {
+        const L: usize = EXACT_LANES;
+        let n = self.vehicles;
+        let nf = n as f64;
+        let (gaps, rest) = y.split_at(n - 1);
+        let (speeds, lead) = rest.split_at(n);
+        let h = model.mean_gap();
+        let a2 = model.alpha() * model.alpha();
+        let quadratic = model.potential() == Potential::Quadratic;
+        let u = model.potential();
+        // The neutral element of `Iterator::sum` of f64, where Observables::of's sums start.
+        let zero = std::iter::empty::<f64>().sum::<f64>();
+        // One pass over the vehicles for the sums that do not need p̄ (each sum still in
+        // vehicle order: only independent sums share the loop, so their additions overlap):
+        // Δq_N as `store` computes it (a sum from +0.0), Σ p, Σ p², and over Δq_1..Δq_{N−1}
+        // the gap variance's sum, the minimum and the potential's sum, which Δq_N then ends.
+        let mut sum = [0.0f64; L];
+        let (mut s, mut kinetic) = ([zero; L], [zero; L]);
+        let (mut gv, mut min, mut pot) = ([zero; L], [f64::INFINITY; L], [zero; L]);
+        let gap_terms =
+            |gv: &mut [f64; L], min: &mut [f64; L], pot: &mut [f64; L], g: &[f64; L]| {
+                for l in 0..L {
+                    gv[l] += (g[l] - h) * (g[l] - h);
+                    min[l] = min[l].min(g[l]);
+                    pot[l] += if quadratic { g[l] * g[l] } else { u.value(a2, g[l]) };
+                }
+            };
+        for (g, p) in gaps.iter().zip(speeds) {
+            for l in 0..L {
+                sum[l] += g[l];
+                s[l] += p[l];
+                kinetic[l] += p[l] * p[l];
+            }
+            gap_terms(&mut gv, &mut min, &mut pot, g);
+        }
+        let p = &speeds[n - 1];
+        for l in 0..L {
+            s[l] += p[l];
+            kinetic[l] += p[l] * p[l];
+        }
+        let last: [f64; L] = std::array::from_fn(|l| self.length - sum[l]);
+        gap_terms(&mut gv, &mut min, &mut pot, &last);
+        let mean: [f64; L] = std::array::from_fn(|l| s[l] / nf);
+        let mut v = [zero; L];
+        for p in speeds {
+            for l in 0..L {
+                v[l] += (p[l] - mean[l]) * (p[l] - mean[l]);
+            }
+        }
+        let potential: [f64; L] =
+            std::array::from_fn(|l| if quadratic { 0.5 * a2 * pot[l] } else { pot[l] });
+        let gaps = || gaps.iter().chain(std::iter::once(&last));
+        let mut finite = [true; L];
+        for row in gaps().chain(speeds).chain(lead) {
+            for l in 0..L {
+                finite[l] &= row[l].is_finite();
+            }
+        }
+        let obs = std::array::from_fn(|l| {
+            [
+                mean[l],
+                v[l] / (nf - 1.0),
+                gv[l] / (nf - 1.0),
+                min[l],
+                speeds[0][l],
+                (0.5 * kinetic[l] + potential[l]) / nf,
+            ]
+        });
+        (obs, finite)
     }
 
     /// One exact step of every lane: y ← E y + m + F ξ, with `ξ[j][lane]` the j-th normal of the
@@ -342,6 +468,45 @@ mod tests {
         let want = -0.2 + e0 + (1.0 / 7.0) * xi[0][0];
         s.store(&y, 0, &mut got);
         assert!((got.gaps()[0] - want).abs() < 1e-14);
+    }
+
+    /// The lanes' observables are those of the stored states bit for bit: random states
+    /// (with ±0.0, ties for the minimum, and a non-finite lane), under the quadratic and the
+    /// log-barrier potential, on every instruction set of this machine.
+    #[test]
+    fn lane_observables_equal_the_observables_of_the_stored_states() {
+        use crate::{Control, Observables};
+        let n = 7;
+        let s =
+            ExactStep::new(n, 50.0, vec![0.0; 4 * n * n], vec![0.0; 2 * n], &vec![0.0; 4 * n * n]);
+        let mut xs = vec![0.0; 2 * n * EXACT_LANES];
+        crate::ReplicaStream::new(3, 1).fill_step(&mut xs);
+        let mut y: Vec<[f64; EXACT_LANES]> = (0..2 * n)
+            .map(|k| std::array::from_fn(|l| 50.0 / n as f64 + xs[k * EXACT_LANES + l]))
+            .collect();
+        y[n][1] = -0.0;
+        y[n + 1][1] = 0.0;
+        y[0][2] = y[1][2];
+        y[3][3] = f64::NAN;
+        y[2 * n - 1][4] = f64::INFINITY;
+        let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let quadratic = Model::new(n, 50.0, 0.5, 1.0, 1.0, closed).unwrap();
+        let barrier = quadratic.with_potential(Potential::log_barrier(0.3, 1.0).unwrap()).unwrap();
+        for model in [quadratic, barrier] {
+            let mut state = State::from_parts(vec![0.0; n], vec![0.0; n], 0.0);
+            let bits = |o: &[f64; 6]| o.map(f64::to_bits);
+            for (name, (obs, finite)) in [
+                ("dispatched", s.observables(&model, &y)),
+                ("portable", s.observables_body(&model, &y)),
+            ] {
+                for l in 0..EXACT_LANES {
+                    s.store(&y, l, &mut state);
+                    let want = Observables::of(&model, &state).to_array();
+                    assert_eq!(bits(&obs[l]), bits(&want), "{name}, lane {l}");
+                    assert_eq!(finite[l], state.is_finite(), "{name}, lane {l}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -150,10 +150,16 @@ impl<'a> ReplicaTrace<'a> {
     /// Takes the observables of record `record` (time `t`) and the replica's state then.
     #[inline]
     pub fn record(&mut self, record: usize, t: f64, obs: &[f64; 6], state: &State) {
+        self.record_speeds(record, t, obs, state.speeds());
+    }
+
+    /// [`ReplicaTrace::record`] given only the speeds of the state (all it reads of it).
+    #[inline]
+    pub fn record_speeds(&mut self, record: usize, t: f64, obs: &[f64; 6], speeds: &[f64]) {
         if record < self.window {
             return;
         }
-        self.record_waves(obs[0], state.speeds());
+        self.record_waves(obs[0], speeds);
         let [pbar, v, g, ..] = *obs;
         let d = pbar - self.p.mean_speed[record];
         self.n += 1;

@@ -3,7 +3,7 @@
 //! every record time as under the scheme.
 
 use crate::estimators::{Predictions, ReplicaTrace};
-use crate::runner::{Accumulator, BlockRows, Ensemble, record_replica};
+use crate::runner::{Accumulator, BlockRows, Ensemble, record_replica, record_values};
 use phcf_core::{EXACT_LANES, ExactStep, LANES, ReplicaGroup, State, exact_stream_step};
 use std::sync::{Arc, Mutex};
 
@@ -46,6 +46,7 @@ pub(crate) fn simulate_block_exact(
         .expect("the initial speed is validated with the scenario");
     let mut state = start.clone();
     let mut positions = Vec::with_capacity(ens.model.vehicles());
+    let mut speeds = vec![0.0; ens.model.vehicles()];
     let (mut y, mut next, mut xi) =
         (vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d]);
     let n = ens.model.vehicles();
@@ -76,8 +77,20 @@ pub(crate) fn simulate_block_exact(
                 }
                 step.advance(&mut y, &xi, &mut next);
             }
+            // Without rows to write, the observables of the 8 lanes come straight from y (the
+            // bits of `record_replica` on the stored states; see `ExactStep::observables`).
+            let lane_obs = (record > 0 && !keep_rows).then(|| step.observables(&ens.model, &y));
             for lane in 0..lanes {
                 if !alive[lane] {
+                    continue;
+                }
+                if let Some((obs, finite)) = &lane_obs {
+                    for (k, p) in speeds.iter_mut().enumerate() {
+                        *p = y[n - 1 + k][lane];
+                    }
+                    let trace = &mut traces[lane];
+                    alive[lane] =
+                        record_values(ens, record, &obs[lane], finite[lane], &speeds, trace, acc);
                     continue;
                 }
                 // Record 0 is the start itself (Δq_N as given, not L − Σ of the others).

@@ -572,18 +572,9 @@ pub(crate) fn record_replica(
 ) -> bool {
     let t = ens.grid.record_time(record);
     let obs = Observables::of(&ens.model, state).to_array();
-    // Diverged: the state is no longer finite, or an observable is beyond DIVERGED,
-    // where the ensemble's sums of squares would overflow. The replica stops
-    // contributing from this record time on.
-    if !state.is_finite() || obs.iter().any(|x| x.is_nan() || x.abs() > DIVERGED) {
-        trace.diverged(t);
+    if !record_values(ens, record, &obs, state.is_finite(), state.speeds(), trace, acc) {
         return false;
     }
-    for (k, &x) in obs.iter().enumerate() {
-        acc.timeseries[record * NOBS + k].push(x);
-        acc.quantiles[record * NOBS + k].push(x);
-    }
-    trace.record(record, t, &obs, state);
     if ens.per_replica {
         rows.replicas.push(ReplicaRow { replica: r, t, values: obs });
     }
@@ -601,5 +592,34 @@ pub(crate) fn record_replica(
             });
         }
     }
+    true
+}
+
+/// The statistics of record `record` of a replica: its observables `obs` (of a state that is
+/// `finite` or not, with the speeds `speeds`) into `acc` and `trace`. Returns false when the
+/// replica diverged here (it contributes nothing from then on). [`record_replica`] without
+/// the rows, for a caller that has the observables already (the exact block, 8 lanes at once).
+pub(crate) fn record_values(
+    ens: &Ensemble,
+    record: usize,
+    obs: &[f64; NOBS],
+    finite: bool,
+    speeds: &[f64],
+    trace: &mut ReplicaTrace<'_>,
+    acc: &mut Accumulator,
+) -> bool {
+    let t = ens.grid.record_time(record);
+    // Diverged: the state is no longer finite, or an observable is beyond DIVERGED,
+    // where the ensemble's sums of squares would overflow. The replica stops
+    // contributing from this record time on.
+    if !finite || obs.iter().any(|x| x.is_nan() || x.abs() > DIVERGED) {
+        trace.diverged(t);
+        return false;
+    }
+    for (k, &x) in obs.iter().enumerate() {
+        acc.timeseries[record * NOBS + k].push(x);
+        acc.quantiles[record * NOBS + k].push(x);
+    }
+    trace.record_speeds(record, t, obs, speeds);
     true
 }
