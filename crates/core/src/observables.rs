@@ -28,7 +28,48 @@ pub struct Observables {
 
 impl Observables {
     /// The observables of `state` under `model`.
+    ///
+    /// Each sum runs over the vehicles in order from the neutral element of f64's `Sum` (the
+    /// bits of the iterator sums [`Observables::reference`] writes out); the sums that do
+    /// not need p̄ share one pass, so that their additions overlap.
     pub fn of(model: &Model, state: &State) -> Self {
+        let p = state.speeds();
+        let g = state.gaps();
+        let n = p.len() as f64;
+        let h = model.mean_gap();
+        let a2 = model.alpha() * model.alpha();
+        let u = model.potential();
+        let quadratic = u == Potential::Quadratic;
+        let zero = std::iter::empty::<f64>().sum::<f64>();
+        let (mut sum, mut kinetic, mut gaps, mut potential) = (zero, zero, zero, zero);
+        let mut min_gap = f64::INFINITY;
+        for (&x, &q) in p.iter().zip(g) {
+            sum += x;
+            kinetic += x * x;
+            gaps += (q - h) * (q - h);
+            min_gap = min_gap.min(q);
+            // The paper's U: kept as ½α² Σ Δq_n², the value-stable formula.
+            potential += if quadratic { q * q } else { u.value(a2, q) };
+        }
+        let mean = sum / n;
+        let mut dev = zero;
+        for &x in p {
+            dev += (x - mean) * (x - mean);
+        }
+        let potential = if quadratic { 0.5 * a2 * potential } else { potential };
+        Observables {
+            mean_speed: mean,
+            speed_variance: dev / (n - 1.0),
+            gap_variance: gaps / (n - 1.0),
+            min_gap,
+            vehicle_speed: p[0],
+            energy: (0.5 * kinetic + potential) / n,
+        }
+    }
+
+    /// The observables as first written, one iterator pass per sum: the slow reference of
+    /// [`Observables::of`] (the same bits).
+    pub fn reference(model: &Model, state: &State) -> Self {
         let p = state.speeds();
         let g = state.gaps();
         let n = p.len() as f64;
@@ -84,5 +125,40 @@ mod tests {
         assert_eq!(o.vehicle_speed, 1.0);
         // H = ½ (1 + 4 + 36) + ½ · 4 · (4 + 9 + 16) = 20.5 + 58 = 78.5, per vehicle / 3.
         assert_eq!(o.energy, 78.5 / 3.0);
+    }
+
+    /// The one-pass observables are the reference's bit for bit: random states of several
+    /// sizes, with ±0.0, ties and non-finite values, under the quadratic and the log barrier.
+    #[test]
+    fn one_pass_observables_equal_the_reference() {
+        let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        for n in [2, 3, 5, 20, 101] {
+            let quadratic = Model::new(n, 7.0 * n as f64, 0.5, 1.0, 1.0, closed).unwrap();
+            let barrier = crate::Potential::log_barrier(0.3, 1.0).unwrap();
+            let barrier = quadratic.with_potential(barrier).unwrap();
+            let mut xs = vec![0.0; 2 * n];
+            crate::ReplicaStream::new(n as u64, 2).fill_step(&mut xs);
+            for case in 0..4 {
+                let mut gaps: Vec<f64> = xs[..n].iter().map(|x| 7.0 + x).collect();
+                let mut speeds = xs[n..].to_vec();
+                match case {
+                    1 => {
+                        speeds[0] = -0.0;
+                        speeds[n - 1] = 0.0;
+                        gaps[n - 1] = gaps[0];
+                    }
+                    2 => gaps[n / 2] = f64::NAN,
+                    3 => speeds[n - 1] = f64::INFINITY,
+                    _ => {}
+                }
+                let state = State::from_parts(gaps, speeds, 0.0);
+                for model in [quadratic, barrier] {
+                    let bits = |o: Observables| o.to_array().map(f64::to_bits);
+                    let (fast, slow) =
+                        (Observables::of(&model, &state), Observables::reference(&model, &state));
+                    assert_eq!(bits(fast), bits(slow), "N = {n}, case {case}");
+                }
+            }
+        }
     }
 }
