@@ -200,29 +200,41 @@ impl ExactStep {
         let mut sum = [0.0f64; L];
         let (mut s, mut kinetic) = ([zero; L], [zero; L]);
         let (mut gv, mut min, mut pot) = ([zero; L], [f64::INFINITY; L], [zero; L]);
-        let gap_terms =
-            |gv: &mut [f64; L], min: &mut [f64; L], pot: &mut [f64; L], g: &[f64; L]| {
-                for l in 0..L {
-                    gv[l] += (g[l] - h) * (g[l] - h);
-                    min[l] = min[l].min(g[l]);
-                    pot[l] += if quadratic { g[l] * g[l] } else { u.value(a2, g[l]) };
+        // The pass, for a potential term U(x) (a macro, not a closure: closures are not
+        // inlined into the `target_feature` callers), written once per potential so that the
+        // quadratic one's loop has no call in it.
+        macro_rules! pass {
+            ($u:expr) => {{
+                let term = $u;
+                macro_rules! gap_terms {
+                    ($g:expr) => {{
+                        let g: &[f64; L] = $g;
+                        for l in 0..L {
+                            gv[l] += (g[l] - h) * (g[l] - h);
+                            min[l] = min[l].min(g[l]);
+                            pot[l] += term(g[l]);
+                        }
+                    }};
                 }
-            };
-        for (g, p) in gaps.iter().zip(speeds) {
-            for l in 0..L {
-                sum[l] += g[l];
-                s[l] += p[l];
-                kinetic[l] += p[l] * p[l];
-            }
-            gap_terms(&mut gv, &mut min, &mut pot, g);
+                for (g, p) in gaps.iter().zip(speeds) {
+                    for l in 0..L {
+                        sum[l] += g[l];
+                        s[l] += p[l];
+                        kinetic[l] += p[l] * p[l];
+                    }
+                    gap_terms!(g);
+                }
+                let p = &speeds[n - 1];
+                for l in 0..L {
+                    s[l] += p[l];
+                    kinetic[l] += p[l] * p[l];
+                }
+                let last: [f64; L] = std::array::from_fn(|l| self.length - sum[l]);
+                gap_terms!(&last);
+                last
+            }};
         }
-        let p = &speeds[n - 1];
-        for l in 0..L {
-            s[l] += p[l];
-            kinetic[l] += p[l] * p[l];
-        }
-        let last: [f64; L] = std::array::from_fn(|l| self.length - sum[l]);
-        gap_terms(&mut gv, &mut min, &mut pot, &last);
+        let last = if quadratic { pass!(|x: f64| x * x) } else { pass!(|x: f64| u.value(a2, x)) };
         let mean: [f64; L] = std::array::from_fn(|l| s[l] / nf);
         let mut v = [zero; L];
         for p in speeds {
@@ -233,12 +245,15 @@ impl ExactStep {
         let potential: [f64; L] =
             std::array::from_fn(|l| if quadratic { 0.5 * a2 * pot[l] } else { pot[l] });
         let gaps = || gaps.iter().chain(std::iter::once(&last));
-        let mut finite = [true; L];
+        // x − x is 0 for a finite x and NaN for ±∞ and NaN: the sum is NaN iff some entry of
+        // the lane's state is not finite (a float sum, so that it vectorises).
+        let mut check = [0.0f64; L];
         for row in gaps().chain(speeds).chain(lead) {
             for l in 0..L {
-                finite[l] &= row[l].is_finite();
+                check[l] += row[l] - row[l];
             }
         }
+        let finite = check.map(|c| c == 0.0);
         let obs = std::array::from_fn(|l| {
             [
                 mean[l],
