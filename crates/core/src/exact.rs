@@ -245,12 +245,12 @@ impl ExactStep {
         let potential: [f64; L] =
             std::array::from_fn(|l| if quadratic { 0.5 * a2 * pot[l] } else { pot[l] });
         let gaps = || gaps.iter().chain(std::iter::once(&last));
-        // x − x is 0 for a finite x and NaN for ±∞ and NaN: the sum is NaN iff some entry of
+        // 0·x is ±0 for a finite x and NaN for ±∞ and NaN: the sum is NaN iff some entry of
         // the lane's state is not finite (a float sum, so that it vectorises).
         let mut check = [0.0f64; L];
         for row in gaps().chain(speeds).chain(lead) {
             for l in 0..L {
-                check[l] += row[l] - row[l];
+                check[l] += row[l] * 0.0;
             }
         }
         let finite = check.map(|c| c == 0.0);
