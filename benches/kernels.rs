@@ -22,6 +22,12 @@
 //! - `baoab/*`: the same for the BAOAB scheme (issue 17) at δt = 0.001 and 0.05 (its band K
 //!   of the O step depends on βδt), and the whole run with `time.scheme = "baoab"`.
 //!
+//! - `waves/*` (issue 15): the `wave_speed` estimator's work per record, `ReplicaTrace::record`
+//!   of one replica over 10 record times (J = min(N/2, 32) Fourier modes of N speeds, their
+//!   phase increments and power, and the window statistics), on rings of N = 20, 1000 and
+//!   10⁴ vehicles (L = 7.05 N, Fig. 3's closed loop otherwise). Throughput in mode-vehicles
+//!   (J·N per record).
+//!
 //! `cargo bench --bench kernels` runs them; BENCHMARKS.md holds the figures.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use phcf_core::{
@@ -336,5 +342,37 @@ fn baoab(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, run, generator, step, replica, model, fold, baoab);
+fn waves(c: &mut Criterion) {
+    let mut g = c.benchmark_group("waves");
+    for n in [20usize, 1000, 10_000] {
+        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
+        let grid = TimeGrid::new(0.1, 1.0, 0.1).unwrap();
+        let ens = Ensemble { model, grid, stationary_from: 0.0, ..ensemble(1, 1.0) };
+        let predictions = Predictions::new(&ens);
+        let mut speeds = vec![0.0; n];
+        ReplicaStream::new(1, 0).fill_step(&mut speeds);
+        let states: Vec<State> = (0..10)
+            .map(|k| {
+                let p = speeds.iter().map(|x| 2.05 + x * (1.0 + 0.1 * k as f64)).collect();
+                State::from_parts(vec![7.05; n], p, 0.0)
+            })
+            .collect();
+        let modes = predictions.waves.modes as u64;
+        g.throughput(Throughput::Elements(10 * modes * n as u64));
+        g.bench_function(format!("record_10_n{n}_modes_{modes}"), |b| {
+            b.iter(|| {
+                let mut trace = phcf_ensemble::ReplicaTrace::new(&predictions, 0);
+                for (k, state) in states.iter().enumerate() {
+                    let obs = phcf_core::Observables::of(&model, state).to_array();
+                    trace.record(k, k as f64 * 0.1, &obs, state);
+                }
+                black_box(trace)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, run, generator, step, replica, model, fold, baoab, waves);
 criterion_main!(benches);
