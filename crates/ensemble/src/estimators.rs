@@ -150,16 +150,28 @@ impl<'a> ReplicaTrace<'a> {
     /// Takes the observables of record `record` (time `t`) and the replica's state then.
     #[inline]
     pub fn record(&mut self, record: usize, t: f64, obs: &[f64; 6], state: &State) {
-        self.record_speeds(record, t, obs, state.speeds());
+        let p = state.speeds();
+        self.record_with(record, t, obs, |w, z| crate::fourier::modes(&w.table, p, obs[0], z));
     }
 
-    /// [`ReplicaTrace::record`] given only the speeds of the state (all it reads of it).
+    /// [`ReplicaTrace::record`] with the Fourier modes (re ẑ_j, im ẑ_j), j = 1..=J, of the
+    /// state's speed deviations written by `modes` into its second argument (called only for
+    /// records in the window): for a caller that computes them for several replicas at once.
     #[inline]
-    pub fn record_speeds(&mut self, record: usize, t: f64, obs: &[f64; 6], speeds: &[f64]) {
+    pub(crate) fn record_with(
+        &mut self,
+        record: usize,
+        t: f64,
+        obs: &[f64; 6],
+        modes: impl FnOnce(&WaveSetup, &mut [[f64; 2]]),
+    ) {
         if record < self.window {
             return;
         }
-        self.record_waves(obs[0], speeds);
+        let mut z = [[0.0f64; 2]; WAVE_MODES];
+        let z = &mut z[..self.wave.len()];
+        modes(&self.p.waves, z);
+        self.record_waves(z);
         let [pbar, v, g, ..] = *obs;
         let d = pbar - self.p.mean_speed[record];
         self.n += 1;
@@ -174,12 +186,10 @@ impl<'a> ReplicaTrace<'a> {
 
     /// The Fourier modes ẑ_j = Σ_n (p_n − p̄) ω^{−jn} of the speed deviations (the DFT of
     /// phcf-theory up to the factor N^{-1/2}; n from 0, which only shifts every phase by a
-    /// constant), their phase increments since the last record and their power.
-    fn record_waves(&mut self, pbar: f64, p: &[f64]) {
+    /// constant; computed by `crate::fourier`), their phase increments since the last record
+    /// and their power.
+    fn record_waves(&mut self, z: &[[f64; 2]]) {
         let first = self.n == 0;
-        let mut z = [[0.0f64; 2]; WAVE_MODES];
-        let z = &mut z[..self.wave.len()];
-        crate::fourier::modes(&self.p.waves.table, p, pbar, z);
         for (acc, &[re, im]) in self.wave.iter_mut().zip(z.iter()) {
             if !first {
                 // arg(ẑ conj ẑ_prev) ∈ (−π, π]: the phase change, unwrapped to the nearest turn.

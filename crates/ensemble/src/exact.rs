@@ -2,7 +2,7 @@
 //! transition per record interval ([`phcf_core::ExactStep`], from phcf-theory), observables at
 //! every record time as under the scheme.
 
-use crate::estimators::{Predictions, ReplicaTrace};
+use crate::estimators::{Predictions, ReplicaTrace, WaveSetup};
 use crate::runner::{Accumulator, BlockRows, Ensemble, record_replica, record_values};
 use phcf_core::{EXACT_LANES, ExactStep, LANES, ReplicaGroup, State, exact_stream_step};
 use std::sync::{Arc, Mutex};
@@ -23,6 +23,7 @@ fn kernel(ens: &Ensemble) -> Arc<ExactStep> {
 }
 
 const _: () = assert!(LANES == EXACT_LANES, "the streams' groups are the kernel's");
+const _: () = assert!(crate::fourier::LANES == EXACT_LANES, "the modes' lanes are the kernel's");
 
 /// Block `b` of `ens` under the exact sampler, into `acc` and `rows`.
 ///
@@ -46,7 +47,8 @@ pub(crate) fn simulate_block_exact(
         .expect("the initial speed is validated with the scenario");
     let mut state = start.clone();
     let mut positions = Vec::with_capacity(ens.model.vehicles());
-    let mut speeds = vec![0.0; ens.model.vehicles()];
+    let waves = &predictions.waves;
+    let mut z = vec![[[0.0; EXACT_LANES]; 2]; waves.modes];
     let (mut y, mut next, mut xi) =
         (vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d]);
     let n = ens.model.vehicles();
@@ -80,17 +82,26 @@ pub(crate) fn simulate_block_exact(
             // Without rows to write, the observables of the 8 lanes come straight from y (the
             // bits of `record_replica` on the stored states; see `ExactStep::observables`).
             let lane_obs = (record > 0 && !keep_rows).then(|| step.observables(&ens.model, &y));
+            // And so do the Fourier modes of the wave estimator (in its window), 8 lanes at once.
+            let lane_modes = lane_obs.as_ref().filter(|_| record >= window).map(|(obs, _)| {
+                let pbar = obs.map(|o| o[0]);
+                crate::fourier::modes_lanes(&waves.table, &y[n - 1..2 * n - 1], &pbar, &mut z);
+                &z
+            });
             for lane in 0..lanes {
                 if !alive[lane] {
                     continue;
                 }
                 if let Some((obs, finite)) = &lane_obs {
-                    for (k, p) in speeds.iter_mut().enumerate() {
-                        *p = y[n - 1 + k][lane];
-                    }
+                    let modes = |_: &WaveSetup, out: &mut [[f64; 2]]| {
+                        let z = lane_modes.expect("modes in the window");
+                        for (o, zj) in out.iter_mut().zip(z.iter()) {
+                            *o = [zj[0][lane], zj[1][lane]];
+                        }
+                    };
                     let trace = &mut traces[lane];
                     alive[lane] =
-                        record_values(ens, record, &obs[lane], finite[lane], &speeds, trace, acc);
+                        record_values(ens, record, &obs[lane], finite[lane], trace, acc, modes);
                     continue;
                 }
                 // Record 0 is the start itself (Δq_N as given, not L − Σ of the others).

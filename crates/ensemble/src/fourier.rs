@@ -100,6 +100,102 @@ fn modes_body(table: &[f64], p: &[f64], pbar: f64, out: &mut [[f64; 2]]) {
     }
 }
 
+/// Replicas side by side in [`modes_lanes`] (the exact block's lanes).
+pub const LANES: usize = 8;
+
+/// [`modes`] of [`LANES`] replicas at once: `speeds[n][l]` is p_n of lane l and `pbar[l]` its
+/// mean; (re ẑ_j, im ẑ_j) of lane l into `out[j − 1][0][l]` and `out[j − 1][1][l]`, for
+/// j = 1..=`out.len()`. One mode at a time, the lanes side by side: each lane's operations
+/// are those of [`modes`] (the same products of the same table entries, summed in the same
+/// order), so the bits are the same.
+pub fn modes_lanes(
+    table: &[f64],
+    speeds: &[[f64; LANES]],
+    pbar: &[f64; LANES],
+    out: &mut [[[f64; LANES]; 2]],
+) {
+    assert_eq!(table.len(), out.len().div_ceil(GROUP) * speeds.len() * 2 * GROUP, "table");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: AVX-512F was detected on this machine just above.
+        unsafe { lanes_avx512(table, speeds, pbar, out) };
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX was detected on this machine just above.
+        unsafe { lanes_avx(table, speeds, pbar, out) };
+        return;
+    }
+    lanes_body(table, speeds, pbar, out);
+}
+
+/// [`lanes_body`] compiled for AVX-512F (the same operations, one vector per mode and sum).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn lanes_avx512(
+    table: &[f64],
+    speeds: &[[f64; LANES]],
+    pbar: &[f64; LANES],
+    out: &mut [[[f64; LANES]; 2]],
+) {
+    lanes_body(table, speeds, pbar, out);
+}
+
+/// [`lanes_body`] compiled for AVX (the same operations, two vectors per mode and sum).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn lanes_avx(
+    table: &[f64],
+    speeds: &[[f64; LANES]],
+    pbar: &[f64; LANES],
+    out: &mut [[[f64; LANES]; 2]],
+) {
+    lanes_body(table, speeds, pbar, out);
+}
+
+#[inline(always)]
+fn lanes_body(
+    table: &[f64],
+    speeds: &[[f64; LANES]],
+    pbar: &[f64; LANES],
+    out: &mut [[[f64; LANES]; 2]],
+) {
+    let n = speeds.len();
+    let full = n / 4 * 4;
+    for (j, o) in out.iter_mut().enumerate() {
+        let (g, m) = (j / GROUP, j % GROUP);
+        let tab = &table[g * n * 2 * GROUP..(g + 1) * n * 2 * GROUP];
+        let entry = |k: usize, c: usize| tab[(k * 2 + c) * GROUP + m];
+        let mut re = [[0.0f64; LANES]; 4];
+        let mut im = [[0.0f64; LANES]; 4];
+        for q in (0..full).step_by(4) {
+            for k in 0..4 {
+                let (c, s) = (entry(q + k, 0), entry(q + k, 1));
+                let p = &speeds[q + k];
+                for l in 0..LANES {
+                    let d = p[l] - pbar[l];
+                    re[k][l] += d * c;
+                    im[k][l] += d * s;
+                }
+            }
+        }
+        let (mut tre, mut tim) = ([0.0f64; LANES], [0.0f64; LANES]);
+        for k in full..n {
+            let (c, s) = (entry(k, 0), entry(k, 1));
+            for l in 0..LANES {
+                let d = speeds[k][l] - pbar[l];
+                tre[l] += d * c;
+                tim[l] += d * s;
+            }
+        }
+        for l in 0..LANES {
+            o[0][l] = (re[0][l] + re[1][l]) + (re[2][l] + re[3][l]) + tre[l];
+            o[1][l] = -((im[0][l] + im[1][l]) + (im[2][l] + im[3][l]) + tim[l]);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -156,6 +252,25 @@ mod tests {
             assert_eq!(bits(&got), bits(&want), "N = {n}");
             modes_body(&t, &p, pbar, &mut got);
             assert_eq!(bits(&got), bits(&want), "N = {n}, portable");
+            // Eight replicas side by side: lane l has the speeds p_k + l·0.37 (its own mean).
+            let lanes: Vec<[f64; LANES]> =
+                p.iter().map(|&x| std::array::from_fn(|l| x + l as f64 * 0.37)).collect();
+            let means: [f64; LANES] =
+                std::array::from_fn(|l| lanes.iter().map(|row| row[l]).sum::<f64>() / n as f64);
+            let mut side = vec![[[0.0; LANES]; 2]; modes_n];
+            for pass in 0..2 {
+                if pass == 0 {
+                    modes_lanes(&t, &lanes, &means, &mut side);
+                } else {
+                    lanes_body(&t, &lanes, &means, &mut side);
+                }
+                for l in 0..LANES {
+                    let column: Vec<f64> = lanes.iter().map(|row| row[l]).collect();
+                    modes(&t, &column, means[l], &mut got);
+                    let lane: Vec<[f64; 2]> = side.iter().map(|z| [z[0][l], z[1][l]]).collect();
+                    assert_eq!(bits(&lane), bits(&got), "N = {n}, lane {l}, pass {pass}");
+                }
+            }
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The replica runner: fixed blocks of consecutive replicas on rayon, folded in replica order.
 
 use crate::error::EnsembleError;
-use crate::estimators::{Estimators, Predictions, ReplicaTrace};
+use crate::estimators::{Estimators, Predictions, ReplicaTrace, WaveSetup};
 use crate::moments::Moments;
 use crate::quantiles::QuantileSketch;
 use phcf_core::{
@@ -572,7 +572,9 @@ pub(crate) fn record_replica(
 ) -> bool {
     let t = ens.grid.record_time(record);
     let obs = Observables::of(&ens.model, state).to_array();
-    if !record_values(ens, record, &obs, state.is_finite(), state.speeds(), trace, acc) {
+    let p = state.speeds();
+    let modes = |w: &WaveSetup, z: &mut [[f64; 2]]| crate::fourier::modes(&w.table, p, obs[0], z);
+    if !record_values(ens, record, &obs, state.is_finite(), trace, acc, modes) {
         return false;
     }
     if ens.per_replica {
@@ -596,17 +598,18 @@ pub(crate) fn record_replica(
 }
 
 /// The statistics of record `record` of a replica: its observables `obs` (of a state that is
-/// `finite` or not, with the speeds `speeds`) into `acc` and `trace`. Returns false when the
-/// replica diverged here (it contributes nothing from then on). [`record_replica`] without
-/// the rows, for a caller that has the observables already (the exact block, 8 lanes at once).
+/// `finite` or not) into `acc` and `trace`, with `modes` writing the state's Fourier modes
+/// (see `ReplicaTrace::record_with`). Returns false when the replica diverged here (it
+/// contributes nothing from then on). [`record_replica`] without the rows, for a caller that
+/// has the observables already (the exact block, 8 lanes at once).
 pub(crate) fn record_values(
     ens: &Ensemble,
     record: usize,
     obs: &[f64; NOBS],
     finite: bool,
-    speeds: &[f64],
     trace: &mut ReplicaTrace<'_>,
     acc: &mut Accumulator,
+    modes: impl FnOnce(&WaveSetup, &mut [[f64; 2]]),
 ) -> bool {
     let t = ens.grid.record_time(record);
     // Diverged: the state is no longer finite, or an observable is beyond DIVERGED,
@@ -620,6 +623,6 @@ pub(crate) fn record_values(
         acc.timeseries[record * NOBS + k].push(x);
         acc.quantiles[record * NOBS + k].push(x);
     }
-    trace.record_speeds(record, t, obs, speeds);
+    trace.record_with(record, t, obs, modes);
     true
 }
