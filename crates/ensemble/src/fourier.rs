@@ -181,10 +181,10 @@ fn lanes_body(
             }
         }
         let (mut tre, mut tim) = ([0.0f64; LANES], [0.0f64; LANES]);
-        for k in full..n {
+        for (k, p) in speeds.iter().enumerate().skip(full) {
             let (c, s) = (entry(k, 0), entry(k, 1));
             for l in 0..LANES {
-                let d = speeds[k][l] - pbar[l];
+                let d = p[l] - pbar[l];
                 tre[l] += d * c;
                 tim[l] += d * s;
             }
