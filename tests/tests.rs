@@ -14,6 +14,7 @@ mod reliability;
 mod scenarios;
 mod shards;
 mod statistics;
+mod stats_stability;
 mod summary;
 mod sweep;
 mod value_stability;

@@ -1,7 +1,7 @@
 //! The replica runner: fixed blocks of consecutive replicas on rayon, folded in replica order.
 
 use crate::error::EnsembleError;
-use crate::estimators::{Estimators, Predictions, ReplicaTrace};
+use crate::estimators::{Estimators, Predictions, ReplicaTrace, WaveSetup};
 use crate::moments::Moments;
 use crate::quantiles::QuantileSketch;
 use phcf_core::{
@@ -157,19 +157,28 @@ impl Accumulator {
 
     /// Folds in the block that comes next in replica order.
     pub fn merge(&mut self, block: &Accumulator) {
-        debug_assert_eq!(block.blocks.start, self.next);
-        for (a, b) in self.timeseries.iter_mut().zip(&block.timeseries) {
-            a.merge(b);
+        self.merge_all(&[block]);
+    }
+
+    /// Folds in `blocks`, the blocks that come next in replica order, in their order: the
+    /// same as [`Accumulator::merge`] of each in turn (each statistic folds the blocks one
+    /// after the other), but each quantile summary folds all of them while it is in cache.
+    pub fn merge_all(&mut self, blocks: &[&Accumulator]) {
+        for block in blocks {
+            debug_assert_eq!(block.blocks.start, self.next);
+            for (a, b) in self.timeseries.iter_mut().zip(&block.timeseries) {
+                a.merge(b);
+            }
+            self.estimators.merge(&block.estimators);
+            self.next = block.blocks.end;
         }
-        self.estimators.merge(&block.estimators);
         // Each sketch folds on its own, so the sketches are spread over the current rayon
         // pool: the same bits for any number of threads.
-        self.quantiles
-            .par_iter_mut()
-            .zip(block.quantiles.par_iter())
-            .with_min_len(256)
-            .for_each(|(a, b)| a.merge(b));
-        self.next = block.blocks.end;
+        self.quantiles.par_iter_mut().enumerate().with_min_len(256).for_each(|(k, a)| {
+            for block in blocks {
+                a.merge(&block.quantiles[k]);
+            }
+        });
     }
 
     /// The moments of observable `obs` at record `record`.
@@ -266,8 +275,9 @@ pub fn run_observed(
         });
         for (block, rows) in &results {
             observer.block(block, rows).map_err(EnsembleError::Sink)?;
-            pool.install(|| acc.merge(block));
         }
+        let blocks: Vec<&Accumulator> = results.iter().map(|(block, _)| block).collect();
+        pool.install(|| acc.merge_all(&blocks));
         observer.folded(acc).map_err(EnsembleError::Sink)?;
     }
     Ok(())
@@ -290,6 +300,9 @@ pub fn simulate_block(
     let mut acc = Accumulator::new(ens, predictions, b..b + 1);
     let mut rows = BlockRows::default();
     let replicas = ens.block_replicas(b);
+    // Each sketch receives one value per replica and record: no regrowth while the block runs.
+    let values = (replicas.end - replicas.start) as usize;
+    acc.quantiles.iter_mut().for_each(|s| s.pending.reserve_exact(values));
     let start = ens.start().expect("the initial state is validated with the scenario");
     let mut bufs = Buffers {
         state: start.clone(),
@@ -560,18 +573,11 @@ pub(crate) fn record_replica(
 ) -> bool {
     let t = ens.grid.record_time(record);
     let obs = Observables::of(&ens.model, state).to_array();
-    // Diverged: the state is no longer finite, or an observable is beyond DIVERGED,
-    // where the ensemble's sums of squares would overflow. The replica stops
-    // contributing from this record time on.
-    if !state.is_finite() || obs.iter().any(|x| x.is_nan() || x.abs() > DIVERGED) {
-        trace.diverged(t);
+    let p = state.speeds();
+    let modes = |w: &WaveSetup, z: &mut [[f64; 2]]| crate::fourier::modes(&w.table, p, obs[0], z);
+    if !record_values(ens, record, &obs, state.is_finite(), trace, acc, modes) {
         return false;
     }
-    for (k, &x) in obs.iter().enumerate() {
-        acc.timeseries[record * NOBS + k].push(x);
-        acc.quantiles[record * NOBS + k].push(x);
-    }
-    trace.record(record, t, &obs, state);
     if ens.per_replica {
         rows.replicas.push(ReplicaRow { replica: r, t, values: obs });
     }
@@ -589,5 +595,35 @@ pub(crate) fn record_replica(
             });
         }
     }
+    true
+}
+
+/// The statistics of record `record` of a replica: its observables `obs` (of a state that is
+/// `finite` or not) into `acc` and `trace`, with `modes` writing the state's Fourier modes
+/// (see `ReplicaTrace::record_with`). Returns false when the replica diverged here (it
+/// contributes nothing from then on). [`record_replica`] without the rows, for a caller that
+/// has the observables already (the exact block, 8 lanes at once).
+pub(crate) fn record_values(
+    ens: &Ensemble,
+    record: usize,
+    obs: &[f64; NOBS],
+    finite: bool,
+    trace: &mut ReplicaTrace<'_>,
+    acc: &mut Accumulator,
+    modes: impl FnOnce(&WaveSetup, &mut [[f64; 2]]),
+) -> bool {
+    let t = ens.grid.record_time(record);
+    // Diverged: the state is no longer finite, or an observable is beyond DIVERGED,
+    // where the ensemble's sums of squares would overflow. The replica stops
+    // contributing from this record time on.
+    if !finite || obs.iter().any(|x| x.is_nan() || x.abs() > DIVERGED) {
+        trace.diverged(t);
+        return false;
+    }
+    for (k, &x) in obs.iter().enumerate() {
+        acc.timeseries[record * NOBS + k].push(x);
+        acc.quantiles[record * NOBS + k].push(x);
+    }
+    trace.record_with(record, t, obs, modes);
     true
 }
