@@ -361,3 +361,36 @@ fn convergence_against_the_exact_sampler() {
     let bad = phcf(&["convergence", scenario("open-loop").to_str().unwrap(), "--reference", "x"]);
     assert_eq!(bad.status.code(), Some(2));
 }
+
+/// Under the exact sampler collisions are counted at the record times (it has no steps in
+/// between): `collision_probability`, its binomial SE and `earliest_collision_time` equal a
+/// count made in the test from `replicas.parquet`, the first record time at which a replica's
+/// `min_gap` is below `analysis.collision_gap` (5.4, between ℓ = 5 and h* = 7.05, so that some of
+/// the 600 replicas collide and others do not: the comparison can fail either way).
+#[test]
+fn exact_collisions_are_counted_at_the_record_times() {
+    let dir = temp_dir("exact-collisions");
+    let out = dir.join("run");
+    ok(&exact_args(&out, &["--set", "analysis.collision_gap=5.4", "--per-replica"]));
+    let (reps, _) = read(&out, "replicas.parquet");
+    let replica = match reps.column("replica") {
+        Some(phcf_output::Column::U64(v)) => v,
+        other => panic!("replica: {other:?}"),
+    };
+    let (t, min_gap) = (f64s(&reps, "t"), f64s(&reps, "min_gap"));
+    let mut first = std::collections::BTreeMap::new();
+    for ((&r, &t), &g) in replica.iter().zip(t).zip(min_gap) {
+        if g < 5.4 {
+            let e = first.entry(r).or_insert(t);
+            *e = f64::min(*e, t);
+        }
+    }
+    let count = first.len() as f64;
+    assert!(0.0 < count && count < 600.0, "{count} of 600 collide: the check would be empty");
+    let (summary, _) = read(&out, "summary.parquet");
+    let (p, se, _, _) = quantity(&summary, "collision_probability");
+    assert_eq!(p, count / 600.0);
+    assert_eq!(se, (p * (1.0 - p) / 600.0).sqrt());
+    let earliest = first.values().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(quantity(&summary, "earliest_collision_time").0, earliest);
+}

@@ -4,7 +4,10 @@
 //! histograms, of a small closed-loop run under the paper's scheme and under the exact
 //! sampler. The digests were recorded with the binary of commit b5d1a73 (before the quantile
 //! fold, the wave estimator, the observables and the exact block were made faster), so they
-//! assert that those speed-ups changed no output bit.
+//! assert that those speed-ups changed no output bit. One digest was re-recorded since, for a
+//! bug fix: the exact sampler's summary (b5d1a73 counted no collisions under `exact`; it now
+//! counts them at the record times, `exact::exact_collisions_are_counted_at_the_record_times`);
+//! its time series and histograms are still b5d1a73's.
 //!
 //! 300 replicas (four full blocks of 64 and a partial one) make the quantile summaries cross
 //! n = 200, where ⌊2εn⌋ ≥ 2 first allows compression; `analysis.collision_gap = 6` makes the
@@ -50,10 +53,11 @@ fn digest(t: &Table) -> u64 {
     h
 }
 
-/// The digests of (timeseries, summary, histograms) per scheme, recorded with b5d1a73.
+/// The digests of (timeseries, summary, histograms) per scheme, recorded with b5d1a73 (the
+/// exact summary after the collision fix, see the module documentation).
 const RECORDED: [(&str, [u64; 3]); 2] = [
     ("euler-maruyama", [0x68e69aba61e4f68d, 0x8596e398522955fe, 0x104f3756e747d382]),
-    ("exact", [0x9eb4fd76ffd92c3c, 0x9413c3f344fdd3f1, 0x1e3accf5b09cdd7b]),
+    ("exact", [0x9eb4fd76ffd92c3c, 0x58906cbe790fe075, 0x1e3accf5b09cdd7b]),
 ];
 
 #[test]
@@ -95,10 +99,8 @@ fn quantile_wave_and_collision_outputs_are_value_stable() {
             f64s(&summary, "estimate")[i]
         };
         assert!(row("wave_speed").is_finite() && row("wave_mode") >= 1.0, "{scheme}: a wave");
-        // (The exact block counts no collisions: it samples the record times only.)
-        if scheme == "euler-maruyama" {
-            assert!(row("collision_probability") > 0.0, "{scheme}: collisions");
-        }
+        // (Under `exact` they are counted at the record times.)
+        assert!(row("collision_probability") > 0.0, "{scheme}: collisions");
         let files = [schema::TIMESERIES_FILE, schema::SUMMARY_FILE, schema::HISTOGRAMS_FILE];
         let d: Vec<u64> = files.iter().map(|f| digest(&read(&out, f).0)).collect();
         got.push((scheme, d));

@@ -4,7 +4,10 @@
 
 use crate::estimators::{Predictions, ReplicaTrace, WaveSetup};
 use crate::runner::{Accumulator, BlockRows, Ensemble, record_replica, record_values};
-use phcf_core::{EXACT_LANES, ExactStep, LANES, ReplicaGroup, State, exact_stream_step};
+use phcf_core::{
+    CollisionWatch, EXACT_LANES, ExactStep, LANES, OBSERVABLES, ReplicaGroup, State,
+    exact_stream_step,
+};
 use std::sync::{Arc, Mutex};
 
 /// The kernel of `ens`, computed once per (model, record interval) and shared by the blocks.
@@ -21,6 +24,10 @@ fn kernel(ens: &Ensemble) -> Arc<ExactStep> {
         }
     }
 }
+
+/// The index of `min_gap` among the observables.
+const MIN_GAP: usize = 3;
+const _: () = assert!(matches!(OBSERVABLES[MIN_GAP].as_bytes(), b"min_gap"));
 
 const _: () = assert!(LANES == EXACT_LANES, "the streams' groups are the kernel's");
 const _: () = assert!(crate::fourier::LANES == EXACT_LANES, "the modes' lanes are the kernel's");
@@ -66,6 +73,9 @@ pub(crate) fn simulate_block_exact(
         let mut traces: Vec<_> =
             (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
         let mut alive = vec![true; lanes];
+        // Collisions at the record times only (the exact sampler has no steps in between); the
+        // watch counts records, as the scheme's counts steps.
+        let mut watches = vec![CollisionWatch::new(&ens.model, ens.collision_gap); lanes];
         let keep_rows = ens.per_replica || first < ens.trajectories;
         let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
         for record in 0..ens.grid.records() {
@@ -99,6 +109,7 @@ pub(crate) fn simulate_block_exact(
                             *o = [zj[0][lane], zj[1][lane]];
                         }
                     };
+                    watches[lane].observe(record as u64, obs[lane][MIN_GAP]);
                     let trace = &mut traces[lane];
                     alive[lane] =
                         record_values(ens, record, &obs[lane], finite[lane], trace, acc, modes);
@@ -110,6 +121,7 @@ pub(crate) fn simulate_block_exact(
                 } else {
                     step.store(&y, lane, &mut state);
                 }
+                watches[lane].observe_state(record as u64, &state);
                 let lane_out = if keep_rows { &mut lane_rows[lane] } else { &mut *rows };
                 let r = first + lane as u64;
                 let trace = &mut traces[lane];
@@ -117,7 +129,10 @@ pub(crate) fn simulate_block_exact(
                     record_replica(ens, record, r, &state, trace, acc, lane_out, &mut positions);
             }
         }
-        for (lane, trace) in traces.into_iter().enumerate() {
+        for (lane, mut trace) in traces.into_iter().enumerate() {
+            if let Some(k) = watches[lane].first_collision() {
+                trace.collision(ens.grid.record_time(k as usize));
+            }
             step.store(&y, lane, &mut state);
             trace.finish(&state, &mut acc.estimators);
             if keep_rows {
