@@ -6,6 +6,7 @@ mod determinism;
 mod exact;
 mod files;
 mod general_model;
+mod long_rings;
 mod mlmc;
 mod overrides;
 mod plot;

@@ -23,6 +23,7 @@ mod moments;
 mod predictions;
 mod quantiles;
 mod runner;
+mod tape;
 
 pub use codec::{CodecError, decode_accumulator, encode_accumulator};
 pub use error::{EnsembleError, ErrorKind};

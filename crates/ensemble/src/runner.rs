@@ -4,6 +4,7 @@ use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
 use crate::quantiles::QuantileSketch;
+use crate::tape::{Record, Sink, Tape};
 use phcf_core::{
     Baoab, BaoabGroup, CollisionWatch, Integrator, Isa, LANES, Model, OBSERVABLES, Observables,
     ReplicaGroup, ReplicaStream, Scheme, State, TimeGrid,
@@ -290,11 +291,7 @@ pub fn simulate_block(
     let mut rows = BlockRows::default();
     let replicas = ens.block_replicas(b);
     let start = ens.start().expect("the initial state is validated with the scenario");
-    let mut bufs = Buffers {
-        state: start.clone(),
-        start,
-        positions: Vec::with_capacity(ens.model.vehicles()),
-    };
+    let mut bufs = Buffers::new(start, ens.model.vehicles());
     let (m, c, seed) = (&ens.model, ens.collision_gap, ens.seed);
     let out = (&mut acc, &mut rows, &mut bufs);
     match ens.scheme {
@@ -332,7 +329,9 @@ pub fn simulate_block(
 }
 
 /// The replicas of a block, one by one with `alone` (one step, returning the smallest new
-/// gap) or in groups made by `group`.
+/// gap) or in groups made by `group`: one after another into `acc`, or, on long rings
+/// ([`parallel_groups`]), in parallel on the run's pool, each on its own [`Tape`] replayed
+/// into `acc` in group order (the same pushes in the same order: the same bits).
 fn replicas_of<G: Lanes>(
     ens: &Ensemble,
     predictions: &Predictions,
@@ -340,26 +339,62 @@ fn replicas_of<G: Lanes>(
     progress: &(dyn Fn(u64) + Sync),
     (acc, rows, bufs): (&mut Accumulator, &mut BlockRows, &mut Buffers),
     mut alone: impl FnMut(&mut State, &[f64]) -> f64,
-    group: impl Fn(Isa, u64, usize, &State) -> G,
+    group: impl Fn(Isa, u64, usize, &State) -> G + Sync,
 ) {
-    match kernel() {
+    let isa = match kernel() {
         Kernel::Scalar => {
             for r in replicas {
                 replica_alone(ens, predictions, &mut alone, r, acc, rows, bufs);
                 progress(1);
             }
+            return;
         }
-        Kernel::Group(isa) => {
-            let mut first = replicas.start;
-            while first < replicas.end {
-                let lanes = ((replicas.end - first) as usize).min(LANES);
-                let g = group(isa, first, lanes, &bufs.start);
-                replica_group(ens, predictions, g, (first, lanes), acc, rows, bufs);
+        Kernel::Group(isa) => isa,
+    };
+    let groups: Vec<(u64, usize)> = replicas
+        .clone()
+        .step_by(LANES)
+        .map(|first| (first, ((replicas.end - first) as usize).min(LANES)))
+        .collect();
+    if parallel_groups(ens.model.vehicles(), groups.len()) {
+        let start = &bufs.start;
+        let tapes: Vec<(Tape<'_>, BlockRows)> = groups
+            .par_iter()
+            .with_max_len(1)
+            .map(|&(first, lanes)| {
+                let mut bufs = Buffers::new(start.clone(), ens.model.vehicles());
+                let (mut tape, mut rows) = (Tape::default(), BlockRows::default());
+                let g = group(isa, first, lanes, start);
+                replica_group(ens, predictions, g, (first, lanes), &mut tape, &mut rows, &mut bufs);
                 progress(lanes as u64);
-                first += lanes as u64;
-            }
+                (tape, rows)
+            })
+            .collect();
+        for (tape, kept) in tapes {
+            tape.replay(acc);
+            rows.trajectories.extend(kept.trajectories);
+            rows.replicas.extend(kept.replicas);
+        }
+    } else {
+        for (first, lanes) in groups {
+            let g = group(isa, first, lanes, &bufs.start);
+            replica_group(ens, predictions, g, (first, lanes), acc, rows, bufs);
+            progress(lanes as u64);
         }
     }
+}
+
+/// The smallest ring ([`Ensemble`]'s N) whose blocks run their groups in parallel.
+///
+/// Below it a block's groups run one after another: a block is then cheap, the blocks in
+/// flight keep the threads busy, and a tape would only cost memory. The choice depends on
+/// the ring and the block, never on the thread count (and changes no output bit either way).
+const LONG_RING: usize = 100;
+
+/// Whether a block of `groups` groups of a ring of `vehicles` vehicles runs its groups in
+/// parallel (each on a [`Tape`]).
+fn parallel_groups(vehicles: usize, groups: usize) -> bool {
+    vehicles >= LONG_RING && groups >= 2
 }
 
 /// Replicas advanced together, one per lane, each with its collision watch.
@@ -433,6 +468,13 @@ struct Buffers {
     positions: Vec<f64>,
 }
 
+impl Buffers {
+    /// The buffers of a ring of `vehicles` vehicles starting from `start`.
+    fn new(start: State, vehicles: usize) -> Self {
+        Buffers { state: start.clone(), start, positions: Vec::with_capacity(vehicles) }
+    }
+}
+
 /// Replica `r` alone, step by step.
 fn replica_alone(
     ens: &Ensemble,
@@ -487,13 +529,14 @@ fn watched(ens: &Ensemble, watch: &CollisionWatch, last: u64, trace: &mut Replic
 /// The replicas `first .. first + lanes` of `group` together. Per record time
 /// the lanes are recorded in replica order, and each replica's rows and estimators are
 /// handed over in replica order at the end, so the accumulator and the rows receive exactly
-/// what [`replica_alone`] gives them replica after replica.
-fn replica_group(
+/// what [`replica_alone`] gives them replica after replica. `acc` is the block's accumulator
+/// or a [`Tape`] that is replayed into it.
+fn replica_group<'p>(
     ens: &Ensemble,
-    predictions: &Predictions,
+    predictions: &'p Predictions,
     mut group: impl Lanes,
     (first, lanes): (u64, usize),
-    acc: &mut Accumulator,
+    acc: &mut impl Sink<'p>,
     rows: &mut BlockRows,
     bufs: &mut Buffers,
 ) {
@@ -535,7 +578,7 @@ fn replica_group(
     for (lane, mut trace) in traces.into_iter().enumerate() {
         watched(ens, group.watch(lane), last[lane], &mut trace);
         group.state_into(lane, &mut bufs.state);
-        trace.finish(&bufs.state, &mut acc.estimators);
+        acc.finish(trace, &bufs.state);
         if keep_rows {
             let kept = std::mem::take(&mut lane_rows[lane]);
             rows.trajectories.extend(kept.trajectories);
@@ -544,7 +587,8 @@ fn replica_group(
     }
 }
 
-/// Record `record` of replica `r` in `state`: its observables into `acc`, `trace` and `rows`.
+/// Record `record` of replica `r` in `state`: its observables into `acc` (the block's
+/// accumulator or a [`Tape`]), `trace` and `rows`.
 /// Returns false when the replica diverged here (it contributes nothing from then on).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn record_replica(
@@ -553,7 +597,7 @@ pub(crate) fn record_replica(
     r: u64,
     state: &State,
     trace: &mut ReplicaTrace<'_>,
-    acc: &mut Accumulator,
+    acc: &mut impl Record,
     rows: &mut BlockRows,
     positions: &mut Vec<f64>,
 ) -> bool {
@@ -566,10 +610,7 @@ pub(crate) fn record_replica(
         trace.diverged(t);
         return false;
     }
-    for (k, &x) in obs.iter().enumerate() {
-        acc.timeseries[record * NOBS + k].push(x);
-        acc.quantiles[record * NOBS + k].push(x);
-    }
+    acc.observables(record, &obs);
     trace.record(record, t, &obs, state);
     if ens.per_replica {
         rows.replicas.push(ReplicaRow { replica: r, t, values: obs });
