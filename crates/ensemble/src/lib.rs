@@ -20,6 +20,7 @@ mod exact;
 mod histogram;
 pub mod mlmc;
 mod moments;
+mod pipeline;
 mod predictions;
 mod quantiles;
 mod runner;

@@ -3,6 +3,7 @@
 use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace};
 use crate::moments::Moments;
+use crate::pipeline::PipedGroup;
 use crate::quantiles::QuantileSketch;
 use crate::tape::{Record, Sink, Tape};
 use phcf_core::{
@@ -302,10 +303,14 @@ pub fn simulate_block(
         Integrator::EulerMaruyama => {
             let scheme = Scheme::new(m, ens.grid.dt());
             let alone = |state: &mut State, xi: &[f64]| scheme.step(state, xi);
-            let group = |isa: Isa, first: u64, lanes: usize, start: &State| {
+            let group = |isa: Isa, first: u64, lanes: usize, start: &State, piped: bool| {
                 let mut g = ReplicaGroup::from_state(m, start, c, seed, first as u32, lanes);
                 g.set_isa(isa);
-                EulerGroup(g, &scheme)
+                if piped {
+                    EulerGroup::Piped(PipedGroup::new(g, &scheme))
+                } else {
+                    EulerGroup::Plain(g, &scheme)
+                }
             };
             replicas_of(ens, predictions, replicas, progress, out, alone, group);
         }
@@ -316,7 +321,8 @@ pub fn simulate_block(
                 baoab.step(state, xi, &mut scratch);
                 state.gaps().iter().fold(f64::INFINITY, |m, &g| m.min(g))
             };
-            let group = |isa: Isa, first: u64, lanes: usize, start: &State| {
+            // BaoabGroup draws its normals inside its steps: no pipeline.
+            let group = |isa: Isa, first: u64, lanes: usize, start: &State, _piped: bool| {
                 let mut g = BaoabGroup::from_state(m, &baoab, start, c, seed, first as u32, lanes);
                 g.set_isa(isa);
                 SplitGroup(g, &baoab)
@@ -339,7 +345,7 @@ fn replicas_of<G: Lanes>(
     progress: &(dyn Fn(u64) + Sync),
     (acc, rows, bufs): (&mut Accumulator, &mut BlockRows, &mut Buffers),
     mut alone: impl FnMut(&mut State, &[f64]) -> f64,
-    group: impl Fn(Isa, u64, usize, &State) -> G + Sync,
+    group: impl Fn(Isa, u64, usize, &State, bool) -> G + Sync,
 ) {
     let isa = match kernel() {
         Kernel::Scalar => {
@@ -364,7 +370,7 @@ fn replicas_of<G: Lanes>(
             .map(|&(first, lanes)| {
                 let mut bufs = Buffers::new(start.clone(), ens.model.vehicles());
                 let (mut tape, mut rows) = (Tape::default(), BlockRows::default());
-                let g = group(isa, first, lanes, start);
+                let g = group(isa, first, lanes, start, false);
                 replica_group(ens, predictions, g, (first, lanes), &mut tape, &mut rows, &mut bufs);
                 progress(lanes as u64);
                 (tape, rows)
@@ -376,8 +382,9 @@ fn replicas_of<G: Lanes>(
             rows.replicas.extend(kept.replicas);
         }
     } else {
+        let piped = piped_group(ens.model.vehicles(), groups.len());
         for (first, lanes) in groups {
-            let g = group(isa, first, lanes, &bufs.start);
+            let g = group(isa, first, lanes, &bufs.start, piped);
             replica_group(ens, predictions, g, (first, lanes), acc, rows, bufs);
             progress(lanes as u64);
         }
@@ -390,6 +397,18 @@ fn replicas_of<G: Lanes>(
 /// flight keep the threads busy, and a tape would only cost memory. The choice depends on
 /// the ring and the block, never on the thread count (and changes no output bit either way).
 const LONG_RING: usize = 100;
+
+/// The smallest ring whose single-group blocks draw the normals ahead on the run's pool
+/// ([`PipedGroup`], the paper's scheme only): a step of the group then costs tens of µs, so
+/// the pipeline's synchronisation once per [`crate::pipeline::CHUNK`] steps is cheap.
+const PIPED_RING: usize = 1000;
+
+/// Whether the groups of a block of `groups` groups of a ring of `vehicles` vehicles draw
+/// their normals ahead in a [`PipedGroup`]: when the block is a single group of a long ring
+/// (more groups run in parallel instead).
+fn piped_group(vehicles: usize, groups: usize) -> bool {
+    vehicles >= PIPED_RING && groups == 1
+}
 
 /// Whether a block of `groups` groups of a ring of `vehicles` vehicles runs its groups in
 /// parallel (each on a [`Tape`]).
@@ -407,18 +426,32 @@ trait Lanes {
     fn watch(&self, lane: usize) -> &CollisionWatch;
 }
 
-/// A [`ReplicaGroup`] with its scheme.
-struct EulerGroup<'a>(ReplicaGroup, &'a Scheme);
+/// A [`ReplicaGroup`] with its scheme, advanced by itself or in a [`PipedGroup`].
+enum EulerGroup<'a> {
+    /// [`ReplicaGroup::advance`].
+    Plain(ReplicaGroup, &'a Scheme),
+    /// The normals drawn ahead on the run's pool (the same bits).
+    Piped(PipedGroup<'a>),
+}
 
 impl Lanes for EulerGroup<'_> {
     fn advance(&mut self, steps: u64) {
-        self.0.advance(self.1, steps);
+        match self {
+            EulerGroup::Plain(g, scheme) => g.advance(scheme, steps),
+            EulerGroup::Piped(p) => p.advance(steps),
+        }
     }
     fn state_into(&self, lane: usize, state: &mut State) {
-        self.0.state_into(lane, state);
+        match self {
+            EulerGroup::Plain(g, _) => g.state_into(lane, state),
+            EulerGroup::Piped(p) => p.group().state_into(lane, state),
+        }
     }
     fn watch(&self, lane: usize) -> &CollisionWatch {
-        self.0.watch(lane)
+        match self {
+            EulerGroup::Plain(g, _) => g.watch(lane),
+            EulerGroup::Piped(p) => p.watch(lane),
+        }
     }
 }
 
