@@ -9,7 +9,7 @@
 //! `advance`, step by step in order, with its collision watches updated at every step as
 //! `advance` does; only the time changes.
 //!
-//! Per chunk of [`CHUNK`] steps one task runs the kernel through the chunk's normals while
+//! Per chunk of [`chunk`] steps one task runs the kernel through the chunk's normals while
 //! the normals of the next chunk are drawn step by step, each step a task of the run's pool
 //! (work-stealing balances the two: the draws are about three quarters of a step's cost).
 
@@ -17,8 +17,13 @@ use phcf_core::{CollisionWatch, LANES, ReplicaGroup, Scheme};
 use rayon::prelude::*;
 use std::sync::Mutex;
 
-/// Steps per chunk of the pipeline (the normals of two chunks are held at a time).
-pub(crate) const CHUNK: usize = 8;
+/// Steps per chunk of the pipeline on a ring of `vehicles` vehicles: the normals of two chunks
+/// are held at a time (64 bytes per vehicle and step), at most about 8 MB, and 4 to 16 steps
+/// (more steps per chunk balance the threads better: a chunk ends when both its kernel and
+/// the next chunk's draws are done).
+pub(crate) fn chunk(vehicles: usize) -> usize {
+    (65_536 / vehicles.max(1)).clamp(4, 16)
+}
 
 /// A [`ReplicaGroup`] whose steps draw the normals ahead on the run's pool.
 pub(crate) struct PipedGroup<'a> {
@@ -33,7 +38,7 @@ pub(crate) struct PipedGroup<'a> {
     watch: Vec<CollisionWatch>,
     /// The steps done.
     step: u64,
-    /// The normals of the steps `step .. step + CHUNK` (`[step][vehicle][lane]`), drawn ahead.
+    /// The normals of the steps `step .. step + chunk` (`[step][vehicle][lane]`), drawn ahead.
     cur: Vec<Vec<[f64; LANES]>>,
     /// The buffers of the next chunk.
     next: Vec<Vec<[f64; LANES]>>,
@@ -45,7 +50,7 @@ impl<'a> PipedGroup<'a> {
         assert_eq!(group.steps_done(), 0, "a piped group starts at step 0");
         let n = group.state(0).vehicles();
         let watch = (0..group.lanes()).map(|l| *group.watch(l)).collect();
-        let buffers = || vec![vec![[0.0; LANES]; n]; CHUNK];
+        let buffers = || vec![vec![[0.0; LANES]; n]; chunk(n)];
         let mut piped = PipedGroup {
             template: group.clone(),
             streams: Mutex::new(Vec::new()),
@@ -74,7 +79,7 @@ impl<'a> PipedGroup<'a> {
     pub(crate) fn advance(&mut self, steps: u64) {
         let end = self.step + steps;
         while self.step < end {
-            let k = (end - self.step).min(CHUNK as u64) as usize;
+            let k = (end - self.step).min(self.cur.len() as u64) as usize;
             let PipedGroup { group, template, streams, scheme, watch, step, cur, next, .. } = self;
             let first = *step;
             rayon::join(
@@ -89,8 +94,8 @@ impl<'a> PipedGroup<'a> {
                 },
                 || draw(template, streams, next, first + k as u64),
             );
-            // `next` holds the CHUNK steps after the last one done (also when the record cut
-            // this chunk short).
+            // `next` holds the chunk of steps after the last one done (also when the record
+            // cut this chunk short).
             std::mem::swap(&mut self.cur, &mut self.next);
         }
     }
