@@ -9,20 +9,34 @@
 //! `advance`, step by step in order, with its collision watches updated at every step as
 //! `advance` does; only the time changes.
 //!
-//! Per chunk of [`chunk`] steps one task runs the kernel through the chunk's normals while
-//! the normals of the next chunk are drawn step by step, each step a task of the run's pool
-//! (work-stealing balances the two: the draws are about three quarters of a step's cost).
+//! The steps of an advance are drawn in order into a ring of [`slots`] buffers by
+//! [`PRODUCERS`] tasks on the run's pool, each claiming the next step not yet claimed (at most
+//! one ring ahead of the kernel). The kernel runs on the calling thread through the steps in
+//! order; when the next step is not drawn yet it claims and draws the next unclaimed step
+//! itself, and waits only when every step up to the end or the ring is being drawn. On one
+//! thread the producers start after the kernel is done (and find nothing to claim), so the
+//! kernel draws every step itself; on more threads the draws (about three quarters of a step's
+//! cost) spread over them with no barrier between steps.
 
 use phcf_core::{CollisionWatch, LANES, ReplicaGroup, Scheme};
-use rayon::prelude::*;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 
-/// Steps per chunk of the pipeline on a ring of `vehicles` vehicles: the normals of two chunks
-/// are held at a time (64 bytes per vehicle and step), at most about 8 MB, and 4 to 16 steps
-/// (more steps per chunk balance the threads better: a chunk ends when both its kernel and
-/// the next chunk's draws are done).
-pub(crate) fn chunk(vehicles: usize) -> usize {
-    (65_536 / vehicles.max(1)).clamp(4, 16)
+/// The tasks that draw normals ahead of the kernel during an advance (beside the kernel's own
+/// thread, which draws too when it would wait): two keep up with the kernel.
+pub(crate) const PRODUCERS: usize = 2;
+
+/// The steps of normals held at a time on a ring of `vehicles` vehicles (64 bytes per vehicle
+/// and step): 4 to 16, at most about 8 MB.
+pub(crate) fn slots(vehicles: usize) -> usize {
+    (131_072 / vehicles.max(1)).clamp(4, 16)
+}
+
+/// The normals of one step (`[vehicle][lane]`).
+struct Slot {
+    /// The step they are of (`u64::MAX`: none yet).
+    step: u64,
+    rows: Vec<[f64; LANES]>,
 }
 
 /// A [`ReplicaGroup`] whose steps draw the normals ahead on the run's pool.
@@ -31,17 +45,15 @@ pub(crate) struct PipedGroup<'a> {
     group: ReplicaGroup,
     /// A copy of the group at step 0 that only draws normals (its state is never used).
     template: ReplicaGroup,
-    /// More such copies: one per task in flight, taken and put back.
+    /// More such copies: one per draw in flight, taken and put back.
     streams: Mutex<Vec<ReplicaGroup>>,
     scheme: &'a Scheme,
     /// The collision watch of every lane, as `advance` keeps it.
     watch: Vec<CollisionWatch>,
     /// The steps done.
     step: u64,
-    /// The normals of the steps `step .. step + chunk` (`[step][vehicle][lane]`), drawn ahead.
-    cur: Vec<Vec<[f64; LANES]>>,
-    /// The buffers of the next chunk.
-    next: Vec<Vec<[f64; LANES]>>,
+    /// The ring of drawn steps: step k in slot k mod its length.
+    slots: Vec<Mutex<Slot>>,
 }
 
 impl<'a> PipedGroup<'a> {
@@ -50,19 +62,16 @@ impl<'a> PipedGroup<'a> {
         assert_eq!(group.steps_done(), 0, "a piped group starts at step 0");
         let n = group.state(0).vehicles();
         let watch = (0..group.lanes()).map(|l| *group.watch(l)).collect();
-        let buffers = || vec![vec![[0.0; LANES]; n]; chunk(n)];
-        let mut piped = PipedGroup {
+        let slot = || Mutex::new(Slot { step: u64::MAX, rows: vec![[0.0; LANES]; n] });
+        PipedGroup {
             template: group.clone(),
             streams: Mutex::new(Vec::new()),
             group,
             scheme,
             watch,
             step: 0,
-            cur: buffers(),
-            next: buffers(),
-        };
-        draw(&piped.template, &piped.streams, &mut piped.cur, 0);
-        piped
+            slots: (0..slots(n)).map(|_| slot()).collect(),
+        }
     }
 
     /// The group (its state and lanes).
@@ -77,45 +86,71 @@ impl<'a> PipedGroup<'a> {
 
     /// Advances every lane by `steps` steps, as [`ReplicaGroup::advance`] does.
     pub(crate) fn advance(&mut self, steps: u64) {
-        let end = self.step + steps;
-        while self.step < end {
-            let k = (end - self.step).min(self.cur.len() as u64) as usize;
-            let PipedGroup { group, template, streams, scheme, watch, step, cur, next, .. } = self;
-            let first = *step;
-            rayon::join(
-                || {
-                    for xi in &cur[..k] {
-                        let min_gap = group.step_with(scheme, xi);
-                        *step += 1;
-                        for (w, &m) in watch.iter_mut().zip(&min_gap) {
-                            w.observe(*step, m);
+        let PipedGroup { group, template, streams, scheme, watch, step, slots } = self;
+        let (begin, end) = (*step, *step + steps);
+        let ring = slots.len() as u64;
+        // The next step nobody has claimed, and the steps the kernel is done with.
+        let (claimed, done) = (AtomicU64::new(begin), AtomicU64::new(begin));
+        // Claims the next step to draw: None when all are claimed, or when the next one would
+        // overwrite a step the kernel has not used yet.
+        let claim = || {
+            let mut c = claimed.load(Ordering::Acquire);
+            loop {
+                if c >= end || c >= done.load(Ordering::Acquire) + ring {
+                    return None;
+                }
+                match claimed.compare_exchange_weak(c, c + 1, Ordering::AcqRel, Ordering::Acquire) {
+                    Ok(_) => return Some(c),
+                    Err(now) => c = now,
+                }
+            }
+        };
+        let draw = |k: u64| {
+            let pool = || streams.lock().unwrap_or_else(|e| e.into_inner());
+            // Every copy draws the same normals (they depend on the step only).
+            let mut g = pool().pop().unwrap_or_else(|| template.clone());
+            let mut slot = slots[(k % ring) as usize].lock().unwrap_or_else(|e| e.into_inner());
+            slot.rows.copy_from_slice(g.normals(k));
+            slot.step = k;
+            drop(slot);
+            pool().push(g);
+        };
+        rayon::scope(|scope| {
+            for _ in 0..PRODUCERS {
+                scope.spawn(|_| {
+                    while claimed.load(Ordering::Acquire) < end {
+                        match claim() {
+                            Some(k) => draw(k),
+                            // The ring is full: the kernel is behind.
+                            None => std::thread::yield_now(),
                         }
                     }
-                },
-                || draw(template, streams, next, first + k as u64),
-            );
-            // `next` holds the chunk of steps after the last one done (also when the record
-            // cut this chunk short).
-            std::mem::swap(&mut self.cur, &mut self.next);
-        }
+                });
+            }
+            for k in begin..end {
+                loop {
+                    let slot = slots[(k % ring) as usize].lock().unwrap_or_else(|e| e.into_inner());
+                    if slot.step == k {
+                        let min_gap = group.step_with(scheme, &slot.rows);
+                        drop(slot);
+                        for (w, &m) in watch.iter_mut().zip(&min_gap) {
+                            w.observe(k + 1, m);
+                        }
+                        done.store(k + 1, Ordering::Release);
+                        break;
+                    }
+                    drop(slot);
+                    // Not drawn yet: draw the next unclaimed step (perhaps k), else wait for
+                    // the producer drawing k.
+                    match claim() {
+                        Some(c) => draw(c),
+                        None => std::hint::spin_loop(),
+                    }
+                }
+            }
+        });
+        *step = end;
     }
-}
-
-/// The normals of steps `first .. first + rows.len()` of the group `template` into `rows`, one
-/// task per step, each on a copy of the template taken from `streams` (or a new one).
-fn draw(
-    template: &ReplicaGroup,
-    streams: &Mutex<Vec<ReplicaGroup>>,
-    rows: &mut [Vec<[f64; LANES]>],
-    first: u64,
-) {
-    let pool = || streams.lock().unwrap_or_else(|e| e.into_inner());
-    rows.par_iter_mut().with_max_len(1).enumerate().for_each(|(i, row)| {
-        // Every copy draws the same normals (they depend on the step only).
-        let mut g = pool().pop().unwrap_or_else(|| template.clone());
-        row.copy_from_slice(g.normals(first + i as u64));
-        pool().push(g);
-    });
 }
 
 #[cfg(test)]

@@ -400,7 +400,7 @@ const LONG_RING: usize = 100;
 
 /// The smallest ring whose single-group blocks draw the normals ahead on the run's pool
 /// ([`PipedGroup`], the paper's scheme only): a step of the group then costs tens of µs, so
-/// the pipeline's synchronisation once per [`crate::pipeline::chunk`] steps is cheap.
+/// the pipeline's synchronisation once per step is cheap.
 const PIPED_RING: usize = 1000;
 
 /// Whether the groups of a block of `groups` groups of a ring of `vehicles` vehicles draw
