@@ -87,6 +87,8 @@ impl<'a> PipedGroup<'a> {
     /// Advances every lane by `steps` steps, as [`ReplicaGroup::advance`] does.
     pub(crate) fn advance(&mut self, steps: u64) {
         let PipedGroup { group, template, streams, scheme, watch, step, slots } = self;
+        // Shared by the kernel and the producers.
+        let (template, streams, slots) = (&*template, &*streams, &*slots);
         let (begin, end) = (*step, *step + steps);
         let ring = slots.len() as u64;
         // The next step nobody has claimed, and the steps the kernel is done with.
