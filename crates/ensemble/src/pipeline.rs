@@ -13,7 +13,8 @@
 //! [`PRODUCERS`] tasks on the run's pool, each claiming the next step not yet claimed (at most
 //! one ring ahead of the kernel). The kernel runs on the calling thread through the steps in
 //! order; when the next step is not drawn yet it claims and draws the next unclaimed step
-//! itself, and waits only when every step up to the end or the ring is being drawn. On one
+//! itself (the next step straight into the kernel, as `advance` does), and waits only when
+//! every step up to the end or the ring is being drawn. On one
 //! thread the producers start after the kernel is done (and find nothing to claim), so the
 //! kernel draws every step itself; on more threads the draws (about three quarters of a step's
 //! cost) spread over them with no barrier between steps.
@@ -45,6 +46,8 @@ pub(crate) struct PipedGroup<'a> {
     group: ReplicaGroup,
     /// A copy of the group at step 0 that only draws normals (its state is never used).
     template: ReplicaGroup,
+    /// The kernel's own such copy, for the steps it draws itself.
+    own: ReplicaGroup,
     /// More such copies: one per draw in flight, taken and put back.
     streams: Mutex<Vec<ReplicaGroup>>,
     scheme: &'a Scheme,
@@ -65,6 +68,7 @@ impl<'a> PipedGroup<'a> {
         let slot = || Mutex::new(Slot { step: u64::MAX, rows: vec![[0.0; LANES]; n] });
         PipedGroup {
             template: group.clone(),
+            own: group.clone(),
             streams: Mutex::new(Vec::new()),
             group,
             scheme,
@@ -86,7 +90,7 @@ impl<'a> PipedGroup<'a> {
 
     /// Advances every lane by `steps` steps, as [`ReplicaGroup::advance`] does.
     pub(crate) fn advance(&mut self, steps: u64) {
-        let PipedGroup { group, template, streams, scheme, watch, step, slots } = self;
+        let PipedGroup { group, own, template, streams, scheme, watch, step, slots } = self;
         // Shared by the kernel and the producers.
         let (template, streams, slots) = (&*template, &*streams, &*slots);
         let (begin, end) = (*step, *step + steps);
@@ -130,25 +134,24 @@ impl<'a> PipedGroup<'a> {
                 });
             }
             for k in begin..end {
-                loop {
+                let min_gap = loop {
                     let slot = slots[(k % ring) as usize].lock().unwrap_or_else(|e| e.into_inner());
                     if slot.step == k {
-                        let min_gap = group.step_with(scheme, &slot.rows);
-                        drop(slot);
-                        for (w, &m) in watch.iter_mut().zip(&min_gap) {
-                            w.observe(k + 1, m);
-                        }
-                        done.store(k + 1, Ordering::Release);
-                        break;
+                        break group.step_with(scheme, &slot.rows);
                     }
                     drop(slot);
-                    // Not drawn yet: draw the next unclaimed step (perhaps k), else wait for
-                    // the producer drawing k.
+                    // Not drawn yet: draw the next unclaimed step (k itself: straight into the
+                    // kernel), else wait for the producer that draws k.
                     match claim() {
+                        Some(c) if c == k => break group.step_with(scheme, own.normals(k)),
                         Some(c) => draw(c),
                         None => std::hint::spin_loop(),
                     }
+                };
+                for (w, &m) in watch.iter_mut().zip(&min_gap) {
+                    w.observe(k + 1, m);
                 }
+                done.store(k + 1, Ordering::Release);
             }
         });
         *step = end;
