@@ -18,7 +18,8 @@ interleaved with those of the other rounds), and the medians over the rounds are
   probe  `RAYON_NUM_THREADS=1 limit step 4000 5000` (N = 20, the same 4·10⁸ vehicle-steps):
          ns per vehicle-step; printed with the ratio probe / phcf at N = 20.
 
-Wall times are of the whole command (start-up, statistics and Parquet files included).
+Wall times are of the whole command (start-up, statistics and Parquet files included); cpu is
+the child's user + system time, the steadier figure of a one-thread run on a shared host.
 """
 import argparse
 import os
@@ -99,10 +100,12 @@ def main():
         base = med.get((tag, "cost", 4000, 20, 1))
         if base:
             for n in [20, 100, 1000, 10_000]:
-                x = med[(tag, "cost", 80_000 // n, n, 1)][0] / base[0]
-                print(f"{tag:6} cost N={n}: {x:.3f} x N=20")
-            p = med[("probe", "cost", 4000, 20, 1)][0]
-            print(f"{tag:6} probe / phcf at N=20, one thread (wall): {p / base[0]:.3f}")
+                w, c = med[(tag, "cost", 80_000 // n, n, 1)]
+                print(f"{tag:6} cost N={n}: {w / base[0]:.3f} x N=20 (wall), "
+                      f"{c / base[1]:.3f} x (cpu)")
+            p = med[("probe", "cost", 4000, 20, 1)]
+            print(f"{tag:6} probe / phcf at N=20, one thread: {p[0] / base[0]:.3f} (wall), "
+                  f"{p[1] / base[1]:.3f} (cpu)")
 
 
 if __name__ == "__main__":
