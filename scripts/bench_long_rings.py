@@ -84,6 +84,8 @@ def main():
             wall, cpu, _ = timed(cmd, env)
             times[key].append((wall, cpu))
         print(f"round {k + 1} done; load {os.getloadavg()[0]:.2f}", flush=True)
+    for key, v in times.items():
+        print(" ".join(str(x) for x in key), "wall", " ".join(f"{w:.3f}" for w, _ in v))
     med = {key: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
            for key, v in times.items()}
     for (tag, what, r, n, t), (wall, cpu) in med.items():
@@ -95,7 +97,9 @@ def main():
         k1, k2 = (tag, "eff", r, n, 1), (tag, "eff", r, n, 2)
         if k1 in med:
             e = med[k1][0] / (2 * med[k2][0])
-            print(f"{tag:6} efficiency R={r} N={n}: T1/(2 T2) = {e:.3f}")
+            best = min(w for w, _ in times[k1]) / (2 * min(w for w, _ in times[k2]))
+            print(f"{tag:6} efficiency R={r} N={n}: T1/(2 T2) = {e:.3f} (medians), "
+                  f"{best:.3f} (fastest rounds)")
     for tag, _ in bins:
         base = med.get((tag, "cost", 4000, 20, 1))
         if base:
