@@ -115,8 +115,11 @@ impl<'a> PipedGroup<'a> {
             let pool = || streams.lock().unwrap_or_else(|e| e.into_inner());
             // Every copy draws the same normals (they depend on the step only).
             let mut g = pool().pop().unwrap_or_else(|| template.clone());
+            // Drawn before the slot is locked: the kernel, waiting for step k, checks the slot
+            // and draws other steps meanwhile instead of blocking on the lock.
+            let xi = g.normals(k);
             let mut slot = slots[(k % ring) as usize].lock().unwrap_or_else(|e| e.into_inner());
-            slot.rows.copy_from_slice(g.normals(k));
+            slot.rows.copy_from_slice(xi);
             slot.step = k;
             drop(slot);
             pool().push(g);
