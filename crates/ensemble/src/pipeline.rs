@@ -148,7 +148,7 @@ impl<'a> PipedGroup<'a> {
                     match claim() {
                         Some(c) if c == k => break group.step_with(scheme, own.normals(k)),
                         Some(c) => draw(c),
-                        None => std::hint::spin_loop(),
+                        None => std::thread::yield_now(),
                     }
                 };
                 for (w, &m) in watch.iter_mut().zip(&min_gap) {
