@@ -282,6 +282,11 @@ pub fn run_observed(
 /// [`Isa`] of the machine, or one by one; every path gives the same bits (see
 /// [`ReplicaGroup`]), so the choice only changes the speed. `PHCF_KERNEL` = `scalar`,
 /// `portable` or `avx2` forces one, for benchmarks. The exact sampler has its own block.
+///
+/// On long rings a block uses the threads of the current rayon pool itself: its groups run in
+/// parallel, each on a tape replayed in group order, or its single group draws its normals
+/// ahead on the other threads (`replicas_of`). Both are chosen by N and the block's replica
+/// count only and give the same bits.
 pub fn simulate_block(
     ens: &Ensemble,
     predictions: &Predictions,
