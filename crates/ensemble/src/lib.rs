@@ -21,9 +21,11 @@ mod fourier;
 mod histogram;
 pub mod mlmc;
 mod moments;
+mod pipeline;
 mod predictions;
 mod quantiles;
 mod runner;
+mod tape;
 
 pub use codec::{CodecError, decode_accumulator, encode_accumulator};
 pub use error::{EnsembleError, ErrorKind};

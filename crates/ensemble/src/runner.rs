@@ -3,7 +3,9 @@
 use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace, WaveSetup};
 use crate::moments::Moments;
+use crate::pipeline::PipedGroup;
 use crate::quantiles::QuantileSketch;
+use crate::tape::{Record, Sink, Tape};
 use phcf_core::{
     Baoab, BaoabGroup, CollisionWatch, Integrator, Isa, LANES, Model, OBSERVABLES, Observables,
     ReplicaGroup, ReplicaStream, Scheme, State, TimeGrid,
@@ -291,6 +293,11 @@ pub fn run_observed(
 /// [`ReplicaGroup`]), so the choice only changes the speed. `PHCF_KERNEL` = `scalar`,
 /// `portable`, `avx2` or `avx512` forces one, for benchmarks. The exact sampler has its own
 /// block.
+///
+/// On long rings a block uses the threads of the current rayon pool itself: its groups run in
+/// parallel, each on a tape replayed in group order, or its single group draws its normals
+/// ahead on the other threads (`replicas_of`). Both are chosen by N and the block's replica
+/// count only and give the same bits.
 pub fn simulate_block(
     ens: &Ensemble,
     predictions: &Predictions,
@@ -304,11 +311,7 @@ pub fn simulate_block(
     let values = (replicas.end - replicas.start) as usize;
     acc.quantiles.iter_mut().for_each(|s| s.pending.reserve_exact(values));
     let start = ens.start().expect("the initial state is validated with the scenario");
-    let mut bufs = Buffers {
-        state: start.clone(),
-        start,
-        positions: Vec::with_capacity(ens.model.vehicles()),
-    };
+    let mut bufs = Buffers::new(start, ens.model.vehicles());
     let (m, c, seed) = (&ens.model, ens.collision_gap, ens.seed);
     let out = (&mut acc, &mut rows, &mut bufs);
     match ens.scheme {
@@ -319,10 +322,14 @@ pub fn simulate_block(
         Integrator::EulerMaruyama => {
             let scheme = Scheme::new(m, ens.grid.dt());
             let alone = |state: &mut State, xi: &[f64]| scheme.step(state, xi);
-            let group = |isa: Isa, first: u64, lanes: usize, start: &State| {
+            let group = |isa: Isa, first: u64, lanes: usize, start: &State, piped: bool| {
                 let mut g = ReplicaGroup::from_state(m, start, c, seed, first as u32, lanes);
                 g.set_isa(isa);
-                EulerGroup(g, &scheme)
+                if piped {
+                    EulerGroup::Piped(PipedGroup::new(g, &scheme))
+                } else {
+                    EulerGroup::Plain(g, &scheme)
+                }
             };
             replicas_of(ens, predictions, replicas, progress, out, alone, group);
         }
@@ -333,7 +340,8 @@ pub fn simulate_block(
                 baoab.step(state, xi, &mut scratch);
                 state.gaps().iter().fold(f64::INFINITY, |m, &g| m.min(g))
             };
-            let group = |isa: Isa, first: u64, lanes: usize, start: &State| {
+            // BaoabGroup draws its normals inside its steps: no pipeline.
+            let group = |isa: Isa, first: u64, lanes: usize, start: &State, _piped: bool| {
                 let mut g = BaoabGroup::from_state(m, &baoab, start, c, seed, first as u32, lanes);
                 g.set_isa(isa);
                 SplitGroup(g, &baoab)
@@ -346,7 +354,9 @@ pub fn simulate_block(
 }
 
 /// The replicas of a block, one by one with `alone` (one step, returning the smallest new
-/// gap) or in groups made by `group`.
+/// gap) or in groups made by `group`: one after another into `acc`, or, on long rings
+/// ([`parallel_groups`]), in parallel on the run's pool, each on its own [`Tape`] replayed
+/// into `acc` in group order (the same pushes in the same order: the same bits).
 fn replicas_of<G: Lanes>(
     ens: &Ensemble,
     predictions: &Predictions,
@@ -354,26 +364,75 @@ fn replicas_of<G: Lanes>(
     progress: &(dyn Fn(u64) + Sync),
     (acc, rows, bufs): (&mut Accumulator, &mut BlockRows, &mut Buffers),
     mut alone: impl FnMut(&mut State, &[f64]) -> f64,
-    group: impl Fn(Isa, u64, usize, &State) -> G,
+    group: impl Fn(Isa, u64, usize, &State, bool) -> G + Sync,
 ) {
-    match kernel() {
+    let isa = match kernel() {
         Kernel::Scalar => {
             for r in replicas {
                 replica_alone(ens, predictions, &mut alone, r, acc, rows, bufs);
                 progress(1);
             }
+            return;
         }
-        Kernel::Group(isa) => {
-            let mut first = replicas.start;
-            while first < replicas.end {
-                let lanes = ((replicas.end - first) as usize).min(LANES);
-                let g = group(isa, first, lanes, &bufs.start);
-                replica_group(ens, predictions, g, (first, lanes), acc, rows, bufs);
+        Kernel::Group(isa) => isa,
+    };
+    let groups: Vec<(u64, usize)> = replicas
+        .clone()
+        .step_by(LANES)
+        .map(|first| (first, ((replicas.end - first) as usize).min(LANES)))
+        .collect();
+    if parallel_groups(ens.model.vehicles(), groups.len()) {
+        let start = &bufs.start;
+        let tapes: Vec<(Tape<'_>, BlockRows)> = groups
+            .par_iter()
+            .with_max_len(1)
+            .map(|&(first, lanes)| {
+                let mut bufs = Buffers::new(start.clone(), ens.model.vehicles());
+                let (mut tape, mut rows) = (Tape::default(), BlockRows::default());
+                let g = group(isa, first, lanes, start, false);
+                replica_group(ens, predictions, g, (first, lanes), &mut tape, &mut rows, &mut bufs);
                 progress(lanes as u64);
-                first += lanes as u64;
-            }
+                (tape, rows)
+            })
+            .collect();
+        for (tape, kept) in tapes {
+            tape.replay(acc);
+            rows.trajectories.extend(kept.trajectories);
+            rows.replicas.extend(kept.replicas);
+        }
+    } else {
+        let piped = piped_group(ens.model.vehicles(), groups.len());
+        for (first, lanes) in groups {
+            let g = group(isa, first, lanes, &bufs.start, piped);
+            replica_group(ens, predictions, g, (first, lanes), acc, rows, bufs);
+            progress(lanes as u64);
         }
     }
+}
+
+/// The smallest ring ([`Ensemble`]'s N) whose blocks run their groups in parallel.
+///
+/// Below it a block's groups run one after another: a block is then cheap, the blocks in
+/// flight keep the threads busy, and a tape would only cost memory. The choice depends on
+/// the ring and the block, never on the thread count (and changes no output bit either way).
+const LONG_RING: usize = 100;
+
+/// The smallest ring whose single-group blocks draw the normals ahead on the run's pool
+/// ([`PipedGroup`], the paper's scheme only): a step of the group then costs tens of µs, so
+/// the pipeline's synchronisation once per step is cheap.
+const PIPED_RING: usize = 1000;
+
+/// Whether the groups of a block of `groups` groups of a ring of `vehicles` vehicles draw
+/// their normals ahead in a [`PipedGroup`]: when the block is a single group of a long ring
+/// (more groups run in parallel instead).
+fn piped_group(vehicles: usize, groups: usize) -> bool {
+    vehicles >= PIPED_RING && groups == 1
+}
+
+/// Whether a block of `groups` groups of a ring of `vehicles` vehicles runs its groups in
+/// parallel (each on a [`Tape`]).
+fn parallel_groups(vehicles: usize, groups: usize) -> bool {
+    vehicles >= LONG_RING && groups >= 2
 }
 
 /// Replicas advanced together, one per lane, each with its collision watch.
@@ -386,18 +445,34 @@ trait Lanes {
     fn watch(&self, lane: usize) -> &CollisionWatch;
 }
 
-/// A [`ReplicaGroup`] with its scheme.
-struct EulerGroup<'a>(ReplicaGroup, &'a Scheme);
+/// A [`ReplicaGroup`] with its scheme, advanced by itself or in a [`PipedGroup`].
+// One value per group, made once and never copied in a loop: the sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+enum EulerGroup<'a> {
+    /// [`ReplicaGroup::advance`].
+    Plain(ReplicaGroup, &'a Scheme),
+    /// The normals drawn ahead on the run's pool (the same bits).
+    Piped(PipedGroup<'a>),
+}
 
 impl Lanes for EulerGroup<'_> {
     fn advance(&mut self, steps: u64) {
-        self.0.advance(self.1, steps);
+        match self {
+            EulerGroup::Plain(g, scheme) => g.advance(scheme, steps),
+            EulerGroup::Piped(p) => p.advance(steps),
+        }
     }
     fn state_into(&self, lane: usize, state: &mut State) {
-        self.0.state_into(lane, state);
+        match self {
+            EulerGroup::Plain(g, _) => g.state_into(lane, state),
+            EulerGroup::Piped(p) => p.group().state_into(lane, state),
+        }
     }
     fn watch(&self, lane: usize) -> &CollisionWatch {
-        self.0.watch(lane)
+        match self {
+            EulerGroup::Plain(g, _) => g.watch(lane),
+            EulerGroup::Piped(p) => p.watch(lane),
+        }
     }
 }
 
@@ -445,6 +520,13 @@ struct Buffers {
     start: State,
     state: State,
     positions: Vec<f64>,
+}
+
+impl Buffers {
+    /// The buffers of a ring of `vehicles` vehicles starting from `start`.
+    fn new(start: State, vehicles: usize) -> Self {
+        Buffers { state: start.clone(), start, positions: Vec::with_capacity(vehicles) }
+    }
 }
 
 /// Replica `r` alone, step by step.
@@ -501,13 +583,14 @@ fn watched(ens: &Ensemble, watch: &CollisionWatch, last: u64, trace: &mut Replic
 /// The replicas `first .. first + lanes` of `group` together. Per record time
 /// the lanes are recorded in replica order, and each replica's rows and estimators are
 /// handed over in replica order at the end, so the accumulator and the rows receive exactly
-/// what [`replica_alone`] gives them replica after replica.
-fn replica_group(
+/// what [`replica_alone`] gives them replica after replica. `acc` is the block's accumulator
+/// or a [`Tape`] that is replayed into it.
+fn replica_group<'p>(
     ens: &Ensemble,
-    predictions: &Predictions,
+    predictions: &'p Predictions,
     mut group: impl Lanes,
     (first, lanes): (u64, usize),
-    acc: &mut Accumulator,
+    acc: &mut impl Sink<'p>,
     rows: &mut BlockRows,
     bufs: &mut Buffers,
 ) {
@@ -549,7 +632,7 @@ fn replica_group(
     for (lane, mut trace) in traces.into_iter().enumerate() {
         watched(ens, group.watch(lane), last[lane], &mut trace);
         group.state_into(lane, &mut bufs.state);
-        trace.finish(&bufs.state, &mut acc.estimators);
+        acc.finish(trace, &bufs.state);
         if keep_rows {
             let kept = std::mem::take(&mut lane_rows[lane]);
             rows.trajectories.extend(kept.trajectories);
@@ -558,7 +641,8 @@ fn replica_group(
     }
 }
 
-/// Record `record` of replica `r` in `state`: its observables into `acc`, `trace` and `rows`.
+/// Record `record` of replica `r` in `state`: its observables into `acc` (the block's
+/// accumulator or a [`Tape`]), `trace` and `rows`.
 /// Returns false when the replica diverged here (it contributes nothing from then on).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn record_replica(
@@ -567,7 +651,7 @@ pub(crate) fn record_replica(
     r: u64,
     state: &State,
     trace: &mut ReplicaTrace<'_>,
-    acc: &mut Accumulator,
+    acc: &mut impl Record,
     rows: &mut BlockRows,
     positions: &mut Vec<f64>,
 ) -> bool {
@@ -609,7 +693,7 @@ pub(crate) fn record_values(
     obs: &[f64; NOBS],
     finite: bool,
     trace: &mut ReplicaTrace<'_>,
-    acc: &mut Accumulator,
+    acc: &mut impl Record,
     modes: impl FnOnce(&WaveSetup, &mut [[f64; 2]]),
 ) -> bool {
     let t = ens.grid.record_time(record);
@@ -620,10 +704,7 @@ pub(crate) fn record_values(
         trace.diverged(t);
         return false;
     }
-    for (k, &x) in obs.iter().enumerate() {
-        acc.timeseries[record * NOBS + k].push(x);
-        acc.quantiles[record * NOBS + k].push(x);
-    }
+    acc.observables(record, obs);
     trace.record_with(record, t, obs, modes);
     true
 }
