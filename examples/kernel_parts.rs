@@ -10,7 +10,8 @@
 //! thread waits for a core is not counted, and the minimum drops the repetitions that other
 //! processes slowed down (they still share caches and, with SMT, the core).
 //!
-//! `cargo run --release --example kernel_parts -- 20 100 1000 10000`
+//! `cargo run --release --example kernel_parts -- 20 100 1000 10000` (`KERNEL_PARTS_ISA=avx512`
+//! for one instruction set only, e.g. under `perf record`).
 use phcf_core::{Baoab, BaoabGroup, Control, Isa, LANES, Model, ReplicaGroup, Scheme};
 use std::hint::black_box;
 
@@ -50,7 +51,11 @@ fn main() {
         let units = (steps * (n * LANES) as u64) as f64;
         let rows: Vec<[f64; LANES]> =
             (0..n).map(|i| [0.01 * (i % 20) as f64 - 0.095; LANES]).collect();
+        let only = std::env::var("KERNEL_PARTS_ISA").ok();
         for isa in Isa::supported() {
+            if only.as_deref().is_some_and(|o| o != isa.name()) {
+                continue;
+            }
             let group = || {
                 let mut g = ReplicaGroup::new(&model, None, 1, 0, LANES).unwrap();
                 g.set_isa(isa);

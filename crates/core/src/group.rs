@@ -21,10 +21,60 @@ const _: () = assert!(LANES == 8);
 
 type Lanes = [f64; LANES];
 
+/// Rows of [`LANES`] values, each row on a cache line of its own (64-byte aligned), so that
+/// no vector load or store of a row splits across two lines; read as a slice of rows.
+#[derive(Debug, Clone, PartialEq)]
+struct Rows<T>(Vec<Row<T>>);
+
+/// One row of [`Rows`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+struct Row<T>([T; LANES]);
+
+impl<T: Copy> Rows<T> {
+    /// `n` rows of `row`.
+    fn new(row: [T; LANES], n: usize) -> Self {
+        Rows(vec![Row(row); n])
+    }
+}
+
+impl<T> FromIterator<[T; LANES]> for Rows<T> {
+    fn from_iter<I: IntoIterator<Item = [T; LANES]>>(rows: I) -> Self {
+        Rows(rows.into_iter().map(Row).collect())
+    }
+}
+
+impl<T> std::ops::Deref for Rows<T> {
+    type Target = [[T; LANES]];
+
+    #[inline(always)]
+    fn deref(&self) -> &[[T; LANES]] {
+        const { assert!(size_of::<Row<T>>() == size_of::<[T; LANES]>()) };
+        // SAFETY: `Row<T>` is `[T; LANES]` with a stricter alignment and the same size (no
+        // padding, checked above), so the rows are a slice of `[T; LANES]`.
+        unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast(), self.0.len()) }
+    }
+}
+
+impl<T> std::ops::DerefMut for Rows<T> {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut [[T; LANES]] {
+        const { assert!(size_of::<Row<T>>() == size_of::<[T; LANES]>()) };
+        // SAFETY: as in `deref`.
+        unsafe { std::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast(), self.0.len()) }
+    }
+}
+
 /// The AVX-512F Philox computes up to this many block indices through the rounds together (2
 /// and 8 were slower, 6 the same on the machine measured: see BENCHMARKS.md).
 #[cfg(target_arch = "x86_64")]
 const PHILOX_PASS: usize = 4;
+
+/// The AVX-512F redo gathers the rows of every lane (see `x86::redo_avx512`) when the lanes
+/// to redo have more than this many times as many rows to move in all as the gathers would
+/// have rows; else it redoes them lane by lane.
+#[cfg(target_arch = "x86_64")]
+const REDO_GATHER_RATIO: usize = 6;
 
 /// Up to [`LANES`] replicas with consecutive indices, stored as structure of arrays across
 /// replicas (`speeds[n][lane]`), advanced together by the seed's scheme.
@@ -62,13 +112,13 @@ pub struct ReplicaGroup {
     keys: [[u64; 2]; 10],
     replicas: [u32; LANES],
     step: u64,
-    gaps: Vec<Lanes>,
-    speeds: Vec<Lanes>,
+    gaps: Rows<f64>,
+    speeds: Rows<f64>,
     lead: Lanes,
     /// The words of the current step: row 2b + i holds word i of block b of every lane,
     /// for the ⌈N/2⌉ blocks the step needs and one more.
-    words: Vec<[u64; LANES]>,
-    xi: Vec<Lanes>,
+    words: Rows<u64>,
+    xi: Rows<f64>,
     /// Bit l of `passed[j]`: word j of lane l passed the ziggurat's first test.
     passed: Vec<u8>,
     isa: Isa,
@@ -131,8 +181,8 @@ impl ReplicaGroup {
             speeds: start.speeds.iter().map(|&p| [p; LANES]).collect(),
             lead: [start.lead; LANES],
             // One block more than the step needs, for the draws that take more words.
-            words: vec![[0; LANES]; 2 * n.div_ceil(2) + 2],
-            xi: vec![[0.0; LANES]; n],
+            words: Rows::new([0; LANES], 2 * n.div_ceil(2) + 2),
+            xi: Rows::new([0.0; LANES], n),
             passed: vec![0; n],
             isa: Isa::best(),
             min_gap: [f64::INFINITY; LANES],
@@ -230,7 +280,7 @@ impl ReplicaGroup {
             // SAFETY: AVX-512F was detected on this machine just above.
             Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => unsafe {
                 let all = x86::words_and_draw_avx512(self);
-                self.redo_rejected(all);
+                x86::redo_avx512(self, all, REDO_GATHER_RATIO);
             },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: AVX2 was detected on this machine just above.
@@ -362,45 +412,52 @@ impl ReplicaGroup {
     }
 
     /// Redraws the normals of `lane` from its first rejected word on, exactly as
-    /// [`crate::ReplicaStream`] does: draw j reads the words from its first one on, so its
-    /// first word is never before word j, and the common-case results already in `xi` are
-    /// moved down in place; the other draws go through rand_distr word by word.
+    /// [`crate::ReplicaStream`] does ([`redo_rows`] from that row on).
     #[cold]
     #[inline(never)]
     fn redo_lane(&mut self, lane: usize) {
         let ReplicaGroup { xi, words, passed, step, replicas, key, .. } = self;
         let n = xi.len();
-        let (xi, passed) = (&mut xi[..n], &passed[..n]);
-        let ok = |j: usize| passed[j] >> lane & 1 == 1;
-        let first = first_rejected(passed, lane);
-        let mut src = LaneWords {
-            words,
-            lane,
-            pos: first,
-            spare: None,
-            next_block: (words.len() / 2) as u32,
-            ctr: [*step as u32, (*step >> 32) as u32, replicas[lane]],
-            key: *key,
-        };
-        // The cursor lives in a register; it goes through `src` only around the draws that
-        // read more words, so the copies carry no dependency through memory.
-        let mut pos = first;
-        for j in first..n {
-            xi[j][lane] = if pos < n && ok(pos) {
-                pos += 1;
-                xi[pos - 1][lane]
+        let first = first_rejected(&passed[..n], lane);
+        let src = LaneWords::at(words, lane, first, (*step, replicas[lane]), *key);
+        redo_rows(&mut xi[..n], &passed[..n], src, first);
+    }
+
+    /// The lanes that are replicas of the group (bit l for lane l).
+    #[inline(always)]
+    fn live(&self) -> u8 {
+        ((1u16 << self.lanes) - 1) as u8
+    }
+}
+
+/// Redraws the normals of `src.lane` from row `from` on, exactly as [`crate::ReplicaStream`]
+/// does, when draw `from` reads its first word at `src.pos` (≥ `from`) and the words before
+/// gave rows `..from`: draw j reads the words from its first one on, so its first word is
+/// never before word j, and the common-case results already in `xi` (of the words whose bit
+/// is set in `passed`) are moved down in place; the other draws go through rand_distr word by
+/// word.
+#[inline(never)]
+fn redo_rows(xi: &mut [Lanes], passed: &[u8], mut src: LaneWords, from: usize) {
+    let (n, lane) = (xi.len(), src.lane);
+    let ok = |j: usize| passed[j] >> lane & 1 == 1;
+    // The cursor lives in a register; it goes through `src` only around the draws that read
+    // more words, so the copies carry no dependency through memory.
+    let mut pos = src.pos;
+    for j in from..n {
+        xi[j][lane] = if pos < n && ok(pos) {
+            pos += 1;
+            xi[pos - 1][lane]
+        } else {
+            src.pos = pos;
+            let x = if pos < n {
+                src.pos = pos + 1;
+                ziggurat::slow(src.words[pos][lane], &mut src)
             } else {
-                src.pos = pos;
-                let x = if pos < n {
-                    src.pos = pos + 1;
-                    ziggurat::slow(src.words[pos][lane], &mut src)
-                } else {
-                    ziggurat::sample(&mut src)
-                };
-                pos = src.pos;
-                x
+                ziggurat::sample(&mut src)
             };
-        }
+            pos = src.pos;
+            x
+        };
     }
 }
 
@@ -505,7 +562,10 @@ fn steps_portable<I: Interaction, C: Steering>(g: &mut ReplicaGroup, scheme: &Sc
 /// (SSE2: 2, AVX2: 4, AVX-512F: 8 lanes per vector).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Interaction, Lanes, PHILOX_PASS, ReplicaGroup, Steering, kernel, with_terms};
+    use super::{
+        Interaction, LANES, LaneWords, Lanes, PHILOX_PASS, REDO_GATHER_RATIO, ReplicaGroup,
+        Steering, first_rejected, kernel, redo_rows, with_terms,
+    };
     use crate::philox::x86::{
         rounds_of_step_avx2, rounds_of_step_avx512, rounds_sse2, words_avx2 as pack_avx2,
         words_avx512 as pack_avx512, words_sse2 as pack_sse2,
@@ -595,6 +655,105 @@ mod x86 {
         K
     }
 
+    /// The lanes of `all`'s clear bits redone together, with the draws of
+    /// [`super::redo_rows`]: lane l's draw j reads its first word at p = j + d_l, d_l the
+    /// words its redrawn normals took beyond one each, so row j of `xi` is one gather of the
+    /// common-case normals of rows j + d_l, up to the next row where some lane's p is a
+    /// rejected word (or N: the words past row N − 1 are not drawn in `xi`); there those lanes
+    /// draw through rand_distr, their d_l grows, and their next rejected word is looked up.
+    /// When the lanes have fewer than `ratio` times as many rows to move in all as the gathers
+    /// would have rows, they are redone lane by lane instead ([`super::redo_rows`]).
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn redo_avx512(g: &mut ReplicaGroup, all: u8, ratio: usize) {
+        let live = g.live();
+        if all & live == live {
+            return;
+        }
+        let ReplicaGroup { xi, words, passed, step, replicas, key, .. } = g;
+        let n = xi.len();
+        let (xi, passed) = (&mut xi[..n], &passed[..n]);
+        // The state of each lane's words past the buffer (see `LaneWords`).
+        let mut spare = [None; LANES];
+        let mut next_block = [(words.len() / 2) as u32; LANES];
+        // d_l, and the row at which lane l's p reaches its next rejected word (or N).
+        let mut d = [0usize; LANES];
+        let mut at = [n; LANES];
+        let mut redo = !all & live;
+        while redo != 0 {
+            let l = redo.trailing_zeros() as usize;
+            at[l] = first_rejected(passed, l);
+            redo &= redo - 1;
+        }
+        let mut next = at.iter().copied().min().unwrap_or(n);
+        // Few lanes with few rows to move: lane by lane (the gathers would move every lane).
+        let moved: usize = at.iter().map(|&a| n - a).sum();
+        if moved < ratio.saturating_mul(n - next) {
+            let mut redo = !all & live;
+            while redo != 0 {
+                let l = redo.trailing_zeros() as usize;
+                let src = LaneWords::at(words, l, at[l], (*step, replicas[l]), *key);
+                redo_rows(xi, passed, src, at[l]);
+                redo &= redo - 1;
+            }
+            return;
+        }
+        // off = l + 8 d_l in lane l: lane l of row j is element 8 j + off_l of `xi`.
+        let mut off = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
+        let base = xi.as_mut_ptr().cast::<f64>();
+        let mut j = next;
+        while j < n {
+            // Rows j .. next: every lane's p passed the test.
+            while j < next {
+                let idx = _mm512_add_epi64(off, _mm512_set1_epi64(8 * j as i64));
+                // SAFETY: j + d_l < N for every lane below `next`, so the elements read are in
+                // `xi`; row j is in `xi` (unaligned store).
+                unsafe {
+                    let v = _mm512_i64gather_pd::<8>(idx, base);
+                    _mm512_storeu_pd(base.add(8 * j), v);
+                }
+                j += 1;
+            }
+            if j == n {
+                break;
+            }
+            // Row j: the lanes at a rejected word (or past N − 1) draw, the others gather.
+            let mut event = 0u8;
+            for (l, &a) in at.iter().enumerate() {
+                event |= u8::from(a == j) << l;
+            }
+            let idx = _mm512_add_epi64(off, _mm512_set1_epi64(8 * j as i64));
+            // SAFETY: the lanes not in `event` have j + d_l < N; row j is in `xi`.
+            unsafe {
+                let v = _mm512_mask_i64gather_pd::<8>(_mm512_setzero_pd(), !event, idx, base);
+                _mm512_storeu_pd(base.add(8 * j), v);
+            }
+            let mut e = event;
+            while e != 0 {
+                let l = e.trailing_zeros() as usize;
+                let pos = j + d[l];
+                let mut s = LaneWords::at(words, l, pos, (*step, replicas[l]), *key);
+                (s.spare, s.next_block) = (spare[l], next_block[l]);
+                let x = if pos < n {
+                    s.pos = pos + 1;
+                    crate::ziggurat::slow(words[pos][l], &mut s)
+                } else {
+                    crate::ziggurat::sample(&mut s)
+                };
+                // SAFETY: row j is in `xi`, l < 8.
+                unsafe { *base.add(8 * j + l) = x };
+                (spare[l], next_block[l]) = (s.spare, s.next_block);
+                // Past the buffer `s.pos` stays at its end: d_l then keeps p there.
+                d[l] = s.pos - (j + 1);
+                off = _mm512_mask_set1_epi64(off, 1 << l, (l + 8 * d[l]) as i64);
+                let p = s.pos;
+                at[l] = if p < n { first_rejected(&passed[p..], l) + p - d[l] } else { j + 1 };
+                e &= e - 1;
+            }
+            next = at.iter().copied().min().unwrap_or(n);
+            j += 1;
+        }
+    }
+
     /// The words of the current step with SSE2: 2 lanes per vector, four vectors per block.
     #[target_feature(enable = "sse2")]
     pub(super) fn words_sse2(g: &mut ReplicaGroup) {
@@ -658,7 +817,7 @@ mod x86 {
         let k = Coefs::<F64x8>::of(scheme);
         for _ in 0..steps {
             let all = words_and_draw_avx512(g);
-            g.redo_rejected(all);
+            redo_avx512(g, all, REDO_GATHER_RATIO);
             kernel::<F64x8, I, C>(
                 &k,
                 &mut g.speeds,
@@ -737,6 +896,28 @@ struct LaneWords<'a> {
     /// (k mod 2³², k >> 32, r).
     ctr: [u32; 3],
     key: [u32; 2],
+}
+
+impl<'a> LaneWords<'a> {
+    /// The words of `lane` from row `pos` of `words` (the precomputed rows of step `step` of
+    /// replica `replica`) on, the blocks past them computed one by one.
+    fn at(
+        words: &'a [[u64; LANES]],
+        lane: usize,
+        pos: usize,
+        (step, replica): (u64, u32),
+        key: [u32; 2],
+    ) -> Self {
+        LaneWords {
+            words,
+            lane,
+            pos,
+            spare: None,
+            next_block: (words.len() / 2) as u32,
+            ctr: [step as u32, (step >> 32) as u32, replica],
+            key,
+        }
+    }
 }
 
 impl TryRng for LaneWords<'_> {
@@ -928,6 +1109,134 @@ mod tests {
         }
         // About 1.2 % of first words fail the test; the redo path was exercised.
         assert!(slow > total / 200, "{slow} rejected words of {total}");
+    }
+
+    /// Words of a column that the ziggurat's first test rejects: a wedge word (layer
+    /// 1 + k mod 254, |u| just below 1, so |x| ≥ x_{i+1}) or, for `tail`, a word of layer 0
+    /// with |u| just below 1 (rand_distr then draws from the tail, two words at least).
+    fn rejected_word(k: usize, tail: bool) -> u64 {
+        let layer = if tail { 0 } else { 1 + (k % 254) as u64 };
+        let m = if k % 2 == 0 { (1u64 << 52) - 1 - k as u64 } else { k as u64 }; // u near ±1
+        let w = m << 12 | layer;
+        assert!(!ziggurat::fast(w).1, "word {w:#x} passes the test");
+        w
+    }
+
+    /// Redone lanes with chosen rejections: several in a row in one lane and step, in the
+    /// first and last rows, in the extra words past row N − 1 (the extra block and past it),
+    /// wedge and tail draws, each lane its own pattern; for N = 2, 3, 7, 20, 64 and 333, the
+    /// normals of every redo (lane by lane, and on AVX-512 the gathers and the lane-by-lane
+    /// choice forced both ways) are rand_distr's StandardNormal drawn in order from the
+    /// lane's words (its column of the buffer, then the Philox blocks after it: the stream
+    /// contract), bit for bit.
+    #[test]
+    fn redone_lanes_with_chosen_rejections_are_rand_distr_s() {
+        use rand_distr::{Distribution, StandardNormal};
+        /// A lane's words in order, for rand_distr itself.
+        struct Column(std::vec::IntoIter<u64>);
+        impl TryRng for Column {
+            type Error = Infallible;
+            fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+                self.try_next_u64().map(|w| w as u32)
+            }
+            fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+                Ok(self.0.next().expect("enough words for the step"))
+            }
+            fn try_fill_bytes(&mut self, _: &mut [u8]) -> Result<(), Infallible> {
+                unreachable!("rand_distr's normal draws words")
+            }
+        }
+        let (seed, first, step) = (0x5eed_u64, 30u32, 1u64 << 32 | 77);
+        let (mut slow_draws, mut tails) = (0usize, 0usize);
+        for n in [2, 3, 7, 20, 64, 333] {
+            let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, Control::None).unwrap();
+            let mut g = ReplicaGroup::new(&model, None, seed, first, 8).unwrap();
+            g.step = step;
+            g.words_columns();
+            let rows = g.words.len();
+            // Rows rejected in lane l: lane 0 none; the others runs at the start, in the
+            // middle and at the end of the rows, and past row N − 1.
+            let patterns: [Vec<(usize, bool)>; LANES] = [
+                vec![],
+                vec![(0, false), (1, false), (2, true), (3, false)],
+                vec![(n - 1, false)],
+                vec![(n - 1, true), (n, false), (n + 1, true)],
+                (0..rows).step_by(3).map(|j| (j, j % 2 == 1)).collect(),
+                (n / 2..rows).map(|j| (j, j % 5 == 0)).collect(),
+                (0..n.min(4)).map(|j| (n - 1 - j, true)).collect(),
+                (0..rows).map(|j| (j, false)).collect(),
+            ];
+            for (l, rejected) in patterns.iter().enumerate() {
+                for &(j, tail) in rejected {
+                    g.words[j][l] = rejected_word(j + 17 * l, tail);
+                }
+            }
+            // The lane's words: its column, then the blocks after the buffer.
+            let want: Vec<Vec<u64>> = (0..LANES)
+                .map(|l| {
+                    let mut col: Vec<u64> = g.words.iter().map(|w| w[l]).collect();
+                    let key = [seed as u32, (seed >> 32) as u32];
+                    for b in rows / 2..rows / 2 + 4 * n + 64 {
+                        let ctr = [b as u32, step as u32, (step >> 32) as u32, first + l as u32];
+                        let x = philox4x32_10(ctr, key);
+                        col.push(u64::from(x[1]) << 32 | u64::from(x[0]));
+                        col.push(u64::from(x[3]) << 32 | u64::from(x[2]));
+                    }
+                    let mut src = Column(col.into_iter());
+                    (0..n).map(|_| StandardNormal.sample(&mut src)).map(f64::to_bits).collect()
+                })
+                .collect();
+            for l in 0..LANES {
+                let col: Vec<u64> = g.words[..n].iter().map(|w| w[l]).collect();
+                slow_draws += col.iter().filter(|&&w| !ziggurat::fast(w).1).count();
+                tails += col.iter().filter(|&&w| !ziggurat::fast(w).1 && w & 0xff == 0).count();
+            }
+            // The common case of every word of rows < N, then a redo.
+            let common = |g: &mut ReplicaGroup| {
+                let mut all = u8::MAX;
+                for j in 0..n {
+                    let mut bits = 0;
+                    for l in 0..LANES {
+                        let (x, ok) = ziggurat::fast(g.words[j][l]);
+                        g.xi[j][l] = x;
+                        bits |= u8::from(ok) << l;
+                    }
+                    g.passed[j] = bits;
+                    all &= bits;
+                }
+                all
+            };
+            let mut redos: Vec<(&str, Box<dyn Fn(&mut ReplicaGroup)>)> = vec![(
+                "lane by lane",
+                Box::new(|g: &mut ReplicaGroup| {
+                    let all = common(g);
+                    g.redo_rejected(all);
+                }),
+            )];
+            #[cfg(target_arch = "x86_64")]
+            if Isa::Avx512.is_supported() {
+                for (name, ratio) in [("avx512 gathers", 0), ("avx512 by lane", usize::MAX)] {
+                    redos.push((
+                        name,
+                        Box::new(move |g: &mut ReplicaGroup| {
+                            let all = common(g);
+                            // SAFETY: AVX-512F is supported (checked above).
+                            unsafe { x86::redo_avx512(g, all, ratio) };
+                        }),
+                    ));
+                }
+            }
+            for (name, redo) in &redos {
+                let mut h = g.clone();
+                redo(&mut h);
+                for (l, want) in want.iter().enumerate() {
+                    let got: Vec<u64> = h.xi.iter().map(|r| r[l].to_bits()).collect();
+                    assert!(&got == want, "{name}: N {n}, lane {l}");
+                }
+            }
+        }
+        eprintln!("{slow_draws} rejected first words, {tails} of them tail words");
+        assert!(slow_draws > 500 && tails > 50, "{slow_draws} rejected, {tails} tails");
     }
 
     /// `first_rejected` is the first row whose bit is clear, for every lane, length and
