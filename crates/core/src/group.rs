@@ -664,11 +664,18 @@ mod x86 {
     /// When the lanes have fewer than `ratio` times as many rows to move in all as the gathers
     /// would have rows, they are redone lane by lane instead ([`super::redo_rows`]).
     #[target_feature(enable = "avx512f")]
+    #[inline]
     pub(super) fn redo_avx512(g: &mut ReplicaGroup, all: u8, ratio: usize) {
         let live = g.live();
-        if all & live == live {
-            return;
+        if all & live != live {
+            redo_lanes_avx512(g, all, live, ratio);
         }
+    }
+
+    /// [`redo_avx512`] when some lane is to redo.
+    #[target_feature(enable = "avx512f")]
+    #[inline(never)]
+    fn redo_lanes_avx512(g: &mut ReplicaGroup, all: u8, live: u8, ratio: usize) {
         let ReplicaGroup { xi, words, passed, step, replicas, key, .. } = g;
         let n = xi.len();
         let (xi, passed) = (&mut xi[..n], &passed[..n]);
