@@ -1123,7 +1123,7 @@ mod tests {
     /// with |u| just below 1 (rand_distr then draws from the tail, two words at least).
     fn rejected_word(k: usize, tail: bool) -> u64 {
         let layer = if tail { 0 } else { 1 + (k % 254) as u64 };
-        let m = if k % 2 == 0 { (1u64 << 52) - 1 - k as u64 } else { k as u64 }; // u near ±1
+        let m = if k.is_multiple_of(2) { (1u64 << 52) - 1 - k as u64 } else { k as u64 }; // u near ±1
         let w = m << 12 | layer;
         assert!(!ziggurat::fast(w).1, "word {w:#x} passes the test");
         w
@@ -1213,29 +1213,23 @@ mod tests {
                 }
                 all
             };
-            let mut redos: Vec<(&str, Box<dyn Fn(&mut ReplicaGroup)>)> = vec![(
-                "lane by lane",
-                Box::new(|g: &mut ReplicaGroup| {
-                    let all = common(g);
-                    g.redo_rejected(all);
-                }),
-            )];
-            #[cfg(target_arch = "x86_64")]
-            if Isa::Avx512.is_supported() {
-                for (name, ratio) in [("avx512 gathers", 0), ("avx512 by lane", usize::MAX)] {
-                    redos.push((
-                        name,
-                        Box::new(move |g: &mut ReplicaGroup| {
-                            let all = common(g);
-                            // SAFETY: AVX-512F is supported (checked above).
-                            unsafe { x86::redo_avx512(g, all, ratio) };
-                        }),
-                    ));
-                }
+            // None: the lane-by-lane redo of every instruction set but AVX-512; Some(ratio):
+            // the AVX-512 redo with that choice threshold (0: gathers, MAX: lane by lane).
+            let mut redos = vec![("lane by lane", None)];
+            if cfg!(target_arch = "x86_64") && Isa::Avx512.is_supported() {
+                redos.extend([("avx512 gathers", Some(0)), ("avx512 by lane", Some(usize::MAX))]);
             }
-            for (name, redo) in &redos {
+            for &(name, ratio) in &redos {
                 let mut h = g.clone();
-                redo(&mut h);
+                let all = common(&mut h);
+                match ratio {
+                    None => h.redo_rejected(all),
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: AVX-512F is supported (checked above).
+                    Some(ratio) => unsafe { x86::redo_avx512(&mut h, all, ratio) },
+                    #[cfg(not(target_arch = "x86_64"))]
+                    Some(_) => unreachable!("AVX-512 on x86-64 only"),
+                }
                 for (l, want) in want.iter().enumerate() {
                     let got: Vec<u64> = h.xi.iter().map(|r| r[l].to_bits()).collect();
                     assert!(&got == want, "{name}: N {n}, lane {l}");
