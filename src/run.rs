@@ -110,7 +110,9 @@ pub fn run(args: RunArgs) -> Result<(), Fail> {
     let s = &args.scenario;
     let ens = ensemble(s, args.trajectories, args.per_replica);
     let blocks = args.shard.blocks(ens.blocks())?;
-    let predictions = Predictions::new(&ens);
+    // The theory on the run's threads (the same bits as on one).
+    let predictions =
+        Predictions::on_threads(&ens, args.threads).map_err(|e| Fail::Run(e.to_string()))?;
     let work = Work::of(&args.dir);
     let shard = args.shard.to_string();
     let mut acc = Accumulator::new(&ens, &predictions, blocks.clone());

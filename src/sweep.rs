@@ -387,7 +387,9 @@ pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
             continue;
         }
         let ens = ensemble(&s, 0, false);
-        let predictions = Predictions::new(&ens);
+        // The theory on the sweep's threads (the same bits as on one).
+        let predictions = Predictions::on_threads(&ens, threads)
+            .map_err(|e| Fail::Run(format!("cell {c} ({}): {e}", grid.describe(c))))?;
         let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
         if let Some(saved) = restore(&ckpt, c)? {
             if saved.blocks != acc.blocks || saved.timeseries.len() != acc.timeseries.len() {

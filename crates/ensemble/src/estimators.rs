@@ -93,10 +93,12 @@ impl WaveSetup {
     /// The modes of a ring of `vehicles` vehicles with uniform gap `gap`.
     pub fn new(vehicles: usize, gap: f64) -> Self {
         let modes = (vehicles / 2).min(WAVE_MODES);
-        // The angle of (j, n) from jn mod N, so that every row uses the same N angles.
-        let angle = |j: usize, n: usize| {
-            (2.0 * std::f64::consts::PI * ((j * n) % vehicles) as f64 / vehicles as f64).sin_cos()
-        };
+        // The angle of (j, n) from jn mod N, so that every row uses the same N angles: each
+        // computed once, (sin, cos)(2π r/N) for r = jn mod N.
+        let angles: Vec<(f64, f64)> = (0..vehicles)
+            .map(|r| (2.0 * std::f64::consts::PI * r as f64 / vehicles as f64).sin_cos())
+            .collect();
+        let angle = |j: usize, n: usize| angles[(j * n) % vehicles];
         let table = crate::fourier::table(modes, vehicles, angle);
         WaveSetup { modes, gap, vehicles, table }
     }

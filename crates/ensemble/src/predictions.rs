@@ -1,5 +1,6 @@
 //! The theory beside the estimates, from phcf-theory.
 
+use crate::EnsembleError;
 use crate::estimators::{Predictions, WaveSetup};
 use crate::runner::Ensemble;
 use phcf_core::Integrator;
@@ -59,6 +60,21 @@ impl Predictions {
         }
     }
 
+    /// [`Predictions::new`] with the theory's Fourier modes spread over `threads` threads (a
+    /// rayon pool built as [`crate::run`] builds its own; 0: rayon's default). Every value is
+    /// bit-identical to [`Predictions::new`] on one thread: each mode's operations are the same
+    /// on any thread, and what combines modes runs in mode order on one.
+    ///
+    /// # Errors
+    /// [`EnsembleError::ThreadPool`] if the pool cannot start.
+    pub fn on_threads(ens: &Ensemble, threads: usize) -> Result<Self, EnsembleError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| EnsembleError::ThreadPool(e.to_string()))?;
+        Ok(pool.install(|| Self::new(ens)))
+    }
+
     fn linearised(ens: &Ensemble, lin: &Linearisation) -> Self {
         let (model, grid) = (lin.model(), &ens.grid);
         let p0 = ens.initial_speed.unwrap_or(model.uniform_speed());
@@ -70,6 +86,7 @@ impl Predictions {
         let scheme_kind =
             if ens.scheme == Integrator::Exact { lin.continuous() } else { lin.scheme() };
         let last = tr.mean_speed.len() - 1;
+        let waves = waves(ens);
         let window = ens.window_start();
         // The expectation of a window average is the window average of the exact transient
         // moment; past the transient it is the stationary limit itself.
@@ -101,11 +118,11 @@ impl Predictions {
             // estimator adds (p̄ keeps its initial mean without control).
             wave_speeds: mode_waves(model)
                 .iter()
-                .take(waves(ens).modes)
+                .take(waves.modes)
                 .map(|w| w.speed - model.uniform_speed() + avg(&tr.mean_speed))
                 .collect(),
             wave_mode: Some(dominant_wave(model).mode),
-            waves: waves(ens),
+            waves,
         }
     }
 }
@@ -156,6 +173,29 @@ mod tests {
         );
         let strip = |p: Predictions| Predictions { continuous_kind: None, scheme_kind: None, ..p };
         assert_eq!(strip(p), strip(q));
+    }
+
+    #[test]
+    fn the_theory_on_threads_is_the_theory_on_one_thread() {
+        // N = 1000 and 1001 (500 modes: spread over the pool), every scheme, an unstable closed
+        // loop and a stable open loop; Debug prints every f64 by its shortest round trip, so
+        // equal strings are equal bits.
+        for n in [1000, 1001] {
+            let l = 7.05 * n as f64;
+            let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+            let o = Control::open_loop(0.3, 2.05).unwrap();
+            for control in [c, o] {
+                for scheme in [Integrator::EulerMaruyama, Integrator::Baoab, Integrator::Exact] {
+                    let m = Model::new(n, l, 0.5, 1.0, 1.0, control).unwrap();
+                    let ens = Ensemble { scheme, ..ensemble(m) };
+                    let one = format!("{:?}", Predictions::new(&ens));
+                    for threads in [1, 3] {
+                        let par = format!("{:?}", Predictions::on_threads(&ens, threads).unwrap());
+                        assert!(one == par, "N = {n}, {scheme:?}, {threads} threads");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -6,9 +6,10 @@ use crate::eigen::quadratic_roots;
 use crate::lyapunov::discrete_lyapunov;
 use crate::modes::{ModeMatrix, characteristic, mode_drift, wave};
 use crate::moments::Moments;
+use crate::parallel::map_modes;
 use crate::scheme::{SchemeStability, check_dt, scheme_stability};
 use crate::stationary::Stationary;
-use crate::transient::{StepMoments, Transient, after_steps, at_records, expand, half};
+use crate::transient::{StepMoments, Transient, after_steps, at_records, half};
 use nalgebra::Complex;
 use phcf_core::{Integrator, Model, TimeGrid};
 
@@ -67,9 +68,8 @@ pub fn baoab_noise(model: &Model, dt: f64, j: usize) -> ModeMatrix {
 pub fn baoab_stability(model: &Model, dt: f64) -> SchemeStability {
     check_dt(dt);
     let n = model.vehicles();
-    let spectral_radius: Vec<f64> = (0..n)
-        .map(|j| if j == 0 { 1.0 } else { spectral_radius(&baoab_step(model, dt, j)) })
-        .collect();
+    let spectral_radius: Vec<f64> =
+        map_modes(n, |j| if j == 0 { 1.0 } else { spectral_radius(&baoab_step(model, dt, j)) });
     let rates: Vec<f64> = spectral_radius.iter().map(|r| r.ln() / dt).collect();
     from_modes(model, dt, spectral_radius, &rates)
 }
@@ -100,7 +100,7 @@ fn spectral_radius(m: &ModeMatrix) -> f64 {
 /// The exact moment recursion of BAOAB from the uniform start: p̄ is the exact OU step,
 /// m⁺ = p* + e^{−γδt}(m − p*), v⁺ = e^{−2γδt} v + σ²(1 − e^{−2γδt})/(2γN) (σ²δt/N for γ = 0),
 /// and every mode P⁺ = M_j P M_j* + Q_j.
-struct Recursion<'a> {
+pub(crate) struct Recursion<'a> {
     model: &'a Model,
     mean: f64,
     var: f64,
@@ -112,7 +112,7 @@ struct Recursion<'a> {
 }
 
 impl<'a> Recursion<'a> {
-    fn new(model: &'a Model, dt: f64, p0: f64) -> Self {
+    pub(crate) fn new(model: &'a Model, dt: f64, p0: f64) -> Self {
         check_dt(dt);
         let n = model.vehicles();
         let (decay, s2) = ou(model, dt, 0.0);
@@ -128,26 +128,27 @@ impl<'a> Recursion<'a> {
         }
     }
 
-    fn step(&mut self) {
+    fn step_mean(&mut self) {
         self.mean = self.target + self.decay * (self.mean - self.target);
         self.var = self.decay * self.decay * self.var + self.fresh;
-        for (p, (m, q)) in self.cov.iter_mut().zip(&self.maps) {
-            *p = m * *p * m.adjoint() + q;
-        }
-    }
-
-    fn moments(&self) -> Moments {
-        let modes = expand(self.model.vehicles(), &self.cov);
-        Moments { mean_speed: self.mean, mean_speed_variance: self.var, modes }
     }
 }
 
 impl StepMoments for Recursion<'_> {
-    fn step(&mut self) {
-        Recursion::step(self);
+    fn model(&self) -> &Model {
+        self.model
     }
-    fn moments(&self) -> Moments {
-        Recursion::moments(self)
+    fn step_mean(&mut self) {
+        Recursion::step_mean(self);
+    }
+    fn mean(&self) -> (f64, f64) {
+        (self.mean, self.var)
+    }
+    fn modes(&mut self) -> (&[(ModeMatrix, ModeMatrix)], &mut [ModeMatrix]) {
+        (&self.maps, &mut self.cov)
+    }
+    fn cov(&self) -> &[ModeMatrix] {
+        &self.cov
     }
 }
 
@@ -179,9 +180,12 @@ pub fn baoab_stationary(model: &Model, dt: f64) -> Stationary {
         (model.uniform_speed(), s2 / (2.0 * model.gamma() * n as f64))
     });
     let modes = if s.stable {
-        (1..n)
-            .map(|j| discrete_lyapunov(&baoab_step(model, dt, j), &baoab_noise(model, dt, j)))
-            .collect()
+        map_modes(n - 1, |i| {
+            let j = i + 1;
+            discrete_lyapunov(&baoab_step(model, dt, j), &baoab_noise(model, dt, j))
+        })
+        .into_iter()
+        .collect()
     } else {
         None
     };

@@ -29,12 +29,11 @@ pub(crate) fn quadratic_roots(a: Complex<f64>, b: Complex<f64>) -> [Complex<f64>
 /// Re λ_{j,0} ≥ Re λ_{j,1}). Mode 0 gives the seed's λ_{0,0} = 0 and λ_{0,1} = −γ. The second
 /// root is evaluated through Vieta's product (λ_{j,0} λ_{j,1} = α²μ_j + …) to avoid cancellation.
 pub fn eigenvalues(model: &Model) -> Vec<[Complex<f64>; 2]> {
-    (0..model.vehicles())
-        .map(|j| {
-            let (a, b) = characteristic(model, j);
-            quadratic_roots(a, b)
-        })
-        .collect()
+    // Mode by mode, on the current pool's threads for long rings (the same bits).
+    crate::parallel::map_modes(model.vehicles(), |j| {
+        let (a, b) = characteristic(model, j);
+        quadratic_roots(a, b)
+    })
 }
 
 /// max Re λ_{j,k} over the deviation modes j = 1, …, N−1 and k ∈ {0, 1} (mode 0 holds the

@@ -68,6 +68,7 @@ mod linearisation;
 mod lyapunov;
 mod modes;
 mod moments;
+mod parallel;
 mod power;
 mod scheme;
 mod stability;

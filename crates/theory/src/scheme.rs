@@ -4,6 +4,7 @@
 
 use crate::eigen::quadratic_roots;
 use crate::modes::{ModeMatrix, characteristic, mode_drift};
+use crate::parallel::map_modes;
 use nalgebra::Complex;
 use phcf_core::Model;
 
@@ -119,13 +120,16 @@ impl SchemeStability {
 pub fn scheme_stability(model: &Model, dt: f64) -> SchemeStability {
     check_dt(dt);
     let n = model.vehicles();
-    let kappas: Vec<_> = (0..n).map(|j| scheme_kappa(model, dt, j)).collect();
+    // Mode by mode on the current pool's threads for long rings ([`map_modes`]); the maximum
+    // over the modes in mode order on this thread (the same bits).
+    let kappas: Vec<_> = map_modes(n, |j| scheme_kappa(model, dt, j));
     let spectral_radius =
-        kappas.iter().map(|k| (1.0 + k[0] * dt).norm().max((1.0 + k[1] * dt).norm())).collect();
-    let rate =
-        |j: usize| log_modulus_rate(kappas[j][0], dt).max(log_modulus_rate(kappas[j][1], dt));
+        map_modes(n, |j| (1.0 + kappas[j][0] * dt).norm().max((1.0 + kappas[j][1] * dt).norm()));
+    let rates = map_modes(n, |j| {
+        log_modulus_rate(kappas[j][0], dt).max(log_modulus_rate(kappas[j][1], dt))
+    });
     let (worst_mode, growth_rate) = (1..n)
-        .map(|j| (j, rate(j)))
+        .map(|j| (j, rates[j]))
         .fold((0, f64::NEG_INFINITY), |b, x| if x.1 > b.1 { x } else { b });
     let gdt = model.gamma() * dt;
     SchemeStability {

@@ -96,8 +96,11 @@ pub fn stability(model: &Model) -> Stability {
     let eig = eigenvalues(model);
     let re = |j: usize| eig[j][0].re.max(eig[j][1].re);
     let max_re_lambda = (1..n).map(re).fold(f64::NEG_INFINITY, f64::max);
-    let argmin = |f: &dyn Fn(usize) -> f64| {
-        (1..n).map(|j| (j, f(j))).fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+    // f of every mode j ≥ 1 on the current pool's threads for long rings, the minimum in mode
+    // order on this thread (the same bits).
+    let argmin = |f: &(dyn Fn(usize) -> f64 + Sync)| {
+        let v = crate::parallel::map_modes(n - 1, |i| f(i + 1));
+        (1..n).zip(v).fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
     };
     let gamma = model.gamma();
     let mean_speed_converges = gamma > 0.0;

@@ -4,6 +4,7 @@
 use crate::lyapunov::{continuous_lyapunov, discrete_lyapunov};
 use crate::modes::{ModeMatrix, mode_drift, mode_noise};
 use crate::moments::{DeviationSums, Moments};
+use crate::parallel::map_modes;
 use crate::scheme::{scheme_noise, scheme_stability, scheme_step};
 use crate::stability::stability;
 use phcf_core::Model;
@@ -78,7 +79,9 @@ pub fn stationary(model: &Model) -> Stationary {
     });
     let q = mode_noise(model);
     let modes = if stability(model).stable {
-        (1..n).map(|j| continuous_lyapunov(&mode_drift(model, j), &q)).collect()
+        map_modes(n - 1, |i| continuous_lyapunov(&mode_drift(model, i + 1), &q))
+            .into_iter()
+            .collect()
     } else {
         None
     };
@@ -103,9 +106,12 @@ pub fn scheme_stationary(model: &Model, dt: f64) -> Stationary {
         ((d.c0 + d.c_gap * model.mean_gap()) / d.gamma, s2 / (n as f64 * d.gamma * (2.0 - gdt)))
     });
     let modes = if s.stable {
-        (1..n)
-            .map(|j| discrete_lyapunov(&scheme_step(model, dt, j), &scheme_noise(model, dt, j)))
-            .collect()
+        map_modes(n - 1, |i| {
+            let j = i + 1;
+            discrete_lyapunov(&scheme_step(model, dt, j), &scheme_noise(model, dt, j))
+        })
+        .into_iter()
+        .collect()
     } else {
         None
     };

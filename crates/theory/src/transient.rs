@@ -4,8 +4,10 @@
 use crate::lyapunov::{Increment, ou_increment};
 use crate::modes::{ModeMatrix, mode_drift, mode_noise};
 use crate::moments::Moments;
+use crate::parallel::{Snapshots, parallel, window};
 use crate::scheme::{check_dt, scheme_noise, scheme_step};
 use phcf_core::{Model, TimeGrid};
+use rayon::prelude::*;
 
 /// Expected observables at a sequence of times, one element per time.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -32,16 +34,34 @@ pub struct Transient {
 
 impl Transient {
     pub(crate) fn push(&mut self, model: &Model, t: f64, m: &Moments) {
-        self.times.push(t);
-        self.mean_speed.push(m.mean_speed);
-        self.mean_speed_variance.push(m.mean_speed_variance);
-        self.speed_variance.push(m.speed_variance());
-        self.gap_variance.push(m.gap_variance());
-        self.energy.push(m.energy(model));
-        self.vehicle_speed_variance.push(m.vehicle_speed_variance());
-        self.relative_speed_variance.push(m.relative_speed_variance());
-        self.vehicle_gap_variance.push(m.vehicle_gap_variance());
+        self.push_row(t, row(model, m));
     }
+
+    fn push_row(&mut self, t: f64, r: [f64; 8]) {
+        self.times.push(t);
+        self.mean_speed.push(r[0]);
+        self.mean_speed_variance.push(r[1]);
+        self.speed_variance.push(r[2]);
+        self.gap_variance.push(r[3]);
+        self.energy.push(r[4]);
+        self.vehicle_speed_variance.push(r[5]);
+        self.relative_speed_variance.push(r[6]);
+        self.vehicle_gap_variance.push(r[7]);
+    }
+}
+
+/// The observables of one time, in the order of [`Transient`]'s fields after `times`.
+fn row(model: &Model, m: &Moments) -> [f64; 8] {
+    [
+        m.mean_speed,
+        m.mean_speed_variance,
+        m.speed_variance(),
+        m.gap_variance(),
+        m.energy(model),
+        m.vehicle_speed_variance(),
+        m.relative_speed_variance(),
+        m.vehicle_gap_variance(),
+    ]
 }
 
 /// The modes j = 1, …, ⌊N/2⌋ are computed; mode N − j is their exact conjugate, because
@@ -58,7 +78,7 @@ pub(crate) fn expand(n: usize, half: &[ModeMatrix]) -> Vec<ModeMatrix> {
 }
 
 /// The exact moment recursion of the scheme from the uniform start.
-struct SchemeRecursion<'a> {
+pub(crate) struct SchemeRecursion<'a> {
     model: &'a Model,
     dt: f64,
     mean: f64,
@@ -68,7 +88,7 @@ struct SchemeRecursion<'a> {
 }
 
 impl<'a> SchemeRecursion<'a> {
-    fn new(model: &'a Model, dt: f64, p0: f64) -> Self {
+    pub(crate) fn new(model: &'a Model, dt: f64, p0: f64) -> Self {
         check_dt(dt);
         let n = model.vehicles();
         let maps =
@@ -84,27 +104,21 @@ impl<'a> SchemeRecursion<'a> {
     }
 
     /// p̄⁺ = p̄ + δt(c0 + c_gap L/N − γp̄) + σ√δt mean(ξ): m⁺ = m + δt(c0 + c_gap L/N − γm),
-    /// v⁺ = (1 − γδt)² v + σ²δt/N; every mode P⁺ = M_j P M_j* + Q_j.
-    fn step(&mut self) {
+    /// v⁺ = (1 − γδt)² v + σ²δt/N (and every mode P⁺ = M_j P M_j* + Q_j, [`step_mode`]).
+    fn step_mean(&mut self) {
         let d = self.model.drift();
         let n = self.model.vehicles() as f64;
         let s2 = self.model.sigma() * self.model.sigma();
         let a = 1.0 - d.gamma * self.dt;
         self.mean += self.dt * (d.c0 + d.c_gap * self.model.mean_gap() - d.gamma * self.mean);
         self.var = a * a * self.var + s2 * self.dt / n;
-        for (p, (m, q)) in self.cov.iter_mut().zip(&self.maps) {
-            *p = m * *p * m.adjoint() + q;
-        }
     }
+}
 
-    fn moments(&self) -> Moments {
-        let n = self.model.vehicles();
-        Moments {
-            mean_speed: self.mean,
-            mean_speed_variance: self.var,
-            modes: expand(n, &self.cov),
-        }
-    }
+/// One step of the moment recursion of one mode: P⁺ = M P M* + Q.
+#[inline]
+pub(crate) fn step_mode(p: &mut ModeMatrix, (m, q): &(ModeMatrix, ModeMatrix)) {
+    *p = m * *p * m.adjoint() + q;
 }
 
 /// The exact moments of the scheme after `steps` steps of δt from the uniform start at speed p0
@@ -123,21 +137,54 @@ pub fn scheme_transient(model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
     at_records(model, grid, SchemeRecursion::new(model, grid.dt(), p0))
 }
 
-/// The exact moment recursion of a scheme's one-step map (per Fourier mode): one step of δt,
-/// and the moments now.
+/// The exact moment recursion of a scheme's one-step map: E p̄ and Var p̄ by a scalar
+/// recursion, and every mode j = 1, …, ⌊N/2⌋ by P_j⁺ = M_j P_j M_j* + Q_j ([`step_mode`]).
 pub(crate) trait StepMoments {
+    /// The model.
+    fn model(&self) -> &Model;
+    /// Advances E p̄ and Var p̄ by one step.
+    fn step_mean(&mut self);
+    /// (E p̄, Var p̄) after the steps so far.
+    fn mean(&self) -> (f64, f64);
+    /// The maps (M_j, Q_j) of the modes 1..=N/2 and their covariances P_j after the steps so far.
+    fn modes(&mut self) -> (&[(ModeMatrix, ModeMatrix)], &mut [ModeMatrix]);
+    /// The covariances P_j of the modes 1..=N/2 after the steps so far.
+    fn cov(&self) -> &[ModeMatrix];
+
     /// Advances the moments by one step.
-    fn step(&mut self);
+    fn step(&mut self) {
+        self.step_mean();
+        let (maps, cov) = self.modes();
+        for (p, mq) in cov.iter_mut().zip(maps) {
+            step_mode(p, mq);
+        }
+    }
     /// The moments after the steps so far.
-    fn moments(&self) -> Moments;
+    fn moments(&self) -> Moments {
+        moments_of(self.model().vehicles(), self.mean(), self.cov())
+    }
+}
+
+/// The moments of E p̄, Var p̄ = `mean` and the half modes `cov` (modes 1..=N/2).
+fn moments_of(n: usize, mean: (f64, f64), cov: &[ModeMatrix]) -> Moments {
+    Moments { mean_speed: mean.0, mean_speed_variance: mean.1, modes: expand(n, cov) }
 }
 
 impl StepMoments for SchemeRecursion<'_> {
-    fn step(&mut self) {
-        SchemeRecursion::step(self);
+    fn model(&self) -> &Model {
+        self.model
     }
-    fn moments(&self) -> Moments {
-        SchemeRecursion::moments(self)
+    fn step_mean(&mut self) {
+        SchemeRecursion::step_mean(self);
+    }
+    fn mean(&self) -> (f64, f64) {
+        (self.mean, self.var)
+    }
+    fn modes(&mut self) -> (&[(ModeMatrix, ModeMatrix)], &mut [ModeMatrix]) {
+        (&self.maps, &mut self.cov)
+    }
+    fn cov(&self) -> &[ModeMatrix] {
+        &self.cov
     }
 }
 
@@ -149,8 +196,23 @@ pub(crate) fn after_steps(mut r: impl StepMoments, steps: u64) -> Moments {
     r.moments()
 }
 
-/// The expected observables of `r` at every record time of `grid` (t = 0 included).
-pub(crate) fn at_records(model: &Model, grid: &TimeGrid, mut r: impl StepMoments) -> Transient {
+/// The expected observables of `r` at every record time of `grid` (t = 0 included): on the
+/// threads of the current pool for long rings ([`parallel`]), else step by step on this one,
+/// with the same bits.
+pub(crate) fn at_records(model: &Model, grid: &TimeGrid, r: impl StepMoments) -> Transient {
+    if parallel(model.vehicles() / 2) {
+        at_records_windowed(model, grid, r, window(model.vehicles()))
+    } else {
+        at_records_sequential(model, grid, r)
+    }
+}
+
+/// [`at_records`] on one thread: every step advances E p̄, Var p̄ and every mode.
+pub(crate) fn at_records_sequential(
+    model: &Model,
+    grid: &TimeGrid,
+    mut r: impl StepMoments,
+) -> Transient {
     let mut out = Transient::default();
     out.push(model, 0.0, &r.moments());
     for record in 1..grid.records() {
@@ -158,6 +220,54 @@ pub(crate) fn at_records(model: &Model, grid: &TimeGrid, mut r: impl StepMoments
             r.step();
         }
         out.push(model, grid.record_time(record), &r.moments());
+    }
+    out
+}
+
+/// [`at_records`] by windows of records: chunks of [`CHUNK`] modes advance in parallel through
+/// the window's steps (each mode its own steps in order, as in [`at_records_sequential`]),
+/// keeping each mode's covariance at the window's record times; then E p̄ and Var p̄ step on
+/// this thread, and each record's moments are built from its snapshots (the sums over modes in
+/// mode order, as before). The same operations on every value, so the same bits. `max_window`
+/// records at most per window (≥ 1).
+pub(crate) fn at_records_windowed(
+    model: &Model,
+    grid: &TimeGrid,
+    mut r: impl StepMoments,
+    max_window: usize,
+) -> Transient {
+    let n = model.vehicles();
+    let every = grid.record_every();
+    let mut out = Transient::default();
+    out.push(model, 0.0, &r.moments());
+    let mut record = 1;
+    while record < grid.records() {
+        let w = max_window.max(1).min(grid.records() - record);
+        let snaps = {
+            let (maps, cov) = r.modes();
+            Snapshots::advance(cov, w, |j, p, _| {
+                for _ in 0..every {
+                    step_mode(p, &maps[j]);
+                }
+                *p
+            })
+        };
+        let means: Vec<(f64, f64)> = (0..w)
+            .map(|_| {
+                for _ in 0..every {
+                    r.step_mean();
+                }
+                r.mean()
+            })
+            .collect();
+        let rows: Vec<[f64; 8]> = (0..w)
+            .into_par_iter()
+            .map(|k| row(model, &moments_of(n, means[k], &snaps.at(k))))
+            .collect();
+        for (k, rw) in rows.into_iter().enumerate() {
+            out.push_row(grid.record_time(record + k), rw);
+        }
+        record += w;
     }
     out
 }
@@ -244,11 +354,84 @@ pub fn continuous_moments(model: &Model, t: f64, p0: f64) -> Moments {
 /// # Panics
 /// If a time is not finite and ≥ 0.
 pub fn continuous_transient(model: &Model, times: &[f64], p0: f64) -> Transient {
+    if parallel(model.vehicles() / 2) {
+        continuous_windowed(model, times, p0, window(model.vehicles()))
+    } else {
+        continuous_sequential(model, times, p0)
+    }
+}
+
+/// [`continuous_transient`] on one thread, time after time.
+pub(crate) fn continuous_sequential(model: &Model, times: &[f64], p0: f64) -> Transient {
     let mut prop = ContinuousPropagator::new(model);
     let mut out = Transient::default();
     for &t in times {
         let m = prop.advance(t, p0);
         out.push(model, t, &m);
+    }
+    out
+}
+
+/// [`continuous_transient`] by windows of at most `max_window` times (≥ 1): what
+/// [`ContinuousPropagator::advance`] does at each time (restart from 0 when t goes back, a new
+/// increment when h changes) is the same for every mode, so it is decided first, on this
+/// thread; then chunks of modes advance in parallel through a window's times, each mode its own
+/// operations in order (its increment recomputed, by the same pure function, where the shared
+/// cache would be refilled), and each time's moments are built from the snapshots as before.
+pub(crate) fn continuous_windowed(
+    model: &Model,
+    times: &[f64],
+    p0: f64,
+    max_window: usize,
+) -> Transient {
+    let n = model.vehicles();
+    let prop = ContinuousPropagator::new(model);
+    // (restart, h, fresh increment) at each time, as `advance` decides them.
+    let mut plan = Vec::with_capacity(times.len());
+    let (mut last, mut cached) = (0.0_f64, None::<f64>);
+    for &t in times {
+        assert!(t >= 0.0 && t.is_finite(), "time t = {t} must be finite and >= 0");
+        let restart = t < last;
+        if restart {
+            last = 0.0;
+        }
+        let h = t - last;
+        let fresh = cached.is_none_or(|ch| ch.to_bits() != h.to_bits());
+        if fresh {
+            cached = Some(h);
+        }
+        plan.push((restart, h, fresh));
+        last = t;
+    }
+    let zero = Increment { exp: ModeMatrix::zeros(), cov: ModeMatrix::zeros() };
+    let mut states = vec![(ModeMatrix::zeros(), zero); n / 2];
+    let mut out = Transient::default();
+    let mut first = 0;
+    while first < times.len() {
+        let w = max_window.max(1).min(times.len() - first);
+        let snaps = Snapshots::advance(&mut states, w, |j, (p, inc), k| {
+            let (restart, h, fresh) = plan[first + k];
+            if restart {
+                *p = ModeMatrix::zeros();
+            }
+            if fresh {
+                *inc = ou_increment(&prop.drifts[j], &prop.q, h);
+            }
+            let i = &*inc;
+            *p = i.exp * *p * i.exp.adjoint() + i.cov;
+            *p
+        });
+        let rows: Vec<[f64; 8]> = (0..w)
+            .into_par_iter()
+            .map(|k| {
+                let t = times[first + k];
+                row(model, &moments_of(n, mean_speed_law(model, t, p0), &snaps.at(k)))
+            })
+            .collect();
+        for (k, rw) in rows.into_iter().enumerate() {
+            out.push_row(times[first + k], rw);
+        }
+        first += w;
     }
     out
 }

@@ -47,21 +47,21 @@ pub fn mode_waves(model: &Model) -> Vec<ModeWave> {
     let n = model.vehicles();
     let eig = eigenvalues(model);
     let (p, h) = (model.uniform_speed(), model.mean_gap());
-    (1..=n / 2)
-        .map(|j| {
-            let [l0, l1] = eig[j];
-            let wave_number = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
-            let scale = l0.norm().max(l1.norm()).max(f64::MIN_POSITIVE);
-            if (l0.re - l1.re).abs() <= 1e-9 * scale {
-                // Equal damping: a pair of waves running both ways (mean Im λ of the pair).
-                let lambda = if l0.im >= l1.im { l0 } else { l1 };
-                let speed = p - h * 0.5 * (l0.im + l1.im) / wave_number;
-                return ModeWave { mode: j, wave_number, lambda, speed };
-            }
-            let lambda = if l1.re > l0.re { l1 } else { l0 };
-            ModeWave { mode: j, wave_number, lambda, speed: p - h * lambda.im / wave_number }
-        })
-        .collect()
+    // Mode by mode, on the current pool's threads for long rings (the same bits).
+    crate::parallel::map_modes(n / 2, |i| {
+        let j = i + 1;
+        let [l0, l1] = eig[j];
+        let wave_number = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+        let scale = l0.norm().max(l1.norm()).max(f64::MIN_POSITIVE);
+        if (l0.re - l1.re).abs() <= 1e-9 * scale {
+            // Equal damping: a pair of waves running both ways (mean Im λ of the pair).
+            let lambda = if l0.im >= l1.im { l0 } else { l1 };
+            let speed = p - h * 0.5 * (l0.im + l1.im) / wave_number;
+            return ModeWave { mode: j, wave_number, lambda, speed };
+        }
+        let lambda = if l1.re > l0.re { l1 } else { l0 };
+        ModeWave { mode: j, wave_number, lambda, speed: p - h * lambda.im / wave_number }
+    })
 }
 
 /// The wave of the least-damped (or most unstable) mode: the j ≤ N/2 of the largest Re λ_j

@@ -1,0 +1,121 @@
+//! The transients on the threads of a pool equal the one-thread transients bit for bit.
+
+use super::*;
+use crate::baoab::Recursion;
+use crate::transient::{
+    SchemeRecursion, Transient, at_records_sequential, at_records_windowed, continuous_sequential,
+    continuous_windowed,
+};
+use crate::{baoab_transient, continuous_transient, scheme_transient};
+use phcf_core::{Control, Model, TimeGrid};
+
+/// An open loop (stable) and the closed loop of the seed's Fig. 3 (unstable), N vehicles.
+fn models(n: usize) -> Vec<Model> {
+    let l = 7.05 * n as f64;
+    vec![
+        Model::new(n, l, 0.5, 1.0, 0.9, Control::open_loop(0.3, 2.05).unwrap()).unwrap(),
+        Model::new(n, l, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap(),
+    ]
+}
+
+/// δt = 0.01 to t = 0.7, recording every 1, 7 and 35 steps.
+fn grids() -> Vec<TimeGrid> {
+    [0.01, 0.07, 0.35].into_iter().map(|every| TimeGrid::new(0.01, 0.7, every).unwrap()).collect()
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+/// Every value of `t` as its bits (NaN compared by its bits too).
+fn bits(t: &Transient) -> Vec<Vec<u64>> {
+    [
+        &t.times,
+        &t.mean_speed,
+        &t.mean_speed_variance,
+        &t.speed_variance,
+        &t.gap_variance,
+        &t.energy,
+        &t.vehicle_speed_variance,
+        &t.relative_speed_variance,
+        &t.vehicle_gap_variance,
+    ]
+    .iter()
+    .map(|v| v.iter().map(|x| x.to_bits()).collect())
+    .collect()
+}
+
+#[test]
+fn the_threads_of_the_pool_are_used_only_inside_it_and_for_long_rings() {
+    assert!(!parallel(PARALLEL_MODES), "outside a pool: one thread");
+    assert!(pool(3).install(|| parallel(PARALLEL_MODES)));
+    assert!(!pool(3).install(|| parallel(PARALLEL_MODES - 1)), "a small ring: one thread");
+    assert!(!pool(1).install(|| parallel(PARALLEL_MODES)), "one thread in the pool");
+    assert_eq!(
+        pool(3).install(|| map_modes(1000, |j| j * j)),
+        (0..1000).map(|j| j * j).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn scheme_and_baoab_transients_are_bit_identical_on_any_threads_and_windows() {
+    for n in [1000, 1001] {
+        for m in models(n) {
+            for g in grids() {
+                let p0 = m.uniform_speed();
+                let what = format!("N = {n}, {m:?}, record every {}", g.record_every());
+                let seq =
+                    bits(&at_records_sequential(&m, &g, SchemeRecursion::new(&m, g.dt(), p0)));
+                let seq_b = bits(&at_records_sequential(&m, &g, Recursion::new(&m, g.dt(), p0)));
+                assert_eq!(bits(&scheme_transient(&m, &g, p0)), seq, "{what}");
+                assert_eq!(bits(&baoab_transient(&m, &g, p0)), seq_b, "{what}");
+                for threads in [1, 3] {
+                    let pool = pool(threads);
+                    let par = pool.install(|| scheme_transient(&m, &g, p0));
+                    assert_eq!(bits(&par), seq, "{what}, {threads} threads");
+                    let par = pool.install(|| baoab_transient(&m, &g, p0));
+                    assert_eq!(bits(&par), seq_b, "BAOAB, {what}, {threads} threads");
+                    for w in [1, 3] {
+                        let r = SchemeRecursion::new(&m, g.dt(), p0);
+                        let par = pool.install(|| at_records_windowed(&m, &g, r, w));
+                        assert_eq!(bits(&par), seq, "{what}, {threads} threads, window {w}");
+                        let r = Recursion::new(&m, g.dt(), p0);
+                        let par = pool.install(|| at_records_windowed(&m, &g, r, w));
+                        assert_eq!(
+                            bits(&par),
+                            seq_b,
+                            "BAOAB, {what}, {threads} threads, window {w}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn continuous_transients_are_bit_identical_on_any_threads_and_windows() {
+    let record_times: Vec<f64> =
+        (0..8).map(|k| TimeGrid::new(0.01, 0.7, 0.1).unwrap().record_time(k)).collect();
+    // Repeated steps (the shared increment reused), a repeated time and a time going back
+    // (the propagator restarts from 0).
+    let uneven = [0.0, 0.25, 0.5, 0.75, 0.75, 0.3, 0.55, 2.0];
+    for n in [1000, 1001] {
+        for m in models(n) {
+            for times in [&record_times[..], &uneven[..]] {
+                let what = format!("N = {n}, {m:?}, times {times:?}");
+                let seq = bits(&continuous_sequential(&m, times, 1.3));
+                assert_eq!(bits(&continuous_transient(&m, times, 1.3)), seq, "{what}");
+                for threads in [1, 3] {
+                    let pool = pool(threads);
+                    let par = pool.install(|| continuous_transient(&m, times, 1.3));
+                    assert_eq!(bits(&par), seq, "{what}, {threads} threads");
+                    for w in [1, 3] {
+                        let par = pool.install(|| continuous_windowed(&m, times, 1.3, w));
+                        assert_eq!(bits(&par), seq, "{what}, {threads} threads, window {w}");
+                    }
+                }
+            }
+        }
+    }
+}
