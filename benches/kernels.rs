@@ -29,6 +29,11 @@
 //!   10⁴ vehicles (L = 7.05 N, Fig. 3's closed loop otherwise). Throughput in mode-vehicles
 //!   (J·N per record).
 //!
+//! - `predictions/*` (issue 19, target 4): `Predictions::on_threads`, the theory computed before
+//!   a run (the scheme's exact transient at every record, its stationary law and stability, the
+//!   continuous stability, the waves), for Fig. 3's closed loop at δt = 0.001, horizon 5,
+//!   records every 0.1, on rings of N = 20 and 10⁴ (L = 7.05 N), on 1 and 2 threads.
+//!
 //! `cargo bench --bench kernels` runs them; BENCHMARKS.md holds the figures.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use phcf_core::{
@@ -393,5 +398,21 @@ fn waves(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, run, generator, step, replica, model, fold, baoab, waves);
+fn predictions(c: &mut Criterion) {
+    let mut g = c.benchmark_group("predictions");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    for n in [20, 10_000] {
+        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+        let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
+        let ens = Ensemble { model, ..ensemble(8, 5.0) };
+        for threads in [1, 2] {
+            g.bench_function(format!("n_{n}_threads_{threads}"), |b| {
+                b.iter(|| black_box(Predictions::on_threads(&ens, threads).unwrap()))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, run, generator, step, replica, model, fold, baoab, waves, predictions);
 criterion_main!(benches);

@@ -110,9 +110,15 @@ pub fn run(args: RunArgs) -> Result<(), Fail> {
     let s = &args.scenario;
     let ens = ensemble(s, args.trajectories, args.per_replica);
     let blocks = args.shard.blocks(ens.blocks())?;
-    // The theory on the run's threads (the same bits as on one).
-    let predictions =
-        Predictions::on_threads(&ens, args.threads).map_err(|e| Fail::Run(e.to_string()))?;
+    // The theory and the warnings on the run's threads (the same bits as on one).
+    let pool = phcf_ensemble::pool(args.threads).map_err(|e| Fail::Run(e.to_string()))?;
+    let (predictions, warns) = pool.install(|| {
+        let p = Predictions::new(&ens);
+        let w: Vec<String> =
+            warnings::step_size(s).into_iter().chain(warnings::physical(s, &p)).collect();
+        (p, w)
+    });
+    drop(pool);
     let work = Work::of(&args.dir);
     let shard = args.shard.to_string();
     let mut acc = Accumulator::new(&ens, &predictions, blocks.clone());
@@ -136,7 +142,7 @@ pub fn run(args: RunArgs) -> Result<(), Fail> {
         };
         work.create(&s.resolved, &options)?;
     }
-    for w in warnings::step_size(s).into_iter().chain(warnings::physical(s, &predictions)) {
+    for w in warns {
         eprintln!("warning: {w}");
     }
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));

@@ -38,5 +38,5 @@ pub use moments::Moments;
 pub use quantiles::{QUANTILES, QuantileSketch, RANK_ERROR, Tuple};
 pub use runner::{
     Accumulator, BLOCK, BlockRows, DIVERGED, Ensemble, Hooks, NOBS, Observer, ReplicaRow,
-    TrajectoryRow, run, run_observed, simulate_block,
+    TrajectoryRow, pool, run, run_observed, simulate_block,
 };

@@ -60,19 +60,16 @@ impl Predictions {
         }
     }
 
-    /// [`Predictions::new`] with the theory's Fourier modes spread over `threads` threads (a
-    /// rayon pool built as [`crate::run`] builds its own; 0: rayon's default). Every value is
-    /// bit-identical to [`Predictions::new`] on one thread: each mode's operations are the same
-    /// on any thread, and what combines modes runs in mode order on one.
+    /// [`Predictions::new`] with the theory's Fourier modes spread over `threads` threads (the
+    /// pool [`crate::pool`] of a run; 0: rayon's default). Every value is bit-identical to
+    /// [`Predictions::new`] on one thread: each mode's operations are the same on any thread,
+    /// and what combines modes runs in mode order on one. (`Predictions::new` itself uses the
+    /// threads of the rayon pool it is called in, and only the calling thread outside one.)
     ///
     /// # Errors
     /// [`EnsembleError::ThreadPool`] if the pool cannot start.
     pub fn on_threads(ens: &Ensemble, threads: usize) -> Result<Self, EnsembleError> {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| EnsembleError::ThreadPool(e.to_string()))?;
-        Ok(pool.install(|| Self::new(ens)))
+        Ok(crate::pool(threads)?.install(|| Self::new(ens)))
     }
 
     fn linearised(ens: &Ensemble, lin: &Linearisation) -> Self {

@@ -247,6 +247,18 @@ pub trait Observer {
     }
 }
 
+/// The rayon pool of a run on `threads` threads (0: rayon's default), as [`run`] builds it: for
+/// the work before the run (e.g. [`Predictions::on_threads`]) on the run's threads.
+///
+/// # Errors
+/// [`EnsembleError::ThreadPool`] if the pool cannot start.
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, EnsembleError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| EnsembleError::ThreadPool(e.to_string()))
+}
+
 /// [`run`] with an [`Observer`] of every block and of every consistent point.
 pub fn run_observed(
     ens: &Ensemble,
@@ -263,10 +275,7 @@ pub fn run_observed(
             ens.replicas
         )));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| EnsembleError::ThreadPool(e.to_string()))?;
+    let pool = pool(threads)?;
     // Blocks cost the same, so a window of two per thread keeps the threads busy while the
     // run stays responsive to `cancel` and checkpoints come often.
     let window = 2 * threads.max(1) as u64;

@@ -54,25 +54,24 @@ pub(crate) struct Snapshots {
 }
 
 impl Snapshots {
-    /// Advances every mode's state through the `records` records of a window, chunks of modes in
-    /// parallel on the current pool, each mode on one thread in record order:
-    /// `advance(j, state_j, k)` moves mode j + 1's state to the window's record k and returns its
-    /// covariance there.
+    /// Advances every mode's state through the `records` records of a window, chunks of
+    /// [`CHUNK`] modes in parallel on the current pool, each chunk on one thread in record order:
+    /// `advance(j, states, k, out)` moves the states of the chunk's modes j + 1, j + 2, … to the
+    /// window's record k and writes their covariances there into `out`. (A chunk steps its
+    /// modes together, mode after mode within each step as on one thread, so that the CPU
+    /// overlaps the modes' independent operations.)
     pub(crate) fn advance<S: Send>(
         states: &mut [S],
         records: usize,
-        advance: impl Fn(usize, &mut S, usize) -> ModeMatrix + Sync,
+        advance: impl Fn(usize, &mut [S], usize, &mut [ModeMatrix]) + Sync,
     ) -> Self {
         let mut data = vec![ModeMatrix::zeros(); records * states.len()];
         data.par_chunks_mut(CHUNK * records)
             .zip(states.par_chunks_mut(CHUNK))
             .enumerate()
             .for_each(|(c, (snaps, chunk))| {
-                let len = chunk.len();
-                for (i, s) in chunk.iter_mut().enumerate() {
-                    for k in 0..records {
-                        snaps[k * len + i] = advance(c * CHUNK + i, s, k);
-                    }
+                for (k, out) in snaps.chunks_mut(chunk.len()).enumerate() {
+                    advance(c * CHUNK, chunk, k, out);
                 }
             });
         Snapshots { data, records }

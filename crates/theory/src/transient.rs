@@ -116,7 +116,7 @@ impl<'a> SchemeRecursion<'a> {
 }
 
 /// One step of the moment recursion of one mode: P⁺ = M P M* + Q.
-#[inline]
+#[inline(always)]
 pub(crate) fn step_mode(p: &mut ModeMatrix, (m, q): &(ModeMatrix, ModeMatrix)) {
     *p = m * *p * m.adjoint() + q;
 }
@@ -245,11 +245,14 @@ pub(crate) fn at_records_windowed(
         let w = max_window.max(1).min(grid.records() - record);
         let snaps = {
             let (maps, cov) = r.modes();
-            Snapshots::advance(cov, w, |j, p, _| {
+            Snapshots::advance(cov, w, |j, cov, _, out| {
+                let maps = &maps[j..j + cov.len()];
                 for _ in 0..every {
-                    step_mode(p, &maps[j]);
+                    for (p, mq) in cov.iter_mut().zip(maps) {
+                        step_mode(p, mq);
+                    }
                 }
-                *p
+                out.copy_from_slice(cov);
             })
         };
         let means: Vec<(f64, f64)> = (0..w)
@@ -409,17 +412,19 @@ pub(crate) fn continuous_windowed(
     let mut first = 0;
     while first < times.len() {
         let w = max_window.max(1).min(times.len() - first);
-        let snaps = Snapshots::advance(&mut states, w, |j, (p, inc), k| {
+        let snaps = Snapshots::advance(&mut states, w, |j, states, k, out| {
             let (restart, h, fresh) = plan[first + k];
-            if restart {
-                *p = ModeMatrix::zeros();
+            for (m, ((p, inc), o)) in states.iter_mut().zip(out).enumerate() {
+                if restart {
+                    *p = ModeMatrix::zeros();
+                }
+                if fresh {
+                    *inc = ou_increment(&prop.drifts[j + m], &prop.q, h);
+                }
+                let i = &*inc;
+                *p = i.exp * *p * i.exp.adjoint() + i.cov;
+                *o = *p;
             }
-            if fresh {
-                *inc = ou_increment(&prop.drifts[j], &prop.q, h);
-            }
-            let i = &*inc;
-            *p = i.exp * *p * i.exp.adjoint() + i.cov;
-            *p
         });
         let rows: Vec<[f64; 8]> = (0..w)
             .into_par_iter()
