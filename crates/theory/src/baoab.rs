@@ -7,7 +7,7 @@ use crate::lyapunov::discrete_lyapunov;
 use crate::modes::{ModeMatrix, characteristic, mode_drift, wave};
 use crate::moments::Moments;
 use crate::parallel::map_modes;
-use crate::scheme::{SchemeStability, check_dt, scheme_stability};
+use crate::scheme::{SchemeStability, check_dt, kappa_of, radius_of, scheme_stability};
 use crate::stationary::Stationary;
 use crate::transient::{StepMoments, Transient, after_steps, at_records, half};
 use nalgebra::Complex;
@@ -240,10 +240,26 @@ const NEUTRAL: f64 = 1e-9;
 /// Whether `integrator` at δt keeps bounded every mode that is bounded in continuous time
 /// (Re λ_{j,k} ≤ 0 for both roots; modes that grow in continuous time are left out), and, for
 /// the paper's scheme, p̄ (0 < γδt < 2 when γ > 0; BAOAB's p̄ is exact at every δt).
-fn keeps_stable_modes(integrator: Integrator, model: &Model, dt: f64, bounded: &[usize]) -> bool {
+///
+/// `chars[j]` = `characteristic(model, j)`, which does not depend on δt: the paper's scheme's
+/// ρ(M_j) is computed from it as [`scheme_stability`] computes it (the same bits), only for the
+/// bounded modes.
+fn keeps_stable_modes(
+    integrator: Integrator,
+    model: &Model,
+    dt: f64,
+    bounded: &[usize],
+    chars: &[(Complex<f64>, Complex<f64>)],
+) -> bool {
     let gdt = model.gamma() * dt;
     if integrator == Integrator::EulerMaruyama && gdt >= 2.0 {
         return false;
+    }
+    if integrator == Integrator::EulerMaruyama {
+        let kept = map_modes(bounded.len(), |i| {
+            radius_of(kappa_of(chars[bounded[i]], dt), dt) <= 1.0 + NEUTRAL
+        });
+        return kept.into_iter().all(|k| k);
     }
     let radius = stability_of(integrator, model, dt).spectral_radius;
     bounded.iter().all(|&j| radius[j] <= 1.0 + NEUTRAL)
@@ -258,13 +274,14 @@ pub fn stability_limit(integrator: Integrator, model: &Model) -> Option<f64> {
     if integrator == Integrator::Exact {
         return None; // exact at every step
     }
+    let chars = map_modes(model.vehicles(), |j| characteristic(model, j));
     let bounded: Vec<usize> = (1..model.vehicles())
         .filter(|&j| {
-            let (a, b) = characteristic(model, j);
+            let (a, b) = chars[j];
             quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
         })
         .collect();
-    let ok = |dt: f64| keeps_stable_modes(integrator, model, dt, &bounded);
+    let ok = |dt: f64| keeps_stable_modes(integrator, model, dt, &bounded, &chars);
     let mut lo = 1e-4;
     if !ok(lo) {
         return Some(lo);

@@ -143,3 +143,59 @@ fn baoab_is_closer_to_the_continuous_limit_than_the_paper_scheme() {
     let (b, e) = (b.speed_variance.unwrap(), e.speed_variance.unwrap());
     assert!((b - c).abs() < 0.1 * (e - c).abs(), "BAOAB {b}, EM {e}, exact {c}");
 }
+
+/// `stability_limit` as it was: the scan and bisection with the whole `stability_of` at every δt.
+fn stability_limit_reference(integrator: Integrator, model: &Model) -> Option<f64> {
+    let bounded: Vec<usize> = (1..model.vehicles())
+        .filter(|&j| {
+            let (a, b) = characteristic(model, j);
+            quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
+        })
+        .collect();
+    let ok = |dt: f64| {
+        if integrator == Integrator::EulerMaruyama && model.gamma() * dt >= 2.0 {
+            return false;
+        }
+        let radius = stability_of(integrator, model, dt).spectral_radius;
+        bounded.iter().all(|&j| radius[j] <= 1.0 + NEUTRAL)
+    };
+    let mut lo = 1e-4;
+    if !ok(lo) {
+        return Some(lo);
+    }
+    let mut hi = lo;
+    while ok(hi) {
+        lo = hi;
+        hi *= 1.05;
+        if hi > 1e4 {
+            return None;
+        }
+    }
+    while hi - lo > 1e-10 * lo {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid) { lo = mid } else { hi = mid }
+    }
+    Some(lo)
+}
+
+#[test]
+fn stability_limits_from_the_reused_coefficients_are_those_of_the_whole_stability() {
+    for n in [5, 20, 300] {
+        for m in models(n) {
+            for dt in [1e-3, 0.05, 0.7] {
+                let whole = crate::scheme_stability(&m, dt).spectral_radius;
+                for (j, r) in whole.iter().enumerate() {
+                    let fast = radius_of(kappa_of(characteristic(&m, j), dt), dt);
+                    assert_eq!(fast.to_bits(), r.to_bits(), "{m:?}, δt = {dt}, mode {j}");
+                }
+            }
+            for integrator in [Integrator::EulerMaruyama, Integrator::Baoab] {
+                let want = stability_limit_reference(integrator, &m).map(f64::to_bits);
+                assert_eq!(stability_limit(integrator, &m).map(f64::to_bits), want, "{m:?}");
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+                let par = pool.install(|| stability_limit(integrator, &m)).map(f64::to_bits);
+                assert_eq!(par, want, "{m:?}, 3 threads");
+            }
+        }
+    }
+}

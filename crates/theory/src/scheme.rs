@@ -61,8 +61,18 @@ pub fn scheme_noise(model: &Model, dt: f64, j: usize) -> ModeMatrix {
 /// tr K = −a_j − δt b_j and det K = b_j, so κ solves κ² + (a_j + δt b_j)κ + b_j = 0: the
 /// continuous polynomial λ² + a_j λ + b_j of the mode with a linear coefficient shifted by δt b_j.
 fn scheme_kappa(model: &Model, dt: f64, j: usize) -> [Complex<f64>; 2] {
-    let (a, b) = characteristic(model, j);
+    kappa_of(characteristic(model, j), dt)
+}
+
+/// κ of a mode from its coefficients (a_j, b_j) = `characteristic(model, j)` (see
+/// `scheme_kappa`), for callers that reuse them over many δt.
+pub(crate) fn kappa_of((a, b): (Complex<f64>, Complex<f64>), dt: f64) -> [Complex<f64>; 2] {
     quadratic_roots(a + b * dt, b)
+}
+
+/// ρ(M_j) = max_k |1 + δt κ_{j,k}| from the κ of the mode.
+pub(crate) fn radius_of(kappa: [Complex<f64>; 2], dt: f64) -> f64 {
+    (1.0 + kappa[0] * dt).norm().max((1.0 + kappa[1] * dt).norm())
 }
 
 /// ln |1 + δt κ| / δt without cancellation.
@@ -123,8 +133,7 @@ pub fn scheme_stability(model: &Model, dt: f64) -> SchemeStability {
     // Mode by mode on the current pool's threads for long rings ([`map_modes`]); the maximum
     // over the modes in mode order on this thread (the same bits).
     let kappas: Vec<_> = map_modes(n, |j| scheme_kappa(model, dt, j));
-    let spectral_radius =
-        map_modes(n, |j| (1.0 + kappas[j][0] * dt).norm().max((1.0 + kappas[j][1] * dt).norm()));
+    let spectral_radius = map_modes(n, |j| radius_of(kappas[j], dt));
     let rates = map_modes(n, |j| {
         log_modulus_rate(kappas[j][0], dt).max(log_modulus_rate(kappas[j][1], dt))
     });
