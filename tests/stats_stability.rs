@@ -14,43 +14,18 @@
 //! collision rows of the scheme non-trivial.
 
 use crate::util::*;
-use phcf_output::{Column, Table, schema};
+use phcf_output::{Table, schema};
 
 /// FNV-1a (64 bit) over every column of `t`, by name and in file order: floats by their bit
 /// patterns, strings by their UTF-8 bytes with a terminator, null with a marker.
 fn digest(t: &Table) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    };
+    let mut h = Fnv::new();
     for (name, column) in &t.columns {
-        eat(name.as_bytes());
-        eat(&[0]);
-        match column {
-            Column::F64(v) => v.iter().for_each(|x| eat(&x.to_bits().to_le_bytes())),
-            Column::OptF64(v) => v.iter().for_each(|x| match x {
-                Some(x) => eat(&x.to_bits().to_le_bytes()),
-                None => eat(b"null"),
-            }),
-            Column::U64(v) => v.iter().for_each(|x| eat(&x.to_le_bytes())),
-            Column::U32(v) => v.iter().for_each(|x| eat(&x.to_le_bytes())),
-            Column::Utf8(v) => v.iter().for_each(|s| {
-                eat(s.as_bytes());
-                eat(&[0]);
-            }),
-            Column::OptUtf8(v) => v.iter().for_each(|s| match s {
-                Some(s) => {
-                    eat(s.as_bytes());
-                    eat(&[0]);
-                }
-                None => eat(b"null"),
-            }),
-        }
+        h.eat(name.as_bytes());
+        h.eat(&[0]);
+        h.column(column);
     }
-    h
+    h.0
 }
 
 /// The digests of (timeseries, summary, histograms) per scheme, recorded with b5d1a73 (the

@@ -107,3 +107,52 @@ pub fn theory_kind(t: &Table, quantity: &str) -> Option<String> {
         other => panic!("theory_kind: {other:?}"),
     }
 }
+
+/// FNV-1a (64 bit), fed bytes and columns: floats by their bit patterns, strings by their UTF-8
+/// bytes with a terminator, null with a marker (the encoding of the value-stability digests).
+pub struct Fnv(pub u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Fnv {
+    /// The FNV-1a offset basis.
+    pub fn new() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+
+    /// Feeds `bytes`.
+    pub fn eat(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// Feeds every value of `column`.
+    pub fn column(&mut self, column: &Column) {
+        match column {
+            Column::F64(v) => v.iter().for_each(|x| self.eat(&x.to_bits().to_le_bytes())),
+            Column::OptF64(v) => v.iter().for_each(|x| match x {
+                Some(x) => self.eat(&x.to_bits().to_le_bytes()),
+                None => self.eat(b"null"),
+            }),
+            Column::U64(v) => v.iter().for_each(|x| self.eat(&x.to_le_bytes())),
+            Column::U32(v) => v.iter().for_each(|x| self.eat(&x.to_le_bytes())),
+            Column::Utf8(v) => v.iter().for_each(|s| {
+                self.eat(s.as_bytes());
+                self.eat(&[0]);
+            }),
+            Column::OptUtf8(v) => v.iter().for_each(|s| match s {
+                Some(s) => {
+                    self.eat(s.as_bytes());
+                    self.eat(&[0]);
+                }
+                None => self.eat(b"null"),
+            }),
+        }
+    }
+}

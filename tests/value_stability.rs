@@ -15,37 +15,12 @@ use phcf_output::{Column, Table, schema};
 /// by their UTF-8 bytes with a terminator, optional floats with a marker for null.
 fn digest(t: &Table, columns: &[&str]) -> u64 {
     let t = &pinned_rows(t);
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    };
+    let mut h = Fnv::new();
     for &name in columns {
-        eat(name.as_bytes());
-        match t.column(name).unwrap_or_else(|| panic!("column {name}")) {
-            Column::F64(v) => v.iter().for_each(|x| eat(&x.to_bits().to_le_bytes())),
-            Column::OptF64(v) => v.iter().for_each(|x| match x {
-                Some(x) => eat(&x.to_bits().to_le_bytes()),
-                None => eat(b"null"),
-            }),
-            Column::U64(v) => v.iter().for_each(|x| eat(&x.to_le_bytes())),
-            Column::U32(v) => v.iter().for_each(|x| eat(&x.to_le_bytes())),
-            Column::Utf8(v) => v.iter().for_each(|s| {
-                eat(s.as_bytes());
-                eat(&[0]);
-            }),
-            Column::OptUtf8(v) => v.iter().for_each(|s| match s {
-                Some(s) => {
-                    eat(s.as_bytes());
-                    eat(&[0]);
-                }
-                None => eat(b"null"),
-            }),
-        }
+        h.eat(name.as_bytes());
+        h.column(t.column(name).unwrap_or_else(|| panic!("column {name}")));
     }
-    h
+    h.0
 }
 
 /// The quantities of summary.parquet when the digests were recorded, in their order.
