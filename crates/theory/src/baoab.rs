@@ -9,7 +9,7 @@ use crate::moments::Moments;
 use crate::parallel::map_modes;
 use crate::scheme::{SchemeStability, check_dt, kappa_of, radius_of, scheme_stability};
 use crate::stationary::Stationary;
-use crate::transient::{StepMoments, Transient, after_steps, at_records, half};
+use crate::transient::{MeanStep, Recursion, Transient, after_steps, at_records, half};
 use nalgebra::Complex;
 use phcf_core::{Integrator, Model, TimeGrid};
 
@@ -100,56 +100,14 @@ fn spectral_radius(m: &ModeMatrix) -> f64 {
 /// The exact moment recursion of BAOAB from the uniform start: p̄ is the exact OU step,
 /// m⁺ = p* + e^{−γδt}(m − p*), v⁺ = e^{−2γδt} v + σ²(1 − e^{−2γδt})/(2γN) (σ²δt/N for γ = 0),
 /// and every mode P⁺ = M_j P M_j* + Q_j.
-pub(crate) struct Recursion<'a> {
-    model: &'a Model,
-    mean: f64,
-    var: f64,
-    decay: f64,
-    target: f64,
-    fresh: f64,
-    maps: Vec<(ModeMatrix, ModeMatrix)>,
-    cov: Vec<ModeMatrix>,
-}
-
-impl<'a> Recursion<'a> {
-    pub(crate) fn new(model: &'a Model, dt: f64, p0: f64) -> Self {
-        check_dt(dt);
-        let n = model.vehicles();
-        let (decay, s2) = ou(model, dt, 0.0);
-        Recursion {
-            model,
-            mean: p0,
-            var: 0.0,
-            decay,
-            target: if model.gamma() > 0.0 { model.uniform_speed() } else { 0.0 },
-            fresh: s2 / n as f64,
-            maps: half(n).map(|j| (baoab_step(model, dt, j), baoab_noise(model, dt, j))).collect(),
-            cov: vec![ModeMatrix::zeros(); n / 2],
-        }
-    }
-
-    fn step_mean(&mut self) {
-        self.mean = self.target + self.decay * (self.mean - self.target);
-        self.var = self.decay * self.decay * self.var + self.fresh;
-    }
-}
-
-impl StepMoments for Recursion<'_> {
-    fn model(&self) -> &Model {
-        self.model
-    }
-    fn step_mean(&mut self) {
-        Recursion::step_mean(self);
-    }
-    fn mean(&self) -> (f64, f64) {
-        (self.mean, self.var)
-    }
-    fn modes(&mut self) -> (&[(ModeMatrix, ModeMatrix)], &mut [ModeMatrix]) {
-        (&self.maps, &mut self.cov)
-    }
-    fn cov(&self) -> &[ModeMatrix] {
-        &self.cov
-    }
+pub(crate) fn recursion(model: &Model, dt: f64, p0: f64) -> Recursion<'_> {
+    check_dt(dt);
+    let n = model.vehicles();
+    let (decay, s2) = ou(model, dt, 0.0);
+    let target = if model.gamma() > 0.0 { model.uniform_speed() } else { 0.0 };
+    let mean_step = MeanStep::Ou { decay, target, fresh: s2 / n as f64 };
+    let maps = half(n).map(|j| (baoab_step(model, dt, j), baoab_noise(model, dt, j))).collect();
+    Recursion::new(model, p0, mean_step, maps)
 }
 
 /// The exact moments of BAOAB after `steps` steps of δt from the uniform start at speed p0.
@@ -157,13 +115,13 @@ impl StepMoments for Recursion<'_> {
 /// # Panics
 /// If δt is not finite and > 0.
 pub fn baoab_moments(model: &Model, dt: f64, steps: u64, p0: f64) -> Moments {
-    after_steps(Recursion::new(model, dt, p0), steps)
+    after_steps(recursion(model, dt, p0), steps)
 }
 
 /// The exact expected observables of BAOAB at every record time of `grid` (t = 0 included),
 /// from the uniform start at speed p0 (O(steps · N), stable or not).
 pub fn baoab_transient(model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
-    at_records(model, grid, Recursion::new(model, grid.dt(), p0))
+    at_records(model, grid, recursion(model, grid.dt(), p0))
 }
 
 /// The stationary moments of BAOAB at step δt: p̄ has the continuous limit

@@ -1,9 +1,9 @@
 //! The transients on the threads of a pool equal the one-thread transients bit for bit.
 
 use super::*;
-use crate::baoab::Recursion;
+use crate::baoab::recursion;
 use crate::transient::{
-    SchemeRecursion, Transient, at_records_sequential, at_records_windowed, continuous_sequential,
+    Recursion, Transient, at_records_sequential, at_records_windowed, continuous_sequential,
     continuous_windowed,
 };
 use crate::{baoab_transient, continuous_transient, scheme_transient};
@@ -64,9 +64,8 @@ fn scheme_and_baoab_transients_are_bit_identical_on_any_threads_and_windows() {
             for g in grids() {
                 let p0 = m.uniform_speed();
                 let what = format!("N = {n}, {m:?}, record every {}", g.record_every());
-                let seq =
-                    bits(&at_records_sequential(&m, &g, SchemeRecursion::new(&m, g.dt(), p0)));
-                let seq_b = bits(&at_records_sequential(&m, &g, Recursion::new(&m, g.dt(), p0)));
+                let seq = bits(&at_records_sequential(&m, &g, Recursion::scheme(&m, g.dt(), p0)));
+                let seq_b = bits(&at_records_sequential(&m, &g, recursion(&m, g.dt(), p0)));
                 assert_eq!(bits(&scheme_transient(&m, &g, p0)), seq, "{what}");
                 assert_eq!(bits(&baoab_transient(&m, &g, p0)), seq_b, "{what}");
                 for threads in [1, 3] {
@@ -76,10 +75,10 @@ fn scheme_and_baoab_transients_are_bit_identical_on_any_threads_and_windows() {
                     let par = pool.install(|| baoab_transient(&m, &g, p0));
                     assert_eq!(bits(&par), seq_b, "BAOAB, {what}, {threads} threads");
                     for w in [1, 3] {
-                        let r = SchemeRecursion::new(&m, g.dt(), p0);
+                        let r = Recursion::scheme(&m, g.dt(), p0);
                         let par = pool.install(|| at_records_windowed(&m, &g, r, w));
                         assert_eq!(bits(&par), seq, "{what}, {threads} threads, window {w}");
-                        let r = Recursion::new(&m, g.dt(), p0);
+                        let r = recursion(&m, g.dt(), p0);
                         let par = pool.install(|| at_records_windowed(&m, &g, r, w));
                         assert_eq!(
                             bits(&par),

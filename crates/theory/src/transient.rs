@@ -77,41 +77,93 @@ pub(crate) fn expand(n: usize, half: &[ModeMatrix]) -> Vec<ModeMatrix> {
         .collect()
 }
 
-/// The exact moment recursion of the scheme from the uniform start.
-pub(crate) struct SchemeRecursion<'a> {
+/// How E p̄ and Var p̄ advance by one step of a scheme (the mean speed decouples from the
+/// deviation modes).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum MeanStep {
+    /// The paper's scheme, p̄⁺ = p̄ + δt(c0 + c_gap L/N − γp̄) + σ√δt mean(ξ):
+    /// m⁺ = m + δt(c0 + c_gap L/N − γm), v⁺ = (1 − γδt)² v + σ²δt/N.
+    Scheme { dt: f64 },
+    /// An exact Ornstein–Uhlenbeck step (BAOAB's O): m⁺ = p* + e^{−γδt}(m − p*),
+    /// v⁺ = e^{−2γδt} v + `fresh`.
+    Ou { decay: f64, target: f64, fresh: f64 },
+}
+
+/// The exact moment recursion of a scheme's one-step map from the uniform start: E p̄ and
+/// Var p̄ by [`MeanStep`], and every mode j = 1, …, ⌊N/2⌋ by P_j⁺ = M_j P_j M_j* + Q_j
+/// ([`step_mode`]).
+pub(crate) struct Recursion<'a> {
     model: &'a Model,
-    dt: f64,
     mean: f64,
     var: f64,
+    mean_step: MeanStep,
+    /// (M_j, Q_j) of the modes 1..=N/2.
     maps: Vec<(ModeMatrix, ModeMatrix)>,
+    /// P_j of the modes 1..=N/2 after the steps so far.
     cov: Vec<ModeMatrix>,
 }
 
-impl<'a> SchemeRecursion<'a> {
-    pub(crate) fn new(model: &'a Model, dt: f64, p0: f64) -> Self {
+impl<'a> Recursion<'a> {
+    /// The recursion from the uniform start at speed p0 (every P_j = 0).
+    pub(crate) fn new(
+        model: &'a Model,
+        p0: f64,
+        mean_step: MeanStep,
+        maps: Vec<(ModeMatrix, ModeMatrix)>,
+    ) -> Self {
+        let cov = vec![ModeMatrix::zeros(); maps.len()];
+        Recursion { model, mean: p0, var: 0.0, mean_step, maps, cov }
+    }
+
+    /// The paper's scheme at step δt.
+    pub(crate) fn scheme(model: &'a Model, dt: f64, p0: f64) -> Self {
         check_dt(dt);
-        let n = model.vehicles();
-        let maps =
-            half(n).map(|j| (scheme_step(model, dt, j), scheme_noise(model, dt, j))).collect();
-        SchemeRecursion {
-            model,
-            dt,
-            mean: p0,
-            var: 0.0,
-            maps,
-            cov: vec![ModeMatrix::zeros(); n / 2],
+        let maps = half(model.vehicles())
+            .map(|j| (scheme_step(model, dt, j), scheme_noise(model, dt, j)))
+            .collect();
+        Recursion::new(model, p0, MeanStep::Scheme { dt }, maps)
+    }
+
+    /// Advances E p̄ and Var p̄ by one step.
+    pub(crate) fn step_mean(&mut self) {
+        match self.mean_step {
+            MeanStep::Scheme { dt } => {
+                let d = self.model.drift();
+                let n = self.model.vehicles() as f64;
+                let s2 = self.model.sigma() * self.model.sigma();
+                let a = 1.0 - d.gamma * dt;
+                self.mean += dt * (d.c0 + d.c_gap * self.model.mean_gap() - d.gamma * self.mean);
+                self.var = a * a * self.var + s2 * dt / n;
+            }
+            MeanStep::Ou { decay, target, fresh } => {
+                self.mean = target + decay * (self.mean - target);
+                self.var = decay * decay * self.var + fresh;
+            }
         }
     }
 
-    /// p̄⁺ = p̄ + δt(c0 + c_gap L/N − γp̄) + σ√δt mean(ξ): m⁺ = m + δt(c0 + c_gap L/N − γm),
-    /// v⁺ = (1 − γδt)² v + σ²δt/N (and every mode P⁺ = M_j P M_j* + Q_j, [`step_mode`]).
-    fn step_mean(&mut self) {
-        let d = self.model.drift();
-        let n = self.model.vehicles() as f64;
-        let s2 = self.model.sigma() * self.model.sigma();
-        let a = 1.0 - d.gamma * self.dt;
-        self.mean += self.dt * (d.c0 + d.c_gap * self.model.mean_gap() - d.gamma * self.mean);
-        self.var = a * a * self.var + s2 * self.dt / n;
+    /// (E p̄, Var p̄) after the steps so far.
+    pub(crate) fn mean(&self) -> (f64, f64) {
+        (self.mean, self.var)
+    }
+
+    /// The maps (M_j, Q_j) of the modes 1..=N/2 and their covariances P_j after the steps so
+    /// far.
+    pub(crate) fn modes(&mut self) -> (&[(ModeMatrix, ModeMatrix)], &mut [ModeMatrix]) {
+        (&self.maps, &mut self.cov)
+    }
+
+    /// Advances the moments by one step.
+    pub(crate) fn step(&mut self) {
+        self.step_mean();
+        for (p, mq) in self.cov.iter_mut().zip(&self.maps) {
+            step_mode(p, mq);
+        }
+    }
+
+    /// The moments after the steps so far.
+    pub(crate) fn moments(&self) -> Moments {
+        moments_of(self.model.vehicles(), self.mean(), &self.cov)
     }
 }
 
@@ -127,42 +179,14 @@ pub(crate) fn step_mode(p: &mut ModeMatrix, (m, q): &(ModeMatrix, ModeMatrix)) {
 /// # Panics
 /// If δt is not finite and > 0.
 pub fn scheme_moments(model: &Model, dt: f64, steps: u64, p0: f64) -> Moments {
-    after_steps(SchemeRecursion::new(model, dt, p0), steps)
+    after_steps(Recursion::scheme(model, dt, p0), steps)
 }
 
 /// The exact expected observables of the scheme at every record time of `grid` (t = 0
 /// included), from the uniform start at speed p0: the per-mode recursion P⁺ = M_j P M_j* + Q_j
 /// iterated every step (O(steps · N)), stable or not.
 pub fn scheme_transient(model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
-    at_records(model, grid, SchemeRecursion::new(model, grid.dt(), p0))
-}
-
-/// The exact moment recursion of a scheme's one-step map: E p̄ and Var p̄ by a scalar
-/// recursion, and every mode j = 1, …, ⌊N/2⌋ by P_j⁺ = M_j P_j M_j* + Q_j ([`step_mode`]).
-pub(crate) trait StepMoments {
-    /// The model.
-    fn model(&self) -> &Model;
-    /// Advances E p̄ and Var p̄ by one step.
-    fn step_mean(&mut self);
-    /// (E p̄, Var p̄) after the steps so far.
-    fn mean(&self) -> (f64, f64);
-    /// The maps (M_j, Q_j) of the modes 1..=N/2 and their covariances P_j after the steps so far.
-    fn modes(&mut self) -> (&[(ModeMatrix, ModeMatrix)], &mut [ModeMatrix]);
-    /// The covariances P_j of the modes 1..=N/2 after the steps so far.
-    fn cov(&self) -> &[ModeMatrix];
-
-    /// Advances the moments by one step.
-    fn step(&mut self) {
-        self.step_mean();
-        let (maps, cov) = self.modes();
-        for (p, mq) in cov.iter_mut().zip(maps) {
-            step_mode(p, mq);
-        }
-    }
-    /// The moments after the steps so far.
-    fn moments(&self) -> Moments {
-        moments_of(self.model().vehicles(), self.mean(), self.cov())
-    }
+    at_records(model, grid, Recursion::scheme(model, grid.dt(), p0))
 }
 
 /// The moments of E p̄, Var p̄ = `mean` and the half modes `cov` (modes 1..=N/2).
@@ -170,26 +194,8 @@ fn moments_of(n: usize, mean: (f64, f64), cov: &[ModeMatrix]) -> Moments {
     Moments { mean_speed: mean.0, mean_speed_variance: mean.1, modes: expand(n, cov) }
 }
 
-impl StepMoments for SchemeRecursion<'_> {
-    fn model(&self) -> &Model {
-        self.model
-    }
-    fn step_mean(&mut self) {
-        SchemeRecursion::step_mean(self);
-    }
-    fn mean(&self) -> (f64, f64) {
-        (self.mean, self.var)
-    }
-    fn modes(&mut self) -> (&[(ModeMatrix, ModeMatrix)], &mut [ModeMatrix]) {
-        (&self.maps, &mut self.cov)
-    }
-    fn cov(&self) -> &[ModeMatrix] {
-        &self.cov
-    }
-}
-
 /// The moments of `r` after `steps` steps.
-pub(crate) fn after_steps(mut r: impl StepMoments, steps: u64) -> Moments {
+pub(crate) fn after_steps(mut r: Recursion<'_>, steps: u64) -> Moments {
     for _ in 0..steps {
         r.step();
     }
@@ -199,7 +205,7 @@ pub(crate) fn after_steps(mut r: impl StepMoments, steps: u64) -> Moments {
 /// The expected observables of `r` at every record time of `grid` (t = 0 included): on the
 /// threads of the current pool for long rings ([`parallel`]), else step by step on this one,
 /// with the same bits.
-pub(crate) fn at_records(model: &Model, grid: &TimeGrid, r: impl StepMoments) -> Transient {
+pub(crate) fn at_records(model: &Model, grid: &TimeGrid, r: Recursion<'_>) -> Transient {
     if parallel(model.vehicles() / 2) {
         at_records_windowed(model, grid, r, window(model.vehicles()))
     } else {
@@ -211,7 +217,7 @@ pub(crate) fn at_records(model: &Model, grid: &TimeGrid, r: impl StepMoments) ->
 pub(crate) fn at_records_sequential(
     model: &Model,
     grid: &TimeGrid,
-    mut r: impl StepMoments,
+    mut r: Recursion<'_>,
 ) -> Transient {
     let mut out = Transient::default();
     out.push(model, 0.0, &r.moments());
@@ -233,7 +239,7 @@ pub(crate) fn at_records_sequential(
 pub(crate) fn at_records_windowed(
     model: &Model,
     grid: &TimeGrid,
-    mut r: impl StepMoments,
+    mut r: Recursion<'_>,
     max_window: usize,
 ) -> Transient {
     let n = model.vehicles();
