@@ -239,7 +239,13 @@ pub fn stability_limit(integrator: Integrator, model: &Model) -> Option<f64> {
             quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
         })
         .collect();
-    let ok = |dt: f64| keeps_stable_modes(integrator, model, dt, &bounded, &chars);
+    first_failure(|dt| keeps_stable_modes(integrator, model, dt, &bounded, &chars))
+}
+
+/// The smallest δt > 0 at which `ok` fails: a geometric scan from 10⁻⁴ by factors 1.05, then a
+/// bisection to a relative 10⁻¹⁰ (10⁻⁴ itself when `ok` fails there); `None` when `ok` holds up
+/// to 10⁴.
+pub(crate) fn first_failure(ok: impl Fn(f64) -> bool) -> Option<f64> {
     let mut lo = 1e-4;
     if !ok(lo) {
         return Some(lo);

@@ -144,7 +144,8 @@ fn baoab_is_closer_to_the_continuous_limit_than_the_paper_scheme() {
     assert!((b - c).abs() < 0.1 * (e - c).abs(), "BAOAB {b}, EM {e}, exact {c}");
 }
 
-/// `stability_limit` as it was: the scan and bisection with the whole `stability_of` at every δt.
+/// `stability_limit` as it was: the same scan and bisection ([`first_failure`]) with the whole
+/// `stability_of` at every δt.
 fn stability_limit_reference(integrator: Integrator, model: &Model) -> Option<f64> {
     let bounded: Vec<usize> = (1..model.vehicles())
         .filter(|&j| {
@@ -152,30 +153,13 @@ fn stability_limit_reference(integrator: Integrator, model: &Model) -> Option<f6
             quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
         })
         .collect();
-    let ok = |dt: f64| {
+    first_failure(|dt: f64| {
         if integrator == Integrator::EulerMaruyama && model.gamma() * dt >= 2.0 {
             return false;
         }
         let radius = stability_of(integrator, model, dt).spectral_radius;
         bounded.iter().all(|&j| radius[j] <= 1.0 + NEUTRAL)
-    };
-    let mut lo = 1e-4;
-    if !ok(lo) {
-        return Some(lo);
-    }
-    let mut hi = lo;
-    while ok(hi) {
-        lo = hi;
-        hi *= 1.05;
-        if hi > 1e4 {
-            return None;
-        }
-    }
-    while hi - lo > 1e-10 * lo {
-        let mid = 0.5 * (lo + hi);
-        if ok(mid) { lo = mid } else { hi = mid }
-    }
-    Some(lo)
+    })
 }
 
 #[test]
