@@ -3,7 +3,7 @@
 //! every record time as under the scheme.
 
 use crate::estimators::{Predictions, ReplicaTrace, WaveSetup};
-use crate::runner::{Accumulator, BlockRows, Ensemble, record_replica, record_values};
+use crate::runner::{Accumulator, BlockRows, Ensemble, record_replica, record_values, watched};
 use phcf_core::{
     CollisionWatch, EXACT_LANES, ExactStep, LANES, OBSERVABLES, ReplicaGroup, State,
     exact_stream_step,
@@ -73,12 +73,13 @@ pub(crate) fn simulate_block_exact(
         let mut traces: Vec<_> =
             (0..lanes).map(|_| ReplicaTrace::new(predictions, window)).collect();
         let mut alive = vec![true; lanes];
-        // Collisions at the record times only (the exact sampler has no steps in between); the
-        // watch counts records, as the scheme's counts steps.
+        // Collisions at the record times only (the exact sampler has no steps in between): each
+        // record is observed at its step of the grid, as the scheme observes every step.
         let mut watches = vec![CollisionWatch::new(&ens.model, ens.collision_gap); lanes];
         let keep_rows = ens.per_replica || first < ens.trajectories;
         let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
         for record in 0..ens.grid.records() {
+            let record_step = record as u64 * ens.grid.record_every();
             if record > 0 {
                 if !alive.contains(&true) {
                     break;
@@ -109,7 +110,7 @@ pub(crate) fn simulate_block_exact(
                             *o = [zj[0][lane], zj[1][lane]];
                         }
                     };
-                    watches[lane].observe(record as u64, obs[lane][MIN_GAP]);
+                    watches[lane].observe(record_step, obs[lane][MIN_GAP]);
                     let trace = &mut traces[lane];
                     alive[lane] =
                         record_values(ens, record, &obs[lane], finite[lane], trace, acc, modes);
@@ -121,7 +122,7 @@ pub(crate) fn simulate_block_exact(
                 } else {
                     step.store(&y, lane, &mut state);
                 }
-                watches[lane].observe_state(record as u64, &state);
+                watches[lane].observe_state(record_step, &state);
                 let lane_out = if keep_rows { &mut lane_rows[lane] } else { &mut *rows };
                 let r = first + lane as u64;
                 let trace = &mut traces[lane];
@@ -130,9 +131,7 @@ pub(crate) fn simulate_block_exact(
             }
         }
         for (lane, mut trace) in traces.into_iter().enumerate() {
-            if let Some(k) = watches[lane].first_collision() {
-                trace.collision(ens.grid.record_time(k as usize));
-            }
+            watched(ens, &watches[lane], ens.grid.steps(), &mut trace);
             step.store(&y, lane, &mut state);
             trace.finish(&state, &mut acc.estimators);
             if keep_rows {

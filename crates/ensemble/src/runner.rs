@@ -580,7 +580,12 @@ fn replica_alone(
 }
 
 /// Hands the collisions of `watch` up to step `last` (where the replica stopped) to `trace`.
-fn watched(ens: &Ensemble, watch: &CollisionWatch, last: u64, trace: &mut ReplicaTrace<'_>) {
+pub(crate) fn watched(
+    ens: &Ensemble,
+    watch: &CollisionWatch,
+    last: u64,
+    trace: &mut ReplicaTrace<'_>,
+) {
     if let Some(k) = watch.first_collision().filter(|&k| k <= last) {
         trace.collision(ens.grid.time(k));
     }
