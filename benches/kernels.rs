@@ -94,13 +94,7 @@ fn run(c: &mut Criterion) {
     g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
     for threads in [1, 2] {
         g.bench_function(format!("closed_loop_512x2000_{kernel}_threads_{threads}"), |b| {
-            b.iter(|| {
-                let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
-                let cancel = AtomicBool::new(false);
-                let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
-                phcf_ensemble::run(&ens, &predictions, threads, &mut acc, hooks).unwrap();
-                black_box(acc.timeseries[acc.timeseries.len() - 1])
-            })
+            b.iter(|| run_once(&ens, &predictions, threads))
         });
     }
     g.finish();
@@ -274,13 +268,7 @@ fn model(c: &mut Criterion) {
         let predictions = Predictions::new(&linear);
         g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
         g.bench_function(format!("run_{name}_512x2000_threads_2"), |b| {
-            b.iter(|| {
-                let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
-                let cancel = AtomicBool::new(false);
-                let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
-                phcf_ensemble::run(&ens, &predictions, 2, &mut acc, hooks).unwrap();
-                black_box(acc.timeseries[acc.timeseries.len() - 1])
-            })
+            b.iter(|| run_once(&ens, &predictions, 2))
         });
     }
     g.finish();
@@ -355,13 +343,7 @@ fn baoab(c: &mut Criterion) {
     g.sample_size(10).measurement_time(Duration::from_secs(15));
     g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
     g.bench_function("run_closed_loop_512x2000_threads_1", |b| {
-        b.iter(|| {
-            let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
-            let cancel = AtomicBool::new(false);
-            let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
-            phcf_ensemble::run(&ens, &predictions, 1, &mut acc, hooks).unwrap();
-            black_box(acc.timeseries[acc.timeseries.len() - 1])
-        })
+        b.iter(|| run_once(&ens, &predictions, 1))
     });
     g.finish();
 }
@@ -416,3 +398,13 @@ fn predictions(c: &mut Criterion) {
 
 criterion_group!(benches, run, generator, step, replica, model, fold, baoab, waves, predictions);
 criterion_main!(benches);
+
+/// One whole run of `ens` on `threads` threads, its last time-series moment (kept from the
+/// optimiser).
+fn run_once(ens: &Ensemble, predictions: &Predictions, threads: usize) {
+    let mut acc = Accumulator::new(ens, predictions, 0..ens.blocks());
+    let cancel = AtomicBool::new(false);
+    let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
+    phcf_ensemble::run(ens, predictions, threads, &mut acc, hooks).unwrap();
+    black_box(acc.timeseries[acc.timeseries.len() - 1]);
+}

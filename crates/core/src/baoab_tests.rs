@@ -272,20 +272,18 @@ fn fast_kernel_and_group_match_the_reference_for_every_model() {
     }
 }
 
+/// `model` with σ = 0.
+fn quiet(model: &Model) -> Model {
+    Model::new(model.vehicles(), model.length(), model.alpha(), model.beta(), 0.0, model.control())
+        .unwrap()
+        .with_potential(model.potential())
+        .unwrap()
+}
+
 #[test]
 fn uniform_flow_is_an_equilibrium_without_noise() {
     for model in models() {
-        let model = Model::new(
-            model.vehicles(),
-            model.length(),
-            model.alpha(),
-            model.beta(),
-            0.0,
-            model.control(),
-        )
-        .unwrap()
-        .with_potential(model.potential())
-        .unwrap();
+        let model = quiet(&model);
         let b = Baoab::new(&model, 0.1);
         let mut s = State::uniform(&model, None).unwrap();
         let start = s.clone();
@@ -307,17 +305,7 @@ fn deterministic_error_has_order_two() {
     // σ = 0, a perturbed start: BAOAB is a Strang splitting, so its error at T = 4 against a
     // step 64 times finer falls by 4 (order 2) per halving of δt: the ratio is in (3.4, 4.6).
     for model in models() {
-        let quiet = Model::new(
-            model.vehicles(),
-            model.length(),
-            model.alpha(),
-            model.beta(),
-            0.0,
-            model.control(),
-        )
-        .unwrap()
-        .with_potential(model.potential())
-        .unwrap();
+        let quiet = quiet(&model);
         let run = |dt: f64| {
             let b = Baoab::new(&quiet, dt);
             let mut s = State::perturbed(&quiet, None, 1, 0.8).unwrap();
