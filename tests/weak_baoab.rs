@@ -251,50 +251,37 @@ fn unknown_scheme_is_refused_and_a_large_step_warns() {
         "{err}"
     );
     assert!(err.lines().count() == 1 && !out.exists(), "{err}");
-    let o = phcf_ok(&[
-        "run",
-        sc.to_str().unwrap(),
-        "--set",
-        "time.scheme=baoab",
-        "--set",
-        "time.dt=2.5",
-        "--set",
-        "time.horizon=10",
-        "--set",
-        "time.record_every=2.5",
-        "--set",
-        "analysis.stationary_from=5",
-        "--replicas",
-        "16",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let run = |dt: &str| {
+        let dt = format!("time.dt={dt}");
+        let out = out.to_str().unwrap();
+        phcf_ok(&[
+            "run",
+            sc.to_str().unwrap(),
+            "--set",
+            "time.scheme=baoab",
+            "--set",
+            &dt,
+            "--set",
+            "time.horizon=10",
+            "--set",
+            "time.record_every=2.5",
+            "--set",
+            "analysis.stationary_from=5",
+            "--replicas",
+            "16",
+            "--quiet",
+            "--force",
+            "--out",
+            out,
+        ])
+    };
+    let o = run("2.5");
     let err = String::from_utf8_lossy(&o.stderr);
     let lines: Vec<&str> = err.lines().filter(|l| l.contains("stability limit")).collect();
     assert_eq!(lines.len(), 1, "{err}");
     assert!(lines[0].contains("time.dt = 2.5") && lines[0].contains("δt < 2.000000"), "{err}");
     // Within the limit: no such warning.
-    let o = phcf_ok(&[
-        "run",
-        sc.to_str().unwrap(),
-        "--set",
-        "time.scheme=baoab",
-        "--set",
-        "time.dt=0.5",
-        "--set",
-        "time.horizon=10",
-        "--set",
-        "time.record_every=2.5",
-        "--set",
-        "analysis.stationary_from=5",
-        "--replicas",
-        "16",
-        "--quiet",
-        "--force",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run("0.5");
     assert!(!String::from_utf8_lossy(&o.stderr).contains("stability limit"));
 }
 
