@@ -1,20 +1,10 @@
 //! Tests of the BAOAB theory against a dense reference and the continuous-time moments.
 
 use super::*;
+use crate::fixtures::{bias_ratios, close, models};
 use crate::{continuous_moments, dense, scheme_stationary};
 use nalgebra::{DMatrix, SymmetricEigen};
 use phcf_core::Control;
-
-fn models(n: usize) -> Vec<Model> {
-    let l = 7.05 * n as f64;
-    let c = |g, t, ell| Control::closed_loop(g, t, ell).unwrap();
-    vec![
-        Model::new(n, l, 0.8, 0.6, 1.1, Control::None).unwrap(),
-        Model::new(n, l, 0.5, 1.0, 0.9, Control::open_loop(0.3, 2.05).unwrap()).unwrap(),
-        Model::new(n, l, 1.0, 0.5, 1.3, c(1.0, 1.0, 5.0)).unwrap(),
-        Model::new(n, l, 0.3, 0.2, 1.0, c(1.5, 0.8, 5.0)).unwrap(),
-    ]
-}
 
 /// BAOAB as a dense linear map of z = (Δq, p), from the blocks of the seed's B =
 /// [[0, A], [F, −Γ]]: K = [[I, 0], [hF/2, I]], D = [[I, hA/2], [0, I]], O = diag(I, e^{−Γh}) with
@@ -45,10 +35,6 @@ fn dense_baoab(model: &Model, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     (&kd * o * &d * &k, &kd * noise * kd.transpose())
 }
 
-fn close(a: f64, b: f64, rel: f64) -> bool {
-    (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-300)
-}
-
 #[test]
 fn mode_maps_are_the_dft_blocks_of_the_dense_baoab() {
     for m in models(6).into_iter().chain(models(5)) {
@@ -67,23 +53,9 @@ fn mode_maps_are_the_dft_blocks_of_the_dense_baoab() {
 fn moments_converge_to_the_continuous_ones_with_order_two() {
     // Weak order 2: the exact bias at T = 3 falls by 4 per halving of δt (ratio in (3.4, 4.6)).
     for m in models(8) {
-        let t = 3.0;
-        let exact = continuous_moments(&m, t, 1.2);
-        let err = |dt: f64| {
-            let s = baoab_moments(&m, dt, (t / dt).round() as u64, 1.2);
-            [
-                s.speed_variance() - exact.speed_variance(),
-                s.gap_variance() - exact.gap_variance(),
-                s.energy(&m) - exact.energy(&m),
-            ]
-        };
-        let errs: Vec<_> = [0.04, 0.02, 0.01].into_iter().map(err).collect();
-        for k in 0..3 {
-            for w in errs.windows(2) {
-                let ratio = w[0][k] / w[1][k];
-                assert!((3.4..4.6).contains(&ratio), "{m:?}: {errs:?}");
-            }
-        }
+        let ratios = bias_ratios(&m, [0.04, 0.02, 0.01], |dt, k| baoab_moments(&m, dt, k, 1.2));
+        assert!(ratios.iter().flatten().all(|r| (3.4..4.6).contains(r)), "{m:?}: {ratios:?}");
+        let exact = continuous_moments(&m, 3.0, 1.2);
         // p̄ is the exact OU process at every δt.
         let s = baoab_moments(&m, 0.1, 30, 1.2);
         assert!(close(s.mean_speed, exact.mean_speed, 1e-13), "{m:?}");

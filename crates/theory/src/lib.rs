@@ -64,6 +64,8 @@ mod baoab;
 mod dense;
 mod eigen;
 mod exact;
+#[cfg(test)]
+mod fixtures;
 mod linearisation;
 mod lyapunov;
 mod modes;

@@ -450,24 +450,10 @@ pub(crate) fn continuous_windowed(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::{bias_ratios, close, models};
     use crate::{dense, scheme_stationary, stationary};
     use nalgebra::DMatrix;
     use phcf_core::Control;
-
-    fn models(n: usize) -> Vec<Model> {
-        let l = 7.05 * n as f64;
-        let c = |g, t, ell| Control::closed_loop(g, t, ell).unwrap();
-        vec![
-            Model::new(n, l, 0.8, 0.6, 1.1, Control::None).unwrap(),
-            Model::new(n, l, 0.5, 1.0, 0.9, Control::open_loop(0.3, 2.05).unwrap()).unwrap(),
-            Model::new(n, l, 1.0, 0.5, 1.3, c(1.0, 1.0, 5.0)).unwrap(),
-            Model::new(n, l, 0.3, 0.2, 1.0, c(1.5, 0.8, 5.0)).unwrap(),
-        ]
-    }
-
-    fn close(a: f64, b: f64, rel: f64) -> bool {
-        (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-300)
-    }
 
     /// E\[H/N\] of a dense mean and covariance.
     fn dense_energy(m: &Model, mean: &nalgebra::DVector<f64>, p: &DMatrix<f64>) -> f64 {
@@ -595,23 +581,9 @@ mod tests {
     #[test]
     fn scheme_moments_converge_to_the_continuous_ones_with_order_one() {
         for m in models(8) {
-            let t = 3.0;
-            let exact = continuous_moments(&m, t, 1.2);
-            let err = |dt: f64| {
-                let s = scheme_moments(&m, dt, (t / dt).round() as u64, 1.2);
-                [
-                    s.speed_variance() - exact.speed_variance(),
-                    s.gap_variance() - exact.gap_variance(),
-                    s.energy(&m) - exact.energy(&m),
-                ]
-            };
-            let errs: Vec<_> = [0.02, 0.01, 0.005].into_iter().map(err).collect();
-            for k in 0..3 {
-                for w in errs.windows(2) {
-                    let ratio = w[0][k] / w[1][k];
-                    assert!((1.6..2.5).contains(&ratio), "{m:?}: {errs:?}");
-                }
-            }
+            let ratios =
+                bias_ratios(&m, [0.02, 0.01, 0.005], |dt, k| scheme_moments(&m, dt, k, 1.2));
+            assert!(ratios.iter().flatten().all(|r| (1.6..2.5).contains(r)), "{m:?}: {ratios:?}");
         }
     }
 
