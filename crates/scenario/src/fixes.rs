@@ -8,7 +8,8 @@ use std::collections::BTreeSet;
 
 use phcf_core::TimeGrid;
 
-use super::{STATIONARY_FRACTION, fmt_time};
+use crate::STATIONARY_FRACTION;
+use crate::render::fmt_time;
 
 /// The keys of the time grid.
 const GRID: [&str; 3] = ["time.dt", "time.horizon", "time.record_every"];

@@ -3,12 +3,15 @@
 //! the old kind takes (with one warning line naming them).
 
 use std::collections::BTreeSet;
-use std::path::Path;
 
 use toml::{Table, Value};
 
-use super::kinds::{self, KIND_TABLES, SELECTORS, Variant, and_list};
-use super::{ErrorKind, Scenario, ScenarioError, distance, full, not_toml, validate};
+use crate::error::{ErrorKind, ScenarioError};
+use crate::keys::{Key, Ty, full, key, the};
+use crate::kinds::{self, KIND_TABLES, Variant, and_list};
+use crate::render::shorten;
+use crate::suggest::{distance, suggest, unknown_key_message};
+use crate::validate::Scenario;
 
 /// The overrides of a scenario file, as given on the command line (`--set`, `--unset`).
 ///
@@ -41,54 +44,80 @@ pub struct Loaded {
     pub warnings: Vec<String>,
 }
 
-/// Reads the scenario file at `path`, applies the overrides and validates it.
-pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Loaded, ScenarioError> {
-    let origin = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| {
-        ScenarioError::bare(ErrorKind::Read, format!("cannot read the file: {e}")).in_file(&origin)
-    })?;
-    let text = super::utf8(&bytes, &origin)?;
-    parse_with(text, &origin, overrides)
-}
-
-/// Parses a scenario from `text`, applies the overrides and validates it; `origin` names the
-/// file in messages and warnings.
-///
-/// ```
-/// use phcf_scenario::{Overrides, parse_with};
-/// let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/closed-loop.toml")).unwrap();
-/// let sets = vec!["control.kind=open-loop".to_string(), "control.speed=2.05".to_string()];
-/// let loaded = parse_with(&text, "closed-loop.toml", &Overrides { sets, unsets: vec![] })?;
-/// assert_eq!(loaded.scenario.model.control().kind(), "open-loop");
-/// assert_eq!(
-///     loaded.warnings,
-///     ["closed-loop.toml: dropped the file's control.time_gap and control.vehicle_length, \
-///       which control.kind = \"open-loop\" does not take (was \"closed-loop\")"]
-/// );
-/// assert!(!loaded.scenario.resolved.contains("time_gap"));
-/// # Ok::<(), phcf_scenario::ScenarioError>(())
-/// ```
-pub fn parse_with(
-    text: &str,
-    origin: &str,
+/// Applies the overrides to a scenario table: the `--unset`s, the `--set`s in order, then the
+/// drop of the file's keys of the kinds that changed. Returns the keys typed in `--set`s and
+/// the warning naming the dropped keys, if any.
+pub(crate) fn apply(
+    table: &mut Table,
     overrides: &Overrides,
-) -> Result<Loaded, ScenarioError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut table = text.parse::<Table>().map_err(|e| not_toml(text, &e).in_file(origin))?;
-    let file_kinds = kinds_of(&table);
+) -> Result<(BTreeSet<String>, Option<String>), ScenarioError> {
+    let file_kinds = kinds_of(table);
     for u in &overrides.unsets {
-        unset(&mut table, u).map_err(|e| e.in_file(origin))?;
+        unset(table, u)?;
     }
     let mut typed = BTreeSet::new();
     for set in &overrides.sets {
-        typed.insert(super::apply_set(&mut table, set).map_err(|e| e.in_file(origin))?);
+        typed.insert(apply_set(table, set)?);
     }
-    let mut warnings = Vec::new();
-    if let Some(w) = drop_old_kinds(&mut table, &file_kinds, &typed) {
-        warnings.push(format!("{origin}: {w}"));
+    let warning = drop_old_kinds(table, &file_kinds, &typed);
+    Ok((typed, warning))
+}
+
+/// Applies one `--set table.key=value` (or `--set name=value`) to a scenario table.
+///
+/// The value is read as a TOML value (`0.7`, `"open-loop"`, `true`), and if that fails as a bare
+/// string (`open-loop`); for the string keys (`name`, `control.kind`, `initial.kind`) the text is
+/// always taken as the string when it is not a quoted TOML string. The key must be a key of the
+/// format; its value is checked with the whole scenario.
+pub fn apply_override(table: &mut Table, set: &str) -> Result<(), ScenarioError> {
+    apply_set(table, set).map(|_| ())
+}
+
+/// [`apply_override`], returning the key set (`table.key` or `name`).
+pub(crate) fn apply_set(table: &mut Table, set: &str) -> Result<String, ScenarioError> {
+    let bad = |why: String| ScenarioError::bare(ErrorKind::BadSet, format!("--set `{set}`: {why}"));
+    const FORM: &str = "expected --set table.key=value (or name=value)";
+    let (path, text) = set.split_once('=').ok_or_else(|| bad(format!("no `=`; {FORM}")))?;
+    let (path, text) = (path.trim(), text.trim());
+    if path.is_empty() {
+        return Err(bad(format!("the key is empty; {FORM}")));
     }
-    let scenario = validate(&mut table, &typed).map_err(|e| e.in_file(origin))?;
-    Ok(Loaded { scenario, warnings })
+    if text.is_empty() {
+        return Err(bad(format!("the value is empty; {FORM}")));
+    }
+    let spec = match path.split_once('.') {
+        None if path == "name" => the("", "name"),
+        None => {
+            let hint =
+                suggest(None, path).map_or(String::new(), |s| format!(", did you mean {s}?"));
+            return Err(bad(format!("`{path}` is not a table.key{hint}; {FORM}")));
+        }
+        Some((t, k)) if t.is_empty() || k.is_empty() => {
+            return Err(bad(format!("empty table or key; {FORM}")));
+        }
+        Some((t, k)) => match key(t, k) {
+            Some(s) => s,
+            None => return Err(bad(unknown_key_message(t, k))),
+        },
+    };
+    let value = match text.parse::<Value>() {
+        Ok(Value::String(s)) => Value::String(s),
+        Ok(_) | Err(_) if spec.ty() == Ty::Str => Value::String(text.to_string()),
+        Ok(v) => v,
+        Err(_) => Value::String(text.to_string()),
+    };
+    if spec.table.is_empty() {
+        table.insert(spec.key.to_string(), value);
+    } else {
+        let entry =
+            table.entry(spec.table.to_string()).or_insert_with(|| Value::Table(Table::new()));
+        let Value::Table(inner) = entry else {
+            let t = spec.table;
+            return Err(bad(format!("`{t}` in the scenario is not a table [{t}]")));
+        };
+        inner.insert(spec.key.to_string(), value);
+    }
+    Ok(full(spec.table, spec.key))
 }
 
 /// The variant of each table with kinds (`None` where its selectors name none).
@@ -134,9 +163,11 @@ fn drop_old_kinds(
         }
         // The first selector whose value differs names the change.
         let value = |v: &Variant, key: &str| {
-            v.when.iter().find(|(k, _)| *k == key).map(|(_, x)| *x).or_else(|| {
-                SELECTORS.iter().find(|s| s.table == *name && s.key == key).and_then(|s| s.default)
-            })
+            v.when
+                .iter()
+                .find(|(k, _)| *k == key)
+                .map(|(_, x)| *x)
+                .or_else(|| kinds::selector(name, key).and_then(Key::default))
         };
         let (sel, was, now) = new
             .when
@@ -184,12 +215,13 @@ fn unset(root: &mut Table, u: &str) -> Result<(), ScenarioError> {
         .iter()
         .min_by_key(|k| distance(path, k))
         .map_or(String::new(), |k| format!(" (the closest key it has is `{k}`)"));
-    Err(bad(format!("the file has no key `{}`{hint}", super::shorten(path))))
+    Err(bad(format!("the file has no key `{}`{hint}", shorten(path))))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::parse_with;
 
     const CLOSED: &str = include_str!("../../../scenarios/closed-loop.toml");
     const OPEN: &str = include_str!("../../../scenarios/open-loop.toml");

@@ -1,0 +1,674 @@
+//! The key table: one row per key of the format ([`KEYS`]) with its type and range, what its
+//! absence means, which kinds take it and what it means. The messages' "must be …" texts,
+//! the keys' types when a `--set` is read, the typo suggestions, the kinds' keys
+//! (`crate::kinds`) and the README's key table ([`keys_markdown`]) all come from it.
+//!
+//! The ranges that a core constructor checks ([`phcf_core::Model::new`], …) are written here
+//! as the core writes them, and a test sets every such key out of its range to check that the
+//! core's message says the same; the rules between keys (`model.contact` < L/N,
+//! `analysis.stationary_from` < `time.horizon`, the kinds) are named functions of
+//! `crate::validate`.
+
+/// The tables, in the order of the format, and whether each is required.
+pub(crate) const TABLES: [(&str, bool); 7] = [
+    ("road", true),
+    ("model", true),
+    ("control", true),
+    ("initial", false),
+    ("time", true),
+    ("ensemble", true),
+    ("analysis", false),
+];
+
+/// The TOML type of a key's value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Ty {
+    /// A float or an integer.
+    Real,
+    /// An integer.
+    Int,
+    /// A string.
+    Str,
+}
+
+/// The lower end of a real key's range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Lo {
+    /// None: any finite number.
+    Any,
+    /// Greater than the number.
+    Above(f64),
+    /// At least the number.
+    AtLeast(f64),
+}
+
+/// One allowed value of a string key.
+#[derive(Debug)]
+pub(crate) struct Name {
+    /// The value.
+    pub(crate) name: &'static str,
+    /// What the messages say of it beside "the default" (`"the paper's scheme"`), or empty.
+    pub(crate) note: &'static str,
+    /// What it means, for the README (`U = (αx)²/2`).
+    pub(crate) meaning: &'static str,
+}
+
+const fn name(name: &'static str, meaning: &'static str) -> Name {
+    Name { name, note: "", meaning }
+}
+
+/// What a key accepts.
+#[derive(Debug)]
+pub(crate) enum Domain {
+    /// The name of the run: 1 to 255 of A-Z a-z 0-9 . _ -, not starting with `.`.
+    RunName,
+    /// An integer from `min`, up to `max` when bounded (the bound's text: `N - 1`).
+    Int { min: i64, max: Option<&'static str> },
+    /// A finite real from `lo`, below `below` when bounded by other keys (its text: `L/N`).
+    Real { lo: Lo, below: Option<&'static str> },
+    /// A time in whole steps of `time.dt`, with its rule (checked by [`phcf_core::TimeGrid::new`]).
+    Steps(&'static str),
+    /// One of these strings (a kind's selector, or `initial.kind`).
+    Names(&'static [Name]),
+}
+
+/// What an absent key means.
+#[derive(Debug)]
+pub(crate) enum Absent {
+    /// The key is required (in its table, or in its kind).
+    Required,
+    /// The value, as TOML (a string without its quotes).
+    Value(&'static str),
+    /// A default computed from other keys (its text).
+    Derived(&'static str),
+    /// Optional, but only together with the other key named.
+    With(&'static str),
+}
+
+/// Which kinds of its table take a key.
+#[derive(Debug)]
+pub(crate) enum Takes {
+    /// Every kind (or the table has no kinds).
+    Every,
+    /// The kinds labelled so: a kind's selector values joined by spaces (`closed-loop bando`);
+    /// a label names every kind it starts (`closed-loop`).
+    Only(&'static [&'static str]),
+    /// Every kind but the one labelled so, which accepts the key only as 0.
+    ZeroFor(&'static str),
+}
+
+/// One key of the format.
+#[derive(Debug)]
+pub(crate) struct Key {
+    /// Its table (empty for the top level).
+    pub(crate) table: &'static str,
+    /// Its name in the table.
+    pub(crate) key: &'static str,
+    /// Its symbol in the model (`L`, `α`), shown after the key in range errors, or empty.
+    pub(crate) symbol: &'static str,
+    /// What it accepts.
+    pub(crate) domain: Domain,
+    /// What its absence means.
+    pub(crate) absent: Absent,
+    /// Which kinds take it.
+    pub(crate) takes: Takes,
+    /// What it means, with its unit where it has one (for the README).
+    pub(crate) meaning: &'static str,
+}
+
+const fn row(
+    table: &'static str,
+    key: &'static str,
+    symbol: &'static str,
+    domain: Domain,
+    absent: Absent,
+    takes: Takes,
+    meaning: &'static str,
+) -> Key {
+    Key { table, key, symbol, domain, absent, takes, meaning }
+}
+
+use Absent::{Derived, Required, Value, With};
+use Domain::{Int, Names, Real, RunName, Steps};
+use Lo::{Above, Any, AtLeast};
+use Takes::{Every, Only, ZeroFor};
+
+const fn real(lo: Lo) -> Domain {
+    Real { lo, below: None }
+}
+
+const fn int(min: i64) -> Domain {
+    Int { min, max: None }
+}
+
+/// The rule of `name`, as the messages say it.
+pub(crate) const NAME_RULE: &str =
+    "a string of 1 to 255 characters A-Z a-z 0-9 . _ - (not starting with .)";
+
+/// Every key of the format, in the order of the format (the messages list a table's keys in
+/// this order).
+pub(crate) static KEYS: [Key; 30] = [
+    row(
+        "",
+        "name",
+        "",
+        RunName,
+        Required,
+        Every,
+        "the run's name, also its output folder `runs/<name>`",
+    ),
+    row("road", "vehicles", "N", int(2), Required, Every, "the number of vehicles on the ring"),
+    row("road", "length", "L", real(Above(0.0)), Required, Every, "the length of the ring road"),
+    row(
+        "model",
+        "alpha",
+        "α",
+        real(AtLeast(0.0)),
+        Required,
+        Every,
+        "the stiffness of the potential (αx)²/2",
+    ),
+    row("model", "beta", "β", real(AtLeast(0.0)), Required, Every, "the speed alignment"),
+    row("model", "sigma", "σ", real(AtLeast(0.0)), Required, Every, "the noise volatility"),
+    row(
+        "model",
+        "potential",
+        "",
+        Names(&[
+            name("quadratic", "U = (αx)²/2"),
+            name("log-barrier", "U = (αx)²/2 − κ ln(x − d), x > d"),
+        ]),
+        Value("quadratic"),
+        Every,
+        "the potential U of the gaps",
+    ),
+    row(
+        "model",
+        "barrier",
+        "κ",
+        real(Above(0.0)),
+        Required,
+        Only(&["log-barrier"]),
+        "the strength of the log barrier",
+    ),
+    row(
+        "model",
+        "contact",
+        "d",
+        Real { lo: AtLeast(0.0), below: Some("L/N") },
+        Required,
+        Only(&["log-barrier"]),
+        "the contact distance: the barrier keeps every gap above it",
+    ),
+    row(
+        "control",
+        "kind",
+        "",
+        Names(&[
+            name("none", "no control, γ = 0"),
+            name("open-loop", "u_n = x"),
+            name("closed-loop", "u_n = V(Δq_n)"),
+        ]),
+        Required,
+        Every,
+        "the control u_n",
+    ),
+    row(
+        "control",
+        "function",
+        "",
+        Names(&[
+            name("linear", "V = (h − ℓ)/T"),
+            name("bando", "V = (v_max/2)[tanh((h − h_c)/w) + tanh(h_c/w)]"),
+            name("saturated", "V = min(v_max, max(0, (h − ℓ)/T))"),
+        ]),
+        Value("linear"),
+        Only(&["closed-loop"]),
+        "the speed function V of the gap h",
+    ),
+    row(
+        "control",
+        "gamma",
+        "γ",
+        real(Above(0.0)),
+        Required,
+        ZeroFor("none"),
+        "the relaxation rate to u_n",
+    ),
+    row(
+        "control",
+        "time_gap",
+        "T",
+        real(Above(0.0)),
+        Required,
+        Only(&["closed-loop linear", "closed-loop saturated"]),
+        "the time gap",
+    ),
+    row(
+        "control",
+        "vehicle_length",
+        "ℓ",
+        real(AtLeast(0.0)),
+        Required,
+        Only(&["closed-loop linear", "closed-loop saturated"]),
+        "the vehicle length: V = 0 at h = ℓ",
+    ),
+    row(
+        "control",
+        "max_speed",
+        "v_max",
+        real(Above(0.0)),
+        Required,
+        Only(&["closed-loop bando", "closed-loop saturated"]),
+        "the largest speed of V",
+    ),
+    row(
+        "control",
+        "critical_gap",
+        "h_c",
+        real(Any),
+        Required,
+        Only(&["closed-loop bando"]),
+        "the gap of V's inflection",
+    ),
+    row(
+        "control",
+        "width",
+        "w",
+        real(Above(0.0)),
+        Value("1"),
+        Only(&["closed-loop bando"]),
+        "the width of V's step",
+    ),
+    row(
+        "control",
+        "speed",
+        "x",
+        real(Any),
+        Required,
+        Only(&["open-loop"]),
+        "the target speed of the open loop",
+    ),
+    row(
+        "initial",
+        "kind",
+        "",
+        Names(&[name("uniform", "equal gaps L/N")]),
+        Value("uniform"),
+        Every,
+        "the initial condition",
+    ),
+    row(
+        "initial",
+        "speed",
+        "",
+        real(Any),
+        Derived("the uniform-flow speed"),
+        Every,
+        "the initial speed of every vehicle",
+    ),
+    row(
+        "initial",
+        "mode",
+        "j",
+        Int { min: 1, max: Some("N - 1") },
+        With("initial.amplitude"),
+        Every,
+        "the Fourier mode of a perturbed start: gaps L/N + a cos(2πj(n−1)/N)",
+    ),
+    row(
+        "initial",
+        "amplitude",
+        "a",
+        real(Any),
+        With("initial.mode"),
+        Every,
+        "the amplitude of the perturbed start (under a log barrier every initial gap > d)",
+    ),
+    row("time", "dt", "δt", real(Above(0.0)), Required, Every, "the time step"),
+    row(
+        "time",
+        "horizon",
+        "",
+        Steps("a number >= time.dt, a whole number of steps"),
+        Required,
+        Every,
+        "the end of the run",
+    ),
+    row(
+        "time",
+        "record_every",
+        "",
+        Steps("a whole number of steps dividing time.horizon"),
+        Required,
+        Every,
+        "the interval between record times",
+    ),
+    row(
+        "time",
+        "scheme",
+        "",
+        Names(&[
+            Name {
+                name: "euler-maruyama",
+                note: "the paper's scheme",
+                meaning: "the paper's scheme",
+            },
+            name("exact", "the exact Gaussian transition (the linear model only)"),
+            name("baoab", "the BAOAB splitting"),
+        ]),
+        Value("euler-maruyama"),
+        Every,
+        "the integrator",
+    ),
+    row("ensemble", "replicas", "", int(1), Required, Every, "the number of replicas"),
+    row(
+        "ensemble",
+        "seed",
+        "",
+        Int { min: 0, max: Some("2^63 - 1") },
+        Required,
+        Every,
+        "the seed of the counter-based streams",
+    ),
+    row(
+        "analysis",
+        "stationary_from",
+        "",
+        Real { lo: AtLeast(0.0), below: Some("time.horizon") },
+        Derived("0.4 × time.horizon"),
+        Every,
+        "the start of the window for limit estimates",
+    ),
+    row(
+        "analysis",
+        "collision_gap",
+        "",
+        real(AtLeast(0.0)),
+        Derived("ℓ (linear or saturated closed loop), d (log barrier), 0 otherwise"),
+        Every,
+        "the gap below which two vehicles have collided",
+    ),
+];
+
+/// The row of `table.key` (`table` empty for `name`).
+pub(crate) fn key(table: &str, key: &str) -> Option<&'static Key> {
+    KEYS.iter().find(|k| k.table == table && k.key == key)
+}
+
+/// The row of a key of the format named by the code (a test reads every one it names).
+pub(crate) fn the(table: &str, name: &str) -> &'static Key {
+    key(table, name).unwrap_or_else(|| unreachable!("{table}.{name} is a key of the format"))
+}
+
+/// What is allowed for a key, e.g. `a number > 0`.
+pub(crate) fn what(table: &str, name: &str) -> String {
+    key(table, name).map_or("a valid value".to_string(), Key::what)
+}
+
+/// The keys of a table, e.g. `vehicles, length`.
+pub(crate) fn keys_of(table: &str) -> String {
+    let keys: Vec<_> = KEYS.iter().filter(|k| k.table == table).map(|k| k.key).collect();
+    keys.join(", ")
+}
+
+/// `table.key`, or `key` at the top level.
+pub(crate) fn full(table: &str, key: &str) -> String {
+    if table.is_empty() { key.to_string() } else { format!("{table}.{key}") }
+}
+
+/// "a", "a or b", "a, b or c".
+fn or_list(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+/// Labels of kinds as one phrase, their common first word once: `closed-loop linear or
+/// saturated`.
+fn labels_phrase(labels: &[&str]) -> String {
+    let first = |l: &str| l.split(' ').next().unwrap_or("").to_string();
+    let head = first(labels[0]);
+    let shared =
+        labels.len() > 1 && labels.iter().all(|l| first(l) == head && l.len() > head.len());
+    if shared {
+        let rest: Vec<String> = labels.iter().map(|l| l[head.len() + 1..].to_string()).collect();
+        format!("{head} {}", or_list(&rest))
+    } else {
+        or_list(&labels.iter().map(|l| l.to_string()).collect::<Vec<_>>())
+    }
+}
+
+impl Lo {
+    /// Whether `x` (finite) is in the range.
+    pub(crate) fn holds(self, x: f64) -> bool {
+        match self {
+            Any => true,
+            Above(lo) => x > lo,
+            AtLeast(lo) => x >= lo,
+        }
+    }
+}
+
+impl Key {
+    /// `table.key`, or `name`.
+    pub(crate) fn full(&self) -> String {
+        full(self.table, self.key)
+    }
+
+    /// The key as range errors name it: with its symbol, `road.length (L)`.
+    pub(crate) fn param(&self) -> String {
+        if self.symbol.is_empty() {
+            self.full()
+        } else {
+            format!("{} ({})", self.full(), self.symbol)
+        }
+    }
+
+    /// The TOML type of its value.
+    pub(crate) fn ty(&self) -> Ty {
+        match self.domain {
+            RunName | Names(_) => Ty::Str,
+            Int { .. } => Ty::Int,
+            Real { .. } | Steps(_) => Ty::Real,
+        }
+    }
+
+    /// The allowed names of a string key (empty for other keys).
+    pub(crate) fn names(&self) -> Vec<&'static str> {
+        match self.domain {
+            Names(names) => names.iter().map(|n| n.name).collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Its default value, if it has a fixed one.
+    pub(crate) fn default(&self) -> Option<&'static str> {
+        match self.absent {
+            Value(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// The range as the range errors say it after "must be": `> 0`, `>= 0 and < L/N`, `an
+    /// integer >= 2`, `a finite number`.
+    pub(crate) fn range(&self) -> String {
+        match self.domain {
+            RunName => NAME_RULE.to_string(),
+            Int { min, max: None } => format!("an integer >= {min}"),
+            Int { min, max: Some(max) } => format!("an integer from {min} to {max}"),
+            Real { lo: Any, below: None } => "a finite number".to_string(),
+            Real { lo: Any, below: Some(b) } => format!("< {b}"),
+            Real { lo, below } => {
+                let lo = match lo {
+                    Above(x) => format!("> {x}"),
+                    AtLeast(x) => format!(">= {x}"),
+                    Any => unreachable!("matched above"),
+                };
+                match below {
+                    None => lo,
+                    Some(b) => format!("{lo} and < {b}"),
+                }
+            }
+            Steps(rule) => rule.to_string(),
+            Names(_) => self.values(),
+        }
+    }
+
+    /// What it accepts, without the kinds: `a number > 0`, `"quadratic" (the default) or
+    /// "log-barrier"`.
+    pub(crate) fn values(&self) -> String {
+        match self.domain {
+            Real { lo: Above(_) | AtLeast(_), .. } => format!("a number {}", self.range()),
+            Names(names) => {
+                let default = self.default().filter(|_| names.len() > 1);
+                let shown: Vec<String> = names
+                    .iter()
+                    .map(|n| {
+                        let mut notes: Vec<&str> = Vec::new();
+                        if !n.note.is_empty() {
+                            notes.push(n.note);
+                        }
+                        if default == Some(n.name) {
+                            notes.push("the default");
+                        }
+                        if notes.is_empty() {
+                            format!("{:?}", n.name)
+                        } else {
+                            format!("{:?} ({})", n.name, notes.join(", "))
+                        }
+                    })
+                    .collect();
+                or_list(&shown)
+            }
+            _ => self.range(),
+        }
+    }
+
+    /// The kinds that take it, as a phrase (`closed-loop linear or saturated`), if not all.
+    fn kinds_phrase(&self) -> Option<String> {
+        match self.takes {
+            Only(labels) => Some(labels_phrase(labels)),
+            Every | ZeroFor(_) => None,
+        }
+    }
+
+    /// What is allowed, as the messages of a missing key or a wrong type say it: `a number > 0
+    /// (default 1), closed-loop bando only`.
+    pub(crate) fn what(&self) -> String {
+        let mut what = self.values();
+        if let (Value(v), Real { .. } | Int { .. }) = (&self.absent, &self.domain) {
+            what.push_str(&format!(" (default {v})"));
+        }
+        if let Some(kinds) = self.kinds_phrase() {
+            what.push_str(&format!(", {kinds} only"));
+        }
+        if let ZeroFor(label) = self.takes {
+            what.push_str(&format!("; absent or 0 for kind {label:?}"));
+        }
+        match self.absent {
+            Derived(_) => what.push_str(", optional"),
+            With(other) => what.push_str(&format!(", with {other}")),
+            Required | Value(_) => {}
+        }
+        what
+    }
+
+    /// The README's row.
+    fn markdown_row(&self) -> String {
+        let values = match self.domain {
+            Names(names) => {
+                let shown: Vec<String> =
+                    names.iter().map(|n| format!("`{:?}`: {}", n.name, n.meaning)).collect();
+                shown.join("; ")
+            }
+            _ => self.values(),
+        };
+        let absent = match self.absent {
+            Required => "required".to_string(),
+            Value(v) if self.ty() == Ty::Str => format!("`{v:?}`"),
+            Value(v) => format!("`{v}`"),
+            Derived(text) => text.to_string(),
+            With(other) => format!("none; both or neither with `{other}`"),
+        };
+        let kinds = match self.takes {
+            Every => String::new(),
+            Only(_) => self.kinds_phrase().unwrap_or_default(),
+            ZeroFor(label) => format!("all but {label:?} (there absent or 0)"),
+        };
+        let meaning = if self.symbol.is_empty() {
+            self.meaning.to_string()
+        } else {
+            format!("{}: {}", self.symbol, self.meaning)
+        };
+        format!("| `{}` | {values} | {absent} | {kinds} | {meaning} |", self.full())
+    }
+}
+
+/// The README's key table (Markdown): one row per key of the format, from the key table.
+///
+/// ```
+/// let table = phcf_scenario::keys_markdown();
+/// assert!(table.contains("| `road.length` | a number > 0 | required |"));
+/// ```
+pub fn keys_markdown() -> String {
+    let mut out = String::from(
+        "| key | values | if absent | kinds that take it | meaning |\n|---|---|---|---|---|\n",
+    );
+    for key in &KEYS {
+        out.push_str(&key.markdown_row());
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_texts_of_the_rows() {
+        let what = |t, k| the(t, k).what();
+        assert_eq!(what("control", "width"), "a number > 0 (default 1), closed-loop bando only");
+        assert_eq!(
+            what("control", "time_gap"),
+            "a number > 0, closed-loop linear or saturated only"
+        );
+        assert_eq!(what("control", "gamma"), "a number > 0; absent or 0 for kind \"none\"");
+        assert_eq!(
+            what("control", "function"),
+            r#""linear" (the default), "bando" or "saturated", closed-loop only"#
+        );
+        assert_eq!(
+            what("time", "scheme"),
+            r#""euler-maruyama" (the paper's scheme, the default), "exact" or "baoab""#
+        );
+        assert_eq!(what("initial", "kind"), r#""uniform""#);
+        assert_eq!(what("initial", "mode"), "an integer from 1 to N - 1, with initial.amplitude");
+        assert_eq!(
+            what("analysis", "stationary_from"),
+            "a number >= 0 and < time.horizon, optional"
+        );
+        assert_eq!(what("ensemble", "seed"), "an integer from 0 to 2^63 - 1");
+        assert_eq!(the("model", "contact").param(), "model.contact (d)");
+        assert_eq!(keys_of("road"), "vehicles, length");
+    }
+
+    #[test]
+    fn the_rows_are_distinct_and_in_their_tables() {
+        for (i, k) in KEYS.iter().enumerate() {
+            assert!(
+                k.table.is_empty() || TABLES.iter().any(|(t, _)| *t == k.table),
+                "{}",
+                k.full()
+            );
+            assert!(KEYS[i + 1..].iter().all(|o| o.full() != k.full()), "{} twice", k.full());
+            assert!(!k.meaning.is_empty() && !k.meaning.contains('|'), "{}", k.full());
+        }
+        let stationary = the("analysis", "stationary_from");
+        let Derived(text) = stationary.absent else { panic!("a derived default") };
+        assert!(text.starts_with(&format!("{} ×", crate::STATIONARY_FRACTION)), "{text}");
+    }
+}
