@@ -7,7 +7,7 @@ use phcf_core::{Control, Model, OBSERVABLES, Potential, SpeedFunction, TimeGrid}
 use proptest::prelude::*;
 use toml::{Table, Value};
 
-use crate::keys::{KEYS, TABLES};
+use crate::keys::{Domain, KEYS, Key, Lo, TABLES, Takes, Ty};
 use crate::read::parse_bytes;
 use crate::render::show;
 use crate::validate::sub;
@@ -822,6 +822,69 @@ fn the_resolved_scenario_reloads_to_the_same_scenario() {
     }
     let s = ok(NONE, &["time.horizon=500"]);
     assert_eq!(s.stationary_from, 100.0, "an explicit stationary_from is kept");
+}
+
+/// A scenario in which every kind that takes `key` is chosen (the text and its `--set`s).
+fn taking(key: &Key) -> (String, Vec<String>) {
+    let label = match key.takes {
+        Takes::Only(labels) => labels[0],
+        Takes::Every | Takes::ZeroFor(_) => "",
+    };
+    let (text, sets): (String, Vec<&str>) = match label {
+        "log-barrier" => (CLOSED.to_string(), BARRIER.to_vec()),
+        "closed-loop bando" => closed_with(&BANDO),
+        "closed-loop saturated" => {
+            (CLOSED.to_string(), vec!["control.function=saturated", "control.max_speed=3"])
+        }
+        "open-loop" => (OPEN.to_string(), vec![]),
+        _ => (CLOSED.to_string(), vec![]),
+    };
+    let mut sets: Vec<String> = strings(&sets);
+    if ["initial.mode", "initial.amplitude"].contains(&key.full().as_str()) {
+        sets.extend(strings(&["initial.mode=1", "initial.amplitude=0.1"]));
+    }
+    (text, sets)
+}
+
+/// The key table's ranges are those that validation (here or in a core constructor) checks:
+/// every real or integer key just out of its row's range is refused, naming the key as the
+/// row does (with its symbol) and what is allowed as the row says it; and every real key is
+/// refused when not finite.
+#[test]
+fn the_key_tables_ranges_are_the_ones_checked() {
+    let mut checked = 0;
+    for key in &KEYS {
+        let (text, sets) = taking(key);
+        ok(&text, &sets.iter().map(String::as_str).collect::<Vec<_>>());
+        let bad = match key.domain {
+            Domain::Real { lo: Lo::Above(x), .. } => Some(format!("{x}")),
+            Domain::Real { lo: Lo::AtLeast(x), .. } => Some(format!("{}", x - 1.0)),
+            Domain::Int { min, .. } => Some(format!("{}", min - 1)),
+            _ => None,
+        };
+        let mut values: Vec<String> = bad.into_iter().collect();
+        if key.ty() == Ty::Real {
+            values.push("inf".into());
+        }
+        for value in values {
+            let mut with = sets.clone();
+            with.push(format!("{}={value}", key.full()));
+            let with: Vec<&str> = with.iter().map(String::as_str).collect();
+            let (e, m) = fails(&text, &with);
+            assert_eq!(e.key(), Some(key.full().as_str()), "{m}");
+            assert!(m.contains(&format!(" {} = ", key.param())), "{m}");
+            let allowed = e.allowed().unwrap();
+            if value == "inf" {
+                assert_eq!(e.kind(), ErrorKind::NotFinite, "{m}");
+                assert!(allowed.contains("finite"), "{m}");
+            } else {
+                assert_eq!(e.kind(), ErrorKind::OutOfRange, "{m}");
+                assert!(allowed.starts_with(&key.range()), "{m} is not {}", key.range());
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 18 + 20, "18 ranges, 20 real keys");
 }
 
 // Property tests: the loader never panics, every rejection is an error value on one line,
