@@ -10,12 +10,14 @@ use crate::keys;
 use crate::read::Doc;
 use crate::render::{fmt_float, fmt_time, show};
 
-/// The initial speed (`None`: the uniform-flow speed) and the perturbation (mode, amplitude).
-#[allow(clippy::type_complexity)]
+/// The Fourier mode j and amplitude a of a perturbed start.
+type Perturbation = (usize, f64);
+
+/// The initial speed (`None`: the uniform-flow speed) and the perturbation, if any.
 pub(super) fn initial(
     doc: &Doc,
     model: &Model,
-) -> Result<(Option<f64>, Option<(usize, f64)>), ScenarioError> {
+) -> Result<(Option<f64>, Option<Perturbation>), ScenarioError> {
     let kind = doc.string("initial", "kind")?.unwrap_or("uniform");
     if kind != "uniform" {
         let shown = show(&Value::String(kind.to_string()));
@@ -37,7 +39,7 @@ fn perturbation(
     doc: &Doc,
     model: &Model,
     speed: Option<f64>,
-) -> Result<Option<(usize, f64)>, ScenarioError> {
+) -> Result<Option<Perturbation>, ScenarioError> {
     let mode = doc.int("initial", "mode")?;
     let amplitude = doc.real("initial", "amplitude")?;
     let (mode, amplitude) = match (mode, amplitude) {
