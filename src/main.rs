@@ -3,7 +3,6 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 mod convergence;
-mod diagram;
 mod explain;
 mod fail;
 mod grid;

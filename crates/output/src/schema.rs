@@ -89,3 +89,6 @@ pub const HISTOGRAMS_FILE: &str = "histograms.parquet";
 pub const TRAJECTORIES_FILE: &str = "trajectories.parquet";
 /// The file name of [`REPLICAS`].
 pub const REPLICAS_FILE: &str = "replicas.parquet";
+/// The file name of `phcf sweep`'s table: one row per (cell, quantity), the cell, one column
+/// per swept key, then the columns of [`SUMMARY`].
+pub const SWEEP_FILE: &str = "sweep.parquet";
