@@ -140,3 +140,18 @@ fn unless_missing<T>(
         other => other,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_folder_that_is_not_there_is_a_bad_input_and_nothing_is_written() {
+        let dir = std::env::temp_dir().join(format!("phcf-plot-none-{}", std::process::id()));
+        let out = dir.join("figures");
+        let e = run_figures(&dir, &out, 0, &Figure::ALL).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::BadInput);
+        assert_eq!(e.to_string(), format!("{}: no such run folder", dir.display()));
+        assert!(!crate::is_sweep(&dir) && !out.exists());
+    }
+}
