@@ -1,7 +1,7 @@
 //! Slow, simple, obviously correct dense references in the coordinates z = (Δq, p) ∈ R^{2N} of
 //! the seed, for the tests of the per-mode computations.
 
-use crate::ModeMatrix;
+use crate::modes::ModeMatrix;
 use nalgebra::{Complex, DMatrix, DVector, Schur};
 use phcf_core::Model;
 

@@ -1,5 +1,9 @@
-//! The exact transition of the linear model over one record interval Δ, with the position q_1
-//! of vehicle 1 (the arrays of `phcf_core::ExactStep`, computed once per run).
+//! The exact transition of the linear model over one record interval Δ ([`Integrator::Exact`],
+//! the exact sampler), with the position q_1 of vehicle 1 ([`transition`]; the arrays of
+//! [`phcf_core::ExactStep`], [`kernel`], computed once per run). Its moments are those of the
+//! continuous-time model at the record times ([`crate::continuous`]).
+//!
+//! [`Integrator::Exact`]: phcf_core::Integrator::Exact
 //!
 //! In the full coordinates x = (Δq_1, …, Δq_N, p_1, …, p_N, q_1) ∈ R^{2N+1}, Eq. (ModMicro) with
 //! U(x) = (αx)²/2 and a linear control is dx = (A_x x + b_x) dt + Σ dW:
@@ -23,13 +27,14 @@
 //! E(2h) = E(h)², each adding a positive semidefinite term, so stable and unstable modes alike
 //! keep their accuracy. Cost once per run: O(s · (2N)³).
 
+use crate::integrator::{Stability, check_dt, from_modes};
 use nalgebra::{DMatrix, DVector};
 use phcf_core::{ExactStep, Model};
 
 /// The exact transition y(t + Δ) = E y(t) + m + η, η ~ N(0, Q), in the coordinates
 /// y = (Δq_1, …, Δq_{N−1}, p_1, …, p_N, q_1).
 #[derive(Debug, Clone, PartialEq)]
-pub struct ExactTransition {
+pub struct Transition {
     /// Δ, the interval.
     pub interval: f64,
     /// E = e^{A_y Δ}.
@@ -107,7 +112,7 @@ fn reduced_system(model: &Model) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>) {
 /// # Panics
 /// If the model is not linear (`Model::is_linear`: the scenario refuses `exact` for it), or
 /// Δ is not finite and > 0.
-pub fn exact_transition(model: &Model, interval: f64) -> ExactTransition {
+pub fn transition(model: &Model, interval: f64) -> Transition {
     assert!(model.is_linear(), "the exact transition needs the linear model");
     assert!(interval > 0.0 && interval.is_finite(), "Δ = {interval} must be finite and > 0");
     let (a, b, noise) = reduced_system(model);
@@ -140,7 +145,7 @@ pub fn exact_transition(model: &Model, interval: f64) -> ExactTransition {
         e = &e * &e;
     }
     let factor = cholesky(&q);
-    ExactTransition { interval, mean_map: e, offset: m, covariance: q, factor }
+    Transition { interval, mean_map: e, offset: m, covariance: q, factor }
 }
 
 fn symmetric(x: DMatrix<f64>) -> DMatrix<f64> {
@@ -170,7 +175,7 @@ fn cholesky(q: &DMatrix<f64>) -> DMatrix<f64> {
     f
 }
 
-impl ExactTransition {
+impl Transition {
     /// The sampling kernel's arrays (row-major) for `model`.
     pub fn kernel(&self, model: &Model) -> ExactStep {
         let d = self.mean_map.nrows();
@@ -186,28 +191,35 @@ impl ExactTransition {
     }
 }
 
-/// The sampling kernel of `model` over Δ = `interval` (see [`exact_transition`]).
-pub fn exact_step(model: &Model, interval: f64) -> ExactStep {
-    exact_transition(model, interval).kernel(model)
+/// The sampling kernel of `model` over Δ = `interval` (see [`transition`]).
+pub fn kernel(model: &Model, interval: f64) -> ExactStep {
+    transition(model, interval).kernel(model)
+}
+
+/// The stability of the exact transition over δt: ρ_j = e^{max_k Re λ_{j,k} δt}, the growth
+/// rate max_{j≥1} Re λ_j of continuous time (the exact sampler has no step limit).
+pub(crate) fn stability(model: &Model, dt: f64) -> Stability {
+    check_dt(dt);
+    let eig = crate::continuous::eigenvalues(model);
+    let re = |j: usize| eig[j][0].re.max(eig[j][1].re);
+    let rates: Vec<f64> = (0..model.vehicles()).map(re).collect();
+    let spectral_radius = rates.iter().map(|r| (r * dt).exp()).collect();
+    from_modes(model, dt, spectral_radius, &rates)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::continuous_transient;
-    use crate::dense;
+    use crate::{continuous, dense, fixtures};
     use phcf_core::Control;
 
+    /// The uncontrolled, the open-loop and the first stable closed-loop model of the fixtures, and
+    /// the unstable closed loop of Fig. 3 (γT + 2(αT)² < 2 and the exact condition fails).
     fn models(n: usize) -> Vec<Model> {
-        let l = 7.05 * n as f64;
-        let c = |g, t, ell| Control::closed_loop(g, t, ell).unwrap();
-        vec![
-            Model::new(n, l, 0.8, 0.6, 1.1, Control::None).unwrap(),
-            Model::new(n, l, 0.5, 1.0, 0.9, Control::open_loop(0.3, 2.05).unwrap()).unwrap(),
-            Model::new(n, l, 1.0, 0.5, 1.3, c(1.0, 1.0, 5.0)).unwrap(),
-            // Unstable closed loop (γT + 2(αT)² < 2 and the exact condition fails).
-            Model::new(n, 141.0 * n as f64 / 20.0, 0.5, 1.0, 1.0, c(1.0, 1.0, 5.0)).unwrap(),
-        ]
+        let mut m = fixtures::models(n);
+        m.truncate(3);
+        m.push(fixtures::fig3(n));
+        m
     }
 
     fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
@@ -276,7 +288,7 @@ mod tests {
         for n in [3, 4, 7] {
             for m in models(n) {
                 for t in [0.1, 0.7, 2.5] {
-                    let tr = exact_transition(&m, t);
+                    let tr = transition(&m, t);
                     let (e, mm, q) = quadrature(&m, t, 2000);
                     let what = format!("{m:?}, Δ = {t}");
                     assert!(rel(&tr.mean_map, &e) < 1e-11, "E: {what}");
@@ -299,7 +311,7 @@ mod tests {
         for m in models(5) {
             let n = m.vehicles();
             let t = 3.0;
-            let tr = exact_transition(&m, t);
+            let tr = transition(&m, t);
             let mut p = DMatrix::zeros(2 * n, 2 * n);
             for f in 0..2 * n {
                 if let Some(k) = reduced(n, f) {
@@ -321,7 +333,7 @@ mod tests {
         for n in [4, 9] {
             // Short and long record intervals (7.5: many doublings, the modes far from t = 0).
             for (m, dt) in models(n).into_iter().flat_map(|m| [(m, 0.4), (m, 7.5)]) {
-                let tr = exact_transition(&m, dt);
+                let tr = transition(&m, dt);
                 let p0 = m.uniform_speed() + 0.3;
                 let mut mean = DVector::from_fn(2 * n, |i, _| {
                     if i < n - 1 {
@@ -334,7 +346,7 @@ mod tests {
                 });
                 let mut cov = DMatrix::zeros(2 * n, 2 * n);
                 let times: Vec<f64> = (0..=10).map(|k| k as f64 * dt).collect();
-                let ct = continuous_transient(&m, &times, p0);
+                let ct = continuous::transient(&m, &times, p0);
                 for k in 1..=10 {
                     mean = &tr.mean_map * &mean + &tr.offset;
                     cov = &tr.mean_map * &cov * tr.mean_map.transpose() + &tr.covariance;
@@ -373,7 +385,7 @@ mod tests {
     #[test]
     fn sigma_zero_gives_a_zero_factor_and_the_deterministic_flow() {
         let m = Model::new(5, 35.25, 0.5, 1.0, 0.0, Control::open_loop(0.3, 2.0).unwrap()).unwrap();
-        let tr = exact_transition(&m, 1.0);
+        let tr = transition(&m, 1.0);
         assert!(tr.factor.iter().all(|&x| x == 0.0));
         // From p = 2 = x (the uniform flow), q_1 advances by 2.
         let y = DVector::from_fn(10, |i, _| {

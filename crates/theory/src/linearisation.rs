@@ -1,45 +1,15 @@
 //! The one place where a model of the general class becomes the linear model that the rest of
 //! this crate computes on, and the kind of every theory value that follows from it.
 //!
-//! Every other function of this crate (eigenvalues, stability, limit laws, the scheme's moments,
-//! waves) is the theory of a *linear* model ([`Model::is_linear`]): the quadratic potential with
-//! no control, the open loop or the linear closed loop (DESIGN.md, "The general model class").
-//! A consumer holding any model calls [`Linearisation::of`] once and passes
-//! [`Linearisation::model`] on; the kinds of the values it then reports are
-//! [`Linearisation::continuous`] and [`Linearisation::scheme`].
+//! Every other function of this crate (eigenvalues, stability, limit laws, the integrators'
+//! moments, waves) is the theory of a *linear* model ([`Model::is_linear`]): the quadratic
+//! potential with no control, the open loop or the linear closed loop (docs/DESIGN.md, "The
+//! model in one screen"). A consumer holding any model calls [`Linearisation::of`] once and
+//! passes [`Linearisation::model`] on; the kinds of the values it then reports are
+//! [`Linearisation::continuous`] and [`Linearisation::integrator`].
 
+use crate::TheoryKind;
 use phcf_core::{Control, Kink, Model};
-use std::fmt;
-
-/// What a theory value is (the column `theory_kind` of summary.parquet).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum TheoryKind {
-    /// `exact`: the exact value of the linear model in continuous time.
-    Exact,
-    /// `scheme`: the exact value of the linear model under the paper's scheme at the run's δt
-    /// (what a simulation at that δt must match up to Monte-Carlo error).
-    Scheme,
-    /// `linearised`: the value of the linearisation at the uniform flow of a nonlinear model
-    /// (continuous time or scheme alike): a small-noise approximation, not an exact value.
-    Linearised,
-}
-
-impl TheoryKind {
-    /// The name written to `theory_kind`: `exact`, `scheme` or `linearised`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            TheoryKind::Exact => "exact",
-            TheoryKind::Scheme => "scheme",
-            TheoryKind::Linearised => "linearised",
-        }
-    }
-}
-
-impl fmt::Display for TheoryKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// A model and its linearisation at the uniform flow h* = L/N, speeds p* = V(h*) (closed
 /// loop), x (open loop) or the initial speed (none):
@@ -98,9 +68,16 @@ impl Linearisation {
         if self.exact { TheoryKind::Exact } else { TheoryKind::Linearised }
     }
 
-    /// The kind of a value of the scheme at δt: `scheme` for a linear model, else `linearised`.
-    pub fn scheme(&self) -> TheoryKind {
+    /// The kind of a value of the integrator at δt (Euler–Maruyama or BAOAB): `scheme` for a
+    /// linear model, else `linearised`.
+    pub fn integrator(&self) -> TheoryKind {
         if self.exact { TheoryKind::Scheme } else { TheoryKind::Linearised }
+    }
+
+    /// The old name of [`Linearisation::integrator`], removed once the call sites move.
+    #[doc(hidden)]
+    pub fn scheme(&self) -> TheoryKind {
+        self.integrator()
     }
 
     /// h* = L/N, the gap of the uniform flow.
@@ -135,17 +112,18 @@ pub fn kink_note(kink: &Kink) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::fig3;
+    use crate::{continuous, euler_maruyama};
     use nalgebra::Complex;
     use phcf_core::{Potential, SpeedFunction};
     use std::f64::consts::PI;
 
     #[test]
     fn a_linear_model_is_its_own_exact_linearisation() {
-        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        let m = fig3(20);
         let l = Linearisation::of(&m).unwrap();
         assert_eq!(*l.model(), m);
-        assert_eq!((l.continuous(), l.scheme()), (TheoryKind::Exact, TheoryKind::Scheme));
+        assert_eq!((l.continuous(), l.integrator()), (TheoryKind::Exact, TheoryKind::Scheme));
         assert_eq!((l.curvature(), l.slope(), l.gap()), (0.25, Some(1.0), 7.05));
         assert!((l.speed() - 2.05).abs() < 1e-15);
     }
@@ -160,7 +138,7 @@ mod tests {
             .unwrap();
         let l = Linearisation::of(&m).unwrap();
         assert_eq!(l.continuous(), TheoryKind::Linearised);
-        assert_eq!(l.scheme(), TheoryKind::Linearised);
+        assert_eq!(l.integrator(), TheoryKind::Linearised);
         // h* = 2.5: U'' = 0.25 + 0.5/1.5², V' = 1 − tanh²(0.5), V = tanh(0.5) + tanh(2).
         let (u2, v1) = (0.25 + 0.5 / 2.25, 1.0 - 0.5f64.tanh().powi(2));
         assert!((l.curvature() - u2).abs() < 1e-15 && (l.slope().unwrap() - v1).abs() < 1e-15);
@@ -217,9 +195,9 @@ mod tests {
     }
 
     /// σ = 0 from a small perturbation ε of mode 1: the nonlinear scheme follows the linearised
-    /// scheme's mode map M_1 (crate::scheme_step of the linearisation): after 30 time units the
-    /// relative distance is below 10ε and falls by 4 when ε halves (second order, see below), for
-    /// a stable and an unstable Bando flow with the log barrier.
+    /// scheme's mode map M_1 (`euler_maruyama::step` of the linearisation): after 30 time units
+    /// the relative distance is below 10ε and falls by 4 when ε halves (second order, see below),
+    /// for a stable and an unstable Bando flow with the log barrier.
     #[test]
     fn the_nonlinear_scheme_follows_the_linearised_one_from_a_small_perturbation() {
         let v = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
@@ -242,7 +220,7 @@ mod tests {
                 for _ in 0..steps {
                     step(&m, dt, &mut gaps, &mut speeds);
                 }
-                let mm = crate::scheme_step(lin.model(), dt, 1);
+                let mm = euler_maruyama::step(lin.model(), dt, 1);
                 let mut z = nalgebra::Vector2::new(z0[0], z0[1]);
                 for _ in 0..steps {
                     z = mm * z;
@@ -257,7 +235,7 @@ mod tests {
             // first correction to mode 1 is cubic: the relative distance is O(ε²).
             let ratio = errs[0] / errs[1];
             assert!((3.2..4.8).contains(&ratio), "γ = {gamma}: second order in ε, ratio {ratio}");
-            let stable = crate::stability(&m).stable;
+            let stable = continuous::stability(&m).stable;
             assert_eq!(stable, gamma > 1.0, "γ = {gamma}: the linearised verdict");
         }
     }

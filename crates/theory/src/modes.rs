@@ -1,6 +1,10 @@
 //! The Fourier modes of the ring: every N×N block of the seed's B is circulant, so the unitary
 //! DFT x̂_j = N^{-1/2} Σ_n x_n ω^{-jn}, ω = e^{2πi/N}, splits z = (Δq, p) into N independent
 //! two-dimensional complex modes ẑ_j = (Δq̂_j, p̂_j) (seed, section 3).
+//!
+//! Here: the 2×2 matrix of one mode ([`ModeMatrix`]), the continuous-time drift B_j of mode j
+//! ([`drift`]) and its noise ([`noise`]); the one-step maps of the integrators are built from
+//! them ([`crate::euler_maruyama::step`], [`crate::baoab::step`]).
 
 use nalgebra::{Complex, Matrix2};
 use phcf_core::Model;
@@ -58,7 +62,7 @@ pub(crate) fn wave(n: usize, j: usize) -> Wave {
 ///
 /// # Panics
 /// If j ≥ N.
-pub fn mode_drift(model: &Model, j: usize) -> ModeMatrix {
+pub fn drift(model: &Model, j: usize) -> ModeMatrix {
     let d = model.drift();
     let w = wave(model.vehicles(), j);
     ModeMatrix::new(
@@ -71,7 +75,7 @@ pub fn mode_drift(model: &Model, j: usize) -> ModeMatrix {
 
 /// Q, the noise covariance of every mode in continuous time: ΣΣ* in mode coordinates,
 /// diag(0, σ²), since the DFT of the standard Brownian motion W is unitary (E|dŴ_j|² = dt).
-pub fn mode_noise(model: &Model) -> ModeMatrix {
+pub fn noise(model: &Model) -> ModeMatrix {
     let s2 = model.sigma() * model.sigma();
     ModeMatrix::new(Complex::ZERO, Complex::ZERO, Complex::ZERO, Complex::new(s2, 0.0))
 }
@@ -84,6 +88,22 @@ pub(crate) fn characteristic(model: &Model, j: usize) -> (Complex<f64>, Complex<
     let a = Complex::new(d.beta * w.mu + d.gamma, 0.0);
     let b = d.alpha2 * w.mu + d.c_gap * w.one_minus_omega;
     (a, b)
+}
+
+/// The roots of λ² + aλ + b = 0, ordered [b/r, r] with r = −(a + s)/2 and s = ±√(a² − 4b) the
+/// root with Re(ā s) ≥ 0 (no cancellation in a + s; the second root from Vieta, r₀ r₁ = b).
+///
+/// For real a ≥ 0, s is the principal square root and the order is the seed's: index k = 0 is
+/// ½[−a + √(a² − 4b)] and k = 1 is ½[−a − √(a² − 4b)].
+pub(crate) fn quadratic_roots(a: Complex<f64>, b: Complex<f64>) -> [Complex<f64>; 2] {
+    let mut s = (a * a - 4.0 * b).sqrt();
+    if (a.conj() * s).re < 0.0 {
+        s = -s;
+    }
+    let r1 = -(a + s) / 2.0;
+    // r1 = 0 only if a = s = 0, hence b = 0: a double root at 0.
+    let r0 = if r1 == Complex::ZERO { Complex::ZERO } else { b / r1 };
+    [r0, r1]
 }
 
 #[cfg(test)]
@@ -122,11 +142,11 @@ mod tests {
         for m in models {
             let blocks = dense::to_modes(&dense::b(&m));
             for (j, bj) in blocks.iter().enumerate() {
-                assert!((bj - mode_drift(&m, j)).norm() < 1e-13, "{m:?} j = {j}");
+                assert!((bj - drift(&m, j)).norm() < 1e-13, "{m:?} j = {j}");
             }
             let q = dense::to_modes(&dense::noise(&m));
             for qj in &q {
-                assert!((qj - mode_noise(&m)).norm() < 1e-13);
+                assert!((qj - noise(&m)).norm() < 1e-13);
             }
         }
     }

@@ -1,21 +1,14 @@
 //! The transients on the threads of a pool equal the one-thread transients bit for bit.
 
 use super::*;
-use crate::baoab::recursion;
-use crate::transient::{
-    Recursion, Transient, at_records_sequential, at_records_windowed, continuous_sequential,
-    continuous_windowed,
-};
-use crate::{baoab_transient, continuous_transient, scheme_transient};
-use phcf_core::{Control, Model, TimeGrid};
+use crate::continuous::{transient_sequential, transient_windowed};
+use crate::transient::{Transient, at_records_sequential, at_records_windowed};
+use crate::{baoab, continuous, euler_maruyama, fixtures};
+use phcf_core::{Model, TimeGrid};
 
 /// An open loop (stable) and the closed loop of the seed's Fig. 3 (unstable), N vehicles.
 fn models(n: usize) -> Vec<Model> {
-    let l = 7.05 * n as f64;
-    vec![
-        Model::new(n, l, 0.5, 1.0, 0.9, Control::open_loop(0.3, 2.05).unwrap()).unwrap(),
-        Model::new(n, l, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap(),
-    ]
+    vec![fixtures::models(n)[1], fixtures::fig3(n)]
 }
 
 /// δt = 0.01 to t = 0.7, recording every 1, 7 and 35 steps.
@@ -64,21 +57,22 @@ fn scheme_and_baoab_transients_are_bit_identical_on_any_threads_and_windows() {
             for g in grids() {
                 let p0 = m.uniform_speed();
                 let what = format!("N = {n}, {m:?}, record every {}", g.record_every());
-                let seq = bits(&at_records_sequential(&m, &g, Recursion::scheme(&m, g.dt(), p0)));
-                let seq_b = bits(&at_records_sequential(&m, &g, recursion(&m, g.dt(), p0)));
-                assert_eq!(bits(&scheme_transient(&m, &g, p0)), seq, "{what}");
-                assert_eq!(bits(&baoab_transient(&m, &g, p0)), seq_b, "{what}");
+                let seq =
+                    bits(&at_records_sequential(&m, &g, euler_maruyama::recursion(&m, g.dt(), p0)));
+                let seq_b = bits(&at_records_sequential(&m, &g, baoab::recursion(&m, g.dt(), p0)));
+                assert_eq!(bits(&euler_maruyama::transient(&m, &g, p0)), seq, "{what}");
+                assert_eq!(bits(&baoab::transient(&m, &g, p0)), seq_b, "{what}");
                 for threads in [1, 3] {
                     let pool = pool(threads);
-                    let par = pool.install(|| scheme_transient(&m, &g, p0));
+                    let par = pool.install(|| euler_maruyama::transient(&m, &g, p0));
                     assert_eq!(bits(&par), seq, "{what}, {threads} threads");
-                    let par = pool.install(|| baoab_transient(&m, &g, p0));
+                    let par = pool.install(|| baoab::transient(&m, &g, p0));
                     assert_eq!(bits(&par), seq_b, "BAOAB, {what}, {threads} threads");
                     for w in [1, 3] {
-                        let r = Recursion::scheme(&m, g.dt(), p0);
+                        let r = euler_maruyama::recursion(&m, g.dt(), p0);
                         let par = pool.install(|| at_records_windowed(&m, &g, r, w));
                         assert_eq!(bits(&par), seq, "{what}, {threads} threads, window {w}");
-                        let r = recursion(&m, g.dt(), p0);
+                        let r = baoab::recursion(&m, g.dt(), p0);
                         let par = pool.install(|| at_records_windowed(&m, &g, r, w));
                         assert_eq!(
                             bits(&par),
@@ -103,14 +97,14 @@ fn continuous_transients_are_bit_identical_on_any_threads_and_windows() {
         for m in models(n) {
             for times in [&record_times[..], &uneven[..]] {
                 let what = format!("N = {n}, {m:?}, times {times:?}");
-                let seq = bits(&continuous_sequential(&m, times, 1.3));
-                assert_eq!(bits(&continuous_transient(&m, times, 1.3)), seq, "{what}");
+                let seq = bits(&transient_sequential(&m, times, 1.3));
+                assert_eq!(bits(&continuous::transient(&m, times, 1.3)), seq, "{what}");
                 for threads in [1, 3] {
                     let pool = pool(threads);
-                    let par = pool.install(|| continuous_transient(&m, times, 1.3));
+                    let par = pool.install(|| continuous::transient(&m, times, 1.3));
                     assert_eq!(bits(&par), seq, "{what}, {threads} threads");
                     for w in [1, 3] {
-                        let par = pool.install(|| continuous_windowed(&m, times, 1.3, w));
+                        let par = pool.install(|| transient_windowed(&m, times, 1.3, w));
                         assert_eq!(bits(&par), seq, "{what}, {threads} threads, window {w}");
                     }
                 }

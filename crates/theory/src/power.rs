@@ -1,4 +1,5 @@
-//! The power balance of the Hamiltonian in continuous time (Itô's formula for H).
+//! The power balance of the Hamiltonian in continuous time (Itô's formula for H): [`balance`]
+//! of the moments at one time, its terms in [`Balance`].
 
 use crate::modes::wave;
 use crate::moments::Moments;
@@ -37,7 +38,7 @@ use phcf_core::Model;
 ///
 /// [`Drift`]: phcf_core::Drift
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PowerBalance {
+pub struct Balance {
     /// −β E|Ap|², the dissipation of the speed alignment.
     pub alignment: f64,
     /// −γ E|p|², the dissipation of the relaxation.
@@ -48,7 +49,7 @@ pub struct PowerBalance {
     pub noise: f64,
 }
 
-impl PowerBalance {
+impl Balance {
     /// dE\[H\]/dt, the sum of the four terms.
     pub fn total(&self) -> f64 {
         self.alignment + self.relaxation + self.port + self.noise
@@ -56,11 +57,11 @@ impl PowerBalance {
 }
 
 /// The right-hand side of the power balance dE\[H\]/dt at the moments of one time (continuous
-/// time; see [`PowerBalance`] for the identity).
+/// time; see [`Balance`] for the identity).
 ///
 /// # Panics
 /// If `moments` is not for `model.vehicles()` vehicles.
-pub fn power_balance(model: &Model, moments: &Moments) -> PowerBalance {
+pub fn balance(model: &Model, moments: &Moments) -> Balance {
     let n = model.vehicles();
     assert_eq!(moments.vehicles(), n, "moments of another ring size");
     let d = model.drift();
@@ -74,7 +75,7 @@ pub fn power_balance(model: &Model, moments: &Moments) -> PowerBalance {
         p_dq += pj[(1, 0)].re;
     }
     let s2 = model.sigma() * model.sigma();
-    PowerBalance {
+    Balance {
         alignment: -d.beta * ap2,
         relaxation: -d.gamma * p2,
         port: d.c0 * n as f64 * m + d.c_gap * p_dq,
@@ -85,25 +86,21 @@ pub fn power_balance(model: &Model, moments: &Moments) -> PowerBalance {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::continuous_moments;
+    use crate::continuous;
+    use crate::fixtures::{fig3, models};
     use phcf_core::Control;
 
     #[test]
     fn balance_is_the_time_derivative_of_the_expected_energy() {
-        let c = |g, t, l| Control::closed_loop(g, t, l).unwrap();
-        let models = [
-            Model::new(6, 42.3, 0.8, 0.6, 1.1, Control::None).unwrap(),
-            Model::new(7, 49.35, 0.5, 1.0, 0.9, Control::open_loop(0.3, 2.05).unwrap()).unwrap(),
-            Model::new(8, 56.4, 0.5, 1.0, 1.0, c(1.0, 1.0, 5.0)).unwrap(),
-            Model::new(5, 35.25, 1.0, 0.5, 1.3, c(1.0, 1.0, 5.0)).unwrap(),
-        ];
+        // Uncontrolled, open loop, the seed's Fig. 3 and a stable closed loop.
+        let models = [models(6)[0], models(7)[1], fig3(8), models(5)[2]];
         for m in models {
             let n = m.vehicles() as f64;
-            let h = |t: f64| n * continuous_moments(&m, t, 0.4).energy(&m);
+            let h = |t: f64| n * continuous::moments(&m, t, 0.4).energy(&m);
             for t in [0.3, 2.0, 6.0] {
                 let dh = 1e-4;
                 let fd = (h(t + dh) - h(t - dh)) / (2.0 * dh);
-                let b = power_balance(&m, &continuous_moments(&m, t, 0.4));
+                let b = balance(&m, &continuous::moments(&m, t, 0.4));
                 let scale = b.alignment.abs() + b.relaxation.abs() + b.port.abs() + b.noise;
                 assert!((fd - b.total()).abs() < 1e-7 * scale, "{m:?} t = {t}: {fd} vs {b:?}");
             }
@@ -115,7 +112,7 @@ mod tests {
         // All speeds p0, all gaps L/N: E|Ap|² = 0, E|p|² = N p0², E[p·u]·γ = N p0 (c0 + c_gap L/N).
         let m = Model::new(4, 20.0, 0.5, 1.0, 2.0, Control::closed_loop(0.5, 2.0, 1.0).unwrap())
             .unwrap();
-        let b = power_balance(&m, &continuous_moments(&m, 0.0, 3.0));
+        let b = balance(&m, &continuous::moments(&m, 0.0, 3.0));
         assert_eq!(b.alignment, 0.0);
         assert_eq!(b.relaxation, -0.5 * 4.0 * 9.0);
         assert!((b.port - 4.0 * 3.0 * (-0.25 + 0.25 * 5.0)).abs() < 1e-14);

@@ -1,23 +1,20 @@
-//! The Gaussian limit laws: stationary moments of the continuous-time model (section 3) and of
-//! the paper's scheme at a finite step δt.
+//! The Gaussian limit laws ([`Stationary`]): of the continuous-time model (section 3,
+//! [`crate::continuous::stationary`]) and of each integrator at a finite step δt
+//! ([`crate::euler_maruyama::stationary`], [`crate::baoab::stationary`]).
 
-use crate::lyapunov::{continuous_lyapunov, discrete_lyapunov};
-use crate::modes::{ModeMatrix, mode_drift, mode_noise};
+use crate::modes::ModeMatrix;
 use crate::moments::{DeviationSums, Moments};
-use crate::parallel::map_modes;
-use crate::scheme::{scheme_noise, scheme_stability, scheme_step};
-use crate::stability::stability;
 use phcf_core::Model;
 
 /// The stationary (limit) moments. A field is `None` when the regime has no limit for it: the
-/// mean-speed fields when p̄ does not converge (γ = 0: a Brownian motion; for the scheme also
-/// γδt ≥ 2), the deviation fields when some mode j ≥ 1 does not decay, and the fields that need
+/// mean-speed fields when p̄ does not converge (γ = 0: a Brownian motion; for Euler–Maruyama
+/// also γδt ≥ 2), the deviation fields when some mode j ≥ 1 does not decay, and the fields that need
 /// both (Var(p_n), E\[H/N\]) when either is missing. The limit does not depend on the start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stationary {
     /// lim E[p̄] = (c0 + c_gap L/N)/γ: x (open loop), (L/N − ℓ)/T (closed loop).
     pub mean_speed: Option<f64>,
-    /// lim Var[p̄]: σ²/(2γN) in continuous time, σ²/(Nγ(2 − γδt)) for the scheme.
+    /// lim Var[p̄]: σ²/(2γN) in continuous time, σ²/(Nγ(2 − γδt)) for Euler–Maruyama.
     pub mean_speed_variance: Option<f64>,
     /// The stationary covariances P_j of the deviation modes, element j − 1 for j = 1, …, N−1.
     pub modes: Option<Vec<ModeMatrix>>,
@@ -66,74 +63,23 @@ impl Stationary {
     }
 }
 
-/// The stationary moments of the continuous-time model (seed, section 3): p̄ is an OU process
-/// dp̄ = (c0 + c_gap L/N − γp̄)dt + (σ/N)ΣdW_n with limit N((c0 + c_gap L/N)/γ, σ²/(2γN)) when
-/// γ > 0; each deviation mode j ≥ 1 has the stationary covariance B_j P + P B_j* + Q = 0,
-/// Q = diag(0, σ²), when [`stability`] says `stable`.
-pub fn stationary(model: &Model) -> Stationary {
-    let n = model.vehicles();
-    let d = model.drift();
-    let mean = (d.gamma > 0.0).then(|| {
-        let s2 = model.sigma() * model.sigma();
-        ((d.c0 + d.c_gap * model.mean_gap()) / d.gamma, s2 / (2.0 * d.gamma * n as f64))
-    });
-    let q = mode_noise(model);
-    let modes = if stability(model).stable {
-        map_modes(n - 1, |i| continuous_lyapunov(&mode_drift(model, i + 1), &q))
-            .into_iter()
-            .collect()
-    } else {
-        None
-    };
-    Stationary::assemble(model, mean, modes)
-}
-
-/// The stationary moments of the paper's scheme at step δt, which a long simulation at that δt
-/// matches exactly (up to Monte-Carlo error): p̄ follows
-/// p̄⁺ = p̄ + δt(c0 + c_gap L/N − γp̄) + σ√δt mean(ξ), so v⁺ = (1 − γδt)² v + σ²δt/N with the limit
-/// σ²/(Nγ(2 − γδt)) when 0 < γδt < 2; each deviation mode solves P = M_j P M_j* + Q_j
-/// ([`scheme_step`], [`scheme_noise`]) when every ρ(M_j) < 1.
-///
-/// # Panics
-/// If δt is not finite and > 0.
-pub fn scheme_stationary(model: &Model, dt: f64) -> Stationary {
-    let n = model.vehicles();
-    let d = model.drift();
-    let s = scheme_stability(model, dt);
-    let mean = s.mean_speed_converges.then(|| {
-        let s2 = model.sigma() * model.sigma();
-        let gdt = d.gamma * dt;
-        ((d.c0 + d.c_gap * model.mean_gap()) / d.gamma, s2 / (n as f64 * d.gamma * (2.0 - gdt)))
-    });
-    let modes = if s.stable {
-        map_modes(n - 1, |i| {
-            let j = i + 1;
-            discrete_lyapunov(&scheme_step(model, dt, j), &scheme_noise(model, dt, j))
-        })
-        .into_iter()
-        .collect()
-    } else {
-        None
-    };
-    Stationary::assemble(model, mean, modes)
-}
-
 #[cfg(test)]
 mod tests {
-    use super::*;
-    use crate::dense;
-    use phcf_core::Control;
+    use crate::continuous::stationary;
+    use crate::euler_maruyama;
+    use crate::fixtures::{self, fig3};
+    use crate::{dense, power};
+    use phcf_core::{Control, Model};
 
+    // The stable closed loop, the open loop and the uncontrolled model of the fixtures.
     fn closed_stable(n: usize) -> Model {
-        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        Model::new(n, 7.05 * n as f64, 1.0, 0.5, 1.3, c).unwrap()
+        fixtures::models(n)[2]
     }
     fn open(n: usize) -> Model {
-        Model::new(n, 7.05 * n as f64, 0.5, 1.0, 0.9, Control::open_loop(0.3, 2.05).unwrap())
-            .unwrap()
+        fixtures::models(n)[1]
     }
     fn none(n: usize) -> Model {
-        Model::new(n, 7.05 * n as f64, 0.8, 0.6, 1.1, Control::None).unwrap()
+        fixtures::models(n)[0]
     }
 
     fn close(a: f64, b: f64, rel: f64) -> bool {
@@ -143,7 +89,7 @@ mod tests {
     #[test]
     fn scheme_law_matches_the_dense_recursion_to_convergence() {
         for (m, dt) in [(closed_stable(5), 0.05), (open(5), 0.02), (none(5), 0.05)] {
-            let law = scheme_stationary(&m, dt);
+            let law = euler_maruyama::stationary(&m, dt);
             let (dm, mut dq) = dense::scheme(&m, dt);
             if m.gamma() == 0.0 {
                 // p̄ diverges: drive the dense recursion with the deviation noise only.
@@ -197,7 +143,7 @@ mod tests {
         assert_eq!(law.mean_speed, Some(2.05));
         assert!(close(law.mean_speed_variance.unwrap(), 0.81 / (2.0 * 0.3 * 20.0), 1e-15));
         let dt = 0.1;
-        let law = scheme_stationary(&m, dt);
+        let law = euler_maruyama::stationary(&m, dt);
         assert!(close(law.mean_speed.unwrap(), 2.05, 1e-15));
         let want = 0.81 / (20.0 * 0.3 * (2.0 - 0.3 * dt));
         assert!(close(law.mean_speed_variance.unwrap(), want, 1e-15));
@@ -210,13 +156,11 @@ mod tests {
 
     #[test]
     fn no_deviation_law_when_a_mode_does_not_decay() {
-        let fig3 =
-            Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap())
-                .unwrap();
+        let fig3 = fig3(20);
         let law = stationary(&fig3);
         assert!(law.modes.is_none() && law.speed_variance.is_none() && law.energy.is_none());
         assert!(law.mean_speed.is_some(), "p̄ still converges");
-        assert!(scheme_stationary(&fig3, 0.001).modes.is_none());
+        assert!(euler_maruyama::stationary(&fig3, 0.001).modes.is_none());
         let no_potential =
             Model::new(6, 42.0, 0.0, 1.0, 1.0, Control::open_loop(0.3, 1.0).unwrap()).unwrap();
         assert!(stationary(&no_potential).gap_variance.is_none());
@@ -229,7 +173,7 @@ mod tests {
         for m in [closed_stable(8), open(8), none(8)] {
             let exact = stationary(&m);
             let err = |dt: f64| {
-                let s = scheme_stationary(&m, dt);
+                let s = euler_maruyama::stationary(&m, dt);
                 let e = match (s.energy, exact.energy) {
                     (Some(a), Some(b)) => a - b,
                     _ => f64::NAN,
@@ -254,7 +198,7 @@ mod tests {
     #[test]
     fn continuous_power_balance_vanishes_at_the_limit_law() {
         for m in [closed_stable(7), open(7)] {
-            let b = crate::power_balance(&m, &stationary(&m).moments().unwrap());
+            let b = power::balance(&m, &stationary(&m).moments().unwrap());
             let scale = b.noise.abs();
             assert!(b.total().abs() < 1e-12 * scale, "{b:?}");
         }

@@ -1,11 +1,11 @@
-//! Transient moments from the uniform start (all gaps L/N, all speeds p0): the exact moments of
-//! the paper's scheme step by step, and of the continuous-time model at given times.
+//! Transient moments from the uniform start (all gaps L/N, all speeds p0), [`Transient`]: the
+//! exact moment recursion of an integrator's one-step map, step by step ([`Recursion`], used by
+//! [`crate::euler_maruyama::transient`] and [`crate::baoab::transient`]); the continuous-time
+//! moments at given times are [`crate::continuous::transient`].
 
-use crate::lyapunov::{Increment, ou_increment};
-use crate::modes::{ModeMatrix, mode_drift, mode_noise};
+use crate::modes::ModeMatrix;
 use crate::moments::Moments;
 use crate::parallel::{Snapshots, parallel, window};
-use crate::scheme::{check_dt, scheme_noise, scheme_step};
 use phcf_core::{Model, TimeGrid};
 use rayon::prelude::*;
 
@@ -37,7 +37,7 @@ impl Transient {
         self.push_row(t, row(model, m));
     }
 
-    fn push_row(&mut self, t: f64, r: [f64; 8]) {
+    pub(crate) fn push_row(&mut self, t: f64, r: [f64; 8]) {
         self.times.push(t);
         self.mean_speed.push(r[0]);
         self.mean_speed_variance.push(r[1]);
@@ -51,7 +51,7 @@ impl Transient {
 }
 
 /// The observables of one time, in the order of [`Transient`]'s fields after `times`.
-fn row(model: &Model, m: &Moments) -> [f64; 8] {
+pub(crate) fn row(model: &Model, m: &Moments) -> [f64; 8] {
     [
         m.mean_speed,
         m.mean_speed_variance,
@@ -77,19 +77,19 @@ pub(crate) fn expand(n: usize, half: &[ModeMatrix]) -> Vec<ModeMatrix> {
         .collect()
 }
 
-/// How E p̄ and Var p̄ advance by one step of a scheme (the mean speed decouples from the
+/// How E p̄ and Var p̄ advance by one step of an integrator (the mean speed decouples from the
 /// deviation modes).
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum MeanStep {
-    /// The paper's scheme, p̄⁺ = p̄ + δt(c0 + c_gap L/N − γp̄) + σ√δt mean(ξ):
+    /// Euler–Maruyama (the paper's scheme), p̄⁺ = p̄ + δt(c0 + c_gap L/N − γp̄) + σ√δt mean(ξ):
     /// m⁺ = m + δt(c0 + c_gap L/N − γm), v⁺ = (1 − γδt)² v + σ²δt/N.
-    Scheme { dt: f64 },
+    EulerMaruyama { dt: f64 },
     /// An exact Ornstein–Uhlenbeck step (BAOAB's O): m⁺ = p* + e^{−γδt}(m − p*),
     /// v⁺ = e^{−2γδt} v + `fresh`.
     Ou { decay: f64, target: f64, fresh: f64 },
 }
 
-/// The exact moment recursion of a scheme's one-step map from the uniform start: E p̄ and
+/// The exact moment recursion of an integrator's one-step map from the uniform start: E p̄ and
 /// Var p̄ by [`MeanStep`], and every mode j = 1, …, ⌊N/2⌋ by P_j⁺ = M_j P_j M_j* + Q_j
 /// ([`step_mode`]).
 pub(crate) struct Recursion<'a> {
@@ -115,19 +115,10 @@ impl<'a> Recursion<'a> {
         Recursion { model, mean: p0, var: 0.0, mean_step, maps, cov }
     }
 
-    /// The paper's scheme at step δt.
-    pub(crate) fn scheme(model: &'a Model, dt: f64, p0: f64) -> Self {
-        check_dt(dt);
-        let maps = half(model.vehicles())
-            .map(|j| (scheme_step(model, dt, j), scheme_noise(model, dt, j)))
-            .collect();
-        Recursion::new(model, p0, MeanStep::Scheme { dt }, maps)
-    }
-
     /// Advances E p̄ and Var p̄ by one step.
     pub(crate) fn step_mean(&mut self) {
         match self.mean_step {
-            MeanStep::Scheme { dt } => {
+            MeanStep::EulerMaruyama { dt } => {
                 let d = self.model.drift();
                 let n = self.model.vehicles() as f64;
                 let s2 = self.model.sigma() * self.model.sigma();
@@ -173,24 +164,8 @@ pub(crate) fn step_mode(p: &mut ModeMatrix, (m, q): &(ModeMatrix, ModeMatrix)) {
     *p = m * *p * m.adjoint() + q;
 }
 
-/// The exact moments of the scheme after `steps` steps of δt from the uniform start at speed p0
-/// (e.g. `model.uniform_speed()`).
-///
-/// # Panics
-/// If δt is not finite and > 0.
-pub fn scheme_moments(model: &Model, dt: f64, steps: u64, p0: f64) -> Moments {
-    after_steps(Recursion::scheme(model, dt, p0), steps)
-}
-
-/// The exact expected observables of the scheme at every record time of `grid` (t = 0
-/// included), from the uniform start at speed p0: the per-mode recursion P⁺ = M_j P M_j* + Q_j
-/// iterated every step (O(steps · N)), stable or not.
-pub fn scheme_transient(model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
-    at_records(model, grid, Recursion::scheme(model, grid.dt(), p0))
-}
-
 /// The moments of E p̄, Var p̄ = `mean` and the half modes `cov` (modes 1..=N/2).
-fn moments_of(n: usize, mean: (f64, f64), cov: &[ModeMatrix]) -> Moments {
+pub(crate) fn moments_of(n: usize, mean: (f64, f64), cov: &[ModeMatrix]) -> Moments {
     Moments { mean_speed: mean.0, mean_speed_variance: mean.1, modes: expand(n, cov) }
 }
 
@@ -281,179 +256,12 @@ pub(crate) fn at_records_windowed(
     out
 }
 
-/// E[p̄(t)] and Var[p̄(t)] in continuous time: with r = c0 + c_gap L/N, E[p̄] = r/γ + (p0 − r/γ)e^{−γt}
-/// and Var[p̄] = σ²(1 − e^{−2γt})/(2γN) for γ > 0; E[p̄] = p0 and Var[p̄] = σ²t/N for γ = 0
-/// (seed, sections 3.1–3.2).
-fn mean_speed_law(model: &Model, t: f64, p0: f64) -> (f64, f64) {
-    let d = model.drift();
-    let n = model.vehicles() as f64;
-    let s2 = model.sigma() * model.sigma();
-    let r = d.c0 + d.c_gap * model.mean_gap();
-    if d.gamma > 0.0 {
-        let target = r / d.gamma;
-        let mean = target + (p0 - target) * (-d.gamma * t).exp();
-        (mean, -s2 * (-2.0 * d.gamma * t).exp_m1() / (2.0 * d.gamma * n))
-    } else {
-        (p0 + r * t, s2 * t / n)
-    }
-}
-
-/// Propagates the mode covariances of the continuous model from one time to the next, reusing
-/// the increment when the time step repeats.
-struct ContinuousPropagator<'a> {
-    model: &'a Model,
-    drifts: Vec<ModeMatrix>,
-    q: ModeMatrix,
-    cache: Option<(f64, Vec<Increment>)>,
-    t: f64,
-    cov: Vec<ModeMatrix>,
-}
-
-impl<'a> ContinuousPropagator<'a> {
-    fn new(model: &'a Model) -> Self {
-        let n = model.vehicles();
-        ContinuousPropagator {
-            model,
-            drifts: half(n).map(|j| mode_drift(model, j)).collect(),
-            q: mode_noise(model),
-            cache: None,
-            t: 0.0,
-            cov: vec![ModeMatrix::zeros(); n / 2],
-        }
-    }
-
-    /// P_j(t) = e^{B_j h} P_j(t − h) e^{B_j* h} + P_j(h), from the previous time if t is not
-    /// earlier, else from 0.
-    fn advance(&mut self, t: f64, p0: f64) -> Moments {
-        assert!(t >= 0.0 && t.is_finite(), "time t = {t} must be finite and >= 0");
-        if t < self.t {
-            self.t = 0.0;
-            self.cov.iter_mut().for_each(|p| *p = ModeMatrix::zeros());
-        }
-        let h = t - self.t;
-        if self.cache.as_ref().is_none_or(|(ch, _)| ch.to_bits() != h.to_bits()) {
-            let inc = self.drifts.iter().map(|b| ou_increment(b, &self.q, h)).collect();
-            self.cache = Some((h, inc));
-        }
-        let inc = &self.cache.as_ref().expect("just filled").1;
-        for (p, i) in self.cov.iter_mut().zip(inc) {
-            *p = i.exp * *p * i.exp.adjoint() + i.cov;
-        }
-        self.t = t;
-        let (mean_speed, mean_speed_variance) = mean_speed_law(self.model, t, p0);
-        let modes = expand(self.model.vehicles(), &self.cov);
-        Moments { mean_speed, mean_speed_variance, modes }
-    }
-}
-
-/// The exact moments of the continuous-time model at time t ≥ 0 from the uniform start at speed
-/// p0: each deviation mode has mean 0 and covariance P_j(t) = ∫_0^t e^{B_j s} Q e^{B_j* s} ds
-/// (Van Loan's integral, evaluated by scaling and squaring), Q = diag(0, σ²).
-///
-/// # Panics
-/// If t is not finite and ≥ 0.
-pub fn continuous_moments(model: &Model, t: f64, p0: f64) -> Moments {
-    ContinuousPropagator::new(model).advance(t, p0)
-}
-
-/// The exact expected observables of the continuous-time model at the given times (each finite
-/// and ≥ 0; nondecreasing times are propagated from one to the next), from the uniform start at
-/// speed p0. The reference for the scheme's weak error.
-///
-/// # Panics
-/// If a time is not finite and ≥ 0.
-pub fn continuous_transient(model: &Model, times: &[f64], p0: f64) -> Transient {
-    if parallel(model.vehicles() / 2) {
-        continuous_windowed(model, times, p0, window(model.vehicles()))
-    } else {
-        continuous_sequential(model, times, p0)
-    }
-}
-
-/// [`continuous_transient`] on one thread, time after time.
-pub(crate) fn continuous_sequential(model: &Model, times: &[f64], p0: f64) -> Transient {
-    let mut prop = ContinuousPropagator::new(model);
-    let mut out = Transient::default();
-    for &t in times {
-        let m = prop.advance(t, p0);
-        out.push(model, t, &m);
-    }
-    out
-}
-
-/// [`continuous_transient`] by windows of at most `max_window` times (≥ 1): what
-/// [`ContinuousPropagator::advance`] does at each time (restart from 0 when t goes back, a new
-/// increment when h changes) is the same for every mode, so it is decided first, on this
-/// thread; then chunks of modes advance in parallel through a window's times, each mode its own
-/// operations in order (its increment recomputed, by the same pure function, where the shared
-/// cache would be refilled), and each time's moments are built from the snapshots as before.
-pub(crate) fn continuous_windowed(
-    model: &Model,
-    times: &[f64],
-    p0: f64,
-    max_window: usize,
-) -> Transient {
-    let n = model.vehicles();
-    let prop = ContinuousPropagator::new(model);
-    // (restart, h, fresh increment) at each time, as `advance` decides them.
-    let mut plan = Vec::with_capacity(times.len());
-    let (mut last, mut cached) = (0.0_f64, None::<f64>);
-    for &t in times {
-        assert!(t >= 0.0 && t.is_finite(), "time t = {t} must be finite and >= 0");
-        let restart = t < last;
-        if restart {
-            last = 0.0;
-        }
-        let h = t - last;
-        let fresh = cached.is_none_or(|ch| ch.to_bits() != h.to_bits());
-        if fresh {
-            cached = Some(h);
-        }
-        plan.push((restart, h, fresh));
-        last = t;
-    }
-    let zero = Increment { exp: ModeMatrix::zeros(), cov: ModeMatrix::zeros() };
-    let mut states = vec![(ModeMatrix::zeros(), zero); n / 2];
-    let mut out = Transient::default();
-    let mut first = 0;
-    while first < times.len() {
-        let w = max_window.max(1).min(times.len() - first);
-        let snaps = Snapshots::advance(&mut states, w, |j, states, k, out| {
-            let (restart, h, fresh) = plan[first + k];
-            for (m, ((p, inc), o)) in states.iter_mut().zip(out).enumerate() {
-                if restart {
-                    *p = ModeMatrix::zeros();
-                }
-                if fresh {
-                    *inc = ou_increment(&prop.drifts[j + m], &prop.q, h);
-                }
-                let i = &*inc;
-                *p = i.exp * *p * i.exp.adjoint() + i.cov;
-                *o = *p;
-            }
-        });
-        let rows: Vec<[f64; 8]> = (0..w)
-            .into_par_iter()
-            .map(|k| {
-                let t = times[first + k];
-                row(model, &moments_of(n, mean_speed_law(model, t, p0), &snaps.at(k)))
-            })
-            .collect();
-        for (k, rw) in rows.into_iter().enumerate() {
-            out.push_row(times[first + k], rw);
-        }
-        first += w;
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixtures::{bias_ratios, close, models};
-    use crate::{dense, scheme_stationary, stationary};
+    use crate::fixtures::{bias_ratios, close, fig3, models};
+    use crate::{continuous, dense, euler_maruyama};
     use nalgebra::DMatrix;
-    use phcf_core::Control;
 
     /// E\[H/N\] of a dense mean and covariance.
     fn dense_energy(m: &Model, mean: &nalgebra::DVector<f64>, p: &DMatrix<f64>) -> f64 {
@@ -479,7 +287,7 @@ mod tests {
                     }
                     let obs = dense::observe(&p);
                     let mean = dense::scheme_mean(&m, dt, steps, p0);
-                    let mo = scheme_moments(&m, dt, steps as u64, p0);
+                    let mo = euler_maruyama::moments(&m, dt, steps as u64, p0);
                     let what = format!("{m:?} after {steps} steps");
                     assert!(close(obs.speed_variance, mo.speed_variance(), 1e-12), "{what}");
                     assert!(close(obs.gap_variance, mo.gap_variance(), 1e-12), "{what}");
@@ -504,13 +312,13 @@ mod tests {
     fn record_times_follow_the_grid() {
         let m = &models(5)[2];
         let grid = TimeGrid::new(0.01, 1.0, 0.25).unwrap();
-        let tr = scheme_transient(m, &grid, m.uniform_speed());
+        let tr = euler_maruyama::transient(m, &grid, m.uniform_speed());
         assert_eq!(tr.times, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
         assert_eq!(
             (tr.speed_variance[0], tr.gap_variance[0], tr.mean_speed_variance[0]),
             (0.0, 0.0, 0.0)
         );
-        let mo = scheme_moments(m, 0.01, 75, m.uniform_speed());
+        let mo = euler_maruyama::moments(m, 0.01, 75, m.uniform_speed());
         assert_eq!(tr.speed_variance[3], mo.speed_variance());
         assert_eq!(tr.energy[3], mo.energy(m));
         for v in [
@@ -530,21 +338,21 @@ mod tests {
         let u = &models(20)[0];
         let s2n = 1.1 * 1.1 / 20.0;
         let grid = TimeGrid::new(0.001, 5.0, 0.5).unwrap();
-        let tr = scheme_transient(u, &grid, 0.3);
+        let tr = euler_maruyama::transient(u, &grid, 0.3);
         for (t, v) in tr.times.iter().zip(&tr.mean_speed_variance) {
             assert!((v - s2n * t).abs() <= 1e-12 * s2n * t.max(1.0), "σ²t/N at t = {t}");
         }
         assert!(tr.mean_speed.iter().all(|&m| m == 0.3), "γ = 0: E[p̄] = p0");
-        let ct = continuous_transient(u, &[0.0, 1.0, 7.5], 0.3);
+        let ct = continuous::transient(u, &[0.0, 1.0, 7.5], 0.3);
         for (v, want) in ct.mean_speed_variance.iter().zip([0.0, s2n, 7.5 * s2n]) {
             assert!((v - want).abs() <= 1e-15 * want);
         }
         let o = &models(20)[1];
-        let late = continuous_moments(o, 200.0, 0.0);
+        let late = continuous::moments(o, 200.0, 0.0);
         assert!(close(late.mean_speed_variance, 0.81 / (2.0 * 0.3 * 20.0), 1e-15));
         assert!(close(late.mean_speed, 2.05, 1e-15));
         let grid = TimeGrid::new(0.1, 300.0, 300.0).unwrap();
-        let tr = scheme_transient(o, &grid, 0.0);
+        let tr = euler_maruyama::transient(o, &grid, 0.0);
         let want = 0.81 / (20.0 * 0.3 * (2.0 - 0.03));
         assert!(close(tr.mean_speed_variance[1], want, 1e-13));
     }
@@ -555,7 +363,7 @@ mod tests {
             let (b, q) = (dense::b(&m), dense::noise(&m));
             for t in [0.5, 2.0, 5.0] {
                 let obs = dense::observe(&dense::van_loan(&b, &q, t));
-                let mo = continuous_moments(&m, t, m.uniform_speed());
+                let mo = continuous::moments(&m, t, m.uniform_speed());
                 let what = format!("{m:?} at t = {t}");
                 assert!(close(obs.speed_variance, mo.speed_variance(), 1e-9), "{what}");
                 assert!(close(obs.gap_variance, mo.gap_variance(), 1e-9), "{what}");
@@ -569,9 +377,9 @@ mod tests {
     fn propagated_times_agree_with_direct_evaluation() {
         let m = &models(6)[3];
         let times = [0.0, 0.1, 0.2, 0.30000000000000004, 1.7, 0.4, 0.5];
-        let tr = continuous_transient(m, &times, 1.0);
+        let tr = continuous::transient(m, &times, 1.0);
         for (k, &t) in times.iter().enumerate() {
-            let direct = continuous_moments(m, t, 1.0);
+            let direct = continuous::moments(m, t, 1.0);
             assert!(close(tr.speed_variance[k], direct.speed_variance(), 1e-12), "t = {t}");
             assert!(close(tr.gap_variance[k], direct.gap_variance(), 1e-12), "t = {t}");
             assert!(close(tr.energy[k], direct.energy(m), 1e-12), "t = {t}");
@@ -581,8 +389,9 @@ mod tests {
     #[test]
     fn scheme_moments_converge_to_the_continuous_ones_with_order_one() {
         for m in models(8) {
-            let ratios =
-                bias_ratios(&m, [0.02, 0.01, 0.005], |dt, k| scheme_moments(&m, dt, k, 1.2));
+            let ratios = bias_ratios(&m, [0.02, 0.01, 0.005], |dt, k| {
+                euler_maruyama::moments(&m, dt, k, 1.2)
+            });
             assert!(ratios.iter().flatten().all(|r| (1.6..2.5).contains(r)), "{m:?}: {ratios:?}");
         }
     }
@@ -591,12 +400,12 @@ mod tests {
     fn long_runs_reach_the_stationary_laws() {
         for m in &models(6)[1..3] {
             let dt = 0.05;
-            let s = scheme_stationary(m, dt).moments().unwrap();
-            let late = scheme_moments(m, dt, 20_000, 0.0);
+            let s = euler_maruyama::stationary(m, dt).moments().unwrap();
+            let late = euler_maruyama::moments(m, dt, 20_000, 0.0);
             assert!(close(late.speed_variance(), s.speed_variance(), 1e-12));
             assert!(close(late.energy(m), s.energy(m), 1e-12));
-            let c = stationary(m).moments().unwrap();
-            let late = continuous_moments(m, 1000.0, 0.0);
+            let c = continuous::stationary(m).moments().unwrap();
+            let late = continuous::moments(m, 1000.0, 0.0);
             assert!(close(late.gap_variance(), c.gap_variance(), 1e-12));
             assert!(close(late.energy(m), c.energy(m), 1e-12));
         }
@@ -604,14 +413,12 @@ mod tests {
 
     #[test]
     fn unstable_modes_grow_at_twice_the_growth_rate() {
-        let fig3 =
-            Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap())
-                .unwrap();
+        let fig3 = fig3(20);
         let dt = 0.01;
-        let rate = crate::scheme_growth_rate(&fig3, dt);
+        let rate = euler_maruyama::growth_rate(&fig3, dt);
         // Late enough for E[V] ∝ e^{2rt} (rt ≫ 1): the slope of log E[V] from t = 2000 to 4000.
-        let a = scheme_moments(&fig3, dt, 200_000, 2.05);
-        let b = scheme_moments(&fig3, dt, 400_000, 2.05);
+        let a = euler_maruyama::moments(&fig3, dt, 200_000, 2.05);
+        let b = euler_maruyama::moments(&fig3, dt, 400_000, 2.05);
         let slope = (b.speed_variance().ln() - a.speed_variance().ln()) / 2000.0;
         assert!((slope - 2.0 * rate).abs() < 1e-6 * rate, "slope {slope} vs 2·{rate}");
     }

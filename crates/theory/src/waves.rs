@@ -12,7 +12,8 @@
 //!
 //! taking for j ≤ N/2 the least-damped root λ_j of the factor j of the characteristic equation
 //! (the mode N − j has the conjugate roots and the wave number −k_j, so the same c_j). For the
-//! waves of the closed loop this root has Im λ_j > 0 (the branch with Im λ_j > 0 of DESIGN.md):
+//! waves of the closed loop this root has Im λ_j > 0 (the branch with Im λ_j > 0 of
+//! docs/DESIGN.md, "Stop-and-go waves"):
 //! to first order in k_j, λ² + λ(βμ_j + γ) + α²μ_j + (γ/T)(1 − ω^j) = 0 with 1 − ω^j ≈ −ik_j
 //! has the slow root λ ≈ i k_j/T, so Im λ_j > 0 and c_j → p* − h*/T = V(h*) − h*V'(h*) as
 //! k_j → 0: the long-wave limit, −ℓ/T for the linear closed loop (−5 for the seed's Fig. 3).
@@ -22,7 +23,7 @@
 //! damped waves running both ways at p* ∓ h* Im λ/k_j; their mean phase speed, the one a
 //! phase-winding estimate of the mode sees, is c_j = p* − h*(Im λ_{j,0} + Im λ_{j,1})/(2k_j) = p*.
 
-use crate::eigen::eigenvalues;
+use crate::continuous::eigenvalues;
 use nalgebra::Complex;
 use phcf_core::{Control, Model};
 
@@ -43,7 +44,7 @@ pub struct ModeWave {
 
 /// The wave of every mode j = 1, …, ⌊N/2⌋ of a linear model (see the module's convention),
 /// with p* = [`Model::uniform_speed`] and h* = L/N.
-pub fn mode_waves(model: &Model) -> Vec<ModeWave> {
+pub fn per_mode(model: &Model) -> Vec<ModeWave> {
     let n = model.vehicles();
     let eig = eigenvalues(model);
     let (p, h) = (model.uniform_speed(), model.mean_gap());
@@ -66,8 +67,8 @@ pub fn mode_waves(model: &Model) -> Vec<ModeWave> {
 
 /// The wave of the least-damped (or most unstable) mode: the j ≤ N/2 of the largest Re λ_j
 /// (the smallest such j), the mode a noisy or a growing run is dominated by.
-pub fn dominant_wave(model: &Model) -> ModeWave {
-    mode_waves(model)
+pub fn dominant(model: &Model) -> ModeWave {
+    per_mode(model)
         .into_iter()
         .fold(None, |best: Option<ModeWave>, w| match best {
             Some(b) if b.lambda.re >= w.lambda.re => Some(b),
@@ -92,29 +93,26 @@ pub fn long_wave_speed(model: &Model) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Linearisation, stability};
+    use crate::continuous::stability;
+    use crate::fixtures::fig3;
+    use crate::linearisation::Linearisation;
     use phcf_core::SpeedFunction;
-
-    fn fig3(n: usize) -> Model {
-        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, c).unwrap()
-    }
 
     #[test]
     fn figure_3_waves_run_backwards_towards_minus_l_over_t() {
         let m = fig3(20);
-        let w = dominant_wave(&m);
+        let w = dominant(&m);
         assert_eq!(w.mode, 1);
         assert_eq!(w.mode, stability(&m).worst_mode, "the unstable mode");
         assert!(w.lambda.re > 0.0 && w.lambda.im > 0.0, "the branch with Im λ > 0: {w:?}");
-        // DESIGN.md: "on N = 20 mode 1 moves at about −4.2".
+        // docs/DESIGN.md: "on N = 20 mode 1 moves at about −4.2".
         assert!((w.speed - (-4.2)).abs() < 0.05, "c_1 = {}", w.speed);
         assert!((long_wave_speed(&m).unwrap() - (-5.0)).abs() < 1e-14, "−ℓ/T");
         // c_1 → −ℓ/T as N grows at fixed h* (k_1 = 2π/N → 0), with an O(k²) error. (On longer
         // rings the most unstable mode is no longer j = 1: k ≈ 0.236, c ≈ −4.49 for N = 80.)
         let mut prev = f64::INFINITY;
         for n in [20, 40, 80, 160, 320] {
-            let err = (mode_waves(&fig3(n))[0].speed + 5.0).abs();
+            let err = (per_mode(&fig3(n))[0].speed + 5.0).abs();
             assert!(err < prev, "N = {n}: |c_1 + 5| = {err}");
             prev = err;
         }
@@ -124,7 +122,7 @@ mod tests {
     #[test]
     fn every_closed_loop_wave_has_im_lambda_positive_and_solves_its_factor() {
         for m in [fig3(20), fig3(7)] {
-            for w in mode_waves(&m) {
+            for w in per_mode(&m) {
                 // (At j = N/2 the factor is real, here with two real roots: a standing wave.)
                 assert!(w.lambda.im > 0.0 || 2 * w.mode == m.vehicles(), "{w:?}");
                 let eig = eigenvalues(&m)[w.mode];
@@ -157,7 +155,7 @@ mod tests {
             Model::new(20, 141.0, 0.5, 0.0, 1.0, Control::None).unwrap(),
         ];
         for m in models {
-            for w in mode_waves(&m) {
+            for w in per_mode(&m) {
                 assert!((w.speed - m.uniform_speed()).abs() < 1e-12, "{m:?}: {w:?}");
                 assert!(w.lambda.im >= 0.0);
             }

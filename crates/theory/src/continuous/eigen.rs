@@ -1,24 +1,8 @@
 //! The eigenvalues λ_{j,k} of B, mode by mode, from the seed's characteristic equations.
 
-use crate::modes::characteristic;
+use crate::modes::{characteristic, quadratic_roots};
 use nalgebra::Complex;
 use phcf_core::Model;
-
-/// The roots of λ² + aλ + b = 0, ordered [b/r, r] with r = −(a + s)/2 and s = ±√(a² − 4b) the
-/// root with Re(ā s) ≥ 0 (no cancellation in a + s; the second root from Vieta, r₀ r₁ = b).
-///
-/// For real a ≥ 0, s is the principal square root and the order is the seed's: index k = 0 is
-/// ½[−a + √(a² − 4b)] and k = 1 is ½[−a − √(a² − 4b)].
-pub(crate) fn quadratic_roots(a: Complex<f64>, b: Complex<f64>) -> [Complex<f64>; 2] {
-    let mut s = (a * a - 4.0 * b).sqrt();
-    if (a.conj() * s).re < 0.0 {
-        s = -s;
-    }
-    let r1 = -(a + s) / 2.0;
-    // r1 = 0 only if a = s = 0, hence b = 0: a double root at 0.
-    let r0 = if r1 == Complex::ZERO { Complex::ZERO } else { b / r1 };
-    [r0, r1]
-}
 
 /// The eigenvalues [λ_{j,0}, λ_{j,1}] of B for every mode j = 0, …, N−1: the roots of the factor
 /// j of the seed's characteristic equation (sections 3.1–3.3),

@@ -1,7 +1,7 @@
 //! Stability of the continuous-time model: the seed's exact closed-loop condition for every
 //! mode, its sufficient condition, and the eigenvalue verdict of the other regimes.
 
-use crate::eigen::eigenvalues;
+use super::eigen::eigenvalues;
 use crate::linearisation::Linearisation;
 use crate::modes::wave;
 use phcf_core::{Control, Model};
@@ -40,7 +40,7 @@ pub struct Stability {
     pub margin: f64,
     /// The mode j ≥ 1 of the worst margin (the smallest such j; j and N − j tie).
     pub worst_mode: usize,
-    /// max Re λ_{j,k} over j ≥ 1 (see [`max_re_lambda`](crate::max_re_lambda)). For the closed
+    /// max Re λ_{j,k} over j ≥ 1 (see [`max_re_lambda`](super::max_re_lambda)). For the closed
     /// loop it is negative iff `stable`, up to rounding where the margin is within rounding of 0.
     pub max_re_lambda: f64,
     /// The sufficient condition γT + 2(αT)² > 2, closed loop only.
@@ -139,7 +139,8 @@ pub fn stability(model: &Model) -> Stability {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::max_re_lambda;
+    use crate::continuous::max_re_lambda;
+    use crate::fixtures::fig3;
 
     fn closed(n: usize, alpha: f64, beta: f64, gamma: f64, t: f64) -> Model {
         let c = Control::closed_loop(gamma, t, 5.0).unwrap();
@@ -148,7 +149,7 @@ mod tests {
 
     #[test]
     fn figure_3_is_unstable_and_fails_the_sufficient_condition() {
-        let s = stability(&closed(20, 0.5, 1.0, 1.0, 1.0));
+        let s = stability(&fig3(20));
         assert!(!s.stable && !s.converges());
         assert_eq!(s.criterion, Criterion::ExactCondition);
         assert_eq!(s.worst_mode, 1);
@@ -246,7 +247,7 @@ mod tests {
         use phcf_core::SpeedFunction;
         let v = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
         let m = Model::new(10, 25.0, 0.0, 0.0, 0.3, Control::feedback(1.5, v).unwrap()).unwrap();
-        let lin = crate::Linearisation::of(&m).unwrap();
+        let lin = Linearisation::of(&m).unwrap();
         assert_eq!(stability(&m), stability(lin.model()));
         let v = SpeedFunction::saturated(1.0, 5.0, 3.0).unwrap();
         let m = Model::new(10, 50.0, 0.5, 0.2, 0.3, Control::feedback(1.0, v).unwrap()).unwrap();

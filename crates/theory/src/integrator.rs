@@ -1,0 +1,253 @@
+//! The theory of the integrator a run chose ([`Integrator`]: Euler–Maruyama, BAOAB or the exact
+//! transition), one call for any of them: its stability at step δt ([`stability`], of type
+//! [`Stability`]), its limit law ([`stationary`]), its transient moments ([`transient`]), and
+//! the largest stable step of each ([`stability_limit`]).
+//!
+//! The theory of each integrator is in the module of its name ([`crate::euler_maruyama`],
+//! [`crate::baoab`], [`crate::exact`]); the exact transition samples the continuous-time law
+//! ([`crate::continuous`]).
+
+use crate::modes::{characteristic, quadratic_roots};
+use crate::parallel::map_modes;
+use crate::stationary::Stationary;
+use crate::transient::Transient;
+use crate::{baoab, continuous, euler_maruyama, exact};
+use euler_maruyama::{kappa_of, radius_of};
+use nalgebra::Complex;
+use phcf_core::{Integrator, Model, TimeGrid};
+
+/// The stability of an integrator at step δt: the spectral radius of its one-step map on every
+/// Fourier mode ([`euler_maruyama::stability`], [`baoab::stability`], or that of the exact
+/// transition over δt).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stability {
+    /// δt.
+    pub dt: f64,
+    /// ρ(M_j) for j = 0, …, N−1 (Euler–Maruyama: ρ(M_0) = max(1, |1 − γδt|), the structural gap
+    /// sum; BAOAB: 1).
+    pub spectral_radius: Vec<f64>,
+    /// max_{j≥1} ln ρ(M_j)/δt.
+    pub growth_rate: f64,
+    /// The mode j ≥ 1 of the growth rate (the smallest such j).
+    pub worst_mode: usize,
+    /// ρ(M_j) < 1 for every j ≥ 1: the integrator's deviation modes converge.
+    pub stable: bool,
+    /// The integrator's p̄ converges: 0 < γδt < 2 for Euler–Maruyama, p̄⁺ = p̄ + δt(c0 +
+    /// c_gap L/N − γp̄) + σ√δt mean(ξ); γ > 0 for BAOAB and the exact transition (the exact
+    /// Ornstein–Uhlenbeck process).
+    pub mean_speed_converges: bool,
+}
+
+impl Stability {
+    /// The integrator's whole state converges in law: `stable` and `mean_speed_converges`.
+    pub fn converges(&self) -> bool {
+        self.stable && self.mean_speed_converges
+    }
+}
+
+/// Panics unless δt is finite and > 0.
+pub(crate) fn check_dt(dt: f64) {
+    assert!(dt > 0.0 && dt.is_finite(), "δt = {dt} must be finite and > 0");
+}
+
+/// The stability of a one-step map of `model` at δt whose mode j has the spectral radius
+/// `spectral_radius[j]` and grows at `rates[j]` per unit time (p̄ converges iff γ > 0: BAOAB's
+/// and the exact transition's p̄ are the exact OU process).
+pub(crate) fn from_modes(
+    model: &Model,
+    dt: f64,
+    spectral_radius: Vec<f64>,
+    rates: &[f64],
+) -> Stability {
+    let (worst_mode, growth_rate) = (1..model.vehicles())
+        .map(|j| (j, rates[j]))
+        .fold((0, f64::NEG_INFINITY), |b, x| if x.1 > b.1 { x } else { b });
+    Stability {
+        dt,
+        spectral_radius,
+        growth_rate,
+        worst_mode,
+        stable: growth_rate < 0.0,
+        mean_speed_converges: model.gamma() > 0.0,
+    }
+}
+
+/// The transient moments of `integrator` at step δt (what a simulation must match).
+pub fn transient(integrator: Integrator, model: &Model, grid: &TimeGrid, p0: f64) -> Transient {
+    match integrator {
+        Integrator::EulerMaruyama => euler_maruyama::transient(model, grid, p0),
+        Integrator::Baoab => baoab::transient(model, grid, p0),
+        // The exact sampler samples the continuous-time law at the record times.
+        Integrator::Exact => {
+            let times: Vec<f64> = (0..grid.records()).map(|i| grid.record_time(i)).collect();
+            continuous::transient(model, &times, p0)
+        }
+    }
+}
+
+/// The stationary moments of `integrator` at step δt.
+pub fn stationary(integrator: Integrator, model: &Model, dt: f64) -> Stationary {
+    match integrator {
+        Integrator::EulerMaruyama => euler_maruyama::stationary(model, dt),
+        Integrator::Baoab => baoab::stationary(model, dt),
+        Integrator::Exact => continuous::stationary(model),
+    }
+}
+
+/// The stability of `integrator` at step δt.
+pub fn stability(integrator: Integrator, model: &Model, dt: f64) -> Stability {
+    match integrator {
+        Integrator::EulerMaruyama => euler_maruyama::stability(model, dt),
+        Integrator::Baoab => baoab::stability(model, dt),
+        Integrator::Exact => exact::stability(model, dt),
+    }
+}
+
+/// ρ(M_j) above 1 by more than this counts as growth (neutral modes have ρ = 1 to rounding).
+const NEUTRAL: f64 = 1e-9;
+
+/// Whether `integrator` at δt keeps bounded every mode that is bounded in continuous time
+/// (Re λ_{j,k} ≤ 0 for both roots; modes that grow in continuous time are left out), and, for
+/// Euler–Maruyama, p̄ (0 < γδt < 2 when γ > 0; BAOAB's p̄ is exact at every δt).
+///
+/// `chars[j]` = `characteristic(model, j)`, which does not depend on δt: Euler–Maruyama's
+/// ρ(M_j) is computed from it as [`euler_maruyama::stability`] computes it (the same bits), only
+/// for the bounded modes.
+fn keeps_stable_modes(
+    integrator: Integrator,
+    model: &Model,
+    dt: f64,
+    bounded: &[usize],
+    chars: &[(Complex<f64>, Complex<f64>)],
+) -> bool {
+    let gdt = model.gamma() * dt;
+    if integrator == Integrator::EulerMaruyama && gdt >= 2.0 {
+        return false;
+    }
+    if integrator == Integrator::EulerMaruyama {
+        let kept = map_modes(bounded.len(), |i| {
+            radius_of(kappa_of(chars[bounded[i]], dt), dt) <= 1.0 + NEUTRAL
+        });
+        return kept.into_iter().all(|k| k);
+    }
+    let radius = stability(integrator, model, dt).spectral_radius;
+    bounded.iter().all(|&j| radius[j] <= 1.0 + NEUTRAL)
+}
+
+/// The largest stable step of `integrator` for the linear `model`: the smallest δt > 0 at which
+/// a mode that is bounded in continuous time grows (or, for Euler–Maruyama, p̄ diverges:
+/// γδt ≥ 2), found on a geometric scan from 10⁻⁴ by factors 1.05 and refined by bisection to a
+/// relative 10⁻¹⁰. `None` when no δt up to 10⁴ is unstable (or every mode grows in continuous
+/// time and γ = 0, so that there is nothing to keep).
+pub fn stability_limit(integrator: Integrator, model: &Model) -> Option<f64> {
+    if integrator == Integrator::Exact {
+        return None; // exact at every step
+    }
+    let chars = map_modes(model.vehicles(), |j| characteristic(model, j));
+    let bounded: Vec<usize> = (1..model.vehicles())
+        .filter(|&j| {
+            let (a, b) = chars[j];
+            quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
+        })
+        .collect();
+    first_failure(|dt| keeps_stable_modes(integrator, model, dt, &bounded, &chars))
+}
+
+/// The smallest δt > 0 at which `ok` fails: a geometric scan from 10⁻⁴ by factors 1.05, then a
+/// bisection to a relative 10⁻¹⁰ (10⁻⁴ itself when `ok` fails there); `None` when `ok` holds up
+/// to 10⁴.
+pub(crate) fn first_failure(ok: impl Fn(f64) -> bool) -> Option<f64> {
+    let mut lo = 1e-4;
+    if !ok(lo) {
+        return Some(lo);
+    }
+    let mut hi = lo;
+    while ok(hi) {
+        lo = hi;
+        hi *= 1.05;
+        if hi > 1e4 {
+            return None;
+        }
+    }
+    while hi - lo > 1e-10 * lo {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid) { lo = mid } else { hi = mid }
+    }
+    Some(lo)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::{close, models};
+    use phcf_core::Control;
+
+    #[test]
+    fn stability_limits_of_the_undamped_oscillator_and_of_the_mean_speed() {
+        // γ = β = 0: both integrators are Störmer–Verlet-like on the modes ω_j² = α²μ_j, stable iff
+        // δt α √μ_j < 2 for every j; μ_max = 4 for an even N, so the limit is 1/α.
+        let m = Model::new(6, 30.0, 0.8, 0.0, 1.0, Control::None).unwrap();
+        for integrator in [Integrator::EulerMaruyama, Integrator::Baoab] {
+            let limit = stability_limit(integrator, &m).unwrap();
+            assert!(close(limit, 1.0 / 0.8, 1e-8), "{integrator:?}: {limit}");
+        }
+        // The exact sampler is exact at every step: no limit.
+        assert_eq!(stability_limit(Integrator::Exact, &m), None);
+        // Euler–Maruyama loses p̄ at γδt = 2 (its strongly damped modes a little earlier);
+        // BAOAB's O step is exact, so its limit is far larger.
+        let slow =
+            Model::new(6, 42.0, 0.1, 0.0, 1.0, Control::open_loop(5.0, 2.0).unwrap()).unwrap();
+        let em = stability_limit(Integrator::EulerMaruyama, &slow).unwrap();
+        assert!(em <= 0.4 * (1.0 + 1e-9) && em > 0.39, "2/γ: {em}");
+        assert!(stability_limit(Integrator::Baoab, &slow).unwrap() > em);
+        // At the limit the integrator's own verdict flips (stable models).
+        for m in &models(8)[1..3] {
+            for integrator in [Integrator::EulerMaruyama, Integrator::Baoab] {
+                let limit = stability_limit(integrator, m).unwrap();
+                let s = |dt| stability(integrator, m, dt);
+                assert!(s(0.99 * limit).stable, "{integrator:?} {m:?} below {limit}");
+                assert!(!s(1.01 * limit).converges(), "{integrator:?} {m:?} above {limit}");
+            }
+        }
+    }
+
+    /// `stability_limit` as it was: the same scan and bisection ([`first_failure`]) with the whole
+    /// `stability` at every δt.
+    fn stability_limit_reference(integrator: Integrator, model: &Model) -> Option<f64> {
+        let bounded: Vec<usize> = (1..model.vehicles())
+            .filter(|&j| {
+                let (a, b) = characteristic(model, j);
+                quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
+            })
+            .collect();
+        first_failure(|dt: f64| {
+            if integrator == Integrator::EulerMaruyama && model.gamma() * dt >= 2.0 {
+                return false;
+            }
+            let radius = stability(integrator, model, dt).spectral_radius;
+            bounded.iter().all(|&j| radius[j] <= 1.0 + NEUTRAL)
+        })
+    }
+
+    #[test]
+    fn stability_limits_from_the_reused_coefficients_are_those_of_the_whole_stability() {
+        for n in [5, 20, 300] {
+            for m in models(n) {
+                for dt in [1e-3, 0.05, 0.7] {
+                    let whole = euler_maruyama::stability(&m, dt).spectral_radius;
+                    for (j, r) in whole.iter().enumerate() {
+                        let fast = radius_of(kappa_of(characteristic(&m, j), dt), dt);
+                        assert_eq!(fast.to_bits(), r.to_bits(), "{m:?}, δt = {dt}, mode {j}");
+                    }
+                }
+                for integrator in [Integrator::EulerMaruyama, Integrator::Baoab] {
+                    let want = stability_limit_reference(integrator, &m).map(f64::to_bits);
+                    assert_eq!(stability_limit(integrator, &m).map(f64::to_bits), want, "{m:?}");
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+                    let par = pool.install(|| stability_limit(integrator, &m)).map(f64::to_bits);
+                    assert_eq!(par, want, "{m:?}, 3 threads");
+                }
+            }
+        }
+    }
+}
