@@ -61,9 +61,9 @@ pub(crate) fn noise(model: &Model) -> DMatrix<f64> {
     q
 }
 
-/// The scheme as a dense affine map z⁺ = M z + c + G ξ, written out from
+/// Euler–Maruyama as a dense affine map z⁺ = M z + c + G ξ, written out from
 /// p⁺ = p + δt(c0 + B_pq Δq + B_pp p) + σ√δt ξ and Δq⁺ = Δq + δt A p⁺; returns (M, G Gᵀ).
-pub(crate) fn scheme(model: &Model, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+pub(crate) fn euler_maruyama(model: &Model, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = model.vehicles();
     let (pq, pp) = speed_rows(model);
     let a = a(n);
@@ -79,10 +79,10 @@ pub(crate) fn scheme(model: &Model, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     (m, q)
 }
 
-/// The mean of the scheme after `steps` steps from all gaps L/N and all speeds p0.
-pub(crate) fn scheme_mean(model: &Model, dt: f64, steps: usize, p0: f64) -> DVector<f64> {
+/// The mean of Euler–Maruyama after `steps` steps from all gaps L/N and all speeds p0.
+pub(crate) fn euler_maruyama_mean(model: &Model, dt: f64, steps: usize, p0: f64) -> DVector<f64> {
     let n = model.vehicles();
-    let (m, _) = scheme(model, dt);
+    let (m, _) = euler_maruyama(model, dt);
     let c0 = model.drift().c0;
     let mut z = DVector::from_fn(2 * n, |i, _| if i < n { model.mean_gap() } else { p0 });
     // The constant enters p⁺ as δt c0 and Δq⁺ as δt A (δt c0 1) = 0.

@@ -5,17 +5,19 @@
 //!
 //! One module per integrator and one per concept:
 //!
-//! | module | what it holds |
-//! |---|---|
-//! | [`continuous`] | the exact continuous-time theory: eigenvalues, the stability verdict, the limit law, the moments at any time |
-//! | [`euler_maruyama`] | Euler–Maruyama, the paper's scheme, at step δt: one-step map and noise per mode, spectrum, stability, limit law, moments |
-//! | [`baoab`] | the BAOAB splitting at step δt: the same |
-//! | [`exact`] | the exact transition over one record interval (the exact sampler's kernel) |
-//! | [`integrator`] | any of the three by [`phcf_core::Integrator`]: stability, limit law, moments, and the largest stable step |
-//! | [`linearisation`] | where a nonlinear model becomes the linear model every other module computes on |
-//! | [`modes`] | the Fourier modes: the 2×2 matrix of a mode, its drift B_j and noise Q |
-//! | [`waves`] | the stop-and-go waves: the phase speed of each mode |
-//! | [`power`] | the power balance of the Hamiltonian |
+//! - [`continuous`]: the exact continuous-time theory (eigenvalues, the stability verdict, the
+//!   limit law, the moments at any time);
+//! - [`euler_maruyama`]: Euler–Maruyama, the paper's scheme, at step δt (the one-step map and
+//!   noise of each mode, the spectrum, the stability, the limit law, the moments);
+//! - [`baoab`]: the BAOAB splitting at step δt (the same);
+//! - [`exact`]: the exact transition over one record interval (the exact sampler's kernel);
+//! - [`integrator`]: any of the three by its [`phcf_core::Integrator`] (stability, limit law,
+//!   moments) and the largest stable step of each;
+//! - [`linearisation`]: where a nonlinear model becomes the linear model every other module
+//!   computes on;
+//! - [`modes`]: the Fourier modes (the 2×2 matrix of a mode, its drift B_j and its noise Q);
+//! - [`waves`]: the stop-and-go waves (the phase speed of each mode);
+//! - [`power`]: the power balance of the Hamiltonian;
 //!
 //! and at the root the types they share: the moments at one time ([`Moments`]), the expected
 //! observables over time ([`Transient`]), the limit law ([`Stationary`]), the kind of a value

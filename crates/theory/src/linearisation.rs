@@ -162,7 +162,7 @@ mod tests {
         assert_eq!(l.model().control(), Control::OpenLoop { gamma: 1.0, speed: 3.0 });
     }
 
-    /// The seed's scheme for the general model, written out for this test (a slow reference:
+    /// Euler–Maruyama for the general model, written out for this test (a slow reference:
     /// p⁺_n = p_n + δt[γ(V(Δq_n) − p_n) + β(Δp_n − Δp_{n−1}) + U'(Δq_n) − U'(Δq_{n−1})], then
     /// Δq⁺_n = Δq_n + δt(p⁺_{n+1} − p⁺_n)), without noise.
     fn step(m: &Model, dt: f64, gaps: &mut [f64], speeds: &mut [f64]) {
@@ -195,11 +195,11 @@ mod tests {
     }
 
     /// σ = 0 from a small perturbation ε of mode 1: the nonlinear scheme follows the linearised
-    /// scheme's mode map M_1 (`euler_maruyama::step` of the linearisation): after 30 time units
+    /// scheme's mode map M_1 ([`euler_maruyama::step`] of the linearisation): after 30 time units
     /// the relative distance is below 10ε and falls by 4 when ε halves (second order, see below),
     /// for a stable and an unstable Bando flow with the log barrier.
     #[test]
-    fn the_nonlinear_scheme_follows_the_linearised_one_from_a_small_perturbation() {
+    fn nonlinear_euler_maruyama_follows_the_linearised_one_from_a_small_perturbation() {
         let v = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
         let barrier = Potential::log_barrier(0.2, 0.5).unwrap();
         let (n, dt, steps) = (10, 0.01, 3000);

@@ -51,7 +51,7 @@ fn the_threads_of_the_pool_are_used_only_inside_it_and_for_long_rings() {
 }
 
 #[test]
-fn scheme_and_baoab_transients_are_bit_identical_on_any_threads_and_windows() {
+fn euler_maruyama_and_baoab_transients_are_bit_identical_on_any_threads_and_windows() {
     for n in [1000, 1001] {
         for m in models(n) {
             for g in grids() {

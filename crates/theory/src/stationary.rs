@@ -8,8 +8,8 @@ use phcf_core::Model;
 
 /// The stationary (limit) moments. A field is `None` when the regime has no limit for it: the
 /// mean-speed fields when p̄ does not converge (γ = 0: a Brownian motion; for Euler–Maruyama
-/// also γδt ≥ 2), the deviation fields when some mode j ≥ 1 does not decay, and the fields that need
-/// both (Var(p_n), E\[H/N\]) when either is missing. The limit does not depend on the start.
+/// also γδt ≥ 2), the deviation fields when some mode j ≥ 1 does not decay, and the fields that
+/// need both (Var(p_n), E\[H/N\]) when either is missing. The limit does not depend on the start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stationary {
     /// lim E[p̄] = (c0 + c_gap L/N)/γ: x (open loop), (L/N − ℓ)/T (closed loop).
@@ -87,10 +87,10 @@ mod tests {
     }
 
     #[test]
-    fn scheme_law_matches_the_dense_recursion_to_convergence() {
+    fn euler_maruyama_law_matches_the_dense_recursion_to_convergence() {
         for (m, dt) in [(closed_stable(5), 0.05), (open(5), 0.02), (none(5), 0.05)] {
             let law = euler_maruyama::stationary(&m, dt);
-            let (dm, mut dq) = dense::scheme(&m, dt);
+            let (dm, mut dq) = dense::euler_maruyama(&m, dt);
             if m.gamma() == 0.0 {
                 // p̄ diverges: drive the dense recursion with the deviation noise only.
                 let k = dense::deviation_projector(m.vehicles());
@@ -167,9 +167,10 @@ mod tests {
     }
 
     #[test]
-    fn scheme_law_converges_to_the_continuous_one() {
+    fn euler_maruyama_law_converges_to_the_continuous_one() {
         // E[V] and E[H/N] converge with order 1. So does E[G] with the gap feedback of the closed
-        // loop; without it (c_gap = 0) the scheme's stationary gap law is second-order accurate.
+        // loop; without it (c_gap = 0) Euler–Maruyama's stationary gap law is second-order
+        // accurate.
         for m in [closed_stable(8), open(8), none(8)] {
             let exact = stationary(&m);
             let err = |dt: f64| {

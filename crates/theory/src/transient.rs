@@ -277,7 +277,7 @@ mod tests {
         for n in [4, 5] {
             for m in models(n) {
                 let (dt, p0) = (0.05, 1.7);
-                let (dm, dq) = dense::scheme(&m, dt);
+                let (dm, dq) = dense::euler_maruyama(&m, dt);
                 let mut p = DMatrix::zeros(2 * n, 2 * n);
                 let mut done = 0;
                 for steps in [1, 2, 7, 50] {
@@ -286,7 +286,7 @@ mod tests {
                         done += 1;
                     }
                     let obs = dense::observe(&p);
-                    let mean = dense::scheme_mean(&m, dt, steps, p0);
+                    let mean = dense::euler_maruyama_mean(&m, dt, steps, p0);
                     let mo = euler_maruyama::moments(&m, dt, steps as u64, p0);
                     let what = format!("{m:?} after {steps} steps");
                     assert!(close(obs.speed_variance, mo.speed_variance(), 1e-12), "{what}");
@@ -387,7 +387,7 @@ mod tests {
     }
 
     #[test]
-    fn scheme_moments_converge_to_the_continuous_ones_with_order_one() {
+    fn euler_maruyama_moments_converge_to_the_continuous_ones_with_order_one() {
         for m in models(8) {
             let ratios = bias_ratios(&m, [0.02, 0.01, 0.005], |dt, k| {
                 euler_maruyama::moments(&m, dt, k, 1.2)

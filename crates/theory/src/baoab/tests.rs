@@ -79,7 +79,7 @@ fn long_runs_reach_the_stationary_law_and_the_transient_follows_the_grid() {
 }
 
 #[test]
-fn baoab_is_closer_to_the_continuous_limit_than_the_paper_scheme() {
+fn baoab_is_closer_to_the_continuous_limit_than_euler_maruyama() {
     let m = &models(8)[2];
     let c = continuous::stationary(m).speed_variance.unwrap();
     let (b, e) = (stationary(m, 0.05), euler_maruyama::stationary(m, 0.05));

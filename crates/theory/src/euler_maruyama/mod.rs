@@ -20,7 +20,7 @@ use phcf_core::{Model, TimeGrid};
 /// M_j, the one-step map of mode j of Euler–Maruyama
 /// p⁺ = p + δt a(Δq, p) + σ√δt ξ, Δq⁺ = Δq + δt (p⁺_{n+1} − p⁺_n).
 ///
-/// With B_j = [[0, e], [b, d]] ([`drift`](crate::modes::drift); e = ω^j − 1), the mode
+/// With B_j = [[0, e], [b, d]] ([`drift`]; e = ω^j − 1), the mode
 /// recursion is p̂⁺ = p̂ + δt(b Δq̂ + d p̂) + σ√δt ξ̂_j and Δq̂⁺ = Δq̂ + δt e p̂⁺, so
 ///
 /// ```text
@@ -69,8 +69,8 @@ fn kappa(model: &Model, dt: f64, j: usize) -> [Complex<f64>; 2] {
     kappa_of(characteristic(model, j), dt)
 }
 
-/// κ of a mode from its coefficients (a_j, b_j) = `characteristic(model, j)` (see
-/// `kappa`), for callers that reuse them over many δt.
+/// κ of a mode from its coefficients (a_j, b_j) = `characteristic(model, j)` (see `kappa`), for
+/// callers that reuse them over many δt.
 pub(crate) fn kappa_of((a, b): (Complex<f64>, Complex<f64>), dt: f64) -> [Complex<f64>; 2] {
     quadratic_roots(a + b * dt, b)
 }
@@ -95,8 +95,9 @@ pub fn eigenvalues(model: &Model, dt: f64) -> Vec<[Complex<f64>; 2]> {
     (0..model.vehicles()).map(|j| kappa(model, dt, j).map(|k| 1.0 + k * dt)).collect()
 }
 
-/// The growth rate of Euler–Maruyama, max_{j≥1} ln ρ(M_j)/δt (ρ the spectral radius): the exponential
-/// rate of the deviation modes per unit time, → max Re λ as δt → 0 (with an O(δt) error).
+/// The growth rate of Euler–Maruyama, max_{j≥1} ln ρ(M_j)/δt (ρ the spectral radius): the
+/// exponential rate of the deviation modes per unit time, → max Re λ as δt → 0 (with an O(δt)
+/// error).
 ///
 /// # Panics
 /// If δt is not finite and > 0.

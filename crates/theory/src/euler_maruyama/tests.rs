@@ -19,10 +19,10 @@ fn models() -> Vec<Model> {
 }
 
 #[test]
-fn mode_maps_are_the_dft_blocks_of_the_dense_scheme() {
+fn mode_maps_are_the_dft_blocks_of_the_dense_euler_maruyama() {
     for m in models() {
         for dt in [0.3, 0.01] {
-            let (dm, dq) = dense::scheme(&m, dt);
+            let (dm, dq) = dense::euler_maruyama(&m, dt);
             for (j, (mj, qj)) in dense::to_modes(&dm).iter().zip(dense::to_modes(&dq)).enumerate() {
                 assert!((mj - step(&m, dt, j)).norm() < 1e-13, "M_{j} of {m:?}");
                 let q = noise(&m, dt, j);
@@ -33,7 +33,7 @@ fn mode_maps_are_the_dft_blocks_of_the_dense_scheme() {
 }
 
 #[test]
-fn eigenvalues_match_the_mode_maps_and_the_dense_scheme() {
+fn eigenvalues_match_the_mode_maps_and_the_dense_euler_maruyama() {
     for m in models() {
         let dt = 0.05;
         let eig = eigenvalues(&m, dt);
@@ -45,7 +45,7 @@ fn eigenvalues_match_the_mode_maps_and_the_dense_scheme() {
             assert!((det - w).norm() < 1e-15, "det M_j = 1 − δt(βμ_j + γ)");
         }
         let mut dense: Vec<_> =
-            dense::scheme(&m, dt).0.complex_eigenvalues().iter().copied().collect();
+            dense::euler_maruyama(&m, dt).0.complex_eigenvalues().iter().copied().collect();
         for l in eig.iter().flatten() {
             let i = (0..dense.len())
                 .min_by(|&a, &b| (dense[a] - l).norm().total_cmp(&(dense[b] - l).norm()))
