@@ -30,6 +30,7 @@ pub fn max_re_lambda(model: &Model) -> f64 {
 mod tests {
     use super::*;
     use crate::dense;
+    use crate::fixtures::fig3;
     use phcf_core::Control;
 
     fn regimes(n: usize) -> Vec<Model> {
@@ -42,7 +43,7 @@ mod tests {
             Model::new(n, l, 0.6, 0.0, 1.0, Control::None).unwrap(),
             Model::new(n, l, 0.5, 1.0, 1.0, Control::open_loop(0.1, 2.05).unwrap()).unwrap(),
             Model::new(n, l, 0.0, 0.8, 1.0, Control::open_loop(0.4, 1.0).unwrap()).unwrap(),
-            Model::new(n, l, 0.5, 1.0, 1.0, c(1.0, 1.0, 5.0)).unwrap(),
+            fig3(n),
             Model::new(n, l, 1.2, 0.3, 1.0, c(0.7, 1.6, 2.0)).unwrap(),
         ]
     }
