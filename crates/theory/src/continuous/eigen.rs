@@ -1,24 +1,8 @@
 //! The eigenvalues λ_{j,k} of B, mode by mode, from the seed's characteristic equations.
 
-use crate::modes::characteristic;
+use crate::modes::{characteristic, quadratic_roots};
 use nalgebra::Complex;
 use phcf_core::Model;
-
-/// The roots of λ² + aλ + b = 0, ordered [b/r, r] with r = −(a + s)/2 and s = ±√(a² − 4b) the
-/// root with Re(ā s) ≥ 0 (no cancellation in a + s; the second root from Vieta, r₀ r₁ = b).
-///
-/// For real a ≥ 0, s is the principal square root and the order is the seed's: index k = 0 is
-/// ½[−a + √(a² − 4b)] and k = 1 is ½[−a − √(a² − 4b)].
-pub(crate) fn quadratic_roots(a: Complex<f64>, b: Complex<f64>) -> [Complex<f64>; 2] {
-    let mut s = (a * a - 4.0 * b).sqrt();
-    if (a.conj() * s).re < 0.0 {
-        s = -s;
-    }
-    let r1 = -(a + s) / 2.0;
-    // r1 = 0 only if a = s = 0, hence b = 0: a double root at 0.
-    let r0 = if r1 == Complex::ZERO { Complex::ZERO } else { b / r1 };
-    [r0, r1]
-}
 
 /// The eigenvalues [λ_{j,0}, λ_{j,1}] of B for every mode j = 0, …, N−1: the roots of the factor
 /// j of the seed's characteristic equation (sections 3.1–3.3),
@@ -46,6 +30,7 @@ pub fn max_re_lambda(model: &Model) -> f64 {
 mod tests {
     use super::*;
     use crate::dense;
+    use crate::fixtures::fig3;
     use phcf_core::Control;
 
     fn regimes(n: usize) -> Vec<Model> {
@@ -58,7 +43,7 @@ mod tests {
             Model::new(n, l, 0.6, 0.0, 1.0, Control::None).unwrap(),
             Model::new(n, l, 0.5, 1.0, 1.0, Control::open_loop(0.1, 2.05).unwrap()).unwrap(),
             Model::new(n, l, 0.0, 0.8, 1.0, Control::open_loop(0.4, 1.0).unwrap()).unwrap(),
-            Model::new(n, l, 0.5, 1.0, 1.0, c(1.0, 1.0, 5.0)).unwrap(),
+            fig3(n),
             Model::new(n, l, 1.2, 0.3, 1.0, c(0.7, 1.6, 2.0)).unwrap(),
         ]
     }
