@@ -16,9 +16,9 @@
 //!   boundary as vertical lines.
 
 use crate::fail::{Fail, bad_input};
-use crate::grid::format_value;
 use crate::plot::{encode_png, register_fonts, write_figure};
 use crate::sweep::SWEEP_FILE;
+use phcf_ensemble::studies::grid::format_value;
 use phcf_ensemble::{Estimators, Predictions, summary};
 use phcf_output::{Column, Table, read_table};
 use phcf_scenario::{self as scenario, Scenario};

@@ -2,11 +2,11 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
+mod args;
 mod convergence;
 mod diagram;
 mod explain;
 mod fail;
-mod grid;
 mod mlmc;
 mod plot;
 mod results;
@@ -47,18 +47,8 @@ enum Command {
         /// Seconds between checkpoints.
         #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
         checkpoint_every: f64,
-        /// Override `ensemble.replicas`.
-        #[arg(long)]
-        replicas: Option<u64>,
-        /// Override `ensemble.seed`.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// The output folder (default `runs/<name>`).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
+        #[command(flatten)]
+        ensemble: args::EnsembleArgs,
         #[command(flatten)]
         overrides: scenario_args::OverrideArgs,
         /// Write `trajectories.parquet` for replicas 0..K (default 1: replica 0; 0: none).
@@ -117,21 +107,14 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             resume,
             shard,
             checkpoint_every,
-            replicas,
-            seed,
-            out,
-            threads,
+            ensemble,
             overrides,
             trajectories,
             per_replica,
             quiet,
             force,
         } => {
-            let threads = match threads {
-                Some(0) => return Err(bad_input("--threads 0: must be >= 1")),
-                Some(t) => t,
-                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            };
+            let threads = ensemble.common.threads()?;
             if !(checkpoint_every.is_finite() && checkpoint_every > 0.0) {
                 return Err(bad_input(format!(
                     "--checkpoint-every {checkpoint_every}: must be a number of seconds > 0"
@@ -149,7 +132,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                     threads,
                     trajectories: opts.trajectories,
                     per_replica: opts.per_replica,
-                    shard: shard::Shard::parse(&opts.shard)?,
+                    shard: shard::parse(&opts.shard)?,
                     partial: opts.partial,
                     checkpoint_every,
                     resume: true,
@@ -157,14 +140,11 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 }
             } else {
                 let path = scenario.expect("clap requires SCENARIO without --resume");
-                let mut sets = Vec::new();
-                sets.extend(replicas.map(|r| format!("ensemble.replicas={r}")));
-                sets.extend(seed.map(|s| format!("ensemble.seed={s}")));
+                let sets = ensemble.sets();
                 let partial = shard.is_some();
-                let shard =
-                    shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::Shard::parse)?;
+                let shard = shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::parse)?;
                 let scenario = overrides.load(&path, &sets)?;
-                let dir = results::output_folder(out, &scenario.name, force)?;
+                let dir = results::output_folder(ensemble.common.out, &scenario.name, force)?;
                 run::RunArgs {
                     scenario,
                     dir,

@@ -22,61 +22,55 @@ use serde_json::{Value, json};
 use std::path::PathBuf;
 
 /// The name of the per-level file.
-pub const MLMC_FILE: &str = "mlmc.parquet";
+const MLMC_FILE: &str = "mlmc.parquet";
 /// The name of the per-ε file.
-pub const SUMMARY_FILE: &str = "summary.parquet";
+const SUMMARY_FILE: &str = "summary.parquet";
 
 /// θ, the share of ε² given to the bias (Giles' default).
 const THETA: f64 = 0.5;
 
 /// The arguments of `phcf mlmc`.
 #[derive(clap::Args)]
-pub struct MlmcArgs {
+#[command(mut_arg("out", |a| a.help("The output folder (default `runs/<name>-mlmc`)")))]
+pub(crate) struct MlmcArgs {
     /// The scenario file (TOML).
-    pub scenario: PathBuf,
+    scenario: PathBuf,
     /// The quantity P: an observable (mean_speed, speed_variance, gap_variance, min_gap,
     /// vehicle_speed, energy) at T, or its square (e.g. mean_speed^2).
     #[arg(long)]
-    pub quantity: String,
+    quantity: String,
     /// The time T (default: the scenario's horizon); a multiple of time.record_every.
     #[arg(long)]
-    pub time: Option<f64>,
+    time: Option<f64>,
     /// The RMSE targets ε, comma-separated (each > 0).
     #[arg(long, value_delimiter = ',', required = true)]
-    pub epsilon: Vec<f64>,
+    epsilon: Vec<f64>,
     /// The step δt_0 of level 0 (default: the largest record_every/m that is stable).
     #[arg(long)]
-    pub dt0: Option<f64>,
-    /// Override `ensemble.seed`.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// The output folder (default `runs/<name>-mlmc`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
+    dt0: Option<f64>,
+    #[command(flatten)]
+    common: crate::args::CommonArgs,
     /// `--set table.key=value` and `--unset table.key` (README "Overrides").
     #[command(flatten)]
-    pub overrides: crate::scenario_args::OverrideArgs,
+    overrides: crate::scenario_args::OverrideArgs,
     /// Output format on stdout.
     #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
+    format: Format,
     /// Print Giles' mlmc_test report: a convergence test on levels 0..=L, then each ε.
     #[arg(long)]
-    pub test: bool,
+    test: bool,
     /// The finest level L of the convergence test (with --test).
     #[arg(long, default_value_t = 5, requires = "test")]
-    pub levels: u32,
+    levels: u32,
     /// The samples per level of the convergence test (with --test).
     #[arg(long, default_value_t = 2000, requires = "test")]
-    pub samples: u64,
+    samples: u64,
     /// N_0, the initial samples of each new level of the adaptive algorithm (>= 2).
     #[arg(long, default_value_t = 200)]
-    pub initial_samples: u64,
+    initial_samples: u64,
     /// The finest level the adaptive algorithm may add (2 to 20).
     #[arg(long, default_value_t = 10)]
-    pub max_level: u32,
+    max_level: u32,
 }
 
 /// What was validated before any work.
@@ -91,12 +85,8 @@ struct Plan {
 }
 
 fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
-    let threads = match args.threads {
-        Some(0) => return Err(bad_input("--threads 0: must be >= 1")),
-        Some(t) => t,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let seed: Vec<String> = args.seed.iter().map(|s| format!("ensemble.seed={s}")).collect();
+    let threads = args.common.threads()?;
+    let seed: Vec<String> = args.common.seed_set().into_iter().collect();
     let s = args.overrides.load(&args.scenario, &seed)?;
     let quantity = Quantity::parse(&args.quantity).map_err(|e| bad_input(e.to_string()))?;
     if let Some(e) = args.epsilon.iter().find(|e| !(e.is_finite() && **e > 0.0)) {
@@ -159,8 +149,11 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
             )));
         }
     }
-    let dir =
-        args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-mlmc", s.name)));
+    let dir = args
+        .common
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-mlmc", s.name)));
     if dir.is_file() {
         return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
     }
@@ -320,7 +313,7 @@ fn print_levels(rows: &[&LevelRow]) {
 }
 
 /// Runs `phcf mlmc`.
-pub fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
+pub(crate) fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
     let Plan { scenario: s, problem: p, dt0_source, p0, opts, threads, dir } = plan(&args)?;
     let t = p.horizon();
     eprintln!(

@@ -109,7 +109,7 @@ impl Observer for Saver<'_> {
 pub fn run(args: RunArgs) -> Result<(), Fail> {
     let s = &args.scenario;
     let ens = ensemble(s, args.trajectories, args.per_replica);
-    let blocks = args.shard.blocks(ens.blocks())?;
+    let blocks = args.shard.blocks(ens.blocks()).map_err(|e| bad_input(e.to_string()))?;
     // The theory and the warnings on the run's threads (the same bits as on one).
     let pool = phcf_ensemble::pool(args.threads).map_err(|e| Fail::Run(e.to_string()))?;
     let (predictions, warns) = pool.install(|| {

@@ -10,77 +10,40 @@ use crate::work::{self, PARTIAL_FILE};
 use phcf_ensemble::{Accumulator, Predictions, decode_accumulator};
 use phcf_output::{read_metadata, schema};
 use phcf_scenario::{self as scenario, Scenario};
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-/// One part of a run: index I of N, 0 ≤ I < N.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    /// I.
-    pub index: u64,
-    /// N.
-    pub count: u64,
-}
+pub(crate) use phcf_ensemble::studies::shard::Shard;
 
-impl Shard {
-    /// The whole run.
-    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
-
-    /// Parses `I/N` (0 ≤ I < N) or `slurm` (SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN of
-    /// SLURM_ARRAY_TASK_COUNT).
-    pub fn parse(text: &str) -> Result<Shard, Fail> {
-        let bad = |why: &str| bad_input(format!("--shard {text}: {why}"));
-        if text == "slurm" {
-            let var =
-                |name: &str| -> Result<Option<u64>, Fail> {
-                    match std::env::var(name) {
-                        Err(_) => Ok(None),
-                        Ok(v) => v.trim().parse().map(Some).map_err(|_| {
-                            bad(&format!("{name} = {v:?} is not a non-negative integer"))
-                        }),
-                    }
-                };
-            let id = var("SLURM_ARRAY_TASK_ID")?.ok_or_else(|| {
-                bad("SLURM_ARRAY_TASK_ID is not set (not inside a Slurm job array?)")
-            })?;
-            let count = var("SLURM_ARRAY_TASK_COUNT")?
-                .ok_or_else(|| bad("SLURM_ARRAY_TASK_COUNT is not set"))?;
-            let min = var("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-            let index = id.checked_sub(min).ok_or_else(|| bad("task id below the array's min"))?;
-            return Shard::new(index, count).map_err(|why| bad(&why));
-        }
-        let (i, n) =
-            text.split_once('/').ok_or_else(|| bad("must be I/N with 0 <= I < N, or `slurm`"))?;
-        let parse = |x: &str| x.trim().parse::<u64>().ok();
-        match (parse(i), parse(n)) {
-            (Some(i), Some(n)) => Shard::new(i, n).map_err(|why| bad(&why)),
-            _ => Err(bad("must be I/N with integers 0 <= I < N, or `slurm`")),
-        }
+/// Parses `--shard`: `I/N` (0 ≤ I < N) or `slurm` (SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN of
+/// SLURM_ARRAY_TASK_COUNT).
+pub(crate) fn parse(text: &str) -> Result<Shard, Fail> {
+    let bad = |why: &str| bad_input(format!("--shard {text}: {why}"));
+    let new = |i, n| Shard::new(i, n).map_err(|e| bad(&e.to_string()));
+    if text == "slurm" {
+        let var = |name: &str| -> Result<Option<u64>, Fail> {
+            match std::env::var(name) {
+                Err(_) => Ok(None),
+                Ok(v) => v
+                    .trim()
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| bad(&format!("{name} = {v:?} is not a non-negative integer"))),
+            }
+        };
+        let id = var("SLURM_ARRAY_TASK_ID")?
+            .ok_or_else(|| bad("SLURM_ARRAY_TASK_ID is not set (not inside a Slurm job array?)"))?;
+        let count = var("SLURM_ARRAY_TASK_COUNT")?
+            .ok_or_else(|| bad("SLURM_ARRAY_TASK_COUNT is not set"))?;
+        let min = var("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        let index = id.checked_sub(min).ok_or_else(|| bad("task id below the array's min"))?;
+        return new(index, count);
     }
-
-    fn new(index: u64, count: u64) -> Result<Shard, String> {
-        if count == 0 || index >= count {
-            return Err(format!("I = {index}, N = {count}: must have N >= 1 and 0 <= I < N"));
-        }
-        Ok(Shard { index, count })
-    }
-
-    /// Its blocks among `blocks` blocks; an error when N exceeds the number of blocks.
-    pub fn blocks(&self, blocks: u64) -> Result<Range<u64>, Fail> {
-        if self.count > blocks {
-            return Err(bad_input(format!(
-                "--shard {self}: N = {} exceeds the {blocks} blocks of 64 replicas of this run",
-                self.count
-            )));
-        }
-        let edge = |i: u64| (u128::from(i) * u128::from(blocks) / u128::from(self.count)) as u64;
-        Ok(edge(self.index)..edge(self.index + 1))
-    }
-}
-
-impl std::fmt::Display for Shard {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}/{}", self.index, self.count)
+    let (i, n) =
+        text.split_once('/').ok_or_else(|| bad("must be I/N with 0 <= I < N, or `slurm`"))?;
+    let parse = |x: &str| x.trim().parse::<u64>().ok();
+    match (parse(i), parse(n)) {
+        (Some(i), Some(n)) => new(i, n),
+        _ => Err(bad("must be I/N with integers 0 <= I < N, or `slurm`")),
     }
 }
 
@@ -107,7 +70,7 @@ fn read_part(dir: &Path) -> Result<(Part, std::collections::BTreeMap<String, Str
 }
 
 /// `phcf merge DIR… --out OUT`: checks the shards and writes the merged result.
-pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
+pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
     if dirs.is_empty() {
         return Err(bad_input("phcf merge: give the shard folders to merge"));
     }

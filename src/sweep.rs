@@ -18,11 +18,11 @@
 //! Memory is that of one cell: rows are streamed from the parts into the final files.
 
 use crate::fail::{Fail, bad_input};
-use crate::grid::{Grid, cell_seed};
 use crate::results::{ensemble, metadata, summary_table};
-use crate::shard::Shard;
+use crate::shard::{self, Shard};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use phcf_core::OBSERVABLES;
+use phcf_ensemble::studies::grid::{Grid, cell_seed, format_value};
 use phcf_ensemble::{Accumulator, Observer, Predictions, decode_accumulator, encode_accumulator};
 use phcf_output::{Column, Metadata, Table, TableWriter, atomic_write, read_table, write_table};
 use phcf_scenario::{self as scenario, Scenario};
@@ -49,6 +49,10 @@ const WORK: &str = crate::work::WORK;
 
 /// The arguments of `phcf sweep`.
 #[derive(clap::Args)]
+#[command(
+    mut_arg("replicas", |a| a.help("Override `ensemble.replicas` in every cell")),
+    mut_arg("out", |a| a.help("The output folder (default `runs/<name>-sweep`)"))
+)]
 pub struct SweepArgs {
     /// The scenario file (TOML); not with --resume.
     #[arg(required_unless_present = "resume")]
@@ -60,18 +64,8 @@ pub struct SweepArgs {
     /// Continue the interrupted sweep in this output folder, at its first unfinished cell.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["scenario", "grids", "out", "sets", "unsets", "replicas", "seed", "shard", "force", "independent_cells", "timeseries"])]
     pub resume: Option<PathBuf>,
-    /// Override `ensemble.replicas` in every cell.
-    #[arg(long)]
-    pub replicas: Option<u64>,
-    /// Override `ensemble.seed`.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// The output folder (default `runs/<name>-sweep`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub ensemble: crate::args::EnsembleArgs,
     /// `--set table.key=value` and `--unset table.key` for every cell, before the grid.
     #[command(flatten)]
     pub overrides: crate::scenario_args::OverrideArgs,
@@ -163,16 +157,9 @@ pub fn sweep_metadata(base: &Scenario, plan: &Plan, cells: u32) -> Metadata {
     meta
 }
 
-/// The cells of shard `shard` among `cells`: ⌊I·C/N⌋ .. ⌊(I+1)·C/N⌋.
-pub fn shard_cells(shard: &Shard, cells: u32) -> Result<Range<u32>, Fail> {
-    if shard.count > u64::from(cells) {
-        return Err(bad_input(format!(
-            "--shard {shard}: N = {} exceeds the {cells} cells of the grid",
-            shard.count
-        )));
-    }
-    let edge = |i: u64| (u128::from(i) * u128::from(cells) / u128::from(shard.count)) as u32;
-    Ok(edge(shard.index)..edge(shard.index + 1))
+/// The grid of the `--grid` texts, every key a numeric key of the scenario format.
+fn parse_grid(given: &[String]) -> Result<Grid, Fail> {
+    Grid::parse(given, &scenario::is_numeric_key).map_err(|e| bad_input(e.to_string()))
 }
 
 /// Set by SIGINT or SIGTERM: the sweep stops after the blocks in flight.
@@ -297,11 +284,7 @@ fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
 
 /// `phcf sweep`: parses and validates everything, then runs (or resumes) the sweep.
 pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
-    let threads = match args.threads {
-        Some(0) => return Err(bad_input("--threads 0: must be >= 1")),
-        Some(t) => t,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let threads = args.ensemble.common.threads()?;
     if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
         return Err(bad_input(format!(
             "--checkpoint-every {}: must be a number of seconds > 0",
@@ -326,9 +309,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| bad_input(format!("{}: cannot read the file: {e}", path.display())))?;
         let mut sets = args.overrides.sets;
-        sets.extend(args.replicas.map(|r| format!("ensemble.replicas={r}")));
-        sets.extend(args.seed.map(|s| format!("ensemble.seed={s}")));
-        let shard = args.shard.as_deref().map_or(Ok(Shard::WHOLE), Shard::parse)?;
+        sets.extend(args.ensemble.sets());
+        let shard = args.shard.as_deref().map_or(Ok(Shard::WHOLE), shard::parse)?;
         let plan = Plan {
             text,
             origin: path.display().to_string(),
@@ -341,18 +323,19 @@ pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
             version: env!("CARGO_PKG_VERSION").to_string(),
         };
         // Everything is checked before the folder is made.
-        Grid::parse(&plan.grid)?;
+        parse_grid(&plan.grid)?;
         let loaded = plan.load(plan.sets.clone()).map_err(|e| bad_input(e.to_string()))?;
         for w in &loaded.warnings {
             eprintln!("warning: {w}");
         }
         let base = loaded.scenario;
-        let dir = output_folder(args.out, &base.name, args.force)?;
+        let dir = output_folder(args.ensemble.common.out, &base.name, args.force)?;
         (plan, dir, false)
     };
-    let grid = Grid::parse(&plan.grid)?;
+    let grid = parse_grid(&plan.grid)?;
     let base = plan.base()?;
-    let cells = shard_cells(&Shard::parse(&plan.shard)?, grid.cells())?;
+    let cells =
+        shard::parse(&plan.shard)?.cells(grid.cells()).map_err(|e| bad_input(e.to_string()))?;
     // Every cell of the grid (not only this shard's) is validated before anything runs.
     let mut total = 0;
     for c in 0..grid.cells() {
@@ -569,7 +552,7 @@ fn report(dir: &Path, grid: &Grid, cells: Range<u32>) -> Result<(), Fail> {
             .point(c)
             .iter()
             .zip(&keys)
-            .map(|(x, k)| format!("{:>w$}", crate::grid::format_value(*x), w = k.len()))
+            .map(|(x, k)| format!("{:>w$}", format_value(*x), w = k.len()))
             .collect();
         let stable = find("stable").map_or("-", |i| if est[i] == 1.0 { "yes" } else { "no" });
         let rate = find("speed_variance_growth_rate")

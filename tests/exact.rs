@@ -10,6 +10,7 @@ use crate::weak_common::*;
 use phcf_core::{
     Control, Integrator, Model, Observables, ReplicaStream, State, TimeGrid, exact_stream_step,
 };
+use phcf_ensemble::studies::fit::{Slope, wls};
 use phcf_theory::{continuous_transient, exact_step, scheme_transient, stability};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -156,16 +157,8 @@ fn the_schemes_weak_error_against_the_exact_sampler_is_order_one() {
         yb.push(bias.abs().ln());
         w.push((d / se).powi(2));
     }
-    let slope = |y: &[f64]| {
-        let sw: f64 = w.iter().sum();
-        let xm = x.iter().zip(&w).map(|(x, w)| x * w).sum::<f64>() / sw;
-        let ym = y.iter().zip(&w).map(|(y, w)| y * w).sum::<f64>() / sw;
-        let sxx: f64 = x.iter().zip(&w).map(|(x, w)| w * (x - xm) * (x - xm)).sum();
-        let sxy: f64 = x.iter().zip(y).zip(&w).map(|((x, y), w)| w * (x - xm) * (y - ym)).sum();
-        (sxy / sxx, 1.0 / sxx.sqrt())
-    };
-    let (p, se) = slope(&y);
-    let (pb, _) = slope(&yb);
+    let Slope { slope: p, std_error: se } = wls(&x, &y, &w);
+    let pb = wls(&x, &yb, &w).slope;
     assert!((0.95..1.2).contains(&pb), "the exact biases have order {pb}");
     assert!((p - pb).abs() < z * se, "order {p} ± {se} vs the biases' {pb}");
 }

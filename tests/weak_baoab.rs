@@ -9,6 +9,7 @@ use phcf_core::{
     Baoab, BaoabGroup, Control, Integrator, LANES, Model, Observables, ReplicaStream,
     SpeedFunction, State, TimeGrid,
 };
+use phcf_ensemble::studies::fit::{Slope, wls};
 use phcf_theory::{baoab_transient, scheme_transient, stability};
 
 /// Runs 10000 replicas with BAOAB at step `dt` for 50 record intervals of 2δt, and checks at
@@ -196,13 +197,7 @@ fn bando_weak_order_is_two_against_a_fine_step() {
     let x: Vec<f64> = points.iter().map(|p| p.0.ln()).collect();
     let y: Vec<f64> = points.iter().map(|p| p.1.abs().ln()).collect();
     let w: Vec<f64> = points.iter().map(|p| (p.1 / p.2).powi(2)).collect();
-    let sw: f64 = w.iter().sum();
-    let xm = x.iter().zip(&w).map(|(x, w)| x * w).sum::<f64>() / sw;
-    let ym = y.iter().zip(&w).map(|(y, w)| y * w).sum::<f64>() / sw;
-    let sxx: f64 = x.iter().zip(&w).map(|(x, w)| w * (x - xm) * (x - xm)).sum();
-    let slope =
-        x.iter().zip(&y).zip(&w).map(|((x, y), w)| w * (x - xm) * (y - ym)).sum::<f64>() / sxx;
-    let se = 1.0 / sxx.sqrt();
+    let Slope { slope, std_error: se } = wls(&x, &y, &w);
     assert!(slope > 1.8 - z * se, "weak order {slope} ± {se} on Bando's model: {points:?}");
     assert!(se < 0.2, "the fit is too noisy to tell an order: {slope} ± {se}");
 }

@@ -2,6 +2,7 @@
 
 use crate::util::*;
 use crate::weak_common::*;
+use phcf_ensemble::studies::fit::wls;
 use phcf_output::Column;
 
 /// The closed loop of the seed's Fig. 3 at T = 2, δt = 0.1, 0.05, 0.025, 0.0125, 20000
@@ -85,13 +86,9 @@ fn fitted_weak_order_of_the_papers_scheme_is_one() {
     assert!(err.iter().zip(&se).all(|(e, s)| e.abs() >= 2.0 * s), "every step is used");
     let w: Vec<f64> = err.iter().zip(&se).map(|(e, s)| (e / s).powi(2)).collect();
     let y: Vec<f64> = bias.iter().map(|b| b.abs().ln()).collect();
-    let sw: f64 = w.iter().sum();
-    let xm = x.iter().zip(&w).map(|(x, w)| x * w).sum::<f64>() / sw;
-    let ym = y.iter().zip(&w).map(|(y, w)| y * w).sum::<f64>() / sw;
-    let sxx: f64 = x.iter().zip(&w).map(|(x, w)| w * (x - xm) * (x - xm)).sum();
-    let p_w =
-        x.iter().zip(&y).zip(&w).map(|((x, y), w)| w * (x - xm) * (y - ym)).sum::<f64>() / sxx;
-    assert!((p_se - 1.0 / sxx.sqrt()).abs() < 1e-9 * p_se, "SE {p_se}");
+    let exact = wls(&x, &y, &w);
+    let p_w = exact.slope;
+    assert!((p_se - exact.std_error).abs() < 1e-9 * p_se, "SE {p_se}");
     let p_w_file: f64 =
         meta["phcf.convergence.speed_variance.order_scheme_weighted"].parse().unwrap();
     assert!((p_w_file - p_w).abs() < 1e-9, "{p_w_file} vs {p_w}");

@@ -25,6 +25,7 @@ mod pipeline;
 mod predictions;
 mod quantiles;
 mod runner;
+pub mod studies;
 mod tape;
 
 pub use codec::{CodecError, decode_accumulator, encode_accumulator};

@@ -82,8 +82,10 @@ use phcf_core::{
 
 mod fixes;
 mod kinds;
+mod numeric_key;
 mod overrides;
 
+pub use numeric_key::is_numeric_key;
 pub use overrides::{Loaded, Overrides, load_with, parse_with};
 use toml::{Table, Value};
 

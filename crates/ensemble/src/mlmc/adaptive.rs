@@ -5,6 +5,7 @@
 use super::level::{LevelSums, sample_level};
 use super::problem::{MAX_LEVEL, Problem};
 use crate::error::EnsembleError;
+use crate::studies::fit::ols;
 
 /// The options of the adaptive algorithm.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,21 +103,12 @@ impl Estimate {
     }
 }
 
-/// The least-squares slope of y on x.
-pub fn slope(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-    sxy / sxx
-}
-
-/// The slope of log₂ y_l on l over the levels `from..y.len()` with a finite log, or None with
-/// fewer than two such levels.
+/// The least-squares slope ([`ols`]) of log₂ y_l on l over the levels `from..y.len()` with a
+/// finite log, or None with fewer than two such levels.
 pub fn log2_slope(y: &[f64], from: usize) -> Option<f64> {
     let (x, ly): (Vec<f64>, Vec<f64>) =
         (from..y.len()).map(|l| (l as f64, y[l].log2())).filter(|(_, v)| v.is_finite()).unzip();
-    (x.len() >= 2).then(|| slope(&x, &ly))
+    (x.len() >= 2).then(|| ols(&x, &ly).slope)
 }
 
 /// Giles' optimal samples N_l = ⌈√(V_l/C_l) Σ_k √(V_k C_k) / ((1 − θ)ε²)⌉, which minimise the

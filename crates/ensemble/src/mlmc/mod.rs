@@ -36,7 +36,7 @@ mod stream;
 
 pub use adaptive::{
     Complexity, Estimate, Options, TestLevel, TestReport, consistency, log2_slope, mlmc, mlmc_test,
-    optimal_samples, slope,
+    optimal_samples,
 };
 pub use level::{Coupled, LevelSums, SAMPLE_BLOCK, coupled_sample, sample_level};
 pub use problem::{MAX_LEVEL, Problem, Quantity, default_dt0, step_is_stable};

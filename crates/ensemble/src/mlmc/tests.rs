@@ -113,7 +113,9 @@ fn variance_decays_at_strong_order_one() {
 #[test]
 fn optimal_samples_by_hand() {
     assert_eq!(optimal_samples(&[4.0, 1.0], &[1.0, 4.0], 1.0, 0.5), vec![16, 4]);
-    assert!((slope(&[1.0, 2.0, 3.0], &[5.0, 3.0, 1.0]) + 2.0).abs() < 1e-15);
+    assert!(
+        (crate::studies::fit::ols(&[1.0, 2.0, 3.0], &[5.0, 3.0, 1.0]).slope + 2.0).abs() < 1e-15
+    );
     assert_eq!(log2_slope(&[9.0, 0.25, 0.0625, 0.0], 1), Some(-2.0));
     assert_eq!(log2_slope(&[1.0, 0.0], 0), None);
 }

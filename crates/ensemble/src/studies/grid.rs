@@ -13,9 +13,11 @@
 //!   `road.vehicles` can be swept and real keys read it exactly), any other number in Rust's
 //!   shortest round-trip form, so the value the cell runs with is the f64 of its column.
 
-use crate::fail::{Fail, bad_input};
-use phcf_scenario as scenario;
-use toml::Value;
+use crate::EnsembleError;
+
+fn invalid(message: impl Into<String>) -> EnsembleError {
+    EnsembleError::Invalid(message.into())
+}
 
 /// One axis of the grid: a scenario key and its values.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,19 +62,24 @@ pub fn format_value(x: f64) -> String {
 }
 
 impl Grid {
-    /// Parses the `--grid` texts: at least one, each key once, every key a numeric scenario key.
-    pub fn parse(given: &[String]) -> Result<Grid, Fail> {
+    /// Parses the `--grid` texts: at least one, each key once, every key a numeric scenario key
+    /// by `numeric`: Ok(true) for a key whose value is a number, Ok(false) for a key of another
+    /// type, Err(why) for no key of the format (phcf-scenario's `is_numeric_key`).
+    pub fn parse(
+        given: &[String],
+        numeric: &dyn Fn(&str) -> Result<bool, String>,
+    ) -> Result<Grid, EnsembleError> {
         if given.is_empty() {
-            return Err(bad_input(
+            return Err(invalid(
                 "phcf sweep: no --grid given: give at least one --grid table.key=START:STOP:COUNT \
                  or table.key=v1,v2,…",
             ));
         }
         let mut axes: Vec<Axis> = Vec::new();
         for text in given {
-            let axis = parse_axis(text)?;
+            let axis = parse_axis(text, numeric)?;
             if let Some(first) = axes.iter().find(|a| a.key == axis.key) {
-                return Err(bad_input(format!(
+                return Err(invalid(format!(
                     "--grid {text}: the key {} is already swept by --grid {}: give each key once",
                     axis.key, first.given
                 )));
@@ -83,7 +90,7 @@ impl Grid {
         for a in &axes {
             cells *= a.values.len() as u64;
             if cells > u64::from(u32::MAX) {
-                return Err(bad_input(format!(
+                return Err(invalid(format!(
                     "--grid: the grid has more than 2^32 - 1 cells (at {})",
                     a.given
                 )));
@@ -126,8 +133,11 @@ fn snap(x: f64) -> f64 {
     format!("{x:.14e}").parse().expect("a formatted float parses")
 }
 
-fn parse_axis(text: &str) -> Result<Axis, Fail> {
-    let bad = |why: String| bad_input(format!("--grid {text}: {why}"));
+fn parse_axis(
+    text: &str,
+    numeric: &dyn Fn(&str) -> Result<bool, String>,
+) -> Result<Axis, EnsembleError> {
+    let bad = |why: String| invalid(format!("--grid {text}: {why}"));
     const FORM: &str = "expected table.key=START:STOP:COUNT or table.key=v1,v2,…";
     let (key, spec) = text.split_once('=').ok_or_else(|| bad(format!("no `=`; {FORM}")))?;
     let (key, spec) = (key.trim(), spec.trim());
@@ -137,8 +147,8 @@ fn parse_axis(text: &str) -> Result<Axis, Fail> {
     if spec.is_empty() {
         return Err(bad(format!("no values; {FORM}")));
     }
-    check_key(key).map_err(bad)?;
-    let number = |s: &str, what: &str| -> Result<f64, Fail> {
+    check_key(key, numeric).map_err(bad)?;
+    let number = |s: &str, what: &str| -> Result<f64, EnsembleError> {
         let s = s.trim();
         match s.parse::<f64>() {
             Ok(x) if x.is_finite() => Ok(x),
@@ -185,23 +195,12 @@ fn parse_axis(text: &str) -> Result<Axis, Fail> {
     Ok(Axis { key: key.to_string(), values, given: text.to_string() })
 }
 
-/// The key must be a key of the scenario format whose value is a number: it is set, as `1`, on
-/// an empty table by the scenario's own override machinery, which refuses unknown keys and
-/// stores the text of the string keys (`name`, `control.kind`, …) as a string.
-fn check_key(key: &str) -> Result<(), String> {
-    let mut table = toml::Table::new();
-    scenario::apply_override(&mut table, &format!("{key}=1")).map_err(|e| {
-        let m = e.message();
-        // "--set `key=1`: why" → "why"
-        m.split_once("`: ").map_or(m, |(_, why)| why).to_string()
-    })?;
-    let value = match key.split_once('.') {
-        Some((t, k)) => table.get(t).and_then(|t| t.get(k)),
-        None => table.get(key),
-    };
-    match value {
-        Some(Value::Integer(_) | Value::Float(_)) => Ok(()),
-        _ => Err(format!("`{key}` is not a numeric scenario key (only numbers can be swept)")),
+/// The key must be a key of the scenario format whose value is a number (string keys such as
+/// `name` or `control.kind` cannot be swept).
+fn check_key(key: &str, numeric: &dyn Fn(&str) -> Result<bool, String>) -> Result<(), String> {
+    match numeric(key)? {
+        true => Ok(()),
+        false => Err(format!("`{key}` is not a numeric scenario key (only numbers can be swept)")),
     }
 }
 
@@ -209,8 +208,17 @@ fn check_key(key: &str) -> Result<(), String> {
 mod tests {
     use super::*;
 
-    fn grid(axes: &[&str]) -> Result<Grid, Fail> {
-        Grid::parse(&axes.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+    /// A few keys of the scenario format, as phcf-scenario's `is_numeric_key` answers.
+    fn numeric(key: &str) -> Result<bool, String> {
+        match key {
+            "control.gamma" | "control.time_gap" | "model.alpha" => Ok(true),
+            "control.kind" | "name" => Ok(false),
+            _ => Err(format!("`{key}` is not a key")),
+        }
+    }
+
+    fn grid(axes: &[&str]) -> Result<Grid, EnsembleError> {
+        Grid::parse(&axes.iter().map(|s| s.to_string()).collect::<Vec<_>>(), &numeric)
     }
 
     #[test]
@@ -244,13 +252,9 @@ mod tests {
     fn values_read_back_as_the_same_f64() {
         for x in [0.1, 1.0 / 3.0, 1e-7, 2.5e300, -4.0, 141.0, 1e16] {
             let t = format_value(x);
-            assert_eq!(
-                t.parse::<toml::Value>()
-                    .ok()
-                    .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))),
-                Some(x),
-                "{t}"
-            );
+            // An integer text (no `.`, no exponent) for whole numbers, so TOML reads an integer.
+            assert_eq!(x == x.trunc() && x.abs() < 1e15, t.parse::<i64>().is_ok(), "{t}");
+            assert_eq!(t.parse::<f64>(), Ok(x), "{t}");
         }
     }
 
