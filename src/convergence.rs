@@ -19,7 +19,7 @@ use phcf_core::{Integrator, TimeGrid};
 use phcf_ensemble::studies::convergence::{
     Fit, MIN_ERROR_SE, Row, exact_orders, fits, measure, sort_rows, versus_exact,
 };
-use phcf_output::{Column, Metadata, Table, write_table};
+use phcf_output::{Metadata, convergence_table, write_table};
 use phcf_scenario::Scenario;
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -60,26 +60,6 @@ fn grid(dt: f64, t: f64) -> Result<TimeGrid, Fail> {
             "--dt {dt}: --time {t} must be a whole number (1 to 2^32 - 1) of steps of it"
         ))
     })
-}
-
-/// The table of `convergence.parquet`.
-fn table(rows: &[Row]) -> Table {
-    let f = |g: &dyn Fn(&Row) -> f64| Column::F64(rows.iter().map(g).collect());
-    let u = |g: &dyn Fn(&Row) -> u64| Column::U64(rows.iter().map(g).collect());
-    Table::new()
-        .with("quantity", Column::Utf8(rows.iter().map(|r| r.quantity.to_string()).collect()))
-        .with("dt", f(&|r| r.dt))
-        .with("steps", u(&|r| r.steps))
-        .with("replicas", u(&|r| r.replicas))
-        .with("seed", u(&|r| r.seed))
-        .with("count", u(&|r| r.count))
-        .with("estimate", f(&|r| r.estimate))
-        .with("std_error", f(&|r| r.std_error))
-        .with("scheme", f(&|r| r.scheme))
-        .with("continuous", f(&|r| r.continuous))
-        .with("error", f(&|r| r.error()))
-        .with("bias", f(&|r| r.bias()))
-        .with("z", f(&|r| r.z()))
 }
 
 fn print(s: &Scenario, t: f64, rows: &[Row], fits: &[Fit], path: &std::path::Path) {
@@ -259,7 +239,7 @@ pub(crate) fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
     std::fs::create_dir_all(&dir)
         .map_err(|e| bad_input(format!("--out {}: cannot create it: {e}", dir.display())))?;
     let path = dir.join(CONVERGENCE_FILE);
-    write_table(&path, &table(&rows), &meta).map_err(|e| Fail::Io(e.to_string()))?;
+    write_table(&path, &convergence_table(&rows), &meta).map_err(|e| Fail::Io(e.to_string()))?;
     print(&s, t, &rows, &fits, &path);
     if let Some(x) = &reference {
         print_exact(&rows, x);

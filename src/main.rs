@@ -15,7 +15,6 @@ mod scenario_args;
 mod shard;
 mod sweep;
 mod sweep_merge;
-mod tables;
 mod theory_cmd;
 mod warnings;
 mod work;

@@ -3,11 +3,10 @@
 
 use crate::explain;
 use crate::fail::{Fail, bad_input};
-use crate::tables;
 use crate::work::Work;
 use phcf_core::{Integrator, OBSERVABLES};
 use phcf_ensemble::{Accumulator, Ensemble, Predictions, summary};
-use phcf_output::{Metadata, schema, write_table};
+use phcf_output::{Metadata, schema};
 use phcf_scenario::Scenario;
 use phcf_theory::TheoryKind;
 use std::path::{Path, PathBuf};
@@ -81,29 +80,6 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
         per_replica,
         scheme: s.scheme,
     }
-}
-
-/// The table of `summary.parquet`: the one code that builds it, for `phcf run`, `phcf merge`
-/// and the summary columns of `phcf sweep`'s `sweep.parquet`.
-pub fn summary_table(acc: &Accumulator, predictions: &Predictions) -> phcf_output::Table {
-    tables::summary(&summary(&acc.estimators, predictions))
-}
-
-/// Writes `timeseries.parquet`, `summary.parquet` and `histograms.parquet` into `dir`.
-pub fn write_results(
-    acc: &Accumulator,
-    ens: &Ensemble,
-    predictions: &Predictions,
-    dir: &Path,
-    meta: &Metadata,
-) -> Result<(), Fail> {
-    let out = |e: phcf_output::OutputError| Fail::Io(e.to_string());
-    write_table(&dir.join(schema::TIMESERIES_FILE), &tables::timeseries(acc, &ens.grid), meta)
-        .map_err(out)?;
-    write_table(&dir.join(schema::SUMMARY_FILE), &summary_table(acc, predictions), meta)
-        .map_err(out)?;
-    write_table(&dir.join(schema::HISTOGRAMS_FILE), &tables::histograms(acc), meta).map_err(out)?;
-    Ok(())
 }
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the

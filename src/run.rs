@@ -1,9 +1,8 @@
 //! `phcf run`: the main job.
 
 use crate::fail::{Fail, bad_input};
-use crate::results::{ensemble, metadata, report, write_results};
+use crate::results::{ensemble, metadata, report};
 use crate::shard::Shard;
-use crate::tables;
 use crate::warnings;
 use crate::work::{self, Work};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -84,10 +83,12 @@ impl Observer for Saver<'_> {
         let b = block.blocks.start;
         let mut r = Ok(());
         if !rows.trajectories.is_empty() {
-            r = r.and_then(|_| self.work.put_rows("traj", b, &tables::trajectories(rows)));
+            r = r.and_then(|_| {
+                self.work.put_rows("traj", b, &phcf_output::trajectories_table(rows))
+            });
         }
         if !rows.replicas.is_empty() {
-            r = r.and_then(|_| self.work.put_rows("reps", b, &tables::replicas(rows)));
+            r = r.and_then(|_| self.work.put_rows("reps", b, &phcf_output::replicas_table(rows)));
         }
         if self.keep_blocks {
             r = r.and_then(|_| self.work.put_block(b, block));
@@ -195,7 +196,8 @@ pub fn run(args: RunArgs) -> Result<(), Fail> {
     if args.partial {
         work.gather_blocks(&out.join(work::PARTIAL_FILE))?;
     }
-    write_results(&acc, &ens, &predictions, &out, &meta)?;
+    phcf_output::write_results(&acc, &ens.grid, &predictions, &out, &meta)
+        .map_err(|e| Fail::Io(e.to_string()))?;
     work.publish()?;
     if !args.quiet {
         report(&acc, &ens, &predictions, &args.dir);

@@ -5,7 +5,7 @@
 //! shards in replica order, exactly as a single run does, so its files are bit-identical.
 
 use crate::fail::{Fail, bad_input};
-use crate::results::{ensemble, metadata, write_results};
+use crate::results::{ensemble, metadata};
 use crate::work::{self, PARTIAL_FILE};
 use phcf_ensemble::{Accumulator, Predictions, decode_accumulator};
 use phcf_output::{read_metadata, schema};
@@ -13,6 +13,7 @@ use phcf_scenario::{self as scenario, Scenario};
 use std::path::{Path, PathBuf};
 
 pub(crate) use phcf_ensemble::studies::shard::Shard;
+use phcf_ensemble::studies::shard::{Gap, cover};
 
 /// Parses `--shard`: `I/N` (0 ≤ I < N) or `slurm` (SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN of
 /// SLURM_ARRAY_TASK_COUNT).
@@ -103,33 +104,33 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fai
     let s: Scenario = scenario::parse(&text, &origin, &[]).map_err(|e| bad_input(e.to_string()))?;
     let ens = ensemble(&s, 0, false);
     // Every block exactly once, named by shard.
-    let mut owner: Vec<Option<usize>> = vec![None; ens.blocks() as usize];
-    for (k, p) in parts.iter().enumerate() {
-        for b in &p.blocks {
-            let i = b.blocks.start;
-            let slot = owner.get_mut(i as usize).ok_or_else(|| {
-                bad_input(format!("phcf merge: {} holds block {i}, past the run", p.dir.display()))
-            })?;
-            if let Some(other) = *slot {
-                return Err(bad_input(format!(
-                    "phcf merge: {} and {} both hold block {i} (replicas {}..{}): overlapping shards",
-                    parts[other].dir.display(),
-                    p.dir.display(),
-                    ens.block_replicas(i).start,
-                    ens.block_replicas(i).end
-                )));
-            }
-            *slot = Some(k);
-        }
-    }
-    if let Some(i) = owner.iter().position(Option::is_none) {
-        let end = owner[i..].iter().position(Option::is_some).map_or(owner.len(), |n| i + n);
-        return Err(bad_input(format!(
-            "phcf merge: no shard holds blocks {i}..{end} (replicas {}..{}): a shard is missing",
-            ens.block_replicas(i as u64).start,
-            ens.block_replicas(end as u64 - 1).end
-        )));
-    }
+    let held: Vec<Vec<u64>> =
+        parts.iter().map(|p| p.blocks.iter().map(|b| b.blocks.start).collect()).collect();
+    let replicas = |r: std::ops::Range<u64>| {
+        format!(
+            "replicas {}..{}",
+            ens.block_replicas(r.start).start,
+            ens.block_replicas(r.end - 1).end
+        )
+    };
+    cover(ens.blocks(), &held).map_err(|gap| match gap {
+        Gap::Past { part, item } => bad_input(format!(
+            "phcf merge: {} holds block {item}, past the run",
+            parts[part].dir.display()
+        )),
+        Gap::Twice { first, second, item } => bad_input(format!(
+            "phcf merge: {} and {} both hold block {item} ({}): overlapping shards",
+            parts[first].dir.display(),
+            parts[second].dir.display(),
+            replicas(item..item + 1)
+        )),
+        Gap::Missing(r) => bad_input(format!(
+            "phcf merge: no shard holds blocks {}..{} ({}): a shard is missing",
+            r.start,
+            r.end,
+            replicas(r.clone())
+        )),
+    })?;
     let predictions = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
     let mut by_block: Vec<&Accumulator> = parts.iter().flat_map(|p| &p.blocks).collect();
@@ -144,7 +145,8 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fai
         std::fs::create_dir_all(&w.path).map_err(|e| Fail::Io(e.to_string()))?;
         w.out()?
     };
-    write_results(&acc, &ens, &predictions, &stage, &metadata(&s, "0/1"))?;
+    phcf_output::write_results(&acc, &ens.grid, &predictions, &stage, &metadata(&s, "0/1"))
+        .map_err(|e| Fail::Io(e.to_string()))?;
     w.publish()?;
     println!("merged {} shards ({} replicas) into {}", parts.len(), s.replicas, out_dir.display());
     Ok(())

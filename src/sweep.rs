@@ -18,10 +18,9 @@
 //! Memory is that of one cell: rows are streamed from the parts into the final files.
 
 use crate::fail::{Fail, bad_input};
-use crate::results::{ensemble, metadata, summary_table};
+use crate::results::{ensemble, metadata};
 use crate::shard::{self, Shard};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use phcf_core::OBSERVABLES;
 use phcf_ensemble::studies::grid::{Grid, cell_seed, format_value};
 use phcf_ensemble::{Accumulator, Observer, Predictions, decode_accumulator, encode_accumulator};
 use phcf_output::{Column, Metadata, Table, TableWriter, atomic_write, read_table, write_table};
@@ -194,35 +193,6 @@ fn output_folder(out: Option<PathBuf>, name: &str, force: bool) -> Result<PathBu
 
 fn part(work: &Path, cell: u32, kind: &str) -> PathBuf {
     work.join("cells").join(format!("{cell:08}.{kind}.parquet"))
-}
-
-/// The key columns of `rows` rows of cell `cell`.
-fn key_columns(grid: &Grid, cell: u32, rows: usize) -> Table {
-    let mut t = Table::new().with("cell", Column::U32(vec![cell; rows]));
-    for (a, x) in grid.axes.iter().zip(grid.point(cell)) {
-        t = t.with(a.key.clone(), Column::F64(vec![x; rows]));
-    }
-    t
-}
-
-/// The rows of `cells.parquet` of a finished cell: per observable at the final time, the
-/// count of finite values, the ensemble mean, its variance and the standard error of the mean.
-fn cell_rows(grid: &Grid, cell: u32, acc: &Accumulator, s: &Scenario) -> Table {
-    let last = s.grid.records() - 1;
-    let n = OBSERVABLES.len();
-    let m: Vec<_> = (0..n).map(|k| acc.at(last, k)).collect();
-    let mut t = key_columns(grid, cell, n);
-    t.columns.extend(
-        Table::new()
-            .with("observable", Column::Utf8(OBSERVABLES.iter().map(|o| o.to_string()).collect()))
-            .with("t", Column::F64(vec![s.grid.horizon(); n]))
-            .with("count", Column::U64(m.iter().map(|m| m.count).collect()))
-            .with("mean", Column::F64(m.iter().map(|m| m.mean()).collect()))
-            .with("variance", Column::F64(m.iter().map(|m| m.variance()).collect()))
-            .with("std_error", Column::F64(m.iter().map(|m| m.std_error()).collect()))
-            .columns,
-    );
-    t
 }
 
 /// Checkpoints the cell in progress every so often.
@@ -471,14 +441,11 @@ fn write_cell(
     };
     let none = Metadata::default();
     if timeseries {
-        let t = crate::tables::timeseries(acc, &ens.grid);
+        let t = phcf_output::timeseries_table(acc, &ens.grid);
         put("timeseries", &t, &metadata(s, "0/1"))?;
     }
-    put("cells", &cell_rows(grid, c, acc, s), &none)?;
-    let summary = summary_table(acc, predictions);
-    let mut rows = key_columns(grid, c, summary.num_rows());
-    rows.columns.extend(summary.columns);
-    put("sweep", &rows, &none)
+    put("cells", &phcf_output::cell_table(grid, c, acc, &s.grid), &none)?;
+    put("sweep", &phcf_output::cell_summary_table(grid, c, acc, predictions), &none)
 }
 
 /// Streams the tables at `parts` into one file `out`, one batch per part.

@@ -4,6 +4,7 @@
 
 use crate::fail::{Fail, bad_input};
 use crate::sweep::{CELLS_DIR, CELLS_FILE, KEY_CELLS, KEY_GRID, KEY_STREAMS, SWEEP_FILE, publish};
+use phcf_ensemble::studies::shard::{Gap, cover};
 use phcf_output::{Column, Metadata, Table, TableWriter, read_table};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -48,7 +49,7 @@ struct Part {
 }
 
 /// `phcf merge DIR… --out OUT` on sweep folders.
-pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
+pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
     let out_dir = out.to_path_buf();
     if out_dir.is_file() {
         return Err(bad_input(format!("--out {}: is a file, not a folder", out_dir.display())));
@@ -95,28 +96,23 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
         .and_then(|c| c.parse().ok())
         .ok_or_else(|| bad_input(format!("phcf merge: no {KEY_CELLS} metadata")))?;
     // Every cell exactly once.
-    let mut owner: Vec<Option<(usize, usize)>> = vec![None; total as usize];
-    for (k, p) in parts.iter().enumerate() {
-        for (i, (c, _)) in p.sweep.iter().enumerate() {
-            let slot = owner.get_mut(*c as usize).ok_or_else(|| {
-                bad_input(format!("phcf merge: {} holds cell {c}, past the grid", p.dir.display()))
-            })?;
-            if let Some((other, _)) = *slot {
-                return Err(bad_input(format!(
-                    "phcf merge: {} and {} both hold cell {c}: overlapping shards",
-                    parts[other].dir.display(),
-                    p.dir.display()
-                )));
-            }
-            *slot = Some((k, i));
-        }
-    }
-    if let Some(i) = owner.iter().position(Option::is_none) {
-        let end = owner[i..].iter().position(Option::is_some).map_or(owner.len(), |n| i + n);
-        return Err(bad_input(format!(
-            "phcf merge: no shard holds cells {i}..{end}: a shard is missing"
-        )));
-    }
+    let held: Vec<Vec<u64>> =
+        parts.iter().map(|p| p.sweep.iter().map(|(c, _)| u64::from(*c)).collect()).collect();
+    let owner = cover(u64::from(total), &held).map_err(|gap| match gap {
+        Gap::Past { part, item } => bad_input(format!(
+            "phcf merge: {} holds cell {item}, past the grid",
+            parts[part].dir.display()
+        )),
+        Gap::Twice { first, second, item } => bad_input(format!(
+            "phcf merge: {} and {} both hold cell {item}: overlapping shards",
+            parts[first].dir.display(),
+            parts[second].dir.display()
+        )),
+        Gap::Missing(r) => bad_input(format!(
+            "phcf merge: no shard holds cells {}..{}: a shard is missing",
+            r.start, r.end
+        )),
+    })?;
     let mut m = Metadata::from_map(&meta).map_err(|e| bad_input(format!("phcf merge: {e}")))?;
     m.shard = "0/1".into();
     let work = out_dir.join(crate::work::WORK);
@@ -130,8 +126,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
     for file in [SWEEP_FILE, CELLS_FILE] {
         let path = stage.join(file);
         let mut w: Option<TableWriter> = None;
-        for (c, o) in owner.iter().enumerate() {
-            let (k, i) = o.expect("checked");
+        for (c, &(k, i)) in owner.iter().enumerate() {
             let p = &parts[k];
             let t = if file == SWEEP_FILE {
                 &p.sweep[i].1
@@ -148,8 +143,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
         }
         w.expect("a cell").finish().map_err(io)?;
     }
-    for (c, o) in owner.iter().enumerate() {
-        let (k, _) = o.expect("checked");
+    for (c, &(k, _)) in owner.iter().enumerate() {
         let from = parts[k].dir.join(CELLS_DIR).join(c.to_string());
         if from.is_dir() {
             let to = stage.join(CELLS_DIR).join(c.to_string());

@@ -40,6 +40,7 @@ mod convert;
 mod error;
 mod metadata;
 mod reader;
+mod results;
 pub mod schema;
 mod table;
 #[cfg(test)]
@@ -50,5 +51,10 @@ pub use atomic::atomic_write;
 pub use error::{ErrorKind, OutputError};
 pub use metadata::{KEY_REPLICAS, KEY_SCENARIO, KEY_SEED, KEY_SHARD, KEY_VERSION, Metadata};
 pub use reader::{read_metadata, read_table};
+pub use results::{
+    cell_key_columns, cell_summary_table, cell_table, convergence_table, histograms_table,
+    replicas_table, summary_rows_table, summary_table, timeseries_table, trajectories_table,
+    write_results,
+};
 pub use table::{Column, ColumnType, Table};
 pub use writer::{ROW_GROUP_ROWS, TableWriter, write_table};

@@ -58,6 +58,50 @@ impl Shard {
     }
 }
 
+/// Why the parts of a merge do not cover every item exactly once ([`cover`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Gap {
+    /// Part `part` holds `item`, past the last item.
+    Past {
+        /// The part.
+        part: usize,
+        /// The item.
+        item: u64,
+    },
+    /// Parts `first` and `second` both hold `item`.
+    Twice {
+        /// The part seen first.
+        first: usize,
+        /// The part seen second.
+        second: usize,
+        /// The item.
+        item: u64,
+    },
+    /// No part holds the items of this range (the first such run).
+    Missing(Range<u64>),
+}
+
+/// Checks that the `parts` (each the items it holds, in its order) hold each of the items
+/// 0..`total` exactly once, and returns for each item its (part, position in the part); the
+/// first problem, in the order of the parts and their items, otherwise.
+pub fn cover(total: u64, parts: &[Vec<u64>]) -> Result<Vec<(usize, usize)>, Gap> {
+    let mut owner: Vec<Option<(usize, usize)>> = vec![None; total as usize];
+    for (part, items) in parts.iter().enumerate() {
+        for (i, &item) in items.iter().enumerate() {
+            let slot = owner.get_mut(item as usize).ok_or(Gap::Past { part, item })?;
+            if let Some((first, _)) = *slot {
+                return Err(Gap::Twice { first, second: part, item });
+            }
+            *slot = Some((part, i));
+        }
+    }
+    if let Some(i) = owner.iter().position(Option::is_none) {
+        let end = owner[i..].iter().position(Option::is_some).map_or(owner.len(), |n| i + n);
+        return Err(Gap::Missing(i as u64..end as u64));
+    }
+    Ok(owner.into_iter().map(|o| o.expect("checked")).collect())
+}
+
 impl std::fmt::Display for Shard {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}/{}", self.index, self.count)
@@ -85,5 +129,17 @@ mod tests {
         assert!(Shard::new(0, 4).unwrap().cells(3).is_err());
         assert!(Shard::new(3, 3).is_err() && Shard::new(0, 0).is_err());
         assert_eq!(Shard::new(2, 5).unwrap().to_string(), "2/5");
+    }
+
+    #[test]
+    fn cover_finds_every_item_once_or_the_first_gap() {
+        assert_eq!(cover(3, &[vec![2], vec![0, 1]]), Ok(vec![(1, 0), (1, 1), (0, 0)]));
+        assert_eq!(cover(2, &[vec![0, 2]]), Err(Gap::Past { part: 0, item: 2 }));
+        assert_eq!(
+            cover(2, &[vec![0, 1], vec![1]]),
+            Err(Gap::Twice { first: 0, second: 1, item: 1 })
+        );
+        assert_eq!(cover(5, &[vec![0], vec![3]]), Err(Gap::Missing(1..3)));
+        assert_eq!(cover(3, &[vec![0]]), Err(Gap::Missing(1..3)));
     }
 }
