@@ -13,10 +13,10 @@ use crate::Format;
 use crate::fail::{Fail, bad_input};
 use crate::results::metadata;
 use phcf_core::State;
-use phcf_ensemble::mlmc::{
-    self, Estimate, LevelSums, Options, Problem, Quantity, TestReport, consistency, step_is_stable,
+use phcf_ensemble::mlmc::{self, Estimate, Options, Problem, Quantity, TestReport, step_is_stable};
+use phcf_output::{
+    MlmcLevel, MlmcSummary, mlmc_levels, mlmc_summary_table, mlmc_table, write_table,
 };
-use phcf_output::{Column, Table, write_table};
 use phcf_scenario::Scenario;
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -167,83 +167,7 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
     Ok(Plan { scenario: s, problem, dt0_source, p0, opts, threads, dir })
 }
 
-/// One row of `mlmc.parquet`.
-#[derive(Clone, Copy)]
-struct LevelRow {
-    epsilon: Option<f64>,
-    level: u32,
-    dt: f64,
-    sums: LevelSums,
-    check: f64,
-}
-
-/// One row of `summary.parquet`.
-struct SummaryRow<'a> {
-    estimate: &'a Estimate,
-    theory: Option<f64>,
-    std_cost: f64,
-}
-
-impl SummaryRow<'_> {
-    fn z(&self) -> Option<f64> {
-        self.theory.map(|t| (self.estimate.estimate - t) / self.estimate.std_error)
-    }
-}
-
-fn level_rows(p: &Problem, e: &Estimate) -> Vec<LevelRow> {
-    (0..e.levels.len())
-        .map(|l| LevelRow {
-            epsilon: Some(e.epsilon),
-            level: l as u32,
-            dt: p.dt(l as u32),
-            sums: e.levels[l],
-            check: if l == 0 { 0.0 } else { consistency(&e.levels[l - 1], &e.levels[l]) },
-        })
-        .collect()
-}
-
-fn mlmc_table(rows: &[LevelRow]) -> Table {
-    let f = |g: &dyn Fn(&LevelRow) -> f64| Column::F64(rows.iter().map(g).collect());
-    Table::new()
-        .with("epsilon", Column::OptF64(rows.iter().map(|r| r.epsilon).collect()))
-        .with("level", Column::U32(rows.iter().map(|r| r.level).collect()))
-        .with("dt", f(&|r| r.dt))
-        .with("samples", Column::U64(rows.iter().map(|r| r.sums.samples).collect()))
-        .with("mean_diff", f(&|r| r.sums.mean_diff()))
-        .with("var_diff", f(&|r| r.sums.var_diff()))
-        .with("mean_fine", f(&|r| r.sums.mean_fine()))
-        .with("var_fine", f(&|r| r.sums.var_fine()))
-        .with("kurtosis", f(&|r| r.sums.kurtosis()))
-        .with("check", f(&|r| r.check))
-        .with("cost", f(&|r| r.sums.cost_per_sample()))
-}
-
-fn summary_table(p: &Problem, rows: &[SummaryRow]) -> Table {
-    let f = |g: &dyn Fn(&SummaryRow) -> f64| Column::F64(rows.iter().map(g).collect());
-    let kind = |r: &SummaryRow| r.theory.map(|_| "exact".to_string());
-    Table::new()
-        .with("quantity", Column::Utf8(rows.iter().map(|_| p.quantity().name()).collect()))
-        .with("epsilon", f(&|r| r.estimate.epsilon))
-        .with("estimate", f(&|r| r.estimate.estimate))
-        .with("std_error", f(&|r| r.estimate.std_error))
-        .with("theory", Column::OptF64(rows.iter().map(|r| r.theory).collect()))
-        .with("z", Column::OptF64(rows.iter().map(SummaryRow::z).collect()))
-        .with(
-            "theory_kind",
-            Column::Utf8(rows.iter().map(|r| kind(r).unwrap_or_default()).collect()),
-        )
-        .with("bias", f(&|r| r.estimate.bias))
-        .with("levels", Column::U32(rows.iter().map(|r| r.estimate.finest() + 1).collect()))
-        .with("dt_finest", f(&|r| p.dt(r.estimate.finest())))
-        .with("mlmc_cost", Column::U64(rows.iter().map(|r| r.estimate.cost()).collect()))
-        .with("std_cost", f(&|r| r.std_cost))
-        .with("saving", f(&|r| r.std_cost / r.estimate.cost() as f64))
-        .with("alpha", f(&|r| r.estimate.alpha))
-        .with("beta", f(&|r| r.estimate.beta))
-        .with("gamma", f(&|r| r.estimate.gamma))
-}
-
-fn level_json(r: &LevelRow) -> Value {
+fn level_json(r: &MlmcLevel) -> Value {
     json!({
         "epsilon": r.epsilon, "level": r.level, "dt": r.dt, "samples": r.sums.samples,
         "mean_diff": r.sums.mean_diff(), "var_diff": r.sums.var_diff(),
@@ -252,7 +176,7 @@ fn level_json(r: &LevelRow) -> Value {
     })
 }
 
-fn summary_json(p: &Problem, r: &SummaryRow) -> Value {
+fn summary_json(p: &Problem, r: &MlmcSummary) -> Value {
     let e = r.estimate;
     json!({
         "quantity": p.quantity().name(), "epsilon": e.epsilon, "estimate": e.estimate,
@@ -289,7 +213,7 @@ fn warnings(test: &TestReport) -> Vec<String> {
     w
 }
 
-fn print_levels(rows: &[&LevelRow]) {
+fn print_levels(rows: &[&MlmcLevel]) {
     println!(
         " {:>2} {:>12} {:>12} {:>11} {:>11} {:>9} {:>7} {:>10} {:>11}",
         "l", "ave(Pf-Pc)", "ave(Pf)", "var(Pf-Pc)", "var(Pf)", "kurtosis", "check", "cost", "N"
@@ -344,9 +268,9 @@ pub(crate) fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
         .and_then(|r| r)
         .map_err(|e| Fail::Run(e.to_string()))?;
     let theory = p.quantity().theory(p.model(), t, p0).filter(|_| s.perturbation.is_none());
-    let mut levels: Vec<LevelRow> = Vec::new();
+    let mut levels: Vec<MlmcLevel> = Vec::new();
     if let Some(r) = &test {
-        levels.extend(r.levels.iter().map(|l| LevelRow {
+        levels.extend(r.levels.iter().map(|l| MlmcLevel {
             epsilon: None,
             level: l.level,
             dt: l.dt,
@@ -356,12 +280,12 @@ pub(crate) fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
     }
     let mut summary = Vec::new();
     for (i, e) in estimates.iter().enumerate() {
-        levels.extend(level_rows(&p, e));
+        levels.extend(mlmc_levels(&p, e));
         let std_cost = match &test {
             Some(r) => r.complexity[i].std_cost,
             None => e.standard_cost(&p, e.var_for_standard_cost(), THETA),
         };
-        summary.push(SummaryRow { estimate: e, theory, std_cost });
+        summary.push(MlmcSummary { estimate: e, theory, std_cost });
     }
     let mut meta = metadata(&s, "0/1");
     meta.replicas = estimates.iter().flat_map(|e| e.levels.iter().map(|l| l.samples)).sum();
@@ -386,7 +310,7 @@ pub(crate) fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
     std::fs::create_dir_all(&dir).map_err(|e| Fail::Io(format!("{}: {e}", dir.display())))?;
     let io = |e: phcf_output::OutputError| Fail::Io(e.to_string());
     write_table(&dir.join(MLMC_FILE), &mlmc_table(&levels), &meta).map_err(io)?;
-    write_table(&dir.join(SUMMARY_FILE), &summary_table(&p, &summary), &meta).map_err(io)?;
+    write_table(&dir.join(SUMMARY_FILE), &mlmc_summary_table(&p, &summary), &meta).map_err(io)?;
     let warn = test.as_ref().map(warnings).unwrap_or_default();
     match args.format {
         Format::Json => {
@@ -430,8 +354,8 @@ fn print_report(
     s: &Scenario,
     p: &Problem,
     test: Option<&TestReport>,
-    levels: &[LevelRow],
-    summary: &[SummaryRow],
+    levels: &[MlmcLevel],
+    summary: &[MlmcSummary],
     warn: &[String],
 ) {
     let q = p.quantity().name();
@@ -440,7 +364,7 @@ fn print_report(
     if let Some(r) = test {
         println!("\n*** Convergence tests, kurtosis, telescoping sum check ***");
         println!("*** using N = {} samples per level ***\n", r.samples);
-        let rows: Vec<&LevelRow> = levels.iter().filter(|l| l.epsilon.is_none()).collect();
+        let rows: Vec<&MlmcLevel> = levels.iter().filter(|l| l.epsilon.is_none()).collect();
         print_levels(&rows);
         for w in warn {
             println!("\n{w}");
@@ -477,7 +401,7 @@ fn print_report(
     if test.is_none() {
         for r in summary {
             println!("\nε = {}: levels of the adaptive run", r.estimate.epsilon);
-            let rows = level_rows(p, r.estimate);
+            let rows = mlmc_levels(p, r.estimate);
             print_levels(&rows.iter().collect::<Vec<_>>());
             println!(
                 " alpha = {:.3}, beta = {:.3}, gamma = {:.3}; bias estimate {:.3e}",

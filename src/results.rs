@@ -13,7 +13,11 @@ use std::path::{Path, PathBuf};
 
 /// The folder the results go to, checked before any work: an existing result is never
 /// overwritten without `--force`, and a path that is a file is refused.
-pub fn output_folder(out: Option<PathBuf>, name: &str, force: bool) -> Result<PathBuf, Fail> {
+pub(crate) fn output_folder(
+    out: Option<PathBuf>,
+    name: &str,
+    force: bool,
+) -> Result<PathBuf, Fail> {
     let dir = out.unwrap_or_else(|| Path::new("runs").join(name));
     if dir.is_file() {
         return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
@@ -39,7 +43,7 @@ pub fn output_folder(out: Option<PathBuf>, name: &str, force: bool) -> Result<Pa
 /// Besides the five `phcf.*` keys of DESIGN.md: `phcf.scheme` (the integrator, `time.scheme`)
 /// and, for the exact sampler, `phcf.scheme_note` (what is exact and what is sampled only at
 /// record times).
-pub fn metadata(s: &Scenario, shard: &str) -> Metadata {
+pub(crate) fn metadata(s: &Scenario, shard: &str) -> Metadata {
     let mut extra = std::collections::BTreeMap::new();
     extra.insert(KEY_SCHEME.to_string(), s.scheme.name().to_string());
     if s.scheme == Integrator::Exact {
@@ -56,17 +60,17 @@ pub fn metadata(s: &Scenario, shard: &str) -> Metadata {
 }
 
 /// The metadata key of the integrator.
-pub const KEY_SCHEME: &str = "phcf.scheme";
+pub(crate) const KEY_SCHEME: &str = "phcf.scheme";
 /// The metadata key of the exact sampler's note.
-pub const KEY_SCHEME_NOTE: &str = "phcf.scheme_note";
+pub(crate) const KEY_SCHEME_NOTE: &str = "phcf.scheme_note";
 /// The note of an exact run.
-pub const EXACT_NOTE: &str = "exact: the continuous-time law of the linear model sampled at the \
+pub(crate) const EXACT_NOTE: &str = "exact: the continuous-time law of the linear model sampled at the \
     record times (one exact Gaussian step per record interval, no time-step bias); min_gap and \
     collisions are evaluated at the record times only, not in continuous time between them; \
     theory values are the continuous-time model's";
 
 /// The ensemble of a scenario.
-pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {
+pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {
     Ensemble {
         model: s.model,
         grid: s.grid,
@@ -84,7 +88,7 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the
 /// estimates beside theory; a warning line on stderr for each |z| > 4 and for divergence.
-pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir: &Path) {
+pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir: &Path) {
     let last = ens.grid.records() - 1;
     println!(
         "{} replicas, t = {}: the observables across the replicas",

@@ -15,47 +15,42 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// What `phcf run` was asked, after parsing.
-pub struct RunArgs {
+pub(crate) struct RunArgs {
     /// The loaded scenario.
-    pub scenario: Scenario,
+    pub(crate) scenario: Scenario,
     /// The output folder.
-    pub dir: PathBuf,
+    pub(crate) dir: PathBuf,
     /// Worker threads.
-    pub threads: usize,
+    pub(crate) threads: usize,
     /// Keep the trajectories of replicas 0..K.
-    pub trajectories: u64,
+    pub(crate) trajectories: u64,
     /// Write `replicas.parquet`.
-    pub per_replica: bool,
+    pub(crate) per_replica: bool,
     /// The part of the run (the whole run by default).
-    pub shard: Shard,
+    pub(crate) shard: Shard,
     /// Keep every block's state in `partial.bin` for `phcf merge` (with `--shard`).
-    pub partial: bool,
+    pub(crate) partial: bool,
     /// Seconds between checkpoints.
-    pub checkpoint_every: f64,
+    pub(crate) checkpoint_every: f64,
     /// Continue the interrupted run in `dir`.
-    pub resume: bool,
+    pub(crate) resume: bool,
     /// No progress bar, no tables.
-    pub quiet: bool,
+    pub(crate) quiet: bool,
 }
 
 /// Set by SIGINT or SIGTERM: the run stops after the blocks in flight.
 static CANCEL: AtomicBool = AtomicBool::new(false);
 
-fn progress_bar(replicas: u64, done: u64, quiet: bool) -> ProgressBar {
+/// A progress bar of `total` on stderr in `template`, hidden with `--quiet` or when stderr is
+/// not a terminal.
+pub(crate) fn progress_bar(total: u64, quiet: bool, template: &str) -> ProgressBar {
     let target = if quiet || !std::io::stderr().is_terminal() {
         ProgressDrawTarget::hidden()
     } else {
         ProgressDrawTarget::stderr()
     };
-    let bar = ProgressBar::with_draw_target(Some(replicas), target);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} replicas  {per_sec}  elapsed {elapsed}  ETA {eta}",
-        )
-        .expect("a valid template"),
-    );
-    bar.set_position(done);
-    bar.reset_eta();
+    let bar = ProgressBar::with_draw_target(Some(total), target);
+    bar.set_style(ProgressStyle::with_template(template).expect("a valid template"));
     bar
 }
 
@@ -107,7 +102,7 @@ impl Observer for Saver<'_> {
 }
 
 /// Runs the scenario (or resumes it) and writes the output folder.
-pub fn run(args: RunArgs) -> Result<(), Fail> {
+pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     let s = &args.scenario;
     let ens = ensemble(s, args.trajectories, args.per_replica);
     let blocks = args.shard.blocks(ens.blocks()).map_err(|e| bad_input(e.to_string()))?;
@@ -150,7 +145,10 @@ pub fn run(args: RunArgs) -> Result<(), Fail> {
     let done = (acc.next - blocks.start) * phcf_ensemble::BLOCK;
     let total = ens.block_replicas(blocks.end.max(1) - 1).end.min(s.replicas)
         - ens.block_replicas(blocks.start).start;
-    let bar = progress_bar(total, done.min(total), args.quiet);
+    let template = "{bar:40} {pos}/{len} replicas  {per_sec}  elapsed {elapsed}  ETA {eta}";
+    let bar = progress_bar(total, args.quiet, template);
+    bar.set_position(done.min(total));
+    bar.reset_eta();
     let progress = |n: u64| bar.inc(n);
     let mut saver = Saver {
         work: &work,

@@ -20,29 +20,27 @@
 use crate::fail::{Fail, bad_input};
 use crate::results::{ensemble, metadata};
 use crate::shard::{self, Shard};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use phcf_ensemble::studies::grid::{Grid, cell_seed, format_value};
 use phcf_ensemble::{Accumulator, Observer, Predictions, decode_accumulator, encode_accumulator};
 use phcf_output::{Column, Metadata, Table, TableWriter, atomic_write, read_table, write_table};
 use phcf_scenario::{self as scenario, Scenario};
-use std::io::IsTerminal;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// `sweep.parquet`.
-pub const SWEEP_FILE: &str = "sweep.parquet";
+pub(crate) const SWEEP_FILE: &str = "sweep.parquet";
 /// `cells.parquet`.
-pub const CELLS_FILE: &str = "cells.parquet";
+pub(crate) const CELLS_FILE: &str = "cells.parquet";
 /// The folder of the per-cell time series (`--timeseries`): `cells/<cell>/timeseries.parquet`.
-pub const CELLS_DIR: &str = "cells";
+pub(crate) const CELLS_DIR: &str = "cells";
 /// Metadata key: the `--grid` axes as given, a JSON array of strings.
-pub const KEY_GRID: &str = "phcf.grid";
+pub(crate) const KEY_GRID: &str = "phcf.grid";
 /// Metadata key: the number of cells of the whole grid.
-pub const KEY_CELLS: &str = "phcf.cells";
+pub(crate) const KEY_CELLS: &str = "phcf.cells";
 /// Metadata key: `common` (every cell the scenario's seed) or `independent` (`--independent-cells`).
-pub const KEY_STREAMS: &str = "phcf.streams";
+pub(crate) const KEY_STREAMS: &str = "phcf.streams";
 
 const WORK: &str = crate::work::WORK;
 
@@ -52,69 +50,69 @@ const WORK: &str = crate::work::WORK;
     mut_arg("replicas", |a| a.help("Override `ensemble.replicas` in every cell")),
     mut_arg("out", |a| a.help("The output folder (default `runs/<name>-sweep`)"))
 )]
-pub struct SweepArgs {
+pub(crate) struct SweepArgs {
     /// The scenario file (TOML); not with --resume.
     #[arg(required_unless_present = "resume")]
-    pub scenario: Option<PathBuf>,
+    pub(crate) scenario: Option<PathBuf>,
     /// An axis: `table.key=START:STOP:COUNT` (linear) or `table.key=v1,v2,…` (repeatable; the
     /// grid is the product of the axes, the first varying slowest).
     #[arg(long = "grid", value_name = "TABLE.KEY=START:STOP:COUNT")]
-    pub grids: Vec<String>,
+    pub(crate) grids: Vec<String>,
     /// Continue the interrupted sweep in this output folder, at its first unfinished cell.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["scenario", "grids", "out", "sets", "unsets", "replicas", "seed", "shard", "force", "independent_cells", "timeseries"])]
-    pub resume: Option<PathBuf>,
+    pub(crate) resume: Option<PathBuf>,
     #[command(flatten)]
-    pub ensemble: crate::args::EnsembleArgs,
+    pub(crate) ensemble: crate::args::EnsembleArgs,
     /// `--set table.key=value` and `--unset table.key` for every cell, before the grid.
     #[command(flatten)]
-    pub overrides: crate::scenario_args::OverrideArgs,
+    pub(crate) overrides: crate::scenario_args::OverrideArgs,
     /// Run part I of N of the cells (contiguous ranges), or `slurm` for the job-array task.
     #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    pub(crate) shard: Option<String>,
     /// Seconds between checkpoints of the cell in progress.
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
-    pub checkpoint_every: f64,
+    pub(crate) checkpoint_every: f64,
     /// No progress bar and no table.
     #[arg(long)]
-    pub quiet: bool,
+    pub(crate) quiet: bool,
     /// Replace an existing sweep in the output folder.
     #[arg(long)]
-    pub force: bool,
+    pub(crate) force: bool,
     /// One seed per cell, derived from the seed and the cell (default: every cell the same seed).
     #[arg(long)]
-    pub independent_cells: bool,
+    pub(crate) independent_cells: bool,
     /// Keep each cell's time series in `cells/<cell>/timeseries.parquet`.
     #[arg(long)]
-    pub timeseries: bool,
+    pub(crate) timeseries: bool,
 }
 
 /// What a sweep is, stored in the work folder so that `--resume` repeats it exactly.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Plan {
+pub(crate) struct Plan {
     /// The scenario file's text.
-    pub text: String,
+    pub(crate) text: String,
     /// The scenario file's name, for messages.
-    pub origin: String,
+    pub(crate) origin: String,
     /// The `--set`s of every cell (with `--replicas` and `--seed` last).
-    pub sets: Vec<String>,
+    pub(crate) sets: Vec<String>,
     /// The `--unset`s of every cell (keys of the file removed before validation).
     #[serde(default)]
-    pub unsets: Vec<String>,
+    pub(crate) unsets: Vec<String>,
     /// The `--grid` axes as given.
-    pub grid: Vec<String>,
+    pub(crate) grid: Vec<String>,
     /// `--independent-cells`.
-    pub independent: bool,
+    pub(crate) independent: bool,
     /// `--timeseries`.
-    pub timeseries: bool,
+    pub(crate) timeseries: bool,
     /// `--shard` as "I/N".
-    pub shard: String,
+    pub(crate) shard: String,
     /// The version of phcf that started the sweep.
-    pub version: String,
+    pub(crate) version: String,
 }
 
 impl Plan {
     /// The scenario with the sweep's `--set`s and no grid key: its name, seed and metadata.
-    pub fn base(&self) -> Result<Scenario, Fail> {
+    pub(crate) fn base(&self) -> Result<Scenario, Fail> {
         self.load(self.sets.clone()).map(|l| l.scenario).map_err(|e| bad_input(e.to_string()))
     }
 
@@ -126,7 +124,7 @@ impl Plan {
 
     /// The `--set`s of cell `cell`: the sweep's, then the cell's seed (independent cells), then
     /// the grid's keys.
-    pub fn cell_sets(&self, grid: &Grid, base_seed: u64, cell: u32) -> Vec<String> {
+    pub(crate) fn cell_sets(&self, grid: &Grid, base_seed: u64, cell: u32) -> Vec<String> {
         let mut sets = self.sets.clone();
         if self.independent {
             sets.push(format!("ensemble.seed={}", cell_seed(base_seed, cell)));
@@ -136,7 +134,7 @@ impl Plan {
     }
 
     /// The validated scenario of cell `cell`; an error names the cell and the key.
-    pub fn cell(&self, grid: &Grid, base_seed: u64, cell: u32) -> Result<Scenario, Fail> {
+    pub(crate) fn cell(&self, grid: &Grid, base_seed: u64, cell: u32) -> Result<Scenario, Fail> {
         let sets = self.cell_sets(grid, base_seed, cell);
         self.load(sets)
             .map(|l| l.scenario)
@@ -146,7 +144,7 @@ impl Plan {
 
 /// The metadata of the sweep's files: as every phcf file (the scenario with the sweep's `--set`s
 /// but no grid key), plus the grid, the number of cells and the streams.
-pub fn sweep_metadata(base: &Scenario, plan: &Plan, cells: u32) -> Metadata {
+pub(crate) fn sweep_metadata(base: &Scenario, plan: &Plan, cells: u32) -> Metadata {
     let mut meta = metadata(base, "0/1");
     meta.shard = plan.shard.clone();
     meta.extra.insert(KEY_GRID.into(), serde_json::to_string(&plan.grid).expect("strings"));
@@ -236,24 +234,8 @@ fn restore(path: &Path, cell: u32) -> Result<Option<Accumulator>, Fail> {
     Ok(Some(acc))
 }
 
-fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
-    let target = if quiet || !std::io::stderr().is_terminal() {
-        ProgressDrawTarget::hidden()
-    } else {
-        ProgressDrawTarget::stderr()
-    };
-    let bar = ProgressBar::with_draw_target(Some(total), target);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} cells {msg}  {pos}/{len} replicas  elapsed {elapsed}  ETA {eta}",
-        )
-        .expect("a valid template"),
-    );
-    bar
-}
-
 /// `phcf sweep`: parses and validates everything, then runs (or resumes) the sweep.
-pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
+pub(crate) fn sweep(args: SweepArgs) -> Result<(), Fail> {
     let threads = args.ensemble.common.threads()?;
     if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
         return Err(bad_input(format!(
@@ -328,7 +310,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
     }
     let meta = sweep_metadata(&base, &plan, grid.cells());
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
-    let bar = progress_bar(total, args.quiet);
+    let template = "{bar:40} cells {msg}  {pos}/{len} replicas  elapsed {elapsed}  ETA {eta}";
+    let bar = crate::run::progress_bar(total, args.quiet, template);
     let ckpt = work.join("checkpoint.bin");
     let mut done = 0;
     for c in cells.clone() {
@@ -449,7 +432,7 @@ fn write_cell(
 }
 
 /// Streams the tables at `parts` into one file `out`, one batch per part.
-pub fn gather(
+pub(crate) fn gather(
     parts: impl Iterator<Item = PathBuf>,
     out: &Path,
     meta: &Metadata,
@@ -470,7 +453,7 @@ pub fn gather(
 
 /// Moves `sweep.parquet`, `cells.parquet` and `cells/` from `from` into `dir` (each rename is
 /// atomic), removing the ones of an older sweep that this one does not have.
-pub fn publish(from: &Path, dir: &Path) -> Result<(), Fail> {
+pub(crate) fn publish(from: &Path, dir: &Path) -> Result<(), Fail> {
     for name in [SWEEP_FILE, CELLS_FILE, CELLS_DIR] {
         let (src, dst) = (from.join(name), dir.join(name));
         if dst.is_dir() {

@@ -13,12 +13,12 @@ use phcf_theory::{
 use serde_json::{Value, json};
 
 /// The theory of a scenario as JSON (the `--format json` output; the table prints the same).
-pub fn theory_json(s: &Scenario) -> Value {
+pub(crate) fn theory_json(s: &Scenario) -> Value {
     model_json(&s.name, &s.model, s.scheme, s.grid.dt())
 }
 
 /// The theory of `model` under `scheme` at step δt as JSON.
-pub fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64) -> Value {
+pub(crate) fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64) -> Value {
     let control = model.control().kind();
     let function = model.control().function_name();
     let potential = model.potential().name();
@@ -120,7 +120,7 @@ pub fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64) -> Val
 }
 
 /// Prints the theory as a readable table.
-pub fn print_table(v: &Value) {
+pub(crate) fn print_table(v: &Value) {
     let f = |x: &Value| match x {
         Value::Null => "-".to_string(),
         Value::Number(n) => format!("{:.6}", n.as_f64().unwrap_or(f64::NAN)),

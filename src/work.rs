@@ -9,12 +9,12 @@ use phcf_output::{TableWriter, atomic_write, read_table, schema};
 use std::path::{Path, PathBuf};
 
 /// The name of the work folder inside an output folder.
-pub const WORK: &str = ".phcf-work";
+pub(crate) const WORK: &str = ".phcf-work";
 /// The partial state of a shard: the states of its blocks, in order.
-pub const PARTIAL_FILE: &str = "partial.bin";
+pub(crate) const PARTIAL_FILE: &str = "partial.bin";
 
 /// The files a finished run may hold (all replaced together by a new result).
-pub const RESULT_FILES: [&str; 6] = [
+pub(crate) const RESULT_FILES: [&str; 6] = [
     schema::TIMESERIES_FILE,
     schema::SUMMARY_FILE,
     schema::HISTOGRAMS_FILE,
@@ -25,25 +25,25 @@ pub const RESULT_FILES: [&str; 6] = [
 
 /// The options of a run that a resume must repeat, stored beside the scenario.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Options {
+pub(crate) struct Options {
     /// `--trajectories K`.
-    pub trajectories: u64,
+    pub(crate) trajectories: u64,
     /// `--per-replica`.
-    pub per_replica: bool,
+    pub(crate) per_replica: bool,
     /// `--shard I/N` as "I/N" ("0/1" for a whole run).
-    pub shard: String,
+    pub(crate) shard: String,
     /// Whether the block states are kept for a merge (`--shard` was given).
-    pub partial: bool,
+    pub(crate) partial: bool,
     /// The version of phcf that started the run.
-    pub version: String,
+    pub(crate) version: String,
 }
 
 /// A work folder.
-pub struct Work {
+pub(crate) struct Work {
     /// The output folder.
-    pub dir: PathBuf,
+    pub(crate) dir: PathBuf,
     /// `dir/.phcf-work`.
-    pub path: PathBuf,
+    pub(crate) path: PathBuf,
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> Fail {
@@ -52,17 +52,17 @@ fn io(path: &Path, e: impl std::fmt::Display) -> Fail {
 
 impl Work {
     /// The work folder of `dir` (not created).
-    pub fn of(dir: &Path) -> Self {
+    pub(crate) fn of(dir: &Path) -> Self {
         Work { dir: dir.to_path_buf(), path: dir.join(WORK) }
     }
 
     /// True when `dir` holds an interrupted run.
-    pub fn exists(&self) -> bool {
+    pub(crate) fn exists(&self) -> bool {
         self.path.is_dir()
     }
 
     /// Creates a fresh work folder (removing an old one) with the scenario and options.
-    pub fn create(&self, resolved: &str, options: &Options) -> Result<(), Fail> {
+    pub(crate) fn create(&self, resolved: &str, options: &Options) -> Result<(), Fail> {
         if self.path.exists() {
             std::fs::remove_dir_all(&self.path).map_err(|e| io(&self.path, e))?;
         }
@@ -81,7 +81,7 @@ impl Work {
     }
 
     /// The scenario text and options of an interrupted run.
-    pub fn load(&self) -> Result<(String, Options), Fail> {
+    pub(crate) fn load(&self) -> Result<(String, Options), Fail> {
         let read = |name: &str| {
             let p = self.path.join(name);
             std::fs::read_to_string(&p).map_err(|e| {
@@ -100,14 +100,14 @@ impl Work {
     }
 
     /// Writes the checkpoint: the accumulator after its last folded block.
-    pub fn checkpoint(&self, acc: &Accumulator) -> Result<(), Fail> {
+    pub(crate) fn checkpoint(&self, acc: &Accumulator) -> Result<(), Fail> {
         atomic_write(&self.path.join("checkpoint.bin"), &encode_accumulator(acc))
             .map_err(|e| io(&self.path, e))
     }
 
     /// The checkpoint, if one was written; the rows and block states of blocks past it are
     /// removed, since the resumed run writes them again.
-    pub fn restore(&self) -> Result<Option<Accumulator>, Fail> {
+    pub(crate) fn restore(&self) -> Result<Option<Accumulator>, Fail> {
         let path = self.path.join("checkpoint.bin");
         if !path.exists() {
             return Ok(None);
@@ -145,20 +145,25 @@ impl Work {
     }
 
     /// Stores a part of kind `kind` for `block`: a Parquet batch of rows or a block state.
-    pub fn put_rows(&self, kind: &str, block: u64, table: &phcf_output::Table) -> Result<(), Fail> {
+    pub(crate) fn put_rows(
+        &self,
+        kind: &str,
+        block: u64,
+        table: &phcf_output::Table,
+    ) -> Result<(), Fail> {
         let meta = phcf_output::Metadata::default();
         phcf_output::write_table(&self.part(kind, block), table, &meta)
             .map_err(|e| io(&self.path, e))
     }
 
     /// Stores the state of `block` (shards keep every block's state for the merge).
-    pub fn put_block(&self, block: u64, acc: &Accumulator) -> Result<(), Fail> {
+    pub(crate) fn put_block(&self, block: u64, acc: &Accumulator) -> Result<(), Fail> {
         atomic_write(&self.part("state", block), &encode_accumulator(acc))
             .map_err(|e| io(&self.path, e))
     }
 
     /// Concatenates the row parts of `kind` into `out`, a file of `schema`.
-    pub fn gather_rows(
+    pub(crate) fn gather_rows(
         &self,
         kind: &str,
         out: &Path,
@@ -174,7 +179,7 @@ impl Work {
     }
 
     /// Concatenates the block states into the shard's partial state `out`.
-    pub fn gather_blocks(&self, out: &Path) -> Result<(), Fail> {
+    pub(crate) fn gather_blocks(&self, out: &Path) -> Result<(), Fail> {
         let mut bytes = Vec::new();
         for (_, part) in self.parts()?.into_iter().filter(|(_, p)| ends(p, "state")) {
             bytes.extend(std::fs::read(&part).map_err(|e| io(&part, e))?);
@@ -183,7 +188,7 @@ impl Work {
     }
 
     /// The folder the final files are written to before they are moved into `dir`.
-    pub fn out(&self) -> Result<PathBuf, Fail> {
+    pub(crate) fn out(&self) -> Result<PathBuf, Fail> {
         let out = self.path.join("out");
         if out.exists() {
             std::fs::remove_dir_all(&out).map_err(|e| io(&out, e))?;
@@ -194,7 +199,7 @@ impl Work {
 
     /// Moves the finished files into `dir`, removes the files of an older result that this
     /// one does not have, then the work folder.
-    pub fn publish(&self) -> Result<(), Fail> {
+    pub(crate) fn publish(&self) -> Result<(), Fail> {
         publish(&self.path.join("out"), &self.dir)?;
         std::fs::remove_dir_all(&self.path).map_err(|e| io(&self.path, e))
     }
@@ -206,7 +211,7 @@ fn ends(p: &Path, kind: &str) -> bool {
 
 /// Moves the result files of `from` into `dir` (each rename is atomic), removing the result
 /// files of `dir` that `from` does not have.
-pub fn publish(from: &Path, dir: &Path) -> Result<(), Fail> {
+pub(crate) fn publish(from: &Path, dir: &Path) -> Result<(), Fail> {
     for name in RESULT_FILES {
         let (src, dst) = (from.join(name), dir.join(name));
         if src.exists() {
