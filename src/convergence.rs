@@ -15,13 +15,13 @@
 //! `.order_scheme_se`, `.order_mc`, `.order_mc_se` and `.order_scheme_weighted`.
 
 use crate::fail::{Fail, bad_input};
-use phcf_core::{Integrator, TimeGrid};
+use phcf_core::Integrator;
 use phcf_ensemble::studies::convergence::{
-    Fit, MIN_ERROR_SE, Row, exact_orders, fits, measure, sort_rows, versus_exact,
+    Fit, MIN_ERROR_SE, Row, check, exact_orders, fits, measure, metadata, sort_rows, step_grid,
+    versus_exact,
 };
 use phcf_output::{Metadata, convergence_table, write_table};
 use phcf_scenario::Scenario;
-use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -51,15 +51,6 @@ pub(crate) struct ConvergenceArgs {
     /// "exact"`, at T, and each step's difference to it beside the closed-form error).
     #[arg(long, default_value = "closed-form", value_parser = ["closed-form", "exact"])]
     reference: String,
-}
-
-/// The grid of one step: from 0 to T, recording only at 0 and T.
-fn grid(dt: f64, t: f64) -> Result<TimeGrid, Fail> {
-    TimeGrid::new(dt, t, t).map_err(|_| {
-        bad_input(format!(
-            "--dt {dt}: --time {t} must be a whole number (1 to 2^32 - 1) of steps of it"
-        ))
-    })
 }
 
 fn print(s: &Scenario, t: f64, rows: &[Row], fits: &[Fit], path: &std::path::Path) {
@@ -117,51 +108,9 @@ fn print(s: &Scenario, t: f64, rows: &[Row], fits: &[Fit], path: &std::path::Pat
 pub(crate) fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
     let s = args.scenario.load(&args.ensemble.sets())?;
     let threads = args.ensemble.common.threads()?;
-    if !s.model.is_linear() {
-        // The weak error is measured against the exact theory, which only the linear model has
-        // (a linearisation is not the δt → 0 limit of a nonlinear model).
-        return Err(bad_input(format!(
-            "model.potential = {}, control.function = {}: phcf convergence needs the linear model \
-             (quadratic potential, linear or no function)",
-            s.model.potential().name(),
-            s.model.control().function_name().unwrap_or("none")
-        )));
-    }
-    if s.replicas < 4 {
-        return Err(bad_input(format!(
-            "ensemble.replicas = {}: must be >= 4 for standard errors",
-            s.replicas
-        )));
-    }
     let t = args.time.unwrap_or(s.grid.horizon());
-    if !(t.is_finite() && t > 0.0) {
-        return Err(bad_input(format!("--time {t}: must be finite and > 0")));
-    }
-    if args.dt.len() < 2 {
-        return Err(bad_input("--dt: give at least two steps for a fit, e.g. 0.1,0.05"));
-    }
-    for (i, &dt) in args.dt.iter().enumerate() {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(bad_input(format!("--dt {dt}: must be finite and > 0")));
-        }
-        if args.dt[..i].contains(&dt) {
-            return Err(bad_input(format!("--dt {dt}: given twice")));
-        }
-        grid(dt, t)?;
-    }
-    if s.scheme == Integrator::Exact {
-        return Err(bad_input(
-            "time.scheme = \"exact\": has no δt error to measure; phcf convergence takes \
-             \"euler-maruyama\" or \"baoab\" (and --reference exact for the exact sampler)",
-        ));
-    }
-    let seed_end = s.seed.checked_add(args.dt.len() as u64 + 1);
-    if seed_end.is_none() {
-        return Err(bad_input(format!(
-            "ensemble.seed = {}: too large for one seed per step",
-            s.seed
-        )));
-    }
+    let base = crate::results::ensemble(&s, 0, false);
+    check(&base, t, &args.dt).map_err(|e| bad_input(e.to_string()))?;
     let dir = args
         .ensemble
         .common
@@ -171,9 +120,8 @@ pub(crate) fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
     if dir.is_file() {
         return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
     }
-    let base = crate::results::ensemble(&s, 0, false);
     let measure = |dt: f64, seed: u64, integrator: Integrator| {
-        let grid = grid(dt, t)?;
+        let grid = step_grid(dt, t).map_err(|e| bad_input(e.to_string()))?;
         measure(&base, grid, seed, threads, integrator).map_err(|e| Fail::Run(e.to_string()))
     };
     let mut rows = Vec::new();
@@ -205,29 +153,7 @@ pub(crate) fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
     } else {
         None
     };
-    let mut extra = BTreeMap::new();
-    extra.insert("phcf.convergence.reference".to_string(), args.reference.clone());
-    if let Some(x) = &reference {
-        for (r, order) in x.iter().zip(exact_orders(&rows, x)) {
-            let key = |k: &str| format!("phcf.convergence.{}.{k}", r.quantity);
-            extra.insert(key("exact_estimate"), r.estimate.to_string());
-            extra.insert(key("exact_std_error"), r.std_error.to_string());
-            extra.insert(key("exact_seed"), r.seed.to_string());
-            extra.insert(key("order_vs_exact"), order.order.to_string());
-            extra.insert(key("order_vs_exact_se"), order.std_error.to_string());
-        }
-    }
-    extra.insert("phcf.convergence.time".to_string(), t.to_string());
-    let dts: Vec<String> = args.dt.iter().map(|d| d.to_string()).collect();
-    extra.insert("phcf.convergence.dt".to_string(), dts.join(","));
-    for f in &fits {
-        let key = |k: &str| format!("phcf.convergence.{}.{k}", f.quantity);
-        extra.insert(key("order_scheme"), f.scheme.order.to_string());
-        extra.insert(key("order_scheme_se"), f.scheme.std_error.to_string());
-        extra.insert(key("order_mc"), f.mc.order.to_string());
-        extra.insert(key("order_mc_se"), f.mc.std_error.to_string());
-        extra.insert(key("order_scheme_weighted"), f.scheme_weighted.to_string());
-    }
+    let extra = metadata(&rows, &fits, reference.as_ref(), &args.reference, t, &args.dt);
     let meta = Metadata {
         version: env!("CARGO_PKG_VERSION").to_string(),
         scenario: s.resolved.clone(),

@@ -40,7 +40,7 @@ pub(crate) fn output_folder(
 }
 
 /// The metadata of every file of a run.
-/// Besides the five `phcf.*` keys of DESIGN.md: `phcf.scheme` (the integrator, `time.scheme`)
+/// Besides the five `phcf.*` keys of docs/DESIGN.md: `phcf.scheme` (the integrator, `time.scheme`)
 /// and, for the exact sampler, `phcf.scheme_note` (what is exact and what is sampled only at
 /// record times).
 pub(crate) fn metadata(s: &Scenario, shard: &str) -> Metadata {

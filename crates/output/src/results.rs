@@ -1,4 +1,4 @@
-//! The ensemble's results as the tables of the output folder (DESIGN.md, "Output folder"):
+//! The ensemble's results as the tables of the output folder (docs/DESIGN.md, "Output folder"):
 //! the files of a run ([`schema`](crate::schema) gives their columns), and the tables of the
 //! studies (`convergence.parquet`, the rows of a sweep's cells).
 

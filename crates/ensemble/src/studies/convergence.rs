@@ -43,6 +43,7 @@ use super::fit::{ols, wls};
 use crate::{Accumulator, BlockRows, Ensemble, EnsembleError, Hooks, Predictions};
 use phcf_core::{Integrator, OBSERVABLES, TimeGrid};
 use phcf_theory::{continuous_moments, transient_of};
+use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
 
 /// A step whose |error| is below this many standard errors is left out of the Monte-Carlo fit.
@@ -189,6 +190,104 @@ pub fn sample_variance(xs: &[f64]) -> (f64, f64) {
     let s2 = m2 * n / (n - 1.0);
     let var = (m4 - s2 * s2 * (n - 3.0) / (n - 1.0)) / n;
     (s2, var.max(0.0).sqrt())
+}
+
+/// The grid of one step: from 0 to T, recording only at 0 and T.
+pub fn step_grid(dt: f64, t: f64) -> Result<TimeGrid, EnsembleError> {
+    TimeGrid::new(dt, t, t).map_err(|_| {
+        EnsembleError::Invalid(format!(
+            "--dt {dt}: --time {t} must be a whole number (1 to 2^32 - 1) of steps of it"
+        ))
+    })
+}
+
+/// Checks that the study of `base` at the steps `dts` to the time `t` can be made: a linear
+/// model (the weak error is measured against the exact theory, which only the linear model has;
+/// a linearisation is not the δt → 0 limit of a nonlinear model), at least 4 replicas for the
+/// standard errors, T > 0, at least two distinct steps each dividing T, an integrator with a δt
+/// error, and one seed per step (and the exact sampler's) after `base.seed`. The messages name
+/// the scenario key or the flag (`--dt`, `--time`).
+pub fn check(base: &Ensemble, t: f64, dts: &[f64]) -> Result<(), EnsembleError> {
+    let bad = |m: String| Err(EnsembleError::Invalid(m));
+    let model = &base.model;
+    if !model.is_linear() {
+        return bad(format!(
+            "model.potential = {}, control.function = {}: phcf convergence needs the linear model \
+             (quadratic potential, linear or no function)",
+            model.potential().name(),
+            model.control().function_name().unwrap_or("none")
+        ));
+    }
+    if base.replicas < 4 {
+        return bad(format!(
+            "ensemble.replicas = {}: must be >= 4 for standard errors",
+            base.replicas
+        ));
+    }
+    if !(t.is_finite() && t > 0.0) {
+        return bad(format!("--time {t}: must be finite and > 0"));
+    }
+    if dts.len() < 2 {
+        return bad("--dt: give at least two steps for a fit, e.g. 0.1,0.05".into());
+    }
+    for (i, &dt) in dts.iter().enumerate() {
+        if !(dt.is_finite() && dt > 0.0) {
+            return bad(format!("--dt {dt}: must be finite and > 0"));
+        }
+        if dts[..i].contains(&dt) {
+            return bad(format!("--dt {dt}: given twice"));
+        }
+        step_grid(dt, t)?;
+    }
+    if base.scheme == Integrator::Exact {
+        return bad("time.scheme = \"exact\": has no δt error to measure; phcf convergence takes \
+             \"euler-maruyama\" or \"baoab\" (and --reference exact for the exact sampler)"
+            .into());
+    }
+    if base.seed.checked_add(dts.len() as u64 + 1).is_none() {
+        return bad(format!("ensemble.seed = {}: too large for one seed per step", base.seed));
+    }
+    Ok(())
+}
+
+/// The `phcf.convergence.*` metadata of the study's file: the reference (`closed-form` or
+/// `exact`), T, the steps, per quantity q the fitted orders (`phcf.convergence.<q>.order_scheme`,
+/// `.order_scheme_se`, `.order_mc`, `.order_mc_se`, `.order_scheme_weighted`) and, against the
+/// exact sampler's rows `exact`, its estimate, SE and seed and the order of the differences
+/// (`.exact_estimate`, `.exact_std_error`, `.exact_seed`, `.order_vs_exact`,
+/// `.order_vs_exact_se`).
+pub fn metadata(
+    rows: &[Row],
+    fits: &[Fit],
+    exact: Option<&[Row; 2]>,
+    reference: &str,
+    t: f64,
+    dts: &[f64],
+) -> BTreeMap<String, String> {
+    let mut extra = BTreeMap::new();
+    extra.insert("phcf.convergence.reference".to_string(), reference.to_string());
+    if let Some(x) = exact {
+        for (r, order) in x.iter().zip(exact_orders(rows, x)) {
+            let key = |k: &str| format!("phcf.convergence.{}.{k}", r.quantity);
+            extra.insert(key("exact_estimate"), r.estimate.to_string());
+            extra.insert(key("exact_std_error"), r.std_error.to_string());
+            extra.insert(key("exact_seed"), r.seed.to_string());
+            extra.insert(key("order_vs_exact"), order.order.to_string());
+            extra.insert(key("order_vs_exact_se"), order.std_error.to_string());
+        }
+    }
+    extra.insert("phcf.convergence.time".to_string(), t.to_string());
+    let dts: Vec<String> = dts.iter().map(|d| d.to_string()).collect();
+    extra.insert("phcf.convergence.dt".to_string(), dts.join(","));
+    for f in fits {
+        let key = |k: &str| format!("phcf.convergence.{}.{k}", f.quantity);
+        extra.insert(key("order_scheme"), f.scheme.order.to_string());
+        extra.insert(key("order_scheme_se"), f.scheme.std_error.to_string());
+        extra.insert(key("order_mc"), f.mc.order.to_string());
+        extra.insert(key("order_mc_se"), f.mc.std_error.to_string());
+        extra.insert(key("order_scheme_weighted"), f.scheme_weighted.to_string());
+    }
+    extra
 }
 
 fn index(name: &str) -> usize {
