@@ -2,14 +2,14 @@
 //! `sweep.parquet` (one row per (cell, quantity)) and `cells.parquet` (per cell the final-time
 //! ensemble mean and variance of each observable).
 //!
-//! Each cell is the scenario with the grid's keys set ([`crate::grid`]) and is run exactly as
-//! `phcf run` runs it (the same ensemble, predictions and summary code): its replicas spread
-//! over the threads, folded in replica order, so a cell's rows are bit-identical to
-//! `phcf run SCENARIO --set …` of that cell, for any thread count.
+//! Each cell is the scenario with the grid's keys set ([`phcf_ensemble::studies::grid`]) and is
+//! run exactly as `phcf run` runs it (the same ensemble, predictions and summary code): its
+//! replicas spread over the threads, folded in replica order, so a cell's rows are bit-identical
+//! to `phcf run SCENARIO --set …` of that cell, for any thread count.
 //!
 //! Streams: every cell uses the scenario's seed (common random numbers: neighbouring cells
 //! differ by the parameters, not by the noise); `--independent-cells` gives cell c the seed
-//! `cell_seed(seed, c)` of [`crate::grid`].
+//! `cell_seed(seed, c)` of [`phcf_ensemble::studies::grid`].
 //!
 //! The work folder `DIR/.phcf-work/` holds the plan (`sweep.json`), every finished cell's rows
 //! (`cells/NNNNNNNN.*.parquet`, each written atomically, the `.sweep` file last) and the

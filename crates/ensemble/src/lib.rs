@@ -11,6 +11,9 @@
 //! Khanna's summary, rank error ≤ [`RANK_ERROR`] of the count, deterministic): a block holds its
 //! values exactly and the run folds the blocks into the summary in the same replica order, so
 //! the quantiles are bit-identical for any thread count, shard split and resume too.
+//!
+//! The studies built on the runner (the weak-error study, the sweep's grid and cell seeds,
+//! shards, the least-squares fits) are library code in [`studies`].
 #![deny(missing_docs)]
 
 mod codec;

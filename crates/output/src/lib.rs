@@ -7,7 +7,9 @@
 //! schema's metadata, which pyarrow reads. Every write is atomic: a temporary file in the
 //! same directory, fsynced and renamed over the target, so a reader never sees half a file
 //! and a failed write leaves the old one; [`atomic_write`] does the same for other files.
-//! The exact columns of each file of DESIGN.md are in [`schema`].
+//! The exact columns of each file of DESIGN.md are in [`schema`]; [`write_results`] and the
+//! `*_table` functions build the tables of a run, of a sweep's cells and of the studies from the
+//! results of phcf-ensemble.
 //!
 //! ```
 //! use phcf_output::{Column, Metadata, Table, read_table, schema, write_table};
