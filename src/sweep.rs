@@ -20,8 +20,9 @@
 use crate::fail::{Fail, bad_input};
 use crate::results::{ensemble, metadata};
 use crate::shard::{self, Shard};
+use phcf_ensemble::studies::cell_checkpoint::{decode_cell_checkpoint, encode_cell_checkpoint};
 use phcf_ensemble::studies::grid::{Grid, cell_seed, format_value};
-use phcf_ensemble::{Accumulator, Observer, Predictions, decode_accumulator, encode_accumulator};
+use phcf_ensemble::{Accumulator, Observer, Predictions};
 use phcf_output::{Column, Metadata, Table, TableWriter, atomic_write, read_table, write_table};
 use phcf_scenario::{self as scenario, Scenario};
 use std::ops::Range;
@@ -203,9 +204,7 @@ struct Saver<'a> {
 }
 
 fn checkpoint(path: &Path, cell: u32, acc: &Accumulator) -> Result<(), Fail> {
-    let mut bytes = u64::from(cell).to_le_bytes().to_vec();
-    bytes.extend(encode_accumulator(acc));
-    atomic_write(path, &bytes).map_err(|e| io(path, e))
+    atomic_write(path, &encode_cell_checkpoint(cell, acc)).map_err(|e| io(path, e))
 }
 
 impl Observer for Saver<'_> {
@@ -225,13 +224,7 @@ impl Observer for Saver<'_> {
 /// The checkpoint of `cell`, if the work folder holds one for it.
 fn restore(path: &Path, cell: u32) -> Result<Option<Accumulator>, Fail> {
     let Ok(bytes) = std::fs::read(path) else { return Ok(None) };
-    if bytes.len() < 8
-        || u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes")) != u64::from(cell)
-    {
-        return Ok(None);
-    }
-    let (acc, _) = decode_accumulator(&bytes[8..]).map_err(|e| io(path, e))?;
-    Ok(Some(acc))
+    decode_cell_checkpoint(&bytes, cell).map_err(|e| io(path, e))
 }
 
 /// `phcf sweep`: parses and validates everything, then runs (or resumes) the sweep.
