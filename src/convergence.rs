@@ -33,7 +33,9 @@ const CONVERGENCE_FILE: &str = "convergence.parquet";
 #[command(
     mut_arg("replicas", |a| a.help("Override `ensemble.replicas` (at least 2)")),
     mut_arg("seed", |a| a.help("Override `ensemble.seed` (step i uses seed + i)")),
-    mut_arg("out", |a| a.help("The output folder (default `runs/<name>-convergence`)"))
+    mut_arg("out", |a| a.help("The output folder (default `runs/<name>-convergence`)")),
+    // Help lists --time after --seed (the flattened flags take 3..=6; ties go by name).
+    mut_arg("time", |a| a.display_order(4))
 )]
 pub(crate) struct ConvergenceArgs {
     #[command(flatten)]

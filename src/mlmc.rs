@@ -31,7 +31,11 @@ const THETA: f64 = 0.5;
 
 /// The arguments of `phcf mlmc`.
 #[derive(clap::Args)]
-#[command(mut_arg("out", |a| a.help("The output folder (default `runs/<name>-mlmc`)")))]
+#[command(
+    mut_arg("out", |a| a.help("The output folder (default `runs/<name>-mlmc`)")),
+    // Help lists --threads before --out, after --seed (ties go by name).
+    mut_arg("threads", |a| a.display_order(4))
+)]
 pub(crate) struct MlmcArgs {
     /// The scenario file (TOML).
     scenario: PathBuf,
