@@ -53,7 +53,7 @@ pub fn plot(args: PlotArgs) -> Result<(), Fail> {
 
 /// The sweep engine's points, for the diagram's theory between the cells.
 const SWEEP: SweepEngine = SweepEngine {
-    set: |key, x| format!("{key}={}", crate::grid::format_value(x)),
+    set: |key, x| format!("{key}={}", phcf_ensemble::studies::grid::format_value(x)),
     ensemble: |s| crate::results::ensemble(s, 0, false),
 };
 

@@ -3,18 +3,21 @@
 
 use crate::explain;
 use crate::fail::{Fail, bad_input};
-use crate::tables;
 use crate::work::Work;
 use phcf_core::{Integrator, OBSERVABLES};
 use phcf_ensemble::{Accumulator, Ensemble, Predictions, summary};
-use phcf_output::{Metadata, schema, write_table};
+use phcf_output::{Metadata, schema};
 use phcf_scenario::Scenario;
 use phcf_theory::TheoryKind;
 use std::path::{Path, PathBuf};
 
 /// The folder the results go to, checked before any work: an existing result is never
 /// overwritten without `--force`, and a path that is a file is refused.
-pub fn output_folder(out: Option<PathBuf>, name: &str, force: bool) -> Result<PathBuf, Fail> {
+pub(crate) fn output_folder(
+    out: Option<PathBuf>,
+    name: &str,
+    force: bool,
+) -> Result<PathBuf, Fail> {
     let dir = out.unwrap_or_else(|| Path::new("runs").join(name));
     if dir.is_file() {
         return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
@@ -37,10 +40,10 @@ pub fn output_folder(out: Option<PathBuf>, name: &str, force: bool) -> Result<Pa
 }
 
 /// The metadata of every file of a run.
-/// Besides the five `phcf.*` keys of DESIGN.md: `phcf.scheme` (the integrator, `time.scheme`)
+/// Besides the five `phcf.*` keys of docs/DESIGN.md: `phcf.scheme` (the integrator, `time.scheme`)
 /// and, for the exact sampler, `phcf.scheme_note` (what is exact and what is sampled only at
 /// record times).
-pub fn metadata(s: &Scenario, shard: &str) -> Metadata {
+pub(crate) fn metadata(s: &Scenario, shard: &str) -> Metadata {
     let mut extra = std::collections::BTreeMap::new();
     extra.insert(KEY_SCHEME.to_string(), s.scheme.name().to_string());
     if s.scheme == Integrator::Exact {
@@ -57,17 +60,17 @@ pub fn metadata(s: &Scenario, shard: &str) -> Metadata {
 }
 
 /// The metadata key of the integrator.
-pub const KEY_SCHEME: &str = "phcf.scheme";
+pub(crate) const KEY_SCHEME: &str = "phcf.scheme";
 /// The metadata key of the exact sampler's note.
-pub const KEY_SCHEME_NOTE: &str = "phcf.scheme_note";
+pub(crate) const KEY_SCHEME_NOTE: &str = "phcf.scheme_note";
 /// The note of an exact run.
-pub const EXACT_NOTE: &str = "exact: the continuous-time law of the linear model sampled at the \
+pub(crate) const EXACT_NOTE: &str = "exact: the continuous-time law of the linear model sampled at the \
     record times (one exact Gaussian step per record interval, no time-step bias); min_gap and \
     collisions are evaluated at the record times only, not in continuous time between them; \
     theory values are the continuous-time model's";
 
 /// The ensemble of a scenario.
-pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {
+pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {
     Ensemble {
         model: s.model,
         grid: s.grid,
@@ -83,32 +86,9 @@ pub fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble 
     }
 }
 
-/// The table of `summary.parquet`: the one code that builds it, for `phcf run`, `phcf merge`
-/// and the summary columns of `phcf sweep`'s `sweep.parquet`.
-pub fn summary_table(acc: &Accumulator, predictions: &Predictions) -> phcf_output::Table {
-    tables::summary(&summary(&acc.estimators, predictions))
-}
-
-/// Writes `timeseries.parquet`, `summary.parquet` and `histograms.parquet` into `dir`.
-pub fn write_results(
-    acc: &Accumulator,
-    ens: &Ensemble,
-    predictions: &Predictions,
-    dir: &Path,
-    meta: &Metadata,
-) -> Result<(), Fail> {
-    let out = |e: phcf_output::OutputError| Fail::Io(e.to_string());
-    write_table(&dir.join(schema::TIMESERIES_FILE), &tables::timeseries(acc, &ens.grid), meta)
-        .map_err(out)?;
-    write_table(&dir.join(schema::SUMMARY_FILE), &summary_table(acc, predictions), meta)
-        .map_err(out)?;
-    write_table(&dir.join(schema::HISTOGRAMS_FILE), &tables::histograms(acc), meta).map_err(out)?;
-    Ok(())
-}
-
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the
 /// estimates beside theory; a warning line on stderr for each |z| > 4 and for divergence.
-pub fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir: &Path) {
+pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir: &Path) {
     let last = ens.grid.records() - 1;
     println!(
         "{} replicas, t = {}: the observables across the replicas",

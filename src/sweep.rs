@@ -2,14 +2,14 @@
 //! `sweep.parquet` (one row per (cell, quantity)) and `cells.parquet` (per cell the final-time
 //! ensemble mean and variance of each observable).
 //!
-//! Each cell is the scenario with the grid's keys set ([`crate::grid`]) and is run exactly as
-//! `phcf run` runs it (the same ensemble, predictions and summary code): its replicas spread
-//! over the threads, folded in replica order, so a cell's rows are bit-identical to
-//! `phcf run SCENARIO --set …` of that cell, for any thread count.
+//! Each cell is the scenario with the grid's keys set ([`phcf_ensemble::studies::grid`]) and is
+//! run exactly as `phcf run` runs it (the same ensemble, predictions and summary code): its
+//! replicas spread over the threads, folded in replica order, so a cell's rows are bit-identical
+//! to `phcf run SCENARIO --set …` of that cell, for any thread count.
 //!
 //! Streams: every cell uses the scenario's seed (common random numbers: neighbouring cells
 //! differ by the parameters, not by the noise); `--independent-cells` gives cell c the seed
-//! `cell_seed(seed, c)` of [`crate::grid`].
+//! `cell_seed(seed, c)` of [`phcf_ensemble::studies::grid`].
 //!
 //! The work folder `DIR/.phcf-work/` holds the plan (`sweep.json`), every finished cell's rows
 //! (`cells/NNNNNNNN.*.parquet`, each written atomically, the `.sweep` file last) and the
@@ -18,110 +18,102 @@
 //! Memory is that of one cell: rows are streamed from the parts into the final files.
 
 use crate::fail::{Fail, bad_input};
-use crate::grid::{Grid, cell_seed};
-use crate::results::{ensemble, metadata, summary_table};
-use crate::shard::Shard;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use phcf_core::OBSERVABLES;
-use phcf_ensemble::{Accumulator, Observer, Predictions, decode_accumulator, encode_accumulator};
+use crate::results::{ensemble, metadata};
+use crate::shard::{self, Shard};
+use phcf_ensemble::studies::cell_checkpoint::{decode_cell_checkpoint, encode_cell_checkpoint};
+use phcf_ensemble::studies::grid::{Grid, cell_seed, format_value};
+use phcf_ensemble::{Accumulator, Observer, Predictions};
 use phcf_output::{Column, Metadata, Table, TableWriter, atomic_write, read_table, write_table};
 use phcf_scenario::{self as scenario, Scenario};
-use std::io::IsTerminal;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// `sweep.parquet`.
-pub const SWEEP_FILE: &str = "sweep.parquet";
+pub(crate) use phcf_output::schema::SWEEP_FILE;
 /// `cells.parquet`.
-pub const CELLS_FILE: &str = "cells.parquet";
+pub(crate) const CELLS_FILE: &str = "cells.parquet";
 /// The folder of the per-cell time series (`--timeseries`): `cells/<cell>/timeseries.parquet`.
-pub const CELLS_DIR: &str = "cells";
+pub(crate) const CELLS_DIR: &str = "cells";
 /// Metadata key: the `--grid` axes as given, a JSON array of strings.
-pub const KEY_GRID: &str = "phcf.grid";
+pub(crate) const KEY_GRID: &str = "phcf.grid";
 /// Metadata key: the number of cells of the whole grid.
-pub const KEY_CELLS: &str = "phcf.cells";
+pub(crate) const KEY_CELLS: &str = "phcf.cells";
 /// Metadata key: `common` (every cell the scenario's seed) or `independent` (`--independent-cells`).
-pub const KEY_STREAMS: &str = "phcf.streams";
+pub(crate) const KEY_STREAMS: &str = "phcf.streams";
 
 const WORK: &str = crate::work::WORK;
 
 /// The arguments of `phcf sweep`.
 #[derive(clap::Args)]
-pub struct SweepArgs {
+#[command(
+    mut_arg("replicas", |a| a.help("Override `ensemble.replicas` in every cell")),
+    mut_arg("out", |a| a.help("The output folder (default `runs/<name>-sweep`)"))
+)]
+pub(crate) struct SweepArgs {
     /// The scenario file (TOML); not with --resume.
     #[arg(required_unless_present = "resume")]
-    pub scenario: Option<PathBuf>,
+    pub(crate) scenario: Option<PathBuf>,
     /// An axis: `table.key=START:STOP:COUNT` (linear) or `table.key=v1,v2,…` (repeatable; the
     /// grid is the product of the axes, the first varying slowest).
     #[arg(long = "grid", value_name = "TABLE.KEY=START:STOP:COUNT")]
-    pub grids: Vec<String>,
+    pub(crate) grids: Vec<String>,
     /// Continue the interrupted sweep in this output folder, at its first unfinished cell.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["scenario", "grids", "out", "sets", "unsets", "replicas", "seed", "shard", "force", "independent_cells", "timeseries"])]
-    pub resume: Option<PathBuf>,
-    /// Override `ensemble.replicas` in every cell.
-    #[arg(long)]
-    pub replicas: Option<u64>,
-    /// Override `ensemble.seed`.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// The output folder (default `runs/<name>-sweep`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    pub(crate) resume: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) ensemble: crate::args::EnsembleArgs,
     /// `--set table.key=value` and `--unset table.key` for every cell, before the grid.
     #[command(flatten)]
-    pub overrides: crate::scenario_args::OverrideArgs,
+    pub(crate) overrides: crate::scenario_args::OverrideArgs,
     /// Run part I of N of the cells (contiguous ranges), or `slurm` for the job-array task.
     #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    pub(crate) shard: Option<String>,
     /// Seconds between checkpoints of the cell in progress.
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
-    pub checkpoint_every: f64,
+    pub(crate) checkpoint_every: f64,
     /// No progress bar and no table.
     #[arg(long)]
-    pub quiet: bool,
+    pub(crate) quiet: bool,
     /// Replace an existing sweep in the output folder.
     #[arg(long)]
-    pub force: bool,
+    pub(crate) force: bool,
     /// One seed per cell, derived from the seed and the cell (default: every cell the same seed).
     #[arg(long)]
-    pub independent_cells: bool,
+    pub(crate) independent_cells: bool,
     /// Keep each cell's time series in `cells/<cell>/timeseries.parquet`.
     #[arg(long)]
-    pub timeseries: bool,
+    pub(crate) timeseries: bool,
 }
 
 /// What a sweep is, stored in the work folder so that `--resume` repeats it exactly.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Plan {
+pub(crate) struct Plan {
     /// The scenario file's text.
-    pub text: String,
+    pub(crate) text: String,
     /// The scenario file's name, for messages.
-    pub origin: String,
+    pub(crate) origin: String,
     /// The `--set`s of every cell (with `--replicas` and `--seed` last).
-    pub sets: Vec<String>,
+    pub(crate) sets: Vec<String>,
     /// The `--unset`s of every cell (keys of the file removed before validation).
     #[serde(default)]
-    pub unsets: Vec<String>,
+    pub(crate) unsets: Vec<String>,
     /// The `--grid` axes as given.
-    pub grid: Vec<String>,
+    pub(crate) grid: Vec<String>,
     /// `--independent-cells`.
-    pub independent: bool,
+    pub(crate) independent: bool,
     /// `--timeseries`.
-    pub timeseries: bool,
+    pub(crate) timeseries: bool,
     /// `--shard` as "I/N".
-    pub shard: String,
+    pub(crate) shard: String,
     /// The version of phcf that started the sweep.
-    pub version: String,
+    pub(crate) version: String,
 }
 
 impl Plan {
     /// The scenario with the sweep's `--set`s and no grid key: its name, seed and metadata.
-    pub fn base(&self) -> Result<Scenario, Fail> {
+    pub(crate) fn base(&self) -> Result<Scenario, Fail> {
         self.load(self.sets.clone()).map(|l| l.scenario).map_err(|e| bad_input(e.to_string()))
     }
 
@@ -133,7 +125,7 @@ impl Plan {
 
     /// The `--set`s of cell `cell`: the sweep's, then the cell's seed (independent cells), then
     /// the grid's keys.
-    pub fn cell_sets(&self, grid: &Grid, base_seed: u64, cell: u32) -> Vec<String> {
+    pub(crate) fn cell_sets(&self, grid: &Grid, base_seed: u64, cell: u32) -> Vec<String> {
         let mut sets = self.sets.clone();
         if self.independent {
             sets.push(format!("ensemble.seed={}", cell_seed(base_seed, cell)));
@@ -143,7 +135,7 @@ impl Plan {
     }
 
     /// The validated scenario of cell `cell`; an error names the cell and the key.
-    pub fn cell(&self, grid: &Grid, base_seed: u64, cell: u32) -> Result<Scenario, Fail> {
+    pub(crate) fn cell(&self, grid: &Grid, base_seed: u64, cell: u32) -> Result<Scenario, Fail> {
         let sets = self.cell_sets(grid, base_seed, cell);
         self.load(sets)
             .map(|l| l.scenario)
@@ -153,7 +145,7 @@ impl Plan {
 
 /// The metadata of the sweep's files: as every phcf file (the scenario with the sweep's `--set`s
 /// but no grid key), plus the grid, the number of cells and the streams.
-pub fn sweep_metadata(base: &Scenario, plan: &Plan, cells: u32) -> Metadata {
+pub(crate) fn sweep_metadata(base: &Scenario, plan: &Plan, cells: u32) -> Metadata {
     let mut meta = metadata(base, "0/1");
     meta.shard = plan.shard.clone();
     meta.extra.insert(KEY_GRID.into(), serde_json::to_string(&plan.grid).expect("strings"));
@@ -163,16 +155,9 @@ pub fn sweep_metadata(base: &Scenario, plan: &Plan, cells: u32) -> Metadata {
     meta
 }
 
-/// The cells of shard `shard` among `cells`: ⌊I·C/N⌋ .. ⌊(I+1)·C/N⌋.
-pub fn shard_cells(shard: &Shard, cells: u32) -> Result<Range<u32>, Fail> {
-    if shard.count > u64::from(cells) {
-        return Err(bad_input(format!(
-            "--shard {shard}: N = {} exceeds the {cells} cells of the grid",
-            shard.count
-        )));
-    }
-    let edge = |i: u64| (u128::from(i) * u128::from(cells) / u128::from(shard.count)) as u32;
-    Ok(edge(shard.index)..edge(shard.index + 1))
+/// The grid of the `--grid` texts, every key a numeric key of the scenario format.
+fn parse_grid(given: &[String]) -> Result<Grid, Fail> {
+    Grid::parse(given, &scenario::is_numeric_key).map_err(|e| bad_input(e.to_string()))
 }
 
 /// Set by SIGINT or SIGTERM: the sweep stops after the blocks in flight.
@@ -209,35 +194,6 @@ fn part(work: &Path, cell: u32, kind: &str) -> PathBuf {
     work.join("cells").join(format!("{cell:08}.{kind}.parquet"))
 }
 
-/// The key columns of `rows` rows of cell `cell`.
-fn key_columns(grid: &Grid, cell: u32, rows: usize) -> Table {
-    let mut t = Table::new().with("cell", Column::U32(vec![cell; rows]));
-    for (a, x) in grid.axes.iter().zip(grid.point(cell)) {
-        t = t.with(a.key.clone(), Column::F64(vec![x; rows]));
-    }
-    t
-}
-
-/// The rows of `cells.parquet` of a finished cell: per observable at the final time, the
-/// count of finite values, the ensemble mean, its variance and the standard error of the mean.
-fn cell_rows(grid: &Grid, cell: u32, acc: &Accumulator, s: &Scenario) -> Table {
-    let last = s.grid.records() - 1;
-    let n = OBSERVABLES.len();
-    let m: Vec<_> = (0..n).map(|k| acc.at(last, k)).collect();
-    let mut t = key_columns(grid, cell, n);
-    t.columns.extend(
-        Table::new()
-            .with("observable", Column::Utf8(OBSERVABLES.iter().map(|o| o.to_string()).collect()))
-            .with("t", Column::F64(vec![s.grid.horizon(); n]))
-            .with("count", Column::U64(m.iter().map(|m| m.count).collect()))
-            .with("mean", Column::F64(m.iter().map(|m| m.mean()).collect()))
-            .with("variance", Column::F64(m.iter().map(|m| m.variance()).collect()))
-            .with("std_error", Column::F64(m.iter().map(|m| m.std_error()).collect()))
-            .columns,
-    );
-    t
-}
-
 /// Checkpoints the cell in progress every so often.
 struct Saver<'a> {
     path: PathBuf,
@@ -248,9 +204,7 @@ struct Saver<'a> {
 }
 
 fn checkpoint(path: &Path, cell: u32, acc: &Accumulator) -> Result<(), Fail> {
-    let mut bytes = u64::from(cell).to_le_bytes().to_vec();
-    bytes.extend(encode_accumulator(acc));
-    atomic_write(path, &bytes).map_err(|e| io(path, e))
+    atomic_write(path, &encode_cell_checkpoint(cell, acc)).map_err(|e| io(path, e))
 }
 
 impl Observer for Saver<'_> {
@@ -270,38 +224,12 @@ impl Observer for Saver<'_> {
 /// The checkpoint of `cell`, if the work folder holds one for it.
 fn restore(path: &Path, cell: u32) -> Result<Option<Accumulator>, Fail> {
     let Ok(bytes) = std::fs::read(path) else { return Ok(None) };
-    if bytes.len() < 8
-        || u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes")) != u64::from(cell)
-    {
-        return Ok(None);
-    }
-    let (acc, _) = decode_accumulator(&bytes[8..]).map_err(|e| io(path, e))?;
-    Ok(Some(acc))
-}
-
-fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
-    let target = if quiet || !std::io::stderr().is_terminal() {
-        ProgressDrawTarget::hidden()
-    } else {
-        ProgressDrawTarget::stderr()
-    };
-    let bar = ProgressBar::with_draw_target(Some(total), target);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} cells {msg}  {pos}/{len} replicas  elapsed {elapsed}  ETA {eta}",
-        )
-        .expect("a valid template"),
-    );
-    bar
+    decode_cell_checkpoint(&bytes, cell).map_err(|e| io(path, e))
 }
 
 /// `phcf sweep`: parses and validates everything, then runs (or resumes) the sweep.
-pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
-    let threads = match args.threads {
-        Some(0) => return Err(bad_input("--threads 0: must be >= 1")),
-        Some(t) => t,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+pub(crate) fn sweep(args: SweepArgs) -> Result<(), Fail> {
+    let threads = args.ensemble.common.threads()?;
     if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
         return Err(bad_input(format!(
             "--checkpoint-every {}: must be a number of seconds > 0",
@@ -326,9 +254,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| bad_input(format!("{}: cannot read the file: {e}", path.display())))?;
         let mut sets = args.overrides.sets;
-        sets.extend(args.replicas.map(|r| format!("ensemble.replicas={r}")));
-        sets.extend(args.seed.map(|s| format!("ensemble.seed={s}")));
-        let shard = args.shard.as_deref().map_or(Ok(Shard::WHOLE), Shard::parse)?;
+        sets.extend(args.ensemble.sets());
+        let shard = args.shard.as_deref().map_or(Ok(Shard::WHOLE), shard::parse)?;
         let plan = Plan {
             text,
             origin: path.display().to_string(),
@@ -341,18 +268,19 @@ pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
             version: env!("CARGO_PKG_VERSION").to_string(),
         };
         // Everything is checked before the folder is made.
-        Grid::parse(&plan.grid)?;
+        parse_grid(&plan.grid)?;
         let loaded = plan.load(plan.sets.clone()).map_err(|e| bad_input(e.to_string()))?;
         for w in &loaded.warnings {
             eprintln!("warning: {w}");
         }
         let base = loaded.scenario;
-        let dir = output_folder(args.out, &base.name, args.force)?;
+        let dir = output_folder(args.ensemble.common.out, &base.name, args.force)?;
         (plan, dir, false)
     };
-    let grid = Grid::parse(&plan.grid)?;
+    let grid = parse_grid(&plan.grid)?;
     let base = plan.base()?;
-    let cells = shard_cells(&Shard::parse(&plan.shard)?, grid.cells())?;
+    let cells =
+        shard::parse(&plan.shard)?.cells(grid.cells()).map_err(|e| bad_input(e.to_string()))?;
     // Every cell of the grid (not only this shard's) is validated before anything runs.
     let mut total = 0;
     for c in 0..grid.cells() {
@@ -375,7 +303,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), Fail> {
     }
     let meta = sweep_metadata(&base, &plan, grid.cells());
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
-    let bar = progress_bar(total, args.quiet);
+    let template = "{bar:40} cells {msg}  {pos}/{len} replicas  elapsed {elapsed}  ETA {eta}";
+    let bar = crate::run::progress_bar(total, args.quiet, template);
     let ckpt = work.join("checkpoint.bin");
     let mut done = 0;
     for c in cells.clone() {
@@ -488,18 +417,15 @@ fn write_cell(
     };
     let none = Metadata::default();
     if timeseries {
-        let t = crate::tables::timeseries(acc, &ens.grid);
+        let t = phcf_output::timeseries_table(acc, &ens.grid);
         put("timeseries", &t, &metadata(s, "0/1"))?;
     }
-    put("cells", &cell_rows(grid, c, acc, s), &none)?;
-    let summary = summary_table(acc, predictions);
-    let mut rows = key_columns(grid, c, summary.num_rows());
-    rows.columns.extend(summary.columns);
-    put("sweep", &rows, &none)
+    put("cells", &phcf_output::cell_table(grid, c, acc, &s.grid), &none)?;
+    put("sweep", &phcf_output::cell_summary_table(grid, c, acc, predictions), &none)
 }
 
 /// Streams the tables at `parts` into one file `out`, one batch per part.
-pub fn gather(
+pub(crate) fn gather(
     parts: impl Iterator<Item = PathBuf>,
     out: &Path,
     meta: &Metadata,
@@ -520,7 +446,7 @@ pub fn gather(
 
 /// Moves `sweep.parquet`, `cells.parquet` and `cells/` from `from` into `dir` (each rename is
 /// atomic), removing the ones of an older sweep that this one does not have.
-pub fn publish(from: &Path, dir: &Path) -> Result<(), Fail> {
+pub(crate) fn publish(from: &Path, dir: &Path) -> Result<(), Fail> {
     for name in [SWEEP_FILE, CELLS_FILE, CELLS_DIR] {
         let (src, dst) = (from.join(name), dir.join(name));
         if dst.is_dir() {
@@ -569,7 +495,7 @@ fn report(dir: &Path, grid: &Grid, cells: Range<u32>) -> Result<(), Fail> {
             .point(c)
             .iter()
             .zip(&keys)
-            .map(|(x, k)| format!("{:>w$}", crate::grid::format_value(*x), w = k.len()))
+            .map(|(x, k)| format!("{:>w$}", format_value(*x), w = k.len()))
             .collect();
         let stable = find("stable").map_or("-", |i| if est[i] == 1.0 { "yes" } else { "no" });
         let rate = find("speed_variance_growth_rate")

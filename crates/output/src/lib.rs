@@ -7,7 +7,9 @@
 //! schema's metadata, which pyarrow reads. Every write is atomic: a temporary file in the
 //! same directory, fsynced and renamed over the target, so a reader never sees half a file
 //! and a failed write leaves the old one; [`atomic_write`] does the same for other files.
-//! The exact columns of each file of DESIGN.md are in [`schema`].
+//! The exact columns of each file of DESIGN.md are in [`schema`]; [`write_results`] and the
+//! `*_table` functions build the tables of a run, of a sweep's cells and of the studies from the
+//! results of phcf-ensemble.
 //!
 //! ```
 //! use phcf_output::{Column, Metadata, Table, read_table, schema, write_table};
@@ -39,7 +41,9 @@ mod atomic;
 mod convert;
 mod error;
 mod metadata;
+mod mlmc;
 mod reader;
+mod results;
 pub mod schema;
 mod table;
 #[cfg(test)]
@@ -49,6 +53,12 @@ mod writer;
 pub use atomic::atomic_write;
 pub use error::{ErrorKind, OutputError};
 pub use metadata::{KEY_REPLICAS, KEY_SCENARIO, KEY_SEED, KEY_SHARD, KEY_VERSION, Metadata};
+pub use mlmc::{MlmcLevel, MlmcSummary, mlmc_levels, mlmc_summary_table, mlmc_table};
 pub use reader::{read_metadata, read_table};
+pub use results::{
+    cell_key_columns, cell_summary_table, cell_table, convergence_table, histograms_table,
+    replicas_table, summary_rows_table, summary_table, timeseries_table, trajectories_table,
+    write_results,
+};
 pub use table::{Column, ColumnType, Table};
 pub use writer::{ROW_GROUP_ROWS, TableWriter, write_table};

@@ -91,6 +91,7 @@ mod error;
 mod fixes;
 mod keys;
 mod kinds;
+mod numeric_key;
 mod overrides;
 mod read;
 mod render;
@@ -101,6 +102,7 @@ mod validate;
 
 pub use error::{ErrorKind, ScenarioError};
 pub use keys::keys_markdown;
+pub use numeric_key::is_numeric_key;
 pub use overrides::{Loaded, Overrides, apply_override};
 pub use read::{from_table, load, load_with, parse, parse_with};
 pub use validate::{MAX_RECORD_ROWS, STATIONARY_FRACTION, Scenario};
