@@ -1,14 +1,14 @@
 //! `phcf theory`: the predictions of section 3 for a scenario, without simulating.
 //!
-//! A nonlinear model is linearised at its uniform flow (phcf_theory::Linearisation): every
+//! A nonlinear model is linearised at its uniform flow (phcf_theory::linearisation::Linearisation): every
 //! number is then of kind `linearised`; for the linear model the continuous-time values are
 //! `exact` and the scheme's values `scheme`. At a kink of V there is a note instead of numbers.
 
 use phcf_core::{Control, Integrator, Model};
 use phcf_scenario::Scenario;
 use phcf_theory::{
-    Criterion, Linearisation, dominant_wave, kink_note, long_wave_speed, mode_waves, stability,
-    stability_limit, stability_of, stationary, stationary_of,
+    continuous, continuous::Criterion, integrator, linearisation, linearisation::Linearisation,
+    waves,
 };
 use serde_json::{Value, json};
 
@@ -26,19 +26,19 @@ pub(crate) fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64)
         Ok(lin) => lin,
         Err(kink) => {
             return json!({ "scenario": name, "control": control, "function": function,
-                           "potential": potential, "note": kink_note(&kink) });
+                           "potential": potential, "note": linearisation::kink_note(&kink) });
         }
     };
     let m = lin.model();
-    let st = stability(m);
-    let ss = stability_of(scheme, m, dt);
-    let cont = stationary(m);
-    let disc = stationary_of(scheme, m, dt);
+    let st = continuous::stability(m);
+    let ss = integrator::stability(scheme, m, dt);
+    let cont = continuous::stationary(m);
+    let disc = integrator::stationary(scheme, m, dt);
     // The largest stable δt of each scheme (of the linearisation for a nonlinear model).
     let limits_dt: serde_json::Map<String, Value> = Integrator::ALL
         .iter()
         .map(|&i| {
-            let limit = stability_limit(i, m);
+            let limit = integrator::stability_limit(i, m);
             (i.name().to_string(), json!(limit))
         })
         .collect();
@@ -65,8 +65,8 @@ pub(crate) fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64)
         }
         _ => (None, None),
     };
-    let dominant = dominant_wave(m);
-    let waves: Vec<Value> = mode_waves(m)
+    let dominant = waves::dominant(m);
+    let waves: Vec<Value> = waves::per_mode(m)
         .iter()
         .map(|w| {
             json!({ "mode": w.mode, "speed": w.speed, "re_lambda": w.lambda.re,
@@ -78,7 +78,7 @@ pub(crate) fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64)
         "control": control,
         "function": function,
         "potential": potential,
-        "kind": { "continuous": lin.continuous().name(), "scheme": lin.scheme().name() },
+        "kind": { "continuous": lin.continuous().name(), "scheme": lin.integrator().name() },
         "linearisation": {
             "gap": lin.gap(),
             "curvature": lin.curvature(),
@@ -101,7 +101,7 @@ pub(crate) fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64)
         "waves": {
             "dominant_mode": dominant.mode,
             "dominant_speed": dominant.speed,
-            "long_wave_speed": long_wave_speed(m),
+            "long_wave_speed": waves::long_wave_speed(m),
             "modes": waves,
         },
         "stability_limit": limits_dt,

@@ -11,9 +11,12 @@ const NEGATIVE_GAP: f64 = 1e-6;
 /// The warnings for a scenario, given its predictions.
 pub fn physical(s: &Scenario, p: &Predictions) -> Vec<String> {
     // A nonlinear closed loop is judged by its linearisation (none at a kink of V).
-    let stab = phcf_theory::stability(&s.model);
+    let stab = phcf_theory::continuous::stability(&s.model);
     let closed = matches!(s.model.control(), Control::ClosedLoop { .. } | Control::Feedback { .. });
-    if closed && !stab.stable && stab.criterion != phcf_theory::Criterion::NoLinearisation {
+    if closed
+        && !stab.stable
+        && stab.criterion != phcf_theory::continuous::Criterion::NoLinearisation
+    {
         let suff = stab
             .sufficient
             .map_or(String::new(), |c| format!(", γT + 2(αT)² = {:.4} <= 2", c.value));
@@ -41,7 +44,7 @@ pub fn physical(s: &Scenario, p: &Predictions) -> Vec<String> {
 /// (phcf-theory's `stability_limit`, of the linearisation for a nonlinear model), if any.
 pub fn step_size(s: &Scenario) -> Option<String> {
     let linear = s.model.linearised().ok()?;
-    let limit = phcf_theory::stability_limit(s.scheme, &linear)?;
+    let limit = phcf_theory::integrator::stability_limit(s.scheme, &linear)?;
     let dt = s.grid.dt();
     (dt > limit).then(|| {
         format!(

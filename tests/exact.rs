@@ -11,7 +11,7 @@ use phcf_core::{
     Control, Integrator, Model, Observables, ReplicaStream, State, TimeGrid, exact_stream_step,
 };
 use phcf_ensemble::studies::fit::{Slope, wls};
-use phcf_theory::{continuous_transient, exact_step, scheme_transient, stability};
+use phcf_theory::{continuous, euler_maruyama, exact};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -30,8 +30,8 @@ fn check_exact(model: Model, p0: Option<f64>, grid: TimeGrid, seed: u64) {
     let run = simulate_with(Integrator::Exact, model, grid, p0, seed, replicas, true);
     let start = p0.unwrap_or(model.uniform_speed());
     let times: Vec<f64> = (0..grid.records()).map(|i| grid.record_time(i)).collect();
-    let ct = continuous_transient(&model, &times, start);
-    let sc = scheme_transient(&model, &grid, start);
+    let ct = continuous::transient(&model, &times, start);
+    let sc = euler_maruyama::transient(&model, &grid, start);
     let z = z_crit(ALPHA / 2.0, 4 * (grid.records() - 1));
     let what = format!("{model:?}, record every {}", grid.record_time(1));
     let power = check_moments(&run, replicas, &ct, &sc, z, &what, "continuous");
@@ -65,7 +65,7 @@ fn exact_sampler_open_loop_has_the_continuous_law() {
 fn exact_sampler_closed_loop_stable_has_the_continuous_law() {
     let c = Control::closed_loop(1.3, 1.7, 3.5).unwrap();
     let model = Model::new(14, 84.0, 0.85, 0.25, 1.0, c).unwrap();
-    assert!(stability(&model).stable);
+    assert!(continuous::stability(&model).stable);
     check_exact(model, Some(2.2), TimeGrid::new(0.05, 10.0, 0.25).unwrap(), 153);
 }
 
@@ -76,7 +76,7 @@ fn exact_sampler_closed_loop_stable_has_the_continuous_law() {
 fn exact_sampler_closed_loop_unstable_has_the_continuous_law() {
     let c = Control::closed_loop(1.2, 0.7, 3.0).unwrap();
     let model = Model::new(25, 150.0, 0.4, 0.8, 0.8, c).unwrap();
-    let s = stability(&model);
+    let s = continuous::stability(&model);
     assert!(!s.stable && s.max_re_lambda > 0.0, "{s:?}");
     check_exact(model, None, TimeGrid::new(0.05, 45.0, 1.5).unwrap(), 154);
 }
@@ -93,7 +93,7 @@ fn exact_streams_are_a_pure_function_of_seed_replica_and_record() {
     let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
     let grid = TimeGrid::new(0.01, 200.0, 0.1).unwrap();
     let run = simulate_with(Integrator::Exact, model, grid, None, 17, 75, true);
-    let step = exact_step(&model, grid.record_time(1));
+    let step = exact::kernel(&model, grid.record_time(1));
     for r in [0u32, 7, 8, 63, 64, 74] {
         let mut stream = ReplicaStream::new(17, r);
         let mut state = State::uniform(&model, None).unwrap();
@@ -140,7 +140,7 @@ fn the_schemes_weak_error_against_the_exact_sampler_is_order_one() {
         false,
     );
     let ex = exact.acc.at(1, v);
-    let cont = continuous_transient(&model, &[t], model.uniform_speed()).speed_variance[0];
+    let cont = continuous::transient(&model, &[t], model.uniform_speed()).speed_variance[0];
     let z = z_crit(ALPHA, 4);
     let (mut x, mut y, mut w, mut yb) = (vec![], vec![], vec![], vec![]);
     for (i, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
@@ -149,7 +149,9 @@ fn the_schemes_weak_error_against_the_exact_sampler_is_order_one() {
         let m = em.acc.at(1, v);
         let d = m.mean() - ex.mean();
         let se = m.std_error().hypot(ex.std_error());
-        let bias = scheme_transient(&model, &grid, model.uniform_speed()).speed_variance[1] - cont;
+        let bias = euler_maruyama::transient(&model, &grid, model.uniform_speed()).speed_variance
+            [1]
+            - cont;
         assert!((d - bias).abs() < z * se, "δt = {dt}: d = {d} ± {se}, exact bias {bias}");
         assert!(d.abs() > 10.0 * se, "δt = {dt}: d = {d} ± {se} is too noisy for the slope");
         x.push(dt.ln());

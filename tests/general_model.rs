@@ -314,7 +314,7 @@ fn norm2(z: [Complex<f64>; 2]) -> f64 {
 }
 
 /// The spectral norm of a 2×2 complex matrix A: √λ_max(AᴴA), in closed form.
-fn spectral_norm(a: &phcf_theory::ModeMatrix) -> f64 {
+fn spectral_norm(a: &phcf_theory::modes::ModeMatrix) -> f64 {
     let h = a.adjoint() * a;
     let (tr, det) =
         ((h[(0, 0)] + h[(1, 1)]).re, (h[(0, 0)] * h[(1, 1)] - h[(0, 1)] * h[(1, 0)]).re);
@@ -342,7 +342,7 @@ fn curvatures(model: &Model, h_min: f64) -> (f64, f64) {
 }
 
 /// σ = 0 from a perturbed start (mode j, amplitude ε): the mode of the nonlinear model follows
-/// the scheme's one-step map M_j of the linearisation (phcf_theory::scheme_step on
+/// the scheme's one-step map M_j of the linearisation (phcf_theory::euler_maruyama::step on
 /// `model.linearised()`), ẑ_j(k) = M_j^k ẑ_j(0), up to the nonlinear correction, which is
 /// bounded along the run: with u_i the deviation before step i, the step of the nonlinear
 /// model is the linear one plus r_i, whose speed part is δt(a(u_i) − a_lin(u_i)) and gap part
@@ -382,13 +382,13 @@ fn small_perturbations_follow_the_linearised_scheme() {
     let dt = 0.01;
     for (name, model, eps, horizon) in cases {
         let linear = model.linearised().unwrap();
-        let radius = phcf_theory::scheme_stability(&linear, dt).spectral_radius;
+        let radius = phcf_theory::euler_maruyama::stability(&linear, dt).spectral_radius;
         let (h, p) = (model.mean_gap(), model.uniform_speed());
         let gamma = model.gamma();
         let steps = (horizon / dt).round() as usize;
         for j in [1, 3] {
-            let m = phcf_theory::scheme_step(&linear, dt, j);
-            let mut powers = vec![phcf_theory::ModeMatrix::identity()];
+            let m = phcf_theory::euler_maruyama::step(&linear, dt, j);
+            let mut powers = vec![phcf_theory::modes::ModeMatrix::identity()];
             for _ in 0..steps {
                 let next = m * powers[powers.len() - 1];
                 powers.push(next);
@@ -501,8 +501,9 @@ fn small_noise_moments_approach_the_linearisation() {
             let hooks =
                 Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut |_| Ok(()) };
             phcf_ensemble::run(&ens, &pred, threads(), &mut acc, hooks).unwrap();
-            let s_g2 =
-                phcf_theory::scheme_stationary(&linear, grid.dt()).vehicle_gap_variance.unwrap();
+            let s_g2 = phcf_theory::euler_maruyama::stationary(&linear, grid.dt())
+                .vehicle_gap_variance
+                .unwrap();
             let h = model.mean_gap();
             let bound = match model.potential() {
                 Potential::Quadratic => {

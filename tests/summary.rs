@@ -154,13 +154,13 @@ fn closed_loop_fig3_wave_speed_matches_the_linear_theory() {
     assert_eq!((quantity(&s, "wave_mode").0, quantity(&s, "wave_mode").2), (1.0, Some(1.0)));
     let m =
         Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap();
-    let w = phcf_theory::dominant_wave(&m);
+    let w = phcf_theory::waves::dominant(&m);
     assert!(w.mode == 1 && (w.speed - theory).abs() < 1e-12, "{w:?} vs {theory}");
     assert!((theory + 4.2).abs() < 0.05, "c_1 = {theory}");
     // δ: the window average of p* − h* Im(b P_qp/P_pp)/k_1 − c_1 (trapezoid on 151 points).
-    let b = phcf_theory::mode_drift(&m, 1)[(1, 0)];
+    let b = phcf_theory::modes::drift(&m, 1)[(1, 0)];
     let winding = |t: f64| {
-        let p = phcf_theory::continuous_moments(&m, t, 2.05).modes[0];
+        let p = phcf_theory::continuous::moments(&m, t, 2.05).modes[0];
         2.05 - 7.05 * (b * p[(0, 1)] / p[(1, 1)]).im / w.wave_number
     };
     let ts: Vec<f64> = (0..=150).map(|i| 100.0 + i as f64).collect();

@@ -395,7 +395,7 @@ fn the_growth_rate_of_v_agrees_in_sign_with_the_exact_verdict() {
             phcf_core::Control::closed_loop(g, tg, 5.0).unwrap(),
         )
         .unwrap();
-        let s = phcf_theory::stability(&model);
+        let s = phcf_theory::continuous::stability(&model);
         assert!(s.margin.abs() >= 0.05, "cell {c}: margin {} too near the boundary", s.margin);
         let stable = est[find(c, "stable")] == 1.0;
         assert_eq!(stable, s.stable);

@@ -10,7 +10,7 @@ use phcf_core::{
     SpeedFunction, State, TimeGrid,
 };
 use phcf_ensemble::studies::fit::{Slope, wls};
-use phcf_theory::{baoab_transient, scheme_transient, stability};
+use phcf_theory::{baoab, continuous, euler_maruyama};
 
 /// Runs 10000 replicas with BAOAB at step `dt` for 50 record intervals of 2δt, and checks at
 /// every record time E[V(t)], E[G(t)], E[p̄(t)] (CLT z of the replica mean) and Var[p̄(t)] (χ²
@@ -25,8 +25,8 @@ fn check_baoab(model: Model, p0: Option<f64>, seed: u64, dt: f64) {
     let replicas = 10_000u64;
     let run = simulate_with(Integrator::Baoab, model, grid, p0, seed, replicas, false);
     let start = p0.unwrap_or(model.uniform_speed());
-    let tr = baoab_transient(&model, &grid, start);
-    let em = scheme_transient(&model, &grid, start);
+    let tr = baoab::transient(&model, &grid, start);
+    let em = euler_maruyama::transient(&model, &grid, start);
     let z = z_crit(ALPHA, 4 * 50);
     let what = format!("{model:?} δt = {dt}");
     let power = check_moments(&run, replicas, &tr, &em, z, &what, "BAOAB");
@@ -65,11 +65,11 @@ fn baoab_moments_away_from_the_paper() {
     check_baoab(open, Some(0.0), 75, 0.1);
     let stable =
         Model::new(15, 90.0, 0.9, 0.3, 1.1, Control::closed_loop(1.4, 1.6, 4.0).unwrap()).unwrap();
-    assert!(stability(&stable).stable);
+    assert!(continuous::stability(&stable).stable);
     check_baoab(stable, Some(2.0), 76, 0.1);
     let unstable =
         Model::new(25, 150.0, 0.4, 0.8, 0.9, Control::closed_loop(1.2, 0.7, 3.0).unwrap()).unwrap();
-    assert!(!stability(&unstable).stable);
+    assert!(!continuous::stability(&unstable).stable);
     check_baoab(unstable, None, 77, 0.1);
 }
 
@@ -181,7 +181,7 @@ fn coupled_difference(
 fn bando_weak_order_is_two_against_a_fine_step() {
     let bando = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
     let model = Model::new(6, 15.0, 0.0, 0.5, 1.0, Control::feedback(2.0, bando).unwrap()).unwrap();
-    assert!(stability(&model.linearised().unwrap()).stable);
+    assert!(continuous::stability(&model.linearised().unwrap()).stable);
     let z = z_crit(ALPHA, 4);
     let h = 0.025;
     let points: Vec<(f64, f64, f64)> = [(16u64, 81u64), (8, 82), (4, 83)]

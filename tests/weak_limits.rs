@@ -3,7 +3,7 @@
 
 use crate::weak_common::*;
 use phcf_core::{Control, Model, TimeGrid};
-use phcf_theory::{scheme_stationary, scheme_transient, stability, stationary};
+use phcf_theory::{continuous, euler_maruyama};
 
 /// Runs `replicas` replicas of `model` at step δt to `horizon` from every speed at `p0`, and
 /// checks the law at the horizon against the limit law (6 checks at α/6 each, Bonferroni):
@@ -23,9 +23,9 @@ use phcf_theory::{scheme_stationary, scheme_transient, stability, stationary};
 fn check_limit_law(model: Model, dt: f64, horizon: f64, p0: f64, seed: u64, replicas: u64) {
     let grid = TimeGrid::new(dt, horizon, horizon).unwrap();
     let run = simulate(model, grid, Some(p0), seed, replicas, true);
-    let tr = scheme_transient(&model, &grid, p0);
-    let st = scheme_stationary(&model, dt);
-    let ct = stationary(&model);
+    let tr = euler_maruyama::transient(&model, &grid, p0);
+    let st = euler_maruyama::stationary(&model, dt);
+    let ct = continuous::stationary(&model);
     let checks = 6;
     let z = z_crit(ALPHA, checks);
     let what = format!("{model:?}");
@@ -92,7 +92,7 @@ fn check_limit_law(model: Model, dt: f64, horizon: f64, p0: f64, seed: u64, repl
 #[test]
 fn open_loop_limit_law_of_mean_speed_and_deviations() {
     let model = Model::new(10, 60.0, 1.0, 0.5, 0.8, Control::open_loop(0.5, 1.5).unwrap()).unwrap();
-    assert!(stability(&model).stable);
+    assert!(continuous::stability(&model).stable);
     check_limit_law(model, 0.01, 25.0, 3.0, 41, 10_000);
 }
 
@@ -105,7 +105,7 @@ fn open_loop_limit_law_of_mean_speed_and_deviations() {
 fn closed_loop_stable_limit_law_of_mean_speed_and_deviations() {
     let model =
         Model::new(8, 56.0, 0.6, 2.0, 1.1, Control::closed_loop(1.0, 0.8, 4.0).unwrap()).unwrap();
-    let s = stability(&model);
+    let s = continuous::stability(&model);
     assert!(s.stable && s.max_re_lambda < -0.1, "{s:?}");
     assert!(!s.sufficient.unwrap().holds, "the sufficient condition fails: {s:?}");
     assert!((model.uniform_speed() - 3.75).abs() < 1e-12);

@@ -11,7 +11,7 @@
 //!             the noise injects ½ tr ΣᵀΣ = σ²/2 per vehicle)
 //! ```
 //!
-//! (phcf_theory::power_balance). Integrated: E[H(t)] − H(0) = ∫₀ᵗ r(s) ds.
+//! (phcf_theory::power::balance). Integrated: E[H(t)] − H(0) = ∫₀ᵗ r(s) ds.
 //!
 //! # The scheme's exact discrete balance
 //! One step p⁺ = p + δt a + s ξ (s = σ√δt), Δq⁺ = Δq + δt A p⁺ changes H by exactly
@@ -30,7 +30,7 @@
 
 use crate::weak_common::*;
 use phcf_core::{Control, Model, ReplicaStream, Scheme, State, TimeGrid};
-use phcf_theory::{continuous_moments, power_balance, scheme_transient};
+use phcf_theory::{continuous, euler_maruyama, power};
 
 /// H = ½|p|² + ½α²|Δq|² of a state.
 fn hamiltonian(model: &Model, s: &State) -> f64 {
@@ -160,7 +160,7 @@ fn power_balance_of_the_scheme_holds_exactly_in_mean() {
 }
 
 /// The Itô form against the simulated E[H(t)], at every record time: E[H(t)] − H(0) =
-/// ∫₀ᵗ r(s) ds with r from phcf_theory::power_balance on the continuous-time moments,
+/// ∫₀ᵗ r(s) ds with r from phcf_theory::power::balance on the continuous-time moments,
 /// integrated by Simpson's rule (h = 0.01; checked against the exact continuous E[H] to
 /// 10⁻⁸ relative).
 ///
@@ -181,9 +181,9 @@ fn ito_power_balance_matches_the_simulated_energy() {
     let fine_times: Vec<f64> = (0..=1000).map(|k| k as f64 * h).collect();
     let rate: Vec<f64> = fine_times
         .iter()
-        .map(|&t| power_balance(&model, &continuous_moments(&model, t, p0)).total())
+        .map(|&t| power::balance(&model, &continuous::moments(&model, t, p0)).total())
         .collect();
-    let h0 = n * continuous_moments(&model, 0.0, p0).energy(&model);
+    let h0 = n * continuous::moments(&model, 0.0, p0).energy(&model);
     let mut integral = vec![0.0];
     for i in 1..coarse.records() {
         let (a, b) = ((i - 1) * 50, i * 50);
@@ -191,15 +191,15 @@ fn ito_power_balance_matches_the_simulated_energy() {
             (a..b).step_by(2).map(|k| h / 3.0 * (rate[k] + 4.0 * rate[k + 1] + rate[k + 2])).sum();
         integral.push(integral[i - 1] + simpson);
     }
-    let s_coarse = scheme_transient(&model, &coarse, p0);
-    let s_fine = scheme_transient(&model, &fine, p0);
+    let s_coarse = euler_maruyama::transient(&model, &coarse, p0);
+    let s_fine = euler_maruyama::transient(&model, &fine, p0);
     let run_c = simulate(model, coarse, Some(p0), 74, 20_000, false);
     let run_f = simulate(model, fine, Some(p0), 75, 20_000, false);
     let z = z_crit(ALPHA, 20);
     for (i, integral) in integral.iter().enumerate().skip(1) {
         let t = coarse.record_time(i);
         let ito = h0 + integral;
-        let exact = n * continuous_moments(&model, t, p0).energy(&model);
+        let exact = n * continuous::moments(&model, t, p0).energy(&model);
         assert!((ito - exact).abs() < 1e-8 * exact, "t = {t}: ∫ r = {ito} vs E[H] = {exact}");
         let (c, f) = (run_c.at(i, "energy"), run_f.at(i, "energy"));
         let est = n * (2.0 * f.mean() - c.mean());

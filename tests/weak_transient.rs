@@ -6,7 +6,7 @@
 
 use crate::weak_common::*;
 use phcf_core::{Control, Model, TimeGrid};
-use phcf_theory::{continuous_transient, scheme_transient, stability};
+use phcf_theory::{continuous, euler_maruyama};
 
 /// Runs 10000 replicas at δt = 0.02 to t = 10, records every 0.2 (50 record times after 0),
 /// and checks at every record time E[V(t)], E[G(t)], E[p̄(t)] (CLT z of the replica mean) and
@@ -20,8 +20,8 @@ fn check_transient(model: Model, p0: Option<f64>, seed: u64) -> f64 {
     let replicas = 10_000u64;
     let run = simulate(model, grid, p0, seed, replicas, false);
     let start = p0.unwrap_or(model.uniform_speed());
-    let tr = scheme_transient(&model, &grid, start);
-    let ct = continuous_transient(&model, &tr.times, start);
+    let tr = euler_maruyama::transient(&model, &grid, start);
+    let ct = continuous::transient(&model, &tr.times, start);
     let z = z_crit(ALPHA, 4 * 50);
     let what = format!("{model:?}");
     check_moments(&run, replicas, &tr, &ct, z, &what, "scheme")
@@ -58,7 +58,7 @@ fn transient_moments_open_loop_match_the_scheme() {
 fn transient_moments_closed_loop_stable_match_the_scheme() {
     let model =
         Model::new(15, 90.0, 0.9, 0.3, 1.1, Control::closed_loop(1.4, 1.6, 4.0).unwrap()).unwrap();
-    assert!(stability(&model).stable);
+    assert!(continuous::stability(&model).stable);
     assert_power(check_transient(model, Some(2.0), 63));
 }
 
@@ -69,7 +69,7 @@ fn transient_moments_closed_loop_stable_match_the_scheme() {
 fn transient_moments_closed_loop_unstable_match_the_scheme() {
     let model =
         Model::new(25, 150.0, 0.4, 0.8, 0.9, Control::closed_loop(1.2, 0.7, 3.0).unwrap()).unwrap();
-    let s = stability(&model);
+    let s = continuous::stability(&model);
     assert!(!s.stable && s.max_re_lambda > 0.0, "{s:?}");
     assert_power(check_transient(model, None, 64));
 }

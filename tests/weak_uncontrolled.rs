@@ -3,7 +3,7 @@
 
 use crate::weak_common::*;
 use phcf_core::{Control, Model, TimeGrid};
-use phcf_theory::{scheme_stationary, scheme_transient, stationary};
+use phcf_theory::{continuous, euler_maruyama};
 
 /// N = 8, L = 30, α = 0.9, β = 1.2, σ = 1.3, every speed 0.4 at t = 0; δt = 0.02 to T = 30,
 /// records every 0.5 (60 record times after 0); 10000 replicas, seed 31.
@@ -28,7 +28,7 @@ fn uncontrolled_mean_speed_diverges_as_brownian_motion_while_deviations_converge
     let grid = TimeGrid::new(0.02, 30.0, 0.5).unwrap();
     let replicas = 10_000u64;
     let run = simulate(model, grid, Some(p0), 31, replicas, true);
-    let tr = scheme_transient(&model, &grid, p0);
+    let tr = euler_maruyama::transient(&model, &grid, p0);
     let checks = 60 * 4 + 4;
     let z = z_crit(ALPHA, checks);
     let s2n = sigma * sigma / n as f64;
@@ -65,8 +65,8 @@ fn uncontrolled_mean_speed_diverges_as_brownian_motion_while_deviations_converge
 
     // The limit of the deviation process, at T.
     let last = grid.records() - 1;
-    let st = scheme_stationary(&model, grid.dt());
-    let ct = stationary(&model);
+    let st = euler_maruyama::stationary(&model, grid.dt());
+    let ct = continuous::stationary(&model);
     assert_eq!((st.mean_speed, ct.mean_speed_variance), (None, None), "p̄ has no limit");
     for (name, limit, transient) in [
         ("speed_variance", st.speed_variance.unwrap(), tr.speed_variance[last]),

@@ -4,7 +4,7 @@
 
 use crate::weak_common::*;
 use phcf_core::{Control, Model, TimeGrid};
-use phcf_theory::{scheme_growth_rate, scheme_stationary, scheme_transient, stability};
+use phcf_theory::{continuous, euler_maruyama};
 
 fn fig3() -> Model {
     Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap()
@@ -17,7 +17,7 @@ fn fig3() -> Model {
 /// exact E[V] at z = Φ⁻¹(1 − α/2) = 3.89, α = 10⁻⁴.
 ///
 /// Which rate: a finite-δt simulation grows at the scheme's rate 2 max_j ln ρ(M_j)/δt = 0.00776
-/// (phcf_theory::scheme_growth_rate), not at the continuous 2 max Re λ = 0.00837: the scheme's
+/// (phcf_theory::euler_maruyama::growth_rate), not at the continuous 2 max Re λ = 0.00837: the scheme's
 /// mode maps M_j have eigenvalues 1 + δt κ with κ² + (a_j + δt b_j)κ + b_j = 0, a shift O(δt)
 /// of the linear coefficient, which at δt = 0.01 lowers this slow rate by 7%. By t = 600 the
 /// exact log-slope of E[V] is within 0.5% of the scheme's asymptotic rate (asserted), and the
@@ -26,7 +26,7 @@ fn fig3() -> Model {
 #[test]
 fn fig3_speed_variance_grows_at_the_schemes_rate() {
     let model = fig3();
-    let s = stability(&model);
+    let s = continuous::stability(&model);
     assert!(!s.stable && s.max_re_lambda > 0.0 && !s.sufficient.unwrap().holds);
     let dt = 0.01;
     let grid = TimeGrid::new(dt, 1000.0, 200.0).unwrap();
@@ -42,9 +42,9 @@ fn fig3_speed_variance_grows_at_the_schemes_rate() {
     let d: Vec<f64> = v1.iter().zip(&v2).map(|(a, b)| b / m2 - a / m1).collect();
     let se = mean_se(&d).1 / (t2 - t1);
 
-    let tr = scheme_transient(&model, &grid, model.uniform_speed());
+    let tr = euler_maruyama::transient(&model, &grid, model.uniform_speed());
     let exact = (tr.speed_variance[i2] / tr.speed_variance[i1]).ln() / (t2 - t1);
-    let asymptotic = 2.0 * scheme_growth_rate(&model, dt);
+    let asymptotic = 2.0 * euler_maruyama::growth_rate(&model, dt);
     let continuous = 2.0 * s.max_re_lambda;
     assert!((exact / asymptotic - 1.0).abs() < 5e-3, "exact slope {exact} vs {asymptotic}");
     assert!((asymptotic / continuous - 1.0 + 0.073).abs() < 0.005, "7% below the continuous");
@@ -69,11 +69,11 @@ fn fig3_mean_speed_still_converges() {
     let grid = TimeGrid::new(dt, 12.0, 12.0).unwrap();
     let replicas = 6000u64;
     let run = simulate(model, grid, None, 53, replicas, true);
-    let st = scheme_stationary(&model, dt);
+    let st = euler_maruyama::stationary(&model, dt);
     assert!(st.speed_variance.is_none(), "no limit of the deviations");
     let (x, v) = (st.mean_speed.unwrap(), st.mean_speed_variance.unwrap());
     assert!((x - 2.05).abs() < 1e-12 && (v - 1.0 / (20.0 * (2.0 - dt))).abs() < 1e-15);
-    let tr = scheme_transient(&model, &grid, 2.05);
+    let tr = euler_maruyama::transient(&model, &grid, 2.05);
     assert!((tr.mean_speed_variance[1] - v).abs() < 1e-9 * v, "past the transient");
     let z = z_crit(ALPHA, 3);
     let m = run.at(1, "mean_speed");

@@ -59,9 +59,9 @@ pub struct Predictions {
     /// Why there is no theory (a kink of V at h*), if so.
     pub note: Option<String>,
     /// The phase speeds c_j in the road frame of the linear modes j = 1..=J (continuous time,
-    /// of kind `continuous_kind`; see phcf_theory::mode_waves); empty without a linearisation.
+    /// of kind `continuous_kind`; see phcf_theory::waves::per_mode); empty without a linearisation.
     pub wave_speeds: Vec<f64>,
-    /// The least-damped (or most unstable) linear mode j ≤ N/2 (phcf_theory::dominant_wave).
+    /// The least-damped (or most unstable) linear mode j ≤ N/2 (phcf_theory::waves::dominant).
     pub wave_mode: Option<usize>,
     /// What the `wave_speed` estimator needs: the Fourier modes it follows.
     pub waves: WaveSetup,

@@ -18,7 +18,7 @@ fn kernel(ens: &Ensemble) -> Arc<ExactStep> {
     match &*cache {
         Some((m, i, k)) if *m == ens.model && *i == interval.to_bits() => Arc::clone(k),
         _ => {
-            let k = Arc::new(phcf_theory::exact_step(&ens.model, interval));
+            let k = Arc::new(phcf_theory::exact::kernel(&ens.model, interval));
             *cache = Some((ens.model, interval.to_bits(), Arc::clone(&k)));
             k
         }

@@ -4,10 +4,7 @@ use crate::EnsembleError;
 use crate::estimators::{Predictions, WaveSetup};
 use crate::runner::Ensemble;
 use phcf_core::Integrator;
-use phcf_theory::{
-    Linearisation, dominant_wave, kink_note, mode_waves, stability, stability_of, stationary_of,
-    transient_of,
-};
+use phcf_theory::{continuous, integrator, linearisation, linearisation::Linearisation, waves};
 
 /// |growth rate| below which the deviation process is called marginal (no theory value).
 const MARGINAL: f64 = 1e-12;
@@ -52,7 +49,7 @@ impl Predictions {
                 stable: None,
                 continuous_kind: None,
                 scheme_kind: None,
-                note: Some(kink_note(&kink)),
+                note: Some(linearisation::kink_note(&kink)),
                 wave_speeds: Vec::new(),
                 wave_mode: None,
                 waves: waves(ens),
@@ -75,13 +72,13 @@ impl Predictions {
     fn linearised(ens: &Ensemble, lin: &Linearisation) -> Self {
         let (model, grid) = (lin.model(), &ens.grid);
         let p0 = ens.initial_speed.unwrap_or(model.uniform_speed());
-        let exact = stability(model);
-        let tr = transient_of(ens.scheme, model, grid, p0);
-        let st = stationary_of(ens.scheme, model, grid.dt());
-        let ss = stability_of(ens.scheme, model, grid.dt());
+        let exact = continuous::stability(model);
+        let tr = integrator::transient(ens.scheme, model, grid, p0);
+        let st = integrator::stationary(ens.scheme, model, grid.dt());
+        let ss = integrator::stability(ens.scheme, model, grid.dt());
         let rate = (ss.stable, ss.growth_rate);
         let scheme_kind =
-            if ens.scheme == Integrator::Exact { lin.continuous() } else { lin.scheme() };
+            if ens.scheme == Integrator::Exact { lin.continuous() } else { lin.integrator() };
         let last = tr.mean_speed.len() - 1;
         let waves = waves(ens);
         let window = ens.window_start();
@@ -113,12 +110,12 @@ impl Predictions {
             note: None,
             // c_j with p* replaced by the window average of E p̄(t), the road-frame speed the
             // estimator adds (p̄ keeps its initial mean without control).
-            wave_speeds: mode_waves(model)
+            wave_speeds: waves::per_mode(model)
                 .iter()
                 .take(waves.modes)
                 .map(|w| w.speed - model.uniform_speed() + avg(&tr.mean_speed))
                 .collect(),
-            wave_mode: Some(dominant_wave(model).mode),
+            wave_mode: Some(waves::dominant(model).mode),
             waves,
         }
     }

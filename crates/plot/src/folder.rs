@@ -107,10 +107,10 @@ impl Run {
     /// the linearisation for a nonlinear model; none where V has a kink at h*).
     pub(crate) fn theory(&self) -> Result<Transient, String> {
         let s = &self.scenario;
-        let lin =
-            phcf_theory::Linearisation::of(&s.model).map_err(|k| phcf_theory::kink_note(&k))?;
+        let lin = phcf_theory::linearisation::Linearisation::of(&s.model)
+            .map_err(|k| phcf_theory::linearisation::kink_note(&k))?;
         let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
-        Ok(phcf_theory::scheme_transient(lin.model(), &s.grid, p0))
+        Ok(phcf_theory::euler_maruyama::transient(lin.model(), &s.grid, p0))
     }
 
     /// True when `timeseries.parquet` has the quantile columns.
@@ -151,7 +151,7 @@ impl Run {
     pub(crate) fn parameters(&self) -> String {
         let s = &self.scenario;
         let m = &s.model;
-        let st = phcf_theory::stability(m);
+        let st = phcf_theory::continuous::stability(m);
         let verdict = if !st.stable {
             let suff = st
                 .sufficient

@@ -1,7 +1,7 @@
 //! The stability diagram of a sweep over two keys: a heat map of the quantity, one rectangle
 //! per cell reaching half-way to its neighbours, on a diverging colour map centred on 0 (blue
 //! < 0 < red, symmetric about 0), with a colour bar. Over it the exact stability boundary of
-//! phcf-theory (the zero line of [`phcf_theory::stability`]'s margin on the fine grid, not only
+//! phcf-theory (the zero line of [`phcf_theory::continuous::stability`]'s margin on the fine grid, not only
 //! at the cells) and, for the closed loop, the seed's sufficient boundary γT + 2(αT)² = 2
 //! (grey; for a nonlinear model that of its linearisation at the uniform flow). A cross marks
 //! each cell whose estimate contradicts the theory by more than 3 standard errors, a ring the

@@ -128,7 +128,7 @@ impl Sweep {
         {
             return (f64::NAN, f64::NAN);
         }
-        let st = phcf_theory::stability(&s.model);
+        let st = phcf_theory::continuous::stability(&s.model);
         (st.margin, st.sufficient.map_or(f64::NAN, |c| c.value - 2.0))
     }
 

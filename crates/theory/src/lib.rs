@@ -109,33 +109,3 @@ pub use moments::Moments;
 pub use nalgebra::Complex;
 pub use stationary::Stationary;
 pub use transient::Transient;
-
-// ---- Old names, removed once the call sites move (issue 23). ----
-// The flat names of before the modules, each an alias of its new path (RENAMES.txt at the
-// repository's root lists them, old and new, for the call sites). Nothing in this crate uses them.
-#[doc(hidden)]
-pub use crate::{
-    baoab::{
-        moments as baoab_moments, noise as baoab_noise, stability as baoab_stability,
-        stationary as baoab_stationary, step as baoab_step, transient as baoab_transient,
-    },
-    continuous::{
-        Criterion, Stability, Sufficient, eigenvalues, max_re_lambda,
-        moments as continuous_moments, stability, stationary, transient as continuous_transient,
-    },
-    euler_maruyama::{
-        eigenvalues as scheme_eigenvalues, growth_rate as scheme_growth_rate,
-        moments as scheme_moments, noise as scheme_noise, stability as scheme_stability,
-        stationary as scheme_stationary, step as scheme_step, transient as scheme_transient,
-    },
-    exact::{Transition as ExactTransition, kernel as exact_step, transition as exact_transition},
-    integrator::{
-        Stability as SchemeStability, stability as stability_of, stability_limit,
-        stationary as stationary_of, transient as transient_of,
-    },
-    linearisation::{Linearisation, kink_note},
-    modes::{ModeMatrix, drift as mode_drift, noise as mode_noise},
-    power::{Balance as PowerBalance, balance as power_balance},
-    waves::{ModeWave, dominant as dominant_wave, long_wave_speed, per_mode as mode_waves},
-};
-// ---- End of the old names. ----

@@ -74,12 +74,6 @@ impl Linearisation {
         if self.exact { TheoryKind::Scheme } else { TheoryKind::Linearised }
     }
 
-    /// The old name of [`Linearisation::integrator`], removed once the call sites move.
-    #[doc(hidden)]
-    pub fn scheme(&self) -> TheoryKind {
-        self.integrator()
-    }
-
     /// h* = L/N, the gap of the uniform flow.
     pub fn gap(&self) -> f64 {
         self.linear.mean_gap()

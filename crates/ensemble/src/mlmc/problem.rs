@@ -2,9 +2,7 @@
 
 use crate::error::EnsembleError;
 use phcf_core::{Model, OBSERVABLES, Observables, State, TimeGrid};
-use phcf_theory::{
-    Transient, continuous_transient, eigenvalues, scheme_stability, scheme_transient,
-};
+use phcf_theory::{Transient, continuous, euler_maruyama};
 
 /// The quantity P = φ(X_T) whose mean is estimated: a recorded observable, or its square.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -51,14 +49,15 @@ impl Quantity {
     /// symmetry); `vehicle_speed^2`: E\[p̄\]² + Var p_1. None for `min_gap`, the other squares
     /// and every nonlinear model.
     pub fn theory(&self, model: &Model, t: f64, p0: f64) -> Option<f64> {
-        self.has_theory(model).then(|| self.of_transient(&continuous_transient(model, &[t], p0)))
+        self.has_theory(model).then(|| self.of_transient(&continuous::transient(model, &[t], p0)))
     }
 
     /// E\[P\] under the paper's scheme at step δt after T/δt steps (exact, `scheme_transient`):
     /// what level l estimates without bias at δt = δt_l. None where [`Quantity::theory`] is.
     pub fn scheme_theory(&self, model: &Model, dt: f64, t: f64, p0: f64) -> Option<f64> {
         let grid = TimeGrid::new(dt, t, t).ok()?;
-        self.has_theory(model).then(|| self.of_transient(&scheme_transient(model, &grid, p0)))
+        self.has_theory(model)
+            .then(|| self.of_transient(&euler_maruyama::transient(model, &grid, p0)))
     }
 
     fn has_theory(&self, model: &Model) -> bool {
@@ -174,8 +173,8 @@ impl Problem {
 /// to decay. `None` when the model has no linearisation (a kink at the uniform gap).
 pub fn step_is_stable(model: &Model, dt: f64) -> Option<bool> {
     let lin = if model.is_linear() { *model } else { model.linearised().ok()? };
-    let lambda = eigenvalues(&lin);
-    let s = scheme_stability(&lin, dt);
+    let lambda = continuous::eigenvalues(&lin);
+    let s = euler_maruyama::stability(&lin, dt);
     let modes = (1..lin.vehicles()).all(|j| {
         let decays = lambda[j][0].re.max(lambda[j][1].re) < 0.0;
         !decays || s.spectral_radius[j] < 1.0

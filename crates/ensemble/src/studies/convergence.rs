@@ -42,7 +42,7 @@
 use super::fit::{ols, wls};
 use crate::{Accumulator, BlockRows, Ensemble, EnsembleError, Hooks, Predictions};
 use phcf_core::{Integrator, OBSERVABLES, TimeGrid};
-use phcf_theory::{continuous_moments, transient_of};
+use phcf_theory::{continuous, integrator};
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
 
@@ -326,8 +326,8 @@ pub fn measure(
     let hooks = Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut sink };
     crate::run(&ens, &pred, threads, &mut acc, hooks)?;
     let p0 = ens.initial_speed.unwrap_or(ens.model.uniform_speed());
-    let cont = continuous_moments(&ens.model, t, p0);
-    let exact = transient_of(integrator, &ens.model, &grid, p0);
+    let cont = continuous::moments(&ens.model, t, p0);
+    let exact = integrator::transient(integrator, &ens.model, &grid, p0);
     let v = acc.at(1, index("speed_variance"));
     let (s2, s2_se) = sample_variance(&pbar);
     let row = |quantity, count, estimate, std_error, scheme, continuous| Row {
