@@ -37,7 +37,7 @@ pub struct Grid {
 }
 
 /// The counter word of the cell-seed family of `--independent-cells` ("SWEE").
-pub const CELL_SEED_WORD: u32 = 0x5357_4545;
+pub use phcf_core::CELL_SEED_WORD;
 
 /// The seed of cell `cell` under `--independent-cells`: the first 63 bits
 /// (`(x1·2³² + x0) >> 1`) of Philox4x32-10 keyed by the sweep's seed (key = (seed mod 2³²,

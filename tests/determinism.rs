@@ -102,17 +102,8 @@ fn every_kernel_and_scheme_gives_identical_files_for_the_general_model() {
 /// True when this host runs the kernel `kernel` (`PHCF_KERNEL` would silently fall back to the
 /// best one otherwise, and the comparison would test nothing new).
 fn host_runs(kernel: &str) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    let (avx2, avx512) = (
-        std::arch::is_x86_feature_detected!("avx2"),
-        std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("avx512f"),
-    );
-    #[cfg(not(target_arch = "x86_64"))]
-    let (avx2, avx512) = (false, false);
     match kernel {
-        "avx2" => avx2,
-        "avx512" => avx512,
+        "avx2" | "avx512" => phcf_core::Isa::from_name(kernel).is_some(),
         _ => true,
     }
 }

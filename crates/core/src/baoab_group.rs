@@ -3,17 +3,16 @@
 use crate::baoab::Baoab;
 use crate::collision::CollisionWatch;
 use crate::error::ParamError;
-use crate::group::{LANES, ReplicaGroup, lane_state_into};
 use crate::isa::Isa;
 use crate::params::Model;
+use crate::rng::lanes::LaneNormals;
+use crate::rows::{LANES, Lanes, lane_state_into};
 use crate::state::State;
-
-type Lanes = [f64; LANES];
 
 /// Up to [`LANES`] replicas with consecutive indices advanced together by [`Baoab`]
 /// (`speeds[n][lane]`, one SIMD lane per replica).
 ///
-/// The normals of every lane come from [`ReplicaGroup::normals`] (those of
+/// The normals of every lane are drawn as [`crate::ReplicaGroup::normals`] draws them (those of
 /// [`crate::ReplicaStream`] for the lane's replica), and the kernel is the one of
 /// [`Baoab::step`] with the lanes as the inner index: the same IEEE-754 operations in the same
 /// order, so **every lane is bit-identical to the replica run alone**, whatever the [`Isa`].
@@ -38,7 +37,8 @@ type Lanes = [f64; LANES];
 /// ```
 #[derive(Debug, Clone)]
 pub struct BaoabGroup {
-    normals: ReplicaGroup,
+    /// The lanes' streams, and the instruction set of the group (theirs).
+    normals: LaneNormals,
     step: u64,
     gaps: Vec<Lanes>,
     speeds: Vec<Lanes>,
@@ -47,7 +47,6 @@ pub struct BaoabGroup {
     force: Vec<Lanes>,
     pad: Vec<Lanes>,
     xi_pad: Vec<Lanes>,
-    isa: Isa,
     /// The collision watch of each lane, fed the smallest gap after every step.
     watch: [CollisionWatch; LANES],
 }
@@ -55,13 +54,13 @@ pub struct BaoabGroup {
 impl BaoabGroup {
     /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) at the uniform
     /// start of [`State::uniform`] with `initial_speed`, at step 0, for the scheme `baoab` of
-    /// `model`, computed with [`Isa::best`].
+    /// `model`, computed with [`Isa::current`].
     ///
     /// # Errors
     /// If `initial_speed` is not finite.
     ///
     /// # Panics
-    /// As [`ReplicaGroup::new`].
+    /// As [`crate::ReplicaGroup::new`].
     pub fn new(
         model: &Model,
         baoab: &Baoab,
@@ -77,10 +76,10 @@ impl BaoabGroup {
 
     /// Replicas `first .. first + lanes` of `seed` from the state `start` (e.g.
     /// [`State::perturbed`]) at step 0, watched for collisions below `collision_gap` at every
-    /// step ([`CollisionWatch`], as [`ReplicaGroup::from_state`]).
+    /// step ([`CollisionWatch`], as [`crate::ReplicaGroup::from_state`]).
     ///
     /// # Panics
-    /// As [`ReplicaGroup::from_state`].
+    /// As [`crate::ReplicaGroup::from_state`].
     pub fn from_state(
         model: &Model,
         baoab: &Baoab,
@@ -90,8 +89,9 @@ impl BaoabGroup {
         first: u32,
         lanes: usize,
     ) -> Self {
-        let normals = ReplicaGroup::from_state(model, start, collision_gap, seed, first, lanes);
         let n = model.vehicles();
+        let normals = LaneNormals::new(seed, first, lanes, n);
+        assert_eq!(start.vehicles(), n, "a start of N = {n} vehicles");
         let gaps: Vec<Lanes> = start.gaps.iter().map(|&g| [g; LANES]).collect();
         let mut force = vec![[0.0; LANES]; n];
         baoab.forces(&gaps, &mut force);
@@ -107,7 +107,6 @@ impl BaoabGroup {
             force,
             xi_pad: pad.clone(),
             pad,
-            isa: Isa::best(),
             watch: [watch; LANES],
         }
     }
@@ -134,7 +133,6 @@ impl BaoabGroup {
     /// If this machine does not support `isa`.
     pub fn set_isa(&mut self, isa: Isa) {
         self.normals.set_isa(isa);
-        self.isa = isa;
     }
 
     /// The state of lane `lane`, into `state` (its buffers are reused).
@@ -153,17 +151,14 @@ impl BaoabGroup {
     /// Advances every lane by `steps` steps of `baoab` (the scheme the group was made for).
     pub fn advance(&mut self, baoab: &Baoab, steps: u64) {
         assert_eq!(self.pad.len(), self.gaps.len() + 2 * baoab.band(), "the group's scheme");
-        match self.isa {
+        match self.normals.isa() {
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
-                // SAFETY: AVX-512F was detected on this machine just above.
-                unsafe { self.advance_avx512(baoab, steps) }
-            }
+            // SAFETY: the group's instruction set is supported on this machine (the invariant
+            // of `LaneNormals::isa`), and `Isa::Avx512` guarantees AVX-512F and AVX2.
+            Isa::Avx512 => unsafe { self.advance_avx512(baoab, steps) },
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
-                // SAFETY: AVX2 was detected on this machine just above.
-                unsafe { self.advance_avx2(baoab, steps) }
-            }
+            // SAFETY: as above; `Isa::Avx2` guarantees AVX2.
+            Isa::Avx2 => unsafe { self.advance_avx2(baoab, steps) },
             _ => self.advance_portable(baoab, steps),
         }
     }
@@ -195,7 +190,7 @@ impl BaoabGroup {
     }
 
     /// [`Self::advance_portable`] compiled for AVX-512F (no FMA: the same roundings); its
-    /// normals come from the AVX-512F words and draw of [`ReplicaGroup`].
+    /// normals come from the AVX-512F words and draw of the lanes (`rng/lanes.rs`).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2")]
     fn advance_avx512(&mut self, baoab: &Baoab, steps: u64) {

@@ -5,7 +5,7 @@ use super::*;
 use crate::baoab_group::BaoabGroup;
 use crate::functions::SpeedFunction;
 use crate::isa::Isa;
-use crate::stream::ReplicaStream;
+use crate::rng::ReplicaStream;
 
 /// Dense N×N matrices, row-major.
 type Dense = Vec<Vec<f64>>;

@@ -22,34 +22,13 @@
 //! paper's scheme at δt = 0.001, Δ = 0.1).
 
 use crate::functions::Potential;
+use crate::isa::Isa;
 use crate::params::Model;
 use crate::state::State;
 
 /// Replicas advanced together by [`ExactStep::advance`] (structure of arrays across
 /// replicas, so that the products vectorise across lanes).
 pub const EXACT_LANES: usize = 8;
-
-/// The word 2 of the Philox counter of the exact sampler's streams (ASCII "EXAC").
-///
-/// The 2N normals of record step m (from record m to m + 1) of replica r are, in the order of
-/// the coordinates y, the N normals of [`crate::ReplicaStream`] at the step
-/// [`exact_stream_step`]`(m, 0)` = `EXACT_STREAM_TAG · 2³² + 2m`, then the N normals of the
-/// step [`exact_stream_step`]`(m, 1)` = `EXACT_STREAM_TAG · 2³² + 2m + 1`: Philox4x32-10 keyed
-/// by the seed with the counters `[block i, 2m + h, EXACT_STREAM_TAG, r]`, h = 0, 1. A family of
-/// its own, because the paper's scheme has fewer than 2³² steps and so always has word 2 = 0.
-/// (Two steps of N normals rather than one of 2N, so that [`crate::ReplicaGroup::normals`]
-/// draws them for 8 replicas at once.)
-pub const EXACT_STREAM_TAG: u64 = 0x4558_4143;
-
-/// The stream step of half `half` (0: normals 0..N, 1: normals N..2N) of record step m of the
-/// exact sampler (see [`EXACT_STREAM_TAG`]).
-///
-/// # Panics
-/// If m ≥ 2³¹ or `half` > 1.
-pub fn exact_stream_step(record_step: u64, half: u64) -> u64 {
-    assert!(record_step < 1 << 31 && half < 2, "record step {record_step} < 2^31, half {half}");
-    (EXACT_STREAM_TAG << 32) | (2 * record_step + half)
-}
 
 /// The exact transition over one record interval as plain arrays, for a model of N vehicles
 /// on a ring of length L (dimension d = 2N, coordinates as in the module documentation).
@@ -139,17 +118,16 @@ impl ExactStep {
         y: &[[f64; EXACT_LANES]],
     ) -> ([[f64; 6]; EXACT_LANES], [bool; EXACT_LANES]) {
         assert!(y.len() == self.dim() && self.fits(model), "y of this transition's model");
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: AVX-512F was detected on this machine just above.
-            return unsafe { self.observables_avx512(model, y) };
+        match Isa::current() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::current` is supported on this machine, and `Isa::Avx512`
+            // guarantees AVX-512F.
+            Isa::Avx512 => unsafe { self.observables_avx512(model, y) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above; `Isa::Avx2` guarantees AVX.
+            Isa::Avx2 => unsafe { self.observables_avx(model, y) },
+            _ => self.observables_body(model, y),
         }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: AVX was detected on this machine just above.
-            return unsafe { self.observables_avx(model, y) };
-        }
-        self.observables_body(model, y)
     }
 
     /// [`Self::observables_body`] compiled for AVX-512F (the same bits).
@@ -284,20 +262,16 @@ impl ExactStep {
     ) {
         let d = self.dim();
         assert!(y.len() == d && xi.len() == d && next.len() == d, "rows of y, ξ, next = 2N");
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: AVX-512F was detected on this machine just above.
-            unsafe { self.advance_avx512(y, xi, next) };
-            return;
+        match Isa::current() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::current` is supported on this machine, and `Isa::Avx512`
+            // guarantees AVX-512F.
+            Isa::Avx512 => unsafe { self.advance_avx512(y, xi, next) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above; `Isa::Avx2` guarantees AVX2 and FMA.
+            Isa::Avx2 => unsafe { self.advance_avx2(y, xi, next) },
+            _ => self.advance_body::<4>(y, xi, next),
         }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: AVX2 was detected on this machine just above.
-            unsafe { self.advance_avx2(y, xi, next) };
-            return;
-        }
-        self.advance_body::<4>(y, xi, next);
     }
 
     /// [`Self::advance_body`] compiled for AVX2 and FMA (wider vectors, the fused
@@ -522,14 +496,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn the_stream_family_is_disjoint_from_the_scheme() {
-        assert_eq!(exact_stream_step(5, 0) >> 32, EXACT_STREAM_TAG);
-        assert_eq!(exact_stream_step(5, 0) as u32, 10);
-        assert_eq!(exact_stream_step(5, 1) as u32, 11);
-        // The scheme's steps are < 2³² (TimeGrid), so its word 2 is always 0.
-        const { assert!(EXACT_STREAM_TAG > 0 && EXACT_STREAM_TAG < 1 << 32) };
     }
 }

@@ -37,26 +37,28 @@ mod group;
 mod isa;
 mod observables;
 mod params;
-mod philox;
+mod rng;
+mod rows;
 mod scheme;
 mod simd;
 mod state;
-mod stream;
 mod tanh;
 mod terms;
-mod ziggurat;
 
 pub use baoab::{Baoab, BaoabScratch};
 pub use baoab_group::BaoabGroup;
 pub use collision::CollisionWatch;
 pub use error::{ErrorKind, ParamError};
-pub use exact::{EXACT_LANES, EXACT_STREAM_TAG, ExactStep, exact_stream_step};
+pub use exact::{EXACT_LANES, ExactStep};
 pub use functions::{Kink, Potential, SpeedFunction};
-pub use group::{LANES, ReplicaGroup};
+pub use group::ReplicaGroup;
 pub use isa::Isa;
 pub use observables::{OBSERVABLES, Observables};
 pub use params::{Control, Drift, Integrator, Model, TimeGrid};
-pub use philox::{philox4x32_10, philox4x32_10_lanes};
+pub use rng::{
+    CELL_SEED_WORD, EXACT_STREAM_TAG, LEVEL_TAG, ReplicaStream, cell_seed, exact_stream_step,
+    families, level_seed, philox4x32_10, philox4x32_10_lanes,
+};
+pub use rows::LANES;
 pub use scheme::Scheme;
 pub use state::State;
-pub use stream::ReplicaStream;

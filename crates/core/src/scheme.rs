@@ -285,7 +285,7 @@ fn step_ring<I: Interaction, C: Steering>(
 mod tests {
     use super::*;
     use crate::params::Control;
-    use crate::stream::ReplicaStream;
+    use crate::rng::ReplicaStream;
 
     /// The slow, obviously correct reference: positions on the real line, gaps with modular
     /// indices and the +L wrap, the drift of Eq. (ModMicro) term by term.

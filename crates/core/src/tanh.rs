@@ -135,7 +135,7 @@ mod tests {
             }
         }
         assert!(got.iter().zip(&want).all(|(g, w)| g.to_bits() == *w), "SSE2");
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if crate::Isa::Avx2.is_supported() {
             #[target_feature(enable = "avx2")]
             fn run(xs: &[f64], got: &mut [f64]) {
                 for (c, out) in xs.chunks_exact(4).zip(got.chunks_exact_mut(4)) {
@@ -143,11 +143,11 @@ mod tests {
                 }
             }
             let mut got = want.iter().map(|&w| f64::from_bits(w)).collect::<Vec<_>>();
-            // SAFETY: AVX2 was detected just above.
+            // SAFETY: `Isa::Avx2` is supported (checked above): AVX2.
             unsafe { run(&xs, &mut got) };
             assert!(got.iter().zip(&want).all(|(g, w)| g.to_bits() == *w), "AVX2");
         }
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        if crate::Isa::Avx512.is_supported() {
             #[target_feature(enable = "avx512f")]
             fn run(xs: &[f64], got: &mut [f64]) {
                 for (c, out) in xs.chunks(8).zip(got.chunks_mut(8)) {
@@ -159,7 +159,7 @@ mod tests {
                 }
             }
             let mut got = vec![0.0; xs.len()];
-            // SAFETY: AVX-512F was detected just above.
+            // SAFETY: `Isa::Avx512` is supported (checked above): AVX-512F.
             unsafe { run(&xs, &mut got) };
             assert!(got.iter().zip(&want).all(|(g, w)| g.to_bits() == *w), "AVX-512F");
         } else {

@@ -7,7 +7,10 @@
 //! in vehicle order, then (s₀ + s₁) + (s₂ + s₃) + tail, and im = −Σ (p_n − p̄) sin. The same
 //! IEEE operations (no fused multiply-add) in the same order per mode, so the bits do not
 //! depend on how many modes share a vector, nor on the instruction set: the modes are only
-//! laid side by side, so that one vector operation advances eight modes.
+//! laid side by side, so that one vector operation advances eight modes. The instruction set
+//! is [`Isa::current`] (so `PHCF_KERNEL` chooses it, as for every kernel).
+
+use phcf_core::Isa;
 
 /// Modes per group: one AVX-512 vector of f64.
 pub const GROUP: usize = 8;
@@ -37,19 +40,16 @@ pub fn table(
 /// [`table`] of those modes, into `out`.
 pub fn modes(table: &[f64], p: &[f64], pbar: f64, out: &mut [[f64; 2]]) {
     assert_eq!(table.len(), out.len().div_ceil(GROUP) * p.len() * 2 * GROUP, "table of the modes");
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: AVX-512F was detected on this machine just above.
-        unsafe { modes_avx512(table, p, pbar, out) };
-        return;
+    match Isa::current() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::current` is supported on this machine, and `Isa::Avx512` guarantees
+        // AVX-512F.
+        Isa::Avx512 => unsafe { modes_avx512(table, p, pbar, out) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above; `Isa::Avx2` guarantees AVX.
+        Isa::Avx2 => unsafe { modes_avx(table, p, pbar, out) },
+        _ => modes_body(table, p, pbar, out),
     }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: AVX was detected on this machine just above.
-        unsafe { modes_avx(table, p, pbar, out) };
-        return;
-    }
-    modes_body(table, p, pbar, out);
 }
 
 /// [`modes_body`] compiled for AVX-512F (the same operations, one vector per group).
@@ -115,19 +115,16 @@ pub fn modes_lanes(
     out: &mut [[[f64; LANES]; 2]],
 ) {
     assert_eq!(table.len(), out.len().div_ceil(GROUP) * speeds.len() * 2 * GROUP, "table");
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: AVX-512F was detected on this machine just above.
-        unsafe { lanes_avx512(table, speeds, pbar, out) };
-        return;
+    match Isa::current() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::current` is supported on this machine, and `Isa::Avx512` guarantees
+        // AVX-512F.
+        Isa::Avx512 => unsafe { lanes_avx512(table, speeds, pbar, out) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above; `Isa::Avx2` guarantees AVX.
+        Isa::Avx2 => unsafe { lanes_avx(table, speeds, pbar, out) },
+        _ => lanes_body(table, speeds, pbar, out),
     }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: AVX was detected on this machine just above.
-        unsafe { lanes_avx(table, speeds, pbar, out) };
-        return;
-    }
-    lanes_body(table, speeds, pbar, out);
 }
 
 /// [`lanes_body`] compiled for AVX-512F (the same operations, one vector per mode and sum).

@@ -1,26 +1,16 @@
 //! The counter-based streams of the MLMC levels: one per (seed, level, sample).
 
-use phcf_core::{ReplicaStream, philox4x32_10};
-
-/// The tag of the MLMC family in the key derivation, "MLMC" in ASCII.
-pub const LEVEL_TAG: u32 = 0x4d4c_4d43;
+use phcf_core::ReplicaStream;
+pub use phcf_core::{LEVEL_TAG, level_seed};
 
 /// The normals of the fine path of one MLMC sample, step by step.
 ///
 /// # Stream contract (value-stable: changing it is a breaking change)
-/// - The key of level `l` under `seed` is derived with Philox4x32-10 itself:
-///   `x = philox4x32_10([l, 0, 0, LEVEL_TAG], [seed mod 2³², seed >> 32])` and the level seed
-///   is `x1·2³² + x0`. The scheme's family ([`ReplicaStream`] keyed by the seed) never sees
-///   this key but by a 2⁻⁶⁴ accident, and different levels have unrelated keys, so the samples
-///   of different levels are independent, as MLMC requires.
-/// - Sample `s` of level `l` (s < 2³²) is the scheme's stream of replica `s` under the level
-///   seed: its step `k` gives the normals ξ^k (one per vehicle, in vehicle order) of **fine**
-///   step k of the level, δt_l = δt_0/2^l. So the normals of (level, sample, fine step) are a
-///   pure function of the seed: bit-identical for any thread count and block split.
-/// - The coarse path of level l ≥ 1 (step δt_{l−1}) takes, for its step k, the normal
-///   (ξ^{2k}_n + ξ^{2k+1}_n)/√2 of each vehicle n: the sum of the two fine Brownian increments
-///   σ√δt_l (ξ^{2k} + ξ^{2k+1}) = σ√δt_{l−1} (ξ^{2k} + ξ^{2k+1})/√2, so both paths see the same
-///   Brownian path (this is the coupling, not a separate stream).
+/// Sample `s` of level `l` under `seed` is the scheme's stream of replica `s` under the level
+/// seed [`level_seed`]`(seed, l)`, its step k the **fine** step k of the level; the coarse
+/// path sums pairs of fine normals. The family's key, counter layout and tag are written, with
+/// the rest of the contract, at [`LEVEL_TAG`] (phcf-core's `families`, beside every other
+/// stream family).
 #[derive(Debug, Clone)]
 pub struct LevelStream(ReplicaStream);
 
@@ -37,15 +27,10 @@ impl LevelStream {
     }
 }
 
-/// The seed of the streams of level `level` under `seed` (see [`LevelStream`]).
-pub fn level_seed(seed: u64, level: u32) -> u64 {
-    let x = philox4x32_10([level, 0, 0, LEVEL_TAG], [seed as u32, (seed >> 32) as u32]);
-    u64::from(x[1]) << 32 | u64::from(x[0])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use phcf_core::philox4x32_10;
 
     fn step(seed: u64, level: u32, sample: u32, k: u64) -> Vec<f64> {
         let mut s = LevelStream::new(seed, level, sample);

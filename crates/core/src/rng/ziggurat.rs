@@ -193,7 +193,7 @@ impl<R: TryRng<Error = Infallible>> TryRng for Replay<'_, R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::philox::philox4x32_10;
+    use crate::rng::philox::philox4x32_10;
 
     /// Words of a counter: Philox4x32-10 of (i, 0, 0, tag) under key (1, 2), two per block,
     /// so that the comparisons see well-mixed words.
@@ -282,7 +282,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx512_lanes_are_the_scalar_test() {
-        if !std::arch::is_x86_feature_detected!("avx512f") {
+        if !crate::Isa::Avx512.is_supported() {
             eprintln!("ziggurat: no AVX-512F on this host, its lanes not checked");
             return;
         }
@@ -304,7 +304,7 @@ mod tests {
         for _ in 0..100_000 {
             let w: [u64; 8] = std::array::from_fn(|_| words.try_next_u64().unwrap());
             rejected += w.iter().filter(|&&w| !fast(w).1).count();
-            // SAFETY: AVX-512F was detected above.
+            // SAFETY: `Isa::Avx512` is supported (checked above): AVX-512F.
             unsafe { check(&w) };
         }
         assert!(rejected > 1000, "only {rejected} words failed the test");
@@ -316,7 +316,7 @@ mod tests {
                     let m = (centre - 4 + d as i64).clamp(0, (1 << 52) - 1) as u64;
                     m << 12 | i
                 });
-                // SAFETY: AVX-512F was detected above.
+                // SAFETY: `Isa::Avx512` is supported (checked above): AVX-512F.
                 unsafe { check(&w) };
             }
         }

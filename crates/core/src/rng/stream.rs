@@ -1,8 +1,8 @@
 //! The counter-based streams of standard normals: one per (seed, replica, step).
 
+use super::philox::{self, philox_columns, round_keys};
+use super::ziggurat;
 use crate::isa::Isa;
-use crate::philox::{self, philox_columns, round_keys};
-use crate::ziggurat;
 use rand_core::{Infallible, TryRng};
 
 /// The random stream of one replica, seekable to any step.
@@ -36,6 +36,8 @@ pub struct ReplicaStream {
     /// Words in `buf`, and words of them used.
     len: usize,
     used: usize,
+    /// Supported on this machine: set from [`Isa::current`] or by [`Self::set_isa`], which
+    /// checks it. The `unsafe` dispatch on it rests on this.
     isa: Isa,
 }
 
@@ -43,7 +45,8 @@ pub struct ReplicaStream {
 const CAP: usize = 32;
 
 impl ReplicaStream {
-    /// The stream of `replica` under `seed`, positioned at step 0, computed with [`Isa::best`].
+    /// The stream of `replica` under `seed`, positioned at step 0, computed with
+    /// [`Isa::current`].
     pub fn new(seed: u64, replica: u32) -> Self {
         let key = [seed as u32, (seed >> 32) as u32];
         ReplicaStream {
@@ -55,7 +58,7 @@ impl ReplicaStream {
             buf: [0; CAP],
             len: 0,
             used: 0,
-            isa: Isa::best(),
+            isa: Isa::current(),
         }
     }
 
@@ -117,13 +120,12 @@ impl ReplicaStream {
         match self.isa {
             #[cfg(target_arch = "x86_64")]
             // One replica's step needs at most 16 blocks: AVX-512 runs the AVX2 refill.
-            Isa::Avx2 | Isa::Avx512 if std::arch::is_x86_feature_detected!("avx2") => {
-                // SAFETY: AVX2 was detected on this machine just above.
-                unsafe { self.refill_avx2(blocks) }
-            }
+            // SAFETY: `self.isa` is supported on this machine (the field's invariant), and
+            // `Isa::Avx2` and `Isa::Avx512` guarantee AVX2.
+            Isa::Avx2 | Isa::Avx512 => unsafe { self.refill_avx2(blocks) },
             // SAFETY: SSE2 is part of the x86-64 baseline.
             #[cfg(target_arch = "x86_64")]
-            _ => unsafe { self.refill_sse2(blocks) },
+            Isa::Portable => unsafe { self.refill_sse2(blocks) },
             #[cfg(not(target_arch = "x86_64"))]
             _ => self.refill_columns(blocks),
         }
@@ -324,7 +326,7 @@ mod tests {
             if let Some(w) = self.spare.take() {
                 return Ok(w);
             }
-            let x = crate::philox::philox4x32_10(self.ctr, self.key);
+            let x = philox::philox4x32_10(self.ctr, self.key);
             self.ctr[0] += 1;
             self.spare = Some(u64::from(x[3]) << 32 | u64::from(x[2]));
             Ok(u64::from(x[1]) << 32 | u64::from(x[0]))

@@ -108,7 +108,7 @@ pub(crate) fn round_keys(key: [u32; 2]) -> [[u64; 2]; 10] {
 
 /// Philox4x32-10 with `std::arch` vectors of 64-bit lanes, each holding one counter's 32-bit
 /// word in its low half (as [`philox_columns`]): SSE2 (2 counters per vector, the x86-64
-/// baseline) and AVX2 (4 per vector, behind runtime detection). `K` vectors go through each
+/// baseline) and AVX2 (4 per vector, where [`crate::Isa`] says this machine runs it). `K` vectors go through each
 /// round together so that the multiplications pipeline.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod x86 {
@@ -414,7 +414,7 @@ mod tests {
             };
             assert_eq!([(a[0], b[0]), (a[1], b[1])], want, "sse2");
         }
-        if !std::arch::is_x86_feature_detected!("avx2") {
+        if !crate::Isa::Avx2.is_supported() {
             return;
         }
         #[target_feature(enable = "avx2")]
@@ -442,7 +442,7 @@ mod tests {
             }
             out
         }
-        // SAFETY: AVX2 was detected above.
+        // SAFETY: `Isa::Avx2` is supported (checked above): AVX2.
         assert_eq!(unsafe { avx2(&ctrs, &keys) }, want, "avx2");
     }
 
@@ -451,7 +451,7 @@ mod tests {
     #[test]
     fn rounds_of_a_step_match_block_by_block() {
         use std::arch::x86_64::*;
-        if !std::arch::is_x86_feature_detected!("avx2") {
+        if !crate::Isa::Avx2.is_supported() {
             return;
         }
         #[target_feature(enable = "avx2")]
@@ -482,7 +482,7 @@ mod tests {
         let keys = round_keys(key);
         let r: [u32; 8] = std::array::from_fn(|l| 1000 + 7 * l as u32);
         for (b, lo, hi) in [(0, 0, 0), (9, 12345, 0), (3, u32::MAX, 7), (u32::MAX, 1, u32::MAX)] {
-            // SAFETY: AVX2 was detected above.
+            // SAFETY: `Isa::Avx2` is supported (checked above): AVX2.
             let got = unsafe { run(b, lo, hi, r, &keys) };
             for (l, &r) in r.iter().enumerate() {
                 let x = philox4x32_10([b, lo, hi, r], key);
@@ -501,7 +501,7 @@ mod tests {
     #[test]
     fn avx512_rounds_of_a_step_match_block_by_block() {
         use std::arch::x86_64::*;
-        if !std::arch::is_x86_feature_detected!("avx512f") {
+        if !crate::Isa::Avx512.is_supported() {
             eprintln!("philox: no AVX-512F on this host, its rounds not checked");
             return;
         }
@@ -535,7 +535,7 @@ mod tests {
         let keys = round_keys(key);
         let r: [u32; 8] = std::array::from_fn(|l| 1000 + 7 * l as u32);
         for (b, lo, hi) in [(0, 0, 0), (9, 12345, 0), (3, u32::MAX, 7), (u32::MAX, 1, u32::MAX)] {
-            // SAFETY: AVX-512F was detected above.
+            // SAFETY: `Isa::Avx512` is supported (checked above): AVX-512F.
             let got = unsafe {
                 [run::<1>(b, lo, hi, r, &keys), run::<2>(b, lo, hi, r, &keys)]
                     .into_iter()

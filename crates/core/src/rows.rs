@@ -1,0 +1,73 @@
+//! Structure of arrays across the lanes of a group: row `n` holds quantity n of every lane.
+
+use crate::state::State;
+
+/// The replicas of a [`crate::ReplicaGroup`] (its SIMD width: two AVX2 vectors of f64, or one
+/// AVX-512 vector).
+pub const LANES: usize = 8;
+// The AVX2 code holds the lanes in two vectors of 4, the AVX-512 code in one of 8, and `passed`
+// (rng/lanes.rs) keeps a bit per lane in a u8.
+const _: () = assert!(LANES == 8);
+
+/// One value per lane.
+pub(crate) type Lanes = [f64; LANES];
+
+/// Rows of [`LANES`] values, each row on a cache line of its own (64-byte aligned), so that
+/// no vector load or store of a row splits across two lines; read as a slice of rows.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Rows<T>(Vec<Row<T>>);
+
+/// One row of [`Rows`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct Row<T>([T; LANES]);
+
+impl<T: Copy> Rows<T> {
+    /// `n` rows of `row`.
+    pub(crate) fn new(row: [T; LANES], n: usize) -> Self {
+        Rows(vec![Row(row); n])
+    }
+}
+
+impl<T> FromIterator<[T; LANES]> for Rows<T> {
+    fn from_iter<I: IntoIterator<Item = [T; LANES]>>(rows: I) -> Self {
+        Rows(rows.into_iter().map(Row).collect())
+    }
+}
+
+impl<T> std::ops::Deref for Rows<T> {
+    type Target = [[T; LANES]];
+
+    #[inline(always)]
+    fn deref(&self) -> &[[T; LANES]] {
+        const { assert!(size_of::<Row<T>>() == size_of::<[T; LANES]>()) };
+        // SAFETY: `Row<T>` is `[T; LANES]` with a stricter alignment and the same size (no
+        // padding, checked above), so the rows are a slice of `[T; LANES]`.
+        unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast(), self.0.len()) }
+    }
+}
+
+impl<T> std::ops::DerefMut for Rows<T> {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut [[T; LANES]] {
+        const { assert!(size_of::<Row<T>>() == size_of::<[T; LANES]>()) };
+        // SAFETY: as in `deref`.
+        unsafe { std::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast(), self.0.len()) }
+    }
+}
+
+/// The state of lane `lane` of a structure of arrays across lanes, into `state` (its buffers
+/// are reused): the one way every group hands out a replica.
+pub(crate) fn lane_state_into(
+    gaps: &[[f64; LANES]],
+    speeds: &[[f64; LANES]],
+    lead: &[f64; LANES],
+    lane: usize,
+    state: &mut State,
+) {
+    state.gaps.clear();
+    state.gaps.extend(gaps.iter().map(|g| g[lane]));
+    state.speeds.clear();
+    state.speeds.extend(speeds.iter().map(|p| p[lane]));
+    state.lead = lead[lane];
+}
