@@ -49,7 +49,10 @@ impl Isa {
     pub fn current() -> Isa {
         static CURRENT: OnceLock<Isa> = OnceLock::new();
         *CURRENT.get_or_init(|| {
-            std::env::var("PHCF_KERNEL").ok().and_then(|k| Isa::from_name(&k)).unwrap_or_else(Isa::best)
+            std::env::var("PHCF_KERNEL")
+                .ok()
+                .and_then(|k| Isa::from_name(&k))
+                .unwrap_or_else(Isa::best)
         })
     }
 

@@ -818,7 +818,6 @@ mod tests {
         }
     }
 
-
     /// The portable words (targets other than x86-64) are the SSE2 ones.
     #[test]
     fn portable_words_are_the_vector_ones() {
