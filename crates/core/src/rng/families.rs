@@ -33,9 +33,10 @@
 //! (seed, replica, step) gives the same normals in every version, on every machine and
 //! instruction set ([`crate::Isa`]), for any thread count, block size or shard split, and a
 //! resumed run continues the exact stream. **Changing any of them is a breaking change** (it
-//! changes every output byte of the runs that use the family); the tests below and
-//! `tests/value_stability.rs` pin them. A new family takes a tag of its own here, documented
-//! the same way.
+//! changes every output byte of the runs that use the family). The tests below pin the tags
+//! and the derived keys; `tests/value_stability.rs` and `tests/stats_stability.rs` pin the
+//! output digests of the scheme's and the exact sampler's runs, `tests/sweep.rs` the cell
+//! seeds. A new family takes a tag of its own here, documented the same way.
 //!
 //! # Where the families can meet
 //! - The level keys and the cell seeds are blocks of step 0 of the scheme's replica

@@ -41,10 +41,10 @@ pub(crate) struct LaneNormals {
     step: u64,
     /// The words of the step: row 2b + i holds word i of block b of every lane, for the
     /// ⌈N/2⌉ blocks the step needs and one more.
-    pub(crate) words: Rows<u64>,
-    pub(crate) xi: Rows<f64>,
+    words: Rows<u64>,
+    xi: Rows<f64>,
     /// Bit l of `passed[j]`: word j of lane l passed the ziggurat's first test.
-    pub(crate) passed: Vec<u8>,
+    passed: Vec<u8>,
     /// Supported on this machine: set from [`Isa::current`] or by [`Self::set_isa`], which
     /// checks it. The `unsafe` dispatch on it rests on this.
     isa: Isa,
@@ -134,7 +134,7 @@ impl LaneNormals {
     }
 
     /// The words of the current step in portable Rust.
-    pub(crate) fn words_columns(&mut self) {
+    fn words_columns(&mut self) {
         for b in 0..self.words.len() / 2 {
             let (w0, w1) = philox_columns(self.counters(b as u32), self.key);
             self.words[2 * b] = w0;
@@ -146,7 +146,7 @@ impl LaneNormals {
     /// (`passed[j]` has bit l set when word j of lane l gave its normal at once), then the
     /// lanes where some draw needs more words, redone from that draw on.
     #[inline(always)]
-    pub(crate) fn draw(&mut self) {
+    fn draw(&mut self) {
         let n = self.xi.len();
         let mut all = u8::MAX;
         for ((x, w), passed) in self.xi.iter_mut().zip(&self.words[..n]).zip(&mut self.passed) {
@@ -186,7 +186,7 @@ impl LaneNormals {
 
     /// Redoes the lanes whose bit is clear in `all`.
     #[inline(always)]
-    pub(crate) fn redo_rejected(&mut self, all: u8) {
+    fn redo_rejected(&mut self, all: u8) {
         let live = (1u16 << self.lanes) - 1;
         let mut redo = !all as u16 & live;
         while redo != 0 {
@@ -288,7 +288,7 @@ fn first_rejected(passed: &[u8], lane: usize) -> usize {
 /// The x86-64 draws: Philox across lanes with `std::arch` (SSE2: 2, AVX2: 4, AVX-512F: 8
 /// lanes per vector), the ziggurat's common case on vectors.
 #[cfg(target_arch = "x86_64")]
-pub(crate) mod x86 {
+mod x86 {
     use super::super::philox::x86::{
         rounds_of_step_avx2, rounds_of_step_avx512, rounds_sse2, words_avx2 as pack_avx2,
         words_avx512 as pack_avx512, words_sse2 as pack_sse2,
@@ -298,7 +298,7 @@ pub(crate) mod x86 {
         LANES, LaneDraw, LaneNormals, LaneWords, PHILOX_PASS, REDO_GATHER_RATIO, first_rejected,
         redo_rows,
     };
-    pub(crate) use crate::simd::x86::{F64x2, F64x4, F64x8};
+    pub(super) use crate::simd::x86::{F64x2, F64x4, F64x8};
     use std::arch::x86_64::*;
 
     /// SSE2 (the x86-64 baseline): the words two lanes per vector, the ziggurat lane by lane.
@@ -356,7 +356,7 @@ pub(crate) mod x86 {
     /// The words of the current step with AVX2: 4 lanes per vector, two vectors per block
     /// index (the first rounds' lane-independent products on scalars).
     #[target_feature(enable = "avx2")]
-    pub(crate) fn words_avx2(g: &mut LaneNormals) {
+    pub(super) fn words_avx2(g: &mut LaneNormals) {
         let r = g.replicas.map(u64::from);
         // SAFETY: `r` holds 8 words; the two loads read 0..4 and 4..8.
         let r = unsafe { [0, 4].map(|v| _mm256_loadu_si256(r[v..v + 4].as_ptr().cast())) };
@@ -381,7 +381,7 @@ pub(crate) mod x86 {
     /// that the words are tested while in registers). Returns the AND of the rows' masks, for
     /// [`LaneNormals::redo_rejected`].
     #[target_feature(enable = "avx512f")]
-    pub(crate) fn words_and_draw_avx512(g: &mut LaneNormals) -> u8 {
+    pub(super) fn words_and_draw_avx512(g: &mut LaneNormals) -> u8 {
         let r = g.replicas.map(u64::from);
         // SAFETY: `r` holds 8 words (unaligned load).
         let r = unsafe { _mm512_loadu_epi64(r.as_ptr().cast()) };
@@ -444,7 +444,7 @@ pub(crate) mod x86 {
     /// would have rows, they are redone lane by lane instead ([`super::redo_rows`]).
     #[target_feature(enable = "avx512f")]
     #[inline]
-    pub(crate) fn redo_avx512(g: &mut LaneNormals, all: u8, ratio: usize) {
+    pub(super) fn redo_avx512(g: &mut LaneNormals, all: u8, ratio: usize) {
         let live = g.live();
         if all & live != live {
             redo_lanes_avx512(g, all, live, ratio);
@@ -542,7 +542,7 @@ pub(crate) mod x86 {
 
     /// The words of the current step with SSE2: 2 lanes per vector, four vectors per block.
     #[target_feature(enable = "sse2")]
-    pub(crate) fn words_sse2(g: &mut LaneNormals) {
+    pub(super) fn words_sse2(g: &mut LaneNormals) {
         let [lo, hi, r] = g.counters(0)[1..].try_into().unwrap();
         let [lo, hi] = [lo[0], hi[0]].map(|w| _mm_set1_epi64x(w as i64));
         // SAFETY: `r` holds 8 words; the loads read 0..2, 2..4, 4..6 and 6..8.
