@@ -38,18 +38,9 @@ pub struct Grid {
     cells: u32,
 }
 
-/// The counter word of the cell-seed family of `--independent-cells` ("SWEE").
-pub use phcf_core::CELL_SEED_WORD;
-
-/// The seed of cell `cell` under `--independent-cells`: the first 63 bits
-/// (`(x1·2³² + x0) >> 1`) of Philox4x32-10 keyed by the sweep's seed (key = (seed mod 2³²,
-/// seed >> 32), as the replica streams) at the counter `[cell, 0, 0, CELL_SEED_WORD]`. A pure
-/// function of (seed, cell), in 0 ..= 2⁶³ − 1 as `ensemble.seed` allows.
-pub fn cell_seed(seed: u64, cell: u32) -> u64 {
-    let x =
-        phcf_core::philox4x32_10([cell, 0, 0, CELL_SEED_WORD], [seed as u32, (seed >> 32) as u32]);
-    ((u64::from(x[1]) << 32) | u64::from(x[0])) >> 1
-}
+/// The cell-seed family of `--independent-cells` ("SWEE"): its tag and the seed of a cell are
+/// defined with every other stream family in `phcf_core::families`.
+pub use phcf_core::{CELL_SEED_WORD, cell_seed};
 
 /// A value as the text of a `--set`: a whole number |x| < 2⁵³ as an integer, otherwise the
 /// shortest text that reads back as the same f64.
