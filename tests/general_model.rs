@@ -453,89 +453,137 @@ fn small_perturbations_follow_the_linearised_scheme() {
 
 /// The small-noise limit: Var p̄/σ² and E[V]/σ² approach the stationary values of the
 /// linearisation (phcf_theory, the scheme's exact window averages on `model.linearised()`, as
-/// `Predictions` computes them) as σ → 0, at σ = 0.02 and 0.05, for bando and for the log
-/// barrier.
+/// `Predictions` computes them) as σ → 0, for bando and for the log barrier, by their
+/// σ² scaling across σ₁ = 0.02 and σ₂ = 0.05.
 ///
 /// Bando sits at its inflection point h* = h_c = 2 (N = 20, L = 40, α = 0.5, β = 1,
-/// γ = 2.5, stable), where V'' = 0 and V − V(h*) is odd in the gap deviation δ, so the drift
-/// differs from the linearisation's by the cubic remainder |R(δ)| ≤ γ S₃ |δ|³/6,
-/// S₃ = sup|V'''| = v_max/(2w³)·2 = 2. Against the linear term γV'(h*)δ at the stationary
-/// spread s_g of the gaps (a Gaussian δ: E|δ|⁴/E|δ|² = 3s_g²) its relative size is
-/// S₃ s_g²/(2V'(h*)), and a second moment moves by at most twice the relative change of the
-/// drift at first order: the bound of the O(σ²) correction is taken as
-/// B(σ) = 3 · S₃ s_g²(σ)/V'(h*).
+/// γ = 2.5, stable), where V'' = 0 and V − V(h*) is odd in the gap deviation δ: the drift
+/// differs from the linearisation's by a cubic remainder. The log barrier is Fig. 3's closed
+/// loop with κ = 10, d = 3 (stable; D = h* − d = 4.05): U'(h* + δ) − U'(h*) − U''(h*)δ =
+/// −κδ²/(D²(D + δ)), an even remainder whose first-order effect on a second moment vanishes
+/// (odd Gaussian moments). In both the remainder is small against the linear drift at the
+/// spread of the gaps (∝ σ), so the moments of the nonlinear model divided by σ² are those of
+/// the linearisation up to a relative correction r(σ) = cσ² + O(σ⁴), c unknown.
 ///
-/// The log barrier is Fig. 3's closed loop with κ = 10, d = 3 (stable; D = h* − d = 4.05):
-/// U'(h* + δ) − U'(h*) − U''(h*)δ = −κδ²/(D²(D + δ)) exactly, whose size against U''(h*)δ is
-/// κ|δ|/(D²(D − |δ|)U''(h*)); its first-order effect on a second moment vanishes (an even
-/// term, odd Gaussian moments), so B(σ) = 3κ s_g/(D²(D − 4s_g)U''(h*)), the first-order
-/// relative size of the drift's remainder at s_g with a factor 3, is a conservative bound
-/// (O(σ), larger than the O(σ²) correction).
+/// The test: r₀ = (σ₂²r₁ − σ₁²r₂)/(σ₂² − σ₁²), the intercept of r through the two σ
+/// (Richardson extrapolation to σ = 0; r₀ = 0 iff r₁/r₂ = (σ₁/σ₂)², the σ² scaling), must be 0
+/// within z·SE₀. Each r_i = estimate/theory − 1 has the SE s_i = SE_i/theory of the mean over
+/// 512 replicas (independent window averages; the CLT). Both σ use seed 21, so r₁ and r₂ are
+/// correlated; SE₀ = (σ₂²s₁ + σ₁²s₂)/(σ₂² − σ₁²) bounds the SE of r₀ whatever the correlation
+/// (the triangle inequality), so the stated α holds. The O(σ⁴) term moves r₀ by
+/// O(σ₁²σ₂²) = O(10⁻⁶·c'), far below SE₀. z = Φ⁻¹(1 − α/8) for α = 10⁻⁴ over the 2 models ×
+/// 2 quantities (Bonferroni).
 ///
-/// Both are first-order perturbation estimates with a margin, not rigorous inequalities;
-/// s_g² is the linearisation's stationary gap variance (∝ σ²). Tolerance:
-/// |estimate − theory| ≤ z·SE + B(σ)·theory, SE across 512 replicas (independent window
-/// averages), z = Φ⁻¹(1 − α/16) for a total false-alarm probability α = 10⁻⁴ over the
-/// 2 models × 2 σ × 2 quantities (Bonferroni).
+/// Power (a negative control, asserted): a wrong linearisation of the barrier must give an r₀
+/// outside z·SE₀. U'' = α² (the barrier's curvature dropped) cannot even be tried: it is
+/// Fig. 3's unstable closed loop, without stationary moments (asserted). The control is
+/// therefore a 10 % error in the curvature, U'' = 1.1·(α² + κ/D²), on E[V] (Var p̄ is that
+/// of the mean speed, an Ornstein–Uhlenbeck process of rate γ whatever U).
 #[test]
 fn small_noise_moments_approach_the_linearisation() {
     use crate::weak_common::{ALPHA, z_crit};
-    let z = z_crit(ALPHA, 8);
+    const WRONG: f64 = 1.1;
+    let z = z_crit(ALPHA, 4);
+    // U'' = α² (the barrier's curvature dropped) is Fig. 3's unstable closed loop: it has no
+    // stationary moments at all.
+    let plain = Model::new(20, 141.0, 0.5, 1.0, 0.02, Control::closed_loop(1.0, 1.0, 5.0).unwrap());
+    let plain = ensemble(plain.unwrap(), TimeGrid::new(0.01, 150.0, 0.5).unwrap(), 512, 21);
+    assert_eq!(predictions(&plain).limit_speed_variance, None, "U'' = α² is unstable");
     let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-    let (kappa, d) = (10.0, 3.0);
-    let barrier = Potential::log_barrier(kappa, d).unwrap();
-    for sigma in [0.02, 0.05] {
+    let barrier = Potential::log_barrier(10.0, 3.0).unwrap();
+    let (s1, s2) = (0.02, 0.05);
+    let grid = TimeGrid::new(0.01, 150.0, 0.5).unwrap();
+    let setup = |model: Model| {
+        let mut ens = ensemble(model, grid, 512, 21);
+        (ens.stationary_from, ens.per_replica) = (50.0, false);
+        ens
+    };
+    // [model][quantity][σ]: (estimate/σ², SE/σ², theory/σ², wrong theory/σ²).
+    let mut results = [[[(0.0, 0.0, 0.0, 0.0); 2]; 2]; 2];
+    for (k, sigma) in [s1, s2].into_iter().enumerate() {
         let bando = Control::feedback(2.5, bando_1995()).unwrap();
         let bando = Model::new(20, 40.0, 0.5, 1.0, sigma, bando).unwrap();
-        let with_barrier = Model::new(20, 141.0, 0.5, 1.0, sigma, closed)
-            .unwrap()
-            .with_potential(barrier)
-            .unwrap();
-        for model in [bando, with_barrier] {
-            let linear = model.linearised().unwrap();
-            let grid = TimeGrid::new(0.01, 150.0, 0.5).unwrap();
-            let mut ens = ensemble(model, grid, 512, 21);
-            (ens.stationary_from, ens.per_replica) = (50.0, false);
+        let plain = Model::new(20, 141.0, 0.5, 1.0, sigma, closed).unwrap();
+        let with_barrier = plain.with_potential(barrier).unwrap();
+        for (i, model) in [bando, with_barrier].into_iter().enumerate() {
+            let ens = setup(model);
             let pred = predictions(&ens);
+            // The negative control's wrong linearisation: the closed loop with a quadratic
+            // potential of curvature WRONG·U''(h*) (exactly the linearisation at WRONG = 1).
+            let u2 = barrier.second_derivative(0.25, plain.mean_gap());
+            let wrong = |f: f64| Model::new(20, 141.0, (f * u2).sqrt(), 1.0, sigma, closed);
+            let right = predictions(&setup(wrong(1.0).unwrap()));
+            for (a, b) in [
+                (right.limit_speed_variance, pred.limit_speed_variance),
+                (right.limit_mean_speed_variance, pred.limit_mean_speed_variance),
+            ] {
+                let (a, b) = (a.unwrap(), b.unwrap());
+                assert!(i == 0 || (a - b).abs() <= 1e-9 * b, "U'' = {u2}: {a} vs {b}");
+            }
+            let wrong = predictions(&setup(wrong(WRONG).unwrap()));
             let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
             let hooks =
                 Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut |_| Ok(()) };
             phcf_ensemble::run(&ens, &pred, threads(), &mut acc, hooks).unwrap();
-            let s_g2 = phcf_theory::euler_maruyama::stationary(&linear, grid.dt())
-                .vehicle_gap_variance
-                .unwrap();
-            let h = model.mean_gap();
-            let bound = match model.potential() {
-                Potential::Quadratic => {
-                    let v1 = bando_1995().derivative(h).unwrap();
-                    3.0 * 2.0 * s_g2 / v1
-                }
-                Potential::LogBarrier { .. } => {
-                    let (dd, s_g) = (h - d, s_g2.sqrt());
-                    let u2 = model.potential().second_derivative(0.25, h);
-                    3.0 * kappa * s_g / (dd * dd * (dd - 4.0 * s_g) * u2)
-                }
-            };
             let e = &acc.estimators;
-            let name = model
-                .control()
-                .function_name()
-                .filter(|_| model.potential() == Potential::Quadratic);
-            let name = name.unwrap_or(model.potential().name());
-            for (q, m, theory) in [
-                ("Var p̄", &e.window_mean_speed_dev2, pred.limit_mean_speed_variance.unwrap()),
-                ("E[V]", &e.window_speed_variance, pred.limit_speed_variance.unwrap()),
-            ] {
-                let s2 = sigma * sigma;
-                let (est, se) = (m.mean() / s2, m.std_error() / s2);
-                let theory = theory / s2;
-                let tol = z * se + bound * theory;
+            let s2 = sigma * sigma;
+            for (q, (m, theory, wrong)) in [
+                (
+                    &e.window_mean_speed_dev2,
+                    pred.limit_mean_speed_variance.unwrap(),
+                    wrong.limit_mean_speed_variance.unwrap(),
+                ),
+                (
+                    &e.window_speed_variance,
+                    pred.limit_speed_variance.unwrap(),
+                    wrong.limit_speed_variance.unwrap(),
+                ),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                results[i][q][k] = (m.mean() / s2, m.std_error() / s2, theory / s2, wrong / s2);
+            }
+        }
+    }
+    let (w1, w2, den) = (s2 * s2, s1 * s1, s2 * s2 - s1 * s1);
+    for (i, name) in ["bando", "log-barrier"].into_iter().enumerate() {
+        for (q, quantity) in ["Var p̄", "E[V]"].into_iter().enumerate() {
+            let [a, b] = results[i][q];
+            let intercept = |ta: f64, tb: f64| {
+                let (r1, r2) = (a.0 / ta - 1.0, b.0 / tb - 1.0);
+                let se = (w1 * a.1 / ta + w2 * b.1 / tb) / den;
+                ((w1 * r1 - w2 * r2) / den, se, r1, r2)
+            };
+            let (r0, se0, r1, r2) = intercept(a.2, b.2);
+            eprintln!(
+                "{name} {quantity}/σ²: {:.5} ± {:.1e}, {:.5} ± {:.1e}, linearised {:.5}; \
+                 r = {r1:.2e}, {r2:.2e}; r₀ = {r0:.2e} ± {se0:.1e} (z = {:.2})",
+                a.0,
+                a.1,
+                b.0,
+                b.1,
+                a.2,
+                r0 / se0
+            );
+            assert!(
+                r0.abs() <= z * se0,
+                "{name} {quantity}: r₀ = {r0} ± {se0} (r = {r1}, {r2}): not O(σ²) about the \
+                 linearisation"
+            );
+            if name == "log-barrier" {
+                let (r0, se0, r1, r2) = intercept(a.3, b.3);
                 eprintln!(
-                    "{name}, σ = {sigma}: {q}/σ² = {est:.5} ± {se:.1e}, linearised {theory:.5}, B = {bound:.1e}"
+                    "  U'' × {WRONG}: linearised {:.5}; r₀ = {r0:.2e} ± {se0:.1e} (z = {:.1})",
+                    a.3,
+                    r0 / se0
                 );
+                // Var p̄ is that of the mean speed, an Ornstein–Uhlenbeck process of rate γ
+                // whatever U (the potential forces cancel around the ring): no control there.
                 assert!(
-                    (est - theory).abs() <= tol,
-                    "{name}, σ = {sigma}: {q}/σ² = {est} vs {theory} ± {tol}"
+                    q == 0 || r0.abs() > z * se0,
+                    "{name} {quantity}: the wrong linearisation passes: r₀ = {r0} ± {se0} \
+                     (r = {r1}, {r2})"
                 );
             }
         }

@@ -252,10 +252,50 @@ fn wrong_kind_sets_and_bad_unsets_are_refused() {
         "control.speed=2",
     ]);
     assert!(o.stderr.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
-    // --resume takes no overrides.
-    let o = phcf(&["run", "--resume", out_s, "--unset", "control.gamma"]);
-    assert_eq!(o.status.code(), Some(2));
+    // --resume takes no overrides: refused on a real checkpointed folder (so the refusal
+    // cannot come from a missing folder), naming the override, and the checkpoint is kept.
+    let interrupted = checkpointed_run(&dir.join("interrupted"));
+    let checkpoint = interrupted.join(".phcf-work").join("checkpoint.bin");
+    let before = std::fs::read(&checkpoint).unwrap();
+    let i_s = interrupted.to_str().unwrap();
+    for (flag, value) in [("--unset", "control.gamma"), ("--set", "control.gamma=2")] {
+        let o = phcf(&["run", "--resume", i_s, flag, value, "--quiet"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "--resume with {flag}: {err}");
+        assert!(err.contains(flag) && err.contains("--resume"), "{flag}: {err:?}");
+        assert_eq!(std::fs::read(&checkpoint).unwrap(), before, "{flag} touched the checkpoint");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A run of the closed loop stopped by SIGINT after its first checkpoint (exit 130, as
+/// `tests/reliability.rs` checks): a folder `phcf run --resume` continues.
+fn checkpointed_run(out: &Path) -> std::path::PathBuf {
+    use std::process::{Command, Stdio};
+    let sc = scenario("closed-loop");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phcf"))
+        .args(["run", sc.to_str().unwrap(), "--replicas", "6144", "--seed", "5"])
+        .args(["--set", "time.dt=0.005", "--set", "time.horizon=40"])
+        .args(["--set", "analysis.stationary_from=20"])
+        .args(["--trajectories", "0", "--threads", "1", "--quiet", "--checkpoint-every", "0.05"])
+        .args(["--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let checkpoint = out.join(".phcf-work").join("checkpoint.bin");
+    for _ in 0..1000 {
+        if checkpoint.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(checkpoint.exists(), "no checkpoint was written");
+    let pid = child.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    assert_eq!(child.wait().unwrap().code(), Some(130), "SIGINT after the checkpoint");
+    assert!(checkpoint.exists() && out.join(".phcf-work").join("run.json").exists());
+    out.to_path_buf()
 }
 
 /// Issue 16: an override that makes a key of the file invalid is exit 2 with one line ending

@@ -396,7 +396,7 @@ fn the_growth_rate_of_v_agrees_in_sign_with_the_exact_verdict() {
         )
         .unwrap();
         let s = phcf_theory::continuous::stability(&model);
-        assert!(s.margin.abs() >= 0.05, "cell {c}: margin {} too near the boundary", s.margin);
+        assert!(s.margin.abs() >= 0.146, "cell {c}: margin {} too near the boundary", s.margin);
         let stable = est[find(c, "stable")] == 1.0;
         assert_eq!(stable, s.stable);
         let rate = theory[i].expect("a theory growth rate");

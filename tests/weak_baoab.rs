@@ -15,11 +15,14 @@ use phcf_theory::{baoab, continuous, euler_maruyama};
 /// Runs 10000 replicas with BAOAB at step `dt` for 50 record intervals of 2δt, and checks at
 /// every record time E[V(t)], E[G(t)], E[p̄(t)] (CLT z of the replica mean) and Var[p̄(t)] (χ²
 /// law of the sample variance of the Gaussian p̄, Wilson–Hilferty) against BAOAB's exact
-/// moments: 200 checks at α/200 each (Bonferroni, α = 10⁻⁴ in total, z = 4.42).
+/// moments. The total false-alarm probability α = 10⁻⁴ is split in halves (Bonferroni): the
+/// 150 mean checks at α/300 each, z = Φ⁻¹(1 − α/600) = 5.10 (the CLT), and the 50 variance
+/// checks at α/100 each, z = Φ⁻¹(1 − α/200) = 4.89, inside the |z| ≤ 4.9 over which the
+/// Wilson–Hilferty tails were checked against the exact χ² (`tests/weak_common.rs`).
 ///
 /// Power: it also requires that the exact moments of the paper's scheme at the same δt lie more
-/// than 2z SE from BAOAB's at some record time (E[V] or E[G]), so that the test tells the two
-/// schemes apart.
+/// than 2z SE (z of the mean checks) from BAOAB's at some record time (E[V] or E[G]), so that
+/// the test tells the two schemes apart.
 fn check_baoab(model: Model, p0: Option<f64>, seed: u64, dt: f64) {
     let grid = TimeGrid::new(dt, 100.0 * dt, 2.0 * dt).unwrap();
     let replicas = 10_000u64;
@@ -27,10 +30,30 @@ fn check_baoab(model: Model, p0: Option<f64>, seed: u64, dt: f64) {
     let start = p0.unwrap_or(model.uniform_speed());
     let tr = baoab::transient(&model, &grid, start);
     let em = euler_maruyama::transient(&model, &grid, start);
-    let z = z_crit(ALPHA, 4 * 50);
+    let (z_mean, z_var) = (z_crit(ALPHA / 2.0, 3 * 50), z_crit(ALPHA / 2.0, 50));
+    assert!(z_var <= 4.9, "z = {z_var} beyond the checked Wilson–Hilferty range");
     let what = format!("{model:?} δt = {dt}");
-    let power = check_moments(&run, replicas, &tr, &em, z, &what, "BAOAB");
-    assert!(power > 2.0 * z, "{what}: the paper's scheme is only {power} SE from BAOAB");
+    let mut power = 0.0f64;
+    for (i, &t) in tr.times.iter().enumerate().skip(1) {
+        for (name, expected) in [
+            ("speed_variance", tr.speed_variance[i]),
+            ("gap_variance", tr.gap_variance[i]),
+            ("mean_speed", tr.mean_speed[i]),
+        ] {
+            let m = run.at(i, name);
+            assert_eq!(m.count, replicas);
+            let zm = mean_z(m, expected);
+            assert!(zm.abs() < z_mean, "{what} t = {t}: E[{name}] vs BAOAB {expected}: z = {zm}");
+        }
+        let m = run.at(i, "mean_speed");
+        let zv = variance_z(m.variance(), tr.mean_speed_variance[i], m.count);
+        assert!(zv.abs() < z_var, "{what} t = {t}: Var p̄ = {} vs BAOAB: z = {zv}", m.variance());
+        let (v, g) = (run.at(i, "speed_variance"), run.at(i, "gap_variance"));
+        let pv = (em.speed_variance[i] - tr.speed_variance[i]).abs() / v.std_error();
+        let pg = (em.gap_variance[i] - tr.gap_variance[i]).abs() / g.std_error();
+        power = power.max(pv).max(pg);
+    }
+    assert!(power > 2.0 * z_mean, "{what}: the paper's scheme is only {power} SE from BAOAB");
 }
 
 fn paper(alpha: f64, control: Control) -> Model {
@@ -177,6 +200,10 @@ fn coupled_difference(
 /// squares (weights (d_i/SE_i)², SE by the delta method, as `phcf convergence`); the test
 /// fails if the slope is below 1.8 by more than z·SE, or if a d_i is not resolved (|d_i| <
 /// 2z SE_i: the fit would be noise). 4 checks at α/4 (Bonferroni, α = 10⁻⁴): z = 4.21.
+///
+/// Power: the fit's SE must be at most 0.8/(2z) = 0.095, so that a first-order scheme (slope 1)
+/// passes the check only if its fitted slope is ≥ 1.8 − z·SE ≥ 1 + z·SE, z SE above its own
+/// order: probability ≤ α/8 = 1.25·10⁻⁵.
 #[test]
 fn bando_weak_order_is_two_against_a_fine_step() {
     let bando = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
@@ -199,7 +226,8 @@ fn bando_weak_order_is_two_against_a_fine_step() {
     let w: Vec<f64> = points.iter().map(|p| (p.1 / p.2).powi(2)).collect();
     let Slope { slope, std_error: se } = wls(&x, &y, &w);
     assert!(slope > 1.8 - z * se, "weak order {slope} ± {se} on Bando's model: {points:?}");
-    assert!(se < 0.2, "the fit is too noisy to tell an order: {slope} ± {se}");
+    eprintln!("Bando weak order: {slope:.3} ± {se:.3} (z = {z:.2}), {points:?}");
+    assert!(se <= 0.8 / (2.0 * z), "the fit is too noisy to tell order 2 from 1: {slope} ± {se}");
 }
 
 /// The fast group kernel runs a nonlinear model the same as the scalar kernel (every lane

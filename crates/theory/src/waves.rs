@@ -105,8 +105,26 @@ mod tests {
         assert_eq!(w.mode, 1);
         assert_eq!(w.mode, stability(&m).worst_mode, "the unstable mode");
         assert!(w.lambda.re > 0.0 && w.lambda.im > 0.0, "the branch with Im λ > 0: {w:?}");
-        // docs/DESIGN.md: "on N = 20 mode 1 moves at about −4.2".
-        assert!((w.speed - (-4.2)).abs() < 0.05, "c_1 = {}", w.speed);
+        // c_1 = p* − h*·Im λ_1/k_1 computed here from the seed's factor of mode 1 by the
+        // quadratic formula, written out with the parameters of Fig. 3 (α = 0.5, β = γ = T = 1,
+        // ℓ = 5, h* = 7.05, p* = (h* − ℓ)/T = 2.05), independently of `characteristic` and
+        // `quadratic_roots`: λ² + (βμ + γ)λ + α²μ + (γ/T)(1 − ω) = 0, ω = e^{ik}, k = 2π/N,
+        // μ = |1 − ω|² = 2 − 2cos k; the root of larger real part is the unstable one.
+        let k = 2.0 * std::f64::consts::PI / 20.0;
+        let mu = 2.0 - 2.0 * k.cos();
+        let a = Complex::new(mu + 1.0, 0.0);
+        let b = 0.25 * mu + (1.0 - Complex::from_polar(1.0, k));
+        let s = (a * a - 4.0 * b).sqrt();
+        let lambda = [(-a + s) / 2.0, (-a - s) / 2.0];
+        let lambda = if lambda[0].re >= lambda[1].re { lambda[0] } else { lambda[1] };
+        // The root is an eigenvalue of the dense 2N × 2N matrix B (an independent solver).
+        let dense = crate::dense::eigenvalues(&crate::dense::b(&m));
+        let nearest = dense.iter().map(|l| (l - lambda).norm()).fold(f64::INFINITY, f64::min);
+        assert!(nearest < 1e-9, "λ_1 = {lambda} is {nearest:e} from every eigenvalue of B");
+        let c1 = 2.05 - 7.05 * lambda.im / k;
+        assert!((w.speed - c1).abs() <= 1e-10 * c1.abs(), "c_1 = {} vs {c1}", w.speed);
+        // docs/DESIGN.md: "on N = 20 mode 1 moves at about −4.2" (c_1 = −4.2185).
+        assert!((c1 - (-4.2)).abs() < 0.05, "c_1 = {c1}");
         assert!((long_wave_speed(&m).unwrap() - (-5.0)).abs() < 1e-14, "−ℓ/T");
         // c_1 → −ℓ/T as N grows at fixed h* (k_1 = 2π/N → 0), with an O(k²) error. (On longer
         // rings the most unstable mode is no longer j = 1: k ≈ 0.236, c ≈ −4.49 for N = 80.)
