@@ -206,16 +206,48 @@ mod tests {
         assert!(Quantity::parse("speed").unwrap_err().to_string().contains("--quantity speed"));
     }
 
+    /// The stability of Euler–Maruyama at δt on Fig. 3's closed loop (α² = 0.25, β = γ = T = 1,
+    /// N = 20), written out by hand, independently of phcf-theory: on the mode e_n = ω^{jn}
+    /// (ω = e^{2πij/N}) A is ω − 1, Aᵀ is ω̄ − 1, AᵀA is μ = |1 − ω|², so the scheme
+    /// p⁺ = p + δt(B_pq Δq + B_pp p), Δq⁺ = Δq + δt A p⁺ (B_pq = γ/T − α²(ω̄ − 1),
+    /// B_pp = −βμ − γ) is the 2 × 2 matrix M_j = [[1 + δt²(ω − 1)B_pq, δt(ω − 1)(1 + δt B_pp)],
+    /// [δt B_pq, 1 + δt B_pp]], its eigenvalues from the trace and determinant. A mode is asked
+    /// to decay (ρ(M_j) < 1) iff both roots of λ² − B_pp λ − (ω − 1)B_pq have Re λ < 0.
+    fn fig3_step_is_stable_by_hand(dt: f64) -> bool {
+        use phcf_theory::Complex;
+        let (a2, beta, gamma, c_gap) = (0.25, 1.0, 1.0, 1.0);
+        let modes = (1..20).all(|j| {
+            let w = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * j as f64 / 20.0);
+            let mu = (1.0 - w).norm_sqr();
+            let (bpq, bpp) = (c_gap - a2 * (w.conj() - 1.0), -(beta * mu + gamma));
+            let s = (bpp * bpp + 4.0 * (w - 1.0) * bpq).sqrt();
+            let decays = ((bpp + s) / 2.0).re < 0.0 && ((bpp - s) / 2.0).re < 0.0;
+            let m = [
+                [1.0 + dt * dt * (w - 1.0) * bpq, dt * (w - 1.0) * (1.0 + dt * bpp)],
+                [dt * bpq, Complex::new(1.0 + dt * bpp, 0.0)],
+            ];
+            let (tr, det) = (m[0][0] + m[1][1], m[0][0] * m[1][1] - m[0][1] * m[1][0]);
+            let d = (tr * tr / 4.0 - det).sqrt();
+            let rho = (tr / 2.0 + d).norm().max((tr / 2.0 - d).norm());
+            !decays || rho < 1.0
+        });
+        modes && gamma * dt < 2.0
+    }
+
     #[test]
     fn default_step_of_the_seed_scenarios_and_an_unstable_step() {
         let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
         let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, closed).unwrap();
-        let dt = default_dt0(&m, 0.1, 1.0).unwrap();
-        assert!(step_is_stable(&m, dt).unwrap());
-        // A larger step of the family h/m is not stable (or dt is h itself).
-        assert!(dt == 0.1 || !step_is_stable(&m, 0.1).unwrap());
-        // Explicit Euler with a huge step: 1 + δtλ leaves the unit disc.
-        assert!(!step_is_stable(&m, 10.0).unwrap());
+        // The hand-written stability limit is δt ≈ 0.361 (ρ(M_j) = 0.971 at 1/3, 2 at 1/2):
+        // step_is_stable agrees with it across the limit, and with record interval 1 the
+        // default δt_0 of the family 1/m is 1/3.
+        for dt in [0.01, 0.1, 0.2, 0.3, 1.0 / 3.0, 0.35, 0.37, 0.4, 0.5, 1.0, 10.0] {
+            let want = fig3_step_is_stable_by_hand(dt);
+            assert_eq!(step_is_stable(&m, dt), Some(want), "δt = {dt}");
+            assert_eq!(want, dt < 0.36, "δt = {dt}: the limit is not near 0.361");
+        }
+        assert_eq!(default_dt0(&m, 1.0, 4.0), Some(1.0 / 3.0));
+        assert_eq!(default_dt0(&m, 0.1, 1.0), Some(0.1));
         assert_eq!(Quantity::parse("min_gap").unwrap().theory(&m, 1.0, 2.05), None);
         let v = Quantity::parse("mean_speed").unwrap().theory(&m, 1.0, 2.05).unwrap();
         assert!((v - 2.05).abs() < 1e-12, "E[p̄] stays at the uniform speed: {v}");
