@@ -70,19 +70,11 @@ fn isas() -> Vec<Isa> {
 }
 
 fn ensemble(replicas: u64, horizon: f64) -> Ensemble {
-    Ensemble {
-        model: closed_loop(),
-        grid: TimeGrid::new(0.001, horizon, 0.1).unwrap(),
-        initial_speed: None,
-        perturbation: None,
-        collision_gap: 5.0,
-        seed: 1,
-        replicas,
-        stationary_from: horizon / 2.0,
-        trajectories: 0,
-        per_replica: false,
-        scheme: phcf_core::Integrator::EulerMaruyama,
-    }
+    let grid = TimeGrid::new(0.001, horizon, 0.1).unwrap();
+    Ensemble::new(closed_loop(), grid, 1, replicas)
+        .unwrap()
+        .with_collision_gap(5.0)
+        .with_stationary_from(horizon / 2.0)
 }
 
 fn run(c: &mut Criterion) {
@@ -91,7 +83,7 @@ fn run(c: &mut Criterion) {
     let kernel = std::env::var("PHCF_KERNEL").unwrap_or_else(|_| "auto".into());
     let mut g = c.benchmark_group("run");
     g.sample_size(10).measurement_time(Duration::from_secs(15));
-    g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+    g.throughput(Throughput::Elements(ens.replicas() * ens.grid().steps() * N as u64));
     for threads in [1, 2] {
         g.bench_function(format!("closed_loop_512x2000_{kernel}_threads_{threads}"), |b| {
             b.iter(|| run_once(&ens, &predictions, threads))
@@ -263,10 +255,10 @@ fn model(c: &mut Criterion) {
             })
         });
         let ens =
-            Ensemble { model, collision_gap: model.default_collision_gap(), ..ensemble(512, 2.0) };
-        let linear = Ensemble { model: model.linearised().unwrap(), ..ens.clone() };
+            ensemble(512, 2.0).with_model(model).with_collision_gap(model.default_collision_gap());
+        let linear = ens.clone().with_model(model.linearised().unwrap());
         let predictions = Predictions::new(&linear);
-        g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+        g.throughput(Throughput::Elements(ens.replicas() * ens.grid().steps() * N as u64));
         g.bench_function(format!("run_{name}_512x2000_threads_2"), |b| {
             b.iter(|| run_once(&ens, &predictions, 2))
         });
@@ -338,10 +330,10 @@ fn baoab(c: &mut Criterion) {
             });
         }
     }
-    let ens = Ensemble { scheme: Integrator::Baoab, ..ensemble(512, 2.0) };
+    let ens = ensemble(512, 2.0).with_integrator(Integrator::Baoab);
     let predictions = Predictions::new(&ens);
     g.sample_size(10).measurement_time(Duration::from_secs(15));
-    g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+    g.throughput(Throughput::Elements(ens.replicas() * ens.grid().steps() * N as u64));
     g.bench_function("run_closed_loop_512x2000_threads_1", |b| {
         b.iter(|| run_once(&ens, &predictions, 1))
     });
@@ -354,7 +346,7 @@ fn waves(c: &mut Criterion) {
         let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
         let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
         let grid = TimeGrid::new(0.1, 1.0, 0.1).unwrap();
-        let ens = Ensemble { model, grid, stationary_from: 0.0, ..ensemble(1, 1.0) };
+        let ens = ensemble(1, 1.0).with_model(model).with_grid(grid).with_stationary_from(0.0);
         let predictions = Predictions::new(&ens);
         let mut speeds = vec![0.0; n];
         ReplicaStream::new(1, 0).fill_step(&mut speeds);
@@ -386,7 +378,7 @@ fn predictions(c: &mut Criterion) {
     for n in [20, 10_000] {
         let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
         let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
-        let ens = Ensemble { model, ..ensemble(8, 5.0) };
+        let ens = ensemble(8, 5.0).with_model(model);
         for threads in [1, 2] {
             g.bench_function(format!("n_{n}_threads_{threads}"), |b| {
                 b.iter(|| black_box(Predictions::on_threads(&ens, threads).unwrap()))

@@ -16,7 +16,7 @@ pub fn observables() -> Vec<String> {
 /// The lines under the table of the estimators (`summary.parquet`); `linearised` when some
 /// theory value is of kind `linearised` (a nonlinear model).
 pub fn estimators(ens: &Ensemble, linearised: bool) -> Vec<String> {
-    let (from, horizon, dt) = (ens.stationary_from, ens.grid.horizon(), ens.grid.dt());
+    let (from, horizon, dt) = (ens.stationary_from(), ens.grid().horizon(), ens.grid().dt());
     let mut lines = vec![
         "  estimate ± SE: the mean over the replicas of a per-replica value ± its standard error"
             .to_string(),
@@ -27,7 +27,7 @@ pub fn estimators(ens: &Ensemble, linearised: bool) -> Vec<String> {
         format!(
             "  theory, kind: exact (continuous time){}, linearised, or - if none; \
              z = (estimate − theory)/SE, |z| > 4 warns",
-            match ens.scheme {
+            match ens.integrator() {
                 Integrator::Exact => String::new(),
                 s => format!(", scheme (exact under {} at δt = {dt})", s.name()),
             }

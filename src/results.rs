@@ -71,29 +71,25 @@ pub(crate) const EXACT_NOTE: &str = "exact: the continuous-time law of the linea
 
 /// The ensemble of a scenario.
 pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {
-    Ensemble {
-        model: s.model,
-        grid: s.grid,
-        initial_speed: s.initial_speed,
-        perturbation: s.perturbation,
-        collision_gap: s.collision_gap,
-        seed: s.seed,
-        replicas: s.replicas,
-        stationary_from: s.stationary_from,
-        trajectories: trajectories.min(s.replicas),
-        per_replica,
-        scheme: s.scheme,
-    }
+    Ensemble::new(s.model, s.grid, s.seed, s.replicas)
+        .expect("the scenario validates ensemble.replicas >= 1")
+        .with_initial_speed(s.initial_speed)
+        .with_perturbation(s.perturbation)
+        .with_collision_gap(s.collision_gap)
+        .with_stationary_from(s.stationary_from)
+        .with_trajectories(trajectories)
+        .with_per_replica(per_replica)
+        .with_integrator(s.scheme)
 }
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the
 /// estimates beside theory; a warning line on stderr for each |z| > 4 and for divergence.
 pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir: &Path) {
-    let last = ens.grid.records() - 1;
+    let last = ens.grid().records() - 1;
     println!(
         "{} replicas, t = {}: the observables across the replicas",
-        ens.replicas,
-        ens.grid.horizon()
+        ens.replicas(),
+        ens.grid().horizon()
     );
     println!(
         "  {:<16} {:>14}   {:<12} {:>10}  {:<22} {:>8}",

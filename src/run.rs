@@ -130,8 +130,8 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
         }
     } else {
         let options = work::Options {
-            trajectories: ens.trajectories,
-            per_replica: ens.per_replica,
+            trajectories: ens.trajectories(),
+            per_replica: ens.per_replica(),
             shard: shard.clone(),
             partial: args.partial,
             version: env!("CARGO_PKG_VERSION").to_string(),
@@ -184,17 +184,17 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     }
     let out = work.out()?;
     let meta = metadata(s, &shard);
-    if ens.trajectories > 0 {
+    if ens.trajectories() > 0 {
         let f = out.join(schema::TRAJECTORIES_FILE);
         work.gather_rows("traj", &f, schema::TRAJECTORIES, &meta)?;
     }
-    if ens.per_replica {
+    if ens.per_replica() {
         work.gather_rows("reps", &out.join(schema::REPLICAS_FILE), schema::REPLICAS, &meta)?;
     }
     if args.partial {
         work.gather_blocks(&out.join(work::PARTIAL_FILE))?;
     }
-    phcf_output::write_results(&acc, &ens.grid, &predictions, &out, &meta)
+    phcf_output::write_results(&acc, ens.grid(), &predictions, &out, &meta)
         .map_err(|e| Fail::Io(e.to_string()))?;
     work.publish()?;
     if !args.quiet {

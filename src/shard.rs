@@ -145,7 +145,7 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fai
         std::fs::create_dir_all(&w.path).map_err(|e| Fail::Io(e.to_string()))?;
         w.out()?
     };
-    phcf_output::write_results(&acc, &ens.grid, &predictions, &stage, &metadata(&s, "0/1"))
+    phcf_output::write_results(&acc, ens.grid(), &predictions, &stage, &metadata(&s, "0/1"))
         .map_err(|e| Fail::Io(e.to_string()))?;
     w.publish()?;
     println!("merged {} shards ({} replicas) into {}", parts.len(), s.replicas, out_dir.display());

@@ -417,7 +417,7 @@ fn write_cell(
     };
     let none = Metadata::default();
     if timeseries {
-        let t = phcf_output::timeseries_table(acc, &ens.grid);
+        let t = phcf_output::timeseries_table(acc, ens.grid());
         put("timeseries", &t, &metadata(s, "0/1"))?;
     }
     put("cells", &phcf_output::cell_table(grid, c, acc, &s.grid), &none)?;

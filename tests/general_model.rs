@@ -16,25 +16,17 @@ fn bando_1995() -> SpeedFunction {
 
 /// The ensemble of `model` on `grid` (collision gap: the model's default).
 fn ensemble(model: Model, grid: TimeGrid, replicas: u64, seed: u64) -> Ensemble {
-    Ensemble {
-        model,
-        grid,
-        initial_speed: None,
-        perturbation: None,
-        collision_gap: model.default_collision_gap(),
-        seed,
-        replicas,
-        stationary_from: grid.horizon() / 2.0,
-        trajectories: 0,
-        per_replica: true,
-        scheme: phcf_core::Integrator::EulerMaruyama,
-    }
+    Ensemble::new(model, grid, seed, replicas)
+        .unwrap()
+        .with_collision_gap(model.default_collision_gap())
+        .with_stationary_from(grid.horizon() / 2.0)
+        .with_per_replica(true)
 }
 
 /// The predictions of an ensemble of a nonlinear model: those of its linearisation (the
 /// estimators only need their shapes here).
 fn predictions(ens: &Ensemble) -> Predictions {
-    let linear = Ensemble { model: ens.model.linearised().unwrap(), ..ens.clone() };
+    let linear = ens.clone().with_model(ens.model().linearised().unwrap());
     Predictions::new(&linear)
 }
 
@@ -42,7 +34,7 @@ fn predictions(ens: &Ensemble) -> Predictions {
 fn run(ens: &Ensemble) -> (Accumulator, Vec<Vec<[f64; 6]>>) {
     let pred = predictions(ens);
     let mut acc = Accumulator::new(ens, &pred, 0..ens.blocks());
-    let mut rows: Vec<Vec<[f64; 6]>> = vec![Vec::new(); ens.replicas as usize];
+    let mut rows: Vec<Vec<[f64; 6]>> = vec![Vec::new(); ens.replicas() as usize];
     let mut sink = |b: &BlockRows| -> Result<(), String> {
         for r in &b.replicas {
             rows[r.replica as usize].push(r.values);
@@ -64,8 +56,7 @@ fn the_runner_starts_from_the_perturbed_state() {
     let barrier = Potential::log_barrier(0.3, 1.0).unwrap();
     for model in [m, m.with_potential(barrier).unwrap()] {
         let grid = TimeGrid::new(0.01, 2.0, 0.5).unwrap();
-        let mut ens = ensemble(model, grid, 10, 1);
-        ens.perturbation = Some((2, 0.3));
+        let ens = ensemble(model, grid, 10, 1).with_perturbation(Some((2, 0.3)));
         let (_, rows) = run(&ens);
         let mut s = State::perturbed(&model, None, 2, 0.3).unwrap();
         let scheme = Scheme::new(&model, grid.dt());
@@ -89,12 +80,12 @@ fn the_runner_starts_from_the_perturbed_state() {
 /// (`ReplicaStream` + `Scheme::step`, the minimum gap taken here from the state): the first
 /// step with a gap below `c` (or at contact), and the step of the contact (gap ≤ d), if any.
 fn collisions_by_hand(ens: &Ensemble, r: u32, c: f64, d: f64) -> (Option<u64>, Option<u64>) {
-    let scheme = Scheme::new(&ens.model, ens.grid.dt());
+    let scheme = Scheme::new(ens.model(), ens.grid().dt());
     let mut s = ens.start().unwrap();
-    let mut stream = ReplicaStream::new(ens.seed, r);
-    let mut xi = vec![0.0; ens.model.vehicles()];
+    let mut stream = ReplicaStream::new(ens.seed(), r);
+    let mut xi = vec![0.0; ens.model().vehicles()];
     let mut first = None;
-    for k in 0..=ens.grid.steps() {
+    for k in 0..=ens.grid().steps() {
         if k > 0 {
             stream.fill_step(&mut xi);
             scheme.step(&mut s, &xi);
@@ -123,12 +114,11 @@ fn collisions_match_an_independent_count_from_per_step_states() {
     let barrier = model.with_potential(Potential::log_barrier(0.02, 5.5).unwrap()).unwrap();
     for (model, c, d) in [(model, 5.6, f64::NEG_INFINITY), (barrier, 5.8, 5.5)] {
         let grid = TimeGrid::new(0.01, 20.0, 0.5).unwrap();
-        let mut ens = ensemble(model, grid, 150, 11);
-        ens.collision_gap = c;
+        let ens = ensemble(model, grid, 150, 11).with_collision_gap(c);
         let (acc, rows) = run(&ens);
         let e = &acc.estimators;
         let (mut count, mut earliest, mut contacts) = (0u64, f64::INFINITY, 0u64);
-        for r in 0..ens.replicas as u32 {
+        for r in 0..ens.replicas() as u32 {
             let (first, contact) = collisions_by_hand(&ens, r, c, d);
             if let Some(k) = first {
                 count += 1;
@@ -150,24 +140,27 @@ fn collisions_match_an_independent_count_from_per_step_states() {
             );
         }
         let name = model.potential().name();
-        assert!(0 < count && count < ens.replicas, "{name}: {count} collisions, the test can fail");
-        assert_eq!(e.replicas, ens.replicas);
+        assert!(
+            0 < count && count < ens.replicas(),
+            "{name}: {count} collisions, the test can fail"
+        );
+        assert_eq!(e.replicas, ens.replicas());
         assert_eq!((e.collisions, e.earliest_collision), (count, earliest), "{name}");
         assert_eq!(e.collided, contacts, "{name}");
         if d.is_finite() {
-            assert!(0 < contacts && contacts < ens.replicas, "{name}: {contacts} contacts");
+            assert!(0 < contacts && contacts < ens.replicas(), "{name}: {contacts} contacts");
         }
         let rows = phcf_ensemble::summary(e, &predictions(&ens));
         let get = |q: &str| rows.iter().find(|r| r.quantity == q).unwrap().clone();
-        let p = count as f64 / ens.replicas as f64;
+        let p = count as f64 / ens.replicas() as f64;
         let row = get("collision_probability");
         assert_eq!((row.estimate, row.theory), (p, None));
-        assert_eq!(row.std_error, (p * (1.0 - p) / ens.replicas as f64).sqrt());
+        assert_eq!(row.std_error, (p * (1.0 - p) / ens.replicas() as f64).sqrt());
         assert_eq!(get("earliest_collision_time").estimate, earliest);
         assert_eq!(get("collided_replicas").estimate, contacts as f64);
         // Collided replicas are not in the estimators, nor in the last record.
-        assert_eq!(e.window_speed_variance.count, ens.replicas - contacts - e.diverged);
-        assert_eq!(acc.at(grid.records() - 1, 0).count, ens.replicas - contacts - e.diverged);
+        assert_eq!(e.window_speed_variance.count, ens.replicas() - contacts - e.diverged);
+        assert_eq!(acc.at(grid.records() - 1, 0).count, ens.replicas() - contacts - e.diverged);
     }
 }
 
@@ -182,8 +175,8 @@ fn shards_and_checkpoints_carry_the_collision_state_exactly() {
     let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
     let model = Model::new(7, 7.05 * 7.0, 0.5, 1.0, 1.0, closed).unwrap();
     let model = model.with_potential(Potential::log_barrier(0.02, 5.5).unwrap()).unwrap();
-    let mut ens = ensemble(model, TimeGrid::new(0.01, 20.0, 0.5).unwrap(), 300, 4);
-    (ens.collision_gap, ens.per_replica) = (5.8, false);
+    let ens = ensemble(model, TimeGrid::new(0.01, 20.0, 0.5).unwrap(), 300, 4);
+    let ens = ens.with_collision_gap(5.8).with_per_replica(false);
     let pred = predictions(&ens);
     let through_bytes = |acc: &Accumulator| {
         let bytes = encode_accumulator(acc);
@@ -196,7 +189,7 @@ fn shards_and_checkpoints_carry_the_collision_state_exactly() {
     phcf_ensemble::run(&ens, &pred, threads(), &mut full, hooks).unwrap();
     let full = through_bytes(&full);
     let e = &full.estimators;
-    assert!(e.collided > 0 && e.collisions > e.collided && e.collisions < ens.replicas);
+    assert!(e.collided > 0 && e.collisions > e.collided && e.collisions < ens.replicas());
     let shards = [0..2, 2..ens.blocks()];
     let parts: Vec<Accumulator> = shards
         .into_iter()
@@ -494,8 +487,8 @@ fn small_noise_moments_approach_the_linearisation() {
         for model in [bando, with_barrier] {
             let linear = model.linearised().unwrap();
             let grid = TimeGrid::new(0.01, 150.0, 0.5).unwrap();
-            let mut ens = ensemble(model, grid, 512, 21);
-            (ens.stationary_from, ens.per_replica) = (50.0, false);
+            let ens = ensemble(model, grid, 512, 21);
+            let ens = ens.with_stationary_from(50.0).with_per_replica(false);
             let pred = predictions(&ens);
             let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
             let hooks =

@@ -191,19 +191,13 @@ pub fn simulate_with(
     replicas: u64,
     per_replica: bool,
 ) -> Run {
-    let ens = Ensemble {
-        model,
-        grid,
-        initial_speed: p0,
-        perturbation: None,
-        collision_gap: model.default_collision_gap(),
-        seed,
-        replicas,
-        stationary_from: grid.horizon(),
-        trajectories: 0,
-        per_replica,
-        scheme,
-    };
+    let ens = Ensemble::new(model, grid, seed, replicas)
+        .unwrap()
+        .with_initial_speed(p0)
+        .with_collision_gap(model.default_collision_gap())
+        .with_stationary_from(grid.horizon())
+        .with_per_replica(per_replica)
+        .with_integrator(scheme);
     let pred = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
     let mut per: Vec<Vec<[f64; 6]>> =

@@ -49,14 +49,14 @@ impl Writer {
     }
     /// count, the tuples (value bits, g | Δ << 32), the pending values.
     fn sketch(&mut self, s: &QuantileSketch) {
-        self.u(s.count);
-        self.u(s.tuples.len() as u64);
-        for t in &s.tuples {
-            self.f(t.value);
-            self.u(u64::from(t.g) | (u64::from(t.delta) << 32));
+        self.u(s.summarised());
+        self.u(s.tuples().len() as u64);
+        for t in s.tuples() {
+            self.f(t.value());
+            self.u(u64::from(t.g()) | (u64::from(t.delta()) << 32));
         }
-        self.u(s.pending.len() as u64);
-        s.pending.iter().for_each(|&x| self.f(x));
+        self.u(s.pending().len() as u64);
+        s.pending().iter().for_each(|&x| self.f(x));
     }
 }
 
@@ -100,15 +100,13 @@ impl Reader<'_> {
         let tuples = (0..n)
             .map(|_| {
                 let (value, gd) = (self.f()?, self.u()?);
-                Ok(Tuple { value, g: gd as u32, delta: (gd >> 32) as u32 })
+                Ok(Tuple::new(value, gd as u32, (gd >> 32) as u32))
             })
             .collect::<Result<Vec<_>, CodecError>>()?;
         let n = self.len(1 << 32)?;
         let pending = (0..n).map(|_| self.f()).collect::<Result<_, _>>()?;
-        if tuples.iter().map(|t| u64::from(t.g)).sum::<u64>() != count {
-            return Err(CodecError("quantile sketch: tuples do not sum to its count".into()));
-        }
-        Ok(QuantileSketch { count, tuples, pending })
+        QuantileSketch::from_parts(count, tuples, pending)
+            .ok_or_else(|| CodecError("quantile sketch: tuples do not sum to its count".into()))
     }
 }
 
@@ -227,20 +225,12 @@ mod tests {
         let model =
             Model::new(5, 30.0, 0.8, 0.5, 1.0, Control::open_loop(0.5, 1.0).unwrap()).unwrap();
         let model = model.with_potential(Potential::log_barrier(0.01, 5.0).unwrap()).unwrap();
-        let ens = Ensemble {
-            model,
-            grid: TimeGrid::new(0.01, 1.0, 0.1).unwrap(),
-            initial_speed: None,
-            perturbation: None,
-            collision_gap: 5.5,
-            seed: 3,
-            replicas: 100,
-            stationary_from: 0.5,
-            trajectories: 0,
-            per_replica: false,
-            scheme: phcf_core::Integrator::EulerMaruyama,
-        };
-        let linear = Ensemble { model: model.linearised().unwrap(), ..ens.clone() };
+        let grid = TimeGrid::new(0.01, 1.0, 0.1).unwrap();
+        let ens = Ensemble::new(model, grid, 3, 100)
+            .unwrap()
+            .with_collision_gap(5.5)
+            .with_stationary_from(0.5);
+        let linear = ens.clone().with_model(model.linearised().unwrap());
         let p = Predictions::new(&linear);
         let (block, _) = simulate_block(&ens, &p, 1, &|_| {});
         let e = &block.estimators;
@@ -261,7 +251,7 @@ mod tests {
             (0..64).for_each(|i| b.push(f64::from(i * 37 % 64 + chunk)));
             acc.quantiles[0].merge(&b);
         }
-        assert!(acc.quantiles[0].tuples.iter().any(|t| t.g > 1 && t.delta > 0));
+        assert!(acc.quantiles[0].tuples().iter().any(|t| t.g() > 1 && t.delta() > 0));
         let bytes = encode_accumulator(&acc);
         let (back, rest) = decode_accumulator(&bytes).unwrap();
         assert!(rest.is_empty() && back == acc);

@@ -542,19 +542,7 @@ mod tests {
         let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
         let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
         let grid = TimeGrid::new(0.1, 20.0, 0.1).unwrap();
-        let ens = Ensemble {
-            model,
-            grid,
-            initial_speed: None,
-            perturbation: None,
-            collision_gap: 0.0,
-            seed: 1,
-            replicas: 1,
-            stationary_from: 5.0,
-            trajectories: 0,
-            per_replica: false,
-            scheme: phcf_core::Integrator::EulerMaruyama,
-        };
+        let ens = Ensemble::new(model, grid, 1, 1).unwrap().with_stationary_from(5.0);
         let p = Predictions::new(&ens);
         let (n, h, pstar) = (20usize, 7.05, 2.05);
         for (waves, want_mode, want) in [

@@ -13,13 +13,13 @@ use std::sync::{Arc, Mutex};
 /// The kernel of `ens`, computed once per (model, record interval) and shared by the blocks.
 fn kernel(ens: &Ensemble) -> Arc<ExactStep> {
     static CACHE: Mutex<Option<(phcf_core::Model, u64, Arc<ExactStep>)>> = Mutex::new(None);
-    let interval = ens.grid.record_time(1);
+    let interval = ens.grid().record_time(1);
     let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
     match &*cache {
-        Some((m, i, k)) if *m == ens.model && *i == interval.to_bits() => Arc::clone(k),
+        Some((m, i, k)) if m == ens.model() && *i == interval.to_bits() => Arc::clone(k),
         _ => {
-            let k = Arc::new(phcf_theory::exact::kernel(&ens.model, interval));
-            *cache = Some((ens.model, interval.to_bits(), Arc::clone(&k)));
+            let k = Arc::new(phcf_theory::exact::kernel(ens.model(), interval));
+            *cache = Some((*ens.model(), interval.to_bits(), Arc::clone(&k)));
             k
         }
     }
@@ -50,22 +50,22 @@ pub(crate) fn simulate_block_exact(
     let step = kernel(ens);
     let d = step.dim();
     let replicas = ens.block_replicas(b);
-    let start = State::uniform(&ens.model, ens.initial_speed)
+    let start = State::uniform(ens.model(), ens.initial_speed())
         .expect("the initial speed is validated with the scenario");
     let mut state = start.clone();
-    let mut positions = Vec::with_capacity(ens.model.vehicles());
+    let mut positions = Vec::with_capacity(ens.model().vehicles());
     let waves = &predictions.waves;
     let mut z = vec![[[0.0; EXACT_LANES]; 2]; waves.modes];
     let (mut y, mut next, mut xi) =
         (vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d], vec![[0.0; EXACT_LANES]; d]);
-    let n = ens.model.vehicles();
+    let n = ens.model().vehicles();
     let window = ens.window_start();
     let mut first = replicas.start;
     while first < replicas.end {
         let lanes = ((replicas.end - first) as usize).min(EXACT_LANES);
         // Only its streams are used (`normals`), not its scheme.
         let mut streams =
-            ReplicaGroup::new(&ens.model, ens.initial_speed, ens.seed, first as u32, lanes)
+            ReplicaGroup::new(ens.model(), ens.initial_speed(), ens.seed(), first as u32, lanes)
                 .expect("the initial speed is validated with the scenario");
         for lane in 0..EXACT_LANES {
             step.load(&start, &mut y, lane);
@@ -75,11 +75,11 @@ pub(crate) fn simulate_block_exact(
         let mut alive = vec![true; lanes];
         // Collisions at the record times only (the exact sampler has no steps in between): each
         // record is observed at its step of the grid, as the scheme observes every step.
-        let mut watches = vec![CollisionWatch::new(&ens.model, ens.collision_gap); lanes];
-        let keep_rows = ens.per_replica || first < ens.trajectories;
+        let mut watches = vec![CollisionWatch::new(ens.model(), ens.collision_gap()); lanes];
+        let keep_rows = ens.per_replica() || first < ens.trajectories();
         let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
-        for record in 0..ens.grid.records() {
-            let record_step = record as u64 * ens.grid.record_every();
+        for record in 0..ens.grid().records() {
+            let record_step = record as u64 * ens.grid().record_every();
             if record > 0 {
                 if !alive.contains(&true) {
                     break;
@@ -92,7 +92,7 @@ pub(crate) fn simulate_block_exact(
             }
             // Without rows to write, the observables of the 8 lanes come straight from y (the
             // bits of `record_replica` on the stored states; see `ExactStep::observables`).
-            let lane_obs = (record > 0 && !keep_rows).then(|| step.observables(&ens.model, &y));
+            let lane_obs = (record > 0 && !keep_rows).then(|| step.observables(ens.model(), &y));
             // And so do the Fourier modes of the wave estimator (in its window), 8 lanes at once.
             let lane_modes = lane_obs.as_ref().filter(|_| record >= window).map(|(obs, _)| {
                 let pbar = obs.map(|o| o[0]);
@@ -131,7 +131,7 @@ pub(crate) fn simulate_block_exact(
             }
         }
         for (lane, mut trace) in traces.into_iter().enumerate() {
-            watched(ens, &watches[lane], ens.grid.steps(), &mut trace);
+            watched(ens, &watches[lane], ens.grid().steps(), &mut trace);
             step.store(&y, lane, &mut state);
             trace.finish(&state, &mut acc.estimators);
             if keep_rows {

@@ -10,7 +10,7 @@ use phcf_theory::{continuous, integrator, linearisation, linearisation::Linearis
 const MARGINAL: f64 = 1e-12;
 
 impl Predictions {
-    /// The predictions for `ens`: the exact moments of its scheme (`ens.scheme`: the paper's or
+    /// The predictions for `ens`: the exact moments of its scheme (`ens.integrator()`: the paper's or
     /// BAOAB) at its step δt (what a finite-δt simulation must match), and the continuous-time
     /// stability verdict and max Re λ. Under the exact sampler (`Integrator::Exact`) the
     /// moments are those of the continuous-time model itself (transient at the record times,
@@ -27,18 +27,18 @@ impl Predictions {
     /// the uniform-flow speed V(h*) (to centre the deviations of p̄) and the final-time
     /// histograms have no bins.
     pub fn new(ens: &Ensemble) -> Self {
-        match Linearisation::of(&ens.model) {
+        match Linearisation::of(ens.model()) {
             Ok(lin) => Self::linearised(ens, &lin),
             Err(kink) => Predictions {
                 mean_speed: vec![
-                    ens.initial_speed.unwrap_or(ens.model.uniform_speed());
-                    ens.grid.records()
+                    ens.initial_speed().unwrap_or(ens.model().uniform_speed());
+                    ens.grid().records()
                 ],
                 final_mean_speed_variance: f64::NAN,
                 final_deviation_sd: f64::NAN,
-                gap_mean: ens.model.mean_gap(),
+                gap_mean: ens.model().mean_gap(),
                 final_gap_sd: f64::NAN,
-                horizon: ens.grid.horizon(),
+                horizon: ens.grid().horizon(),
                 window_times: window_times(ens),
                 limit_mean_speed: None,
                 limit_mean_speed_variance: None,
@@ -70,15 +70,15 @@ impl Predictions {
     }
 
     fn linearised(ens: &Ensemble, lin: &Linearisation) -> Self {
-        let (model, grid) = (lin.model(), &ens.grid);
-        let p0 = ens.initial_speed.unwrap_or(model.uniform_speed());
+        let (model, grid) = (lin.model(), ens.grid());
+        let p0 = ens.initial_speed().unwrap_or(model.uniform_speed());
         let exact = continuous::stability(model);
-        let tr = integrator::transient(ens.scheme, model, grid, p0);
-        let st = integrator::stationary(ens.scheme, model, grid.dt());
-        let ss = integrator::stability(ens.scheme, model, grid.dt());
+        let tr = integrator::transient(ens.integrator(), model, grid, p0);
+        let st = integrator::stationary(ens.integrator(), model, grid.dt());
+        let ss = integrator::stability(ens.integrator(), model, grid.dt());
         let rate = (ss.stable, ss.growth_rate);
         let scheme_kind =
-            if ens.scheme == Integrator::Exact { lin.continuous() } else { lin.integrator() };
+            if ens.integrator() == Integrator::Exact { lin.continuous() } else { lin.integrator() };
         let last = tr.mean_speed.len() - 1;
         let waves = waves(ens);
         let window = ens.window_start();
@@ -122,12 +122,12 @@ impl Predictions {
 }
 
 fn waves(ens: &Ensemble) -> WaveSetup {
-    WaveSetup::new(ens.model.vehicles(), ens.model.mean_gap())
+    WaveSetup::new(ens.model().vehicles(), ens.model().mean_gap())
 }
 
 /// The record times of the window of `ens`.
 fn window_times(ens: &Ensemble) -> Vec<f64> {
-    (ens.window_start()..ens.grid.records()).map(|i| ens.grid.record_time(i)).collect()
+    (ens.window_start()..ens.grid().records()).map(|i| ens.grid().record_time(i)).collect()
 }
 
 #[cfg(test)]
@@ -138,19 +138,8 @@ mod tests {
     use phcf_theory::TheoryKind;
 
     fn ensemble(model: Model) -> Ensemble {
-        Ensemble {
-            model,
-            grid: TimeGrid::new(0.01, 2.0, 0.1).unwrap(),
-            initial_speed: None,
-            perturbation: None,
-            collision_gap: 0.0,
-            seed: 1,
-            replicas: 10,
-            stationary_from: 1.0,
-            trajectories: 0,
-            per_replica: false,
-            scheme: Integrator::EulerMaruyama,
-        }
+        let grid = TimeGrid::new(0.01, 2.0, 0.1).unwrap();
+        Ensemble::new(model, grid, 1, 10).unwrap().with_stationary_from(1.0)
     }
 
     #[test]
@@ -181,7 +170,7 @@ mod tests {
             for control in [c, o] {
                 for scheme in [Integrator::EulerMaruyama, Integrator::Baoab, Integrator::Exact] {
                     let m = Model::new(n, l, 0.5, 1.0, 1.0, control).unwrap();
-                    let ens = Ensemble { scheme, ..ensemble(m) };
+                    let ens = ensemble(m).with_integrator(scheme);
                     let one = format!("{:?}", Predictions::new(&ens));
                     for threads in [1, 3] {
                         let par = format!("{:?}", Predictions::on_threads(&ens, threads).unwrap());

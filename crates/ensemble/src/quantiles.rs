@@ -37,25 +37,81 @@ pub const QUANTILES: [(&str, f64); 5] =
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tuple {
     /// v, one of the values.
-    pub value: f64,
+    value: f64,
     /// g = rmin(v) − rmin(previous tuple).
-    pub g: u32,
+    g: u32,
     /// Δ = rmax(v) − rmin(v).
-    pub delta: u32,
+    delta: u32,
+}
+
+impl Tuple {
+    /// The tuple (v, g, Δ) (the codec reads them back; the summary makes its own).
+    pub(crate) fn new(value: f64, g: u32, delta: u32) -> Tuple {
+        Tuple { value, g, delta }
+    }
+
+    /// v, one of the values.
+    pub fn value(&self) -> f64 {
+        self.value
+    }
+
+    /// g = rmin(v) − rmin(previous tuple).
+    pub fn g(&self) -> u32 {
+        self.g
+    }
+
+    /// Δ = rmax(v) − rmin(v).
+    pub fn delta(&self) -> u32 {
+        self.delta
+    }
 }
 
 /// A quantile summary of the finite values pushed or merged (see the module documentation).
+///
+/// The fields are private: the summary's invariant (the tuples sorted, their g summing to the
+/// count, g + Δ ≤ ⌊2εn⌋, the extremes exact) is kept by [`push`](Self::push) and
+/// [`merge`](Self::merge) only.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct QuantileSketch {
     /// n, the number of values in `tuples`.
-    pub count: u64,
+    count: u64,
     /// The summary, sorted by value.
-    pub tuples: Vec<Tuple>,
+    tuples: Vec<Tuple>,
     /// Values pushed and not yet in the summary, in push order (a block's own values).
-    pub pending: Vec<f64>,
+    pending: Vec<f64>,
 }
 
 impl QuantileSketch {
+    /// The sketch of its parts as [`tuples`](Self::tuples) and [`pending`](Self::pending) gave
+    /// them (the codec's reader); `None` when the tuples' g do not sum to `count`.
+    pub(crate) fn from_parts(count: u64, tuples: Vec<Tuple>, pending: Vec<f64>) -> Option<Self> {
+        (tuples.iter().map(|t| u64::from(t.g)).sum::<u64>() == count).then_some(QuantileSketch {
+            count,
+            tuples,
+            pending,
+        })
+    }
+
+    /// n, the number of values in the summary (not counting the pending ones).
+    pub fn summarised(&self) -> u64 {
+        self.count
+    }
+
+    /// The summary's tuples, sorted by value.
+    pub fn tuples(&self) -> &[Tuple] {
+        &self.tuples
+    }
+
+    /// The values pushed and not yet in the summary, in push order.
+    pub fn pending(&self) -> &[f64] {
+        &self.pending
+    }
+
+    /// Reserves room for `additional` more pushed values (a block knows its replica count).
+    pub fn reserve(&mut self, additional: usize) {
+        self.pending.reserve_exact(additional);
+    }
+
     /// Adds `x` if it is finite (kept exactly until the sketch is merged into another).
     #[inline]
     pub fn push(&mut self, x: f64) {

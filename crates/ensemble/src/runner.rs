@@ -28,36 +28,186 @@ pub const NOBS: usize = OBSERVABLES.len();
 
 /// What to run: a model on a time grid from the uniform start (or a perturbed one),
 /// `replicas` replicas of `seed`.
+///
+/// Built by [`Ensemble::new`] (which checks the replica count) and the `with_*` setters; read
+/// through the accessors of the same names.
 #[derive(Debug, Clone)]
 pub struct Ensemble {
     /// The model.
-    pub model: Model,
+    model: Model,
     /// The time grid.
-    pub grid: TimeGrid,
+    grid: TimeGrid,
     /// The initial speed (None: the uniform-flow speed).
-    pub initial_speed: Option<f64>,
+    initial_speed: Option<f64>,
     /// The perturbation (mode j, amplitude a) of the uniform start's gaps, as in
     /// [`State::perturbed`] (None: the uniform start of [`State::uniform`]).
-    pub perturbation: Option<(usize, f64)>,
+    perturbation: Option<(usize, f64)>,
     /// The seed of the counter-based streams.
-    pub seed: u64,
+    seed: u64,
     /// The number of replicas of the whole run (≥ 1).
-    pub replicas: u64,
+    replicas: u64,
     /// The gap below which two vehicles have collided (the scenario's
     /// `analysis.collision_gap`), checked at every step ([`CollisionWatch`]).
-    pub collision_gap: f64,
+    collision_gap: f64,
     /// The start of the window of the limit estimates, in model time (< horizon).
-    pub stationary_from: f64,
+    stationary_from: f64,
     /// Keep the trajectories of replicas 0..trajectories.
-    pub trajectories: u64,
+    trajectories: u64,
     /// Keep every replica's observables at every record time.
-    pub per_replica: bool,
-    /// The integrator: the paper's scheme at δt, or the exact sampler (one exact step per
-    /// record interval; the model must be linear, see `Integrator::check`).
-    pub scheme: Integrator,
+    per_replica: bool,
+    /// The integrator: the paper's Euler–Maruyama scheme at δt, BAOAB, or the exact sampler
+    /// (one exact step per record interval; the model must be linear, see `Integrator::check`).
+    integrator: Integrator,
 }
 
 impl Ensemble {
+    /// `replicas` replicas of `seed` of `model` on `grid`, from the uniform start at the
+    /// uniform-flow speed, with Euler–Maruyama, collision gap 0, the estimation window from
+    /// t = 0, and no trajectories or per-replica rows kept (the `with_*` setters change these).
+    ///
+    /// # Errors
+    /// [`EnsembleError::Invalid`] when `replicas` is 0.
+    pub fn new(
+        model: Model,
+        grid: TimeGrid,
+        seed: u64,
+        replicas: u64,
+    ) -> Result<Self, EnsembleError> {
+        if replicas == 0 {
+            return Err(EnsembleError::Invalid("an ensemble needs at least one replica".into()));
+        }
+        Ok(Ensemble {
+            model,
+            grid,
+            initial_speed: None,
+            perturbation: None,
+            seed,
+            replicas,
+            collision_gap: 0.0,
+            stationary_from: 0.0,
+            trajectories: 0,
+            per_replica: false,
+            integrator: Integrator::EulerMaruyama,
+        })
+    }
+
+    /// The same ensemble of `model`.
+    #[must_use]
+    pub fn with_model(self, model: Model) -> Self {
+        Ensemble { model, ..self }
+    }
+
+    /// The same ensemble on `grid`.
+    #[must_use]
+    pub fn with_grid(self, grid: TimeGrid) -> Self {
+        Ensemble { grid, ..self }
+    }
+
+    /// The same ensemble with the streams of `seed`.
+    #[must_use]
+    pub fn with_seed(self, seed: u64) -> Self {
+        Ensemble { seed, ..self }
+    }
+
+    /// The same ensemble from the initial speed `p0` (None: the uniform-flow speed).
+    #[must_use]
+    pub fn with_initial_speed(self, initial_speed: Option<f64>) -> Self {
+        Ensemble { initial_speed, ..self }
+    }
+
+    /// The same ensemble from the perturbed start (mode j, amplitude a) of
+    /// [`State::perturbed`] (None: the uniform start).
+    #[must_use]
+    pub fn with_perturbation(self, perturbation: Option<(usize, f64)>) -> Self {
+        Ensemble { perturbation, ..self }
+    }
+
+    /// The same ensemble with the collision gap `gap` (the scenario's `analysis.collision_gap`).
+    #[must_use]
+    pub fn with_collision_gap(self, collision_gap: f64) -> Self {
+        Ensemble { collision_gap, ..self }
+    }
+
+    /// The same ensemble with the estimation window from model time `t`.
+    #[must_use]
+    pub fn with_stationary_from(self, stationary_from: f64) -> Self {
+        Ensemble { stationary_from, ..self }
+    }
+
+    /// The same ensemble keeping the trajectories of replicas `0..trajectories` (at most all
+    /// of them: the count is capped at the number of replicas).
+    #[must_use]
+    pub fn with_trajectories(self, trajectories: u64) -> Self {
+        Ensemble { trajectories: trajectories.min(self.replicas), ..self }
+    }
+
+    /// The same ensemble keeping (or not) every replica's observables at every record time.
+    #[must_use]
+    pub fn with_per_replica(self, per_replica: bool) -> Self {
+        Ensemble { per_replica, ..self }
+    }
+
+    /// The same ensemble with `integrator`.
+    #[must_use]
+    pub fn with_integrator(self, integrator: Integrator) -> Self {
+        Ensemble { integrator, ..self }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The time grid.
+    pub fn grid(&self) -> &TimeGrid {
+        &self.grid
+    }
+
+    /// The initial speed (None: the uniform-flow speed).
+    pub fn initial_speed(&self) -> Option<f64> {
+        self.initial_speed
+    }
+
+    /// The perturbation (mode j, amplitude a) of the start (None: the uniform start).
+    pub fn perturbation(&self) -> Option<(usize, f64)> {
+        self.perturbation
+    }
+
+    /// The seed of the counter-based streams.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The number of replicas of the whole run (≥ 1).
+    pub fn replicas(&self) -> u64 {
+        self.replicas
+    }
+
+    /// The gap below which two vehicles have collided.
+    pub fn collision_gap(&self) -> f64 {
+        self.collision_gap
+    }
+
+    /// The start of the window of the limit estimates, in model time.
+    pub fn stationary_from(&self) -> f64 {
+        self.stationary_from
+    }
+
+    /// The trajectories kept: those of replicas `0..trajectories`.
+    pub fn trajectories(&self) -> u64 {
+        self.trajectories
+    }
+
+    /// True when every replica's observables are kept at every record time.
+    pub fn per_replica(&self) -> bool {
+        self.per_replica
+    }
+
+    /// The integrator.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
     /// The number of blocks of the whole run.
     pub fn blocks(&self) -> u64 {
         self.replicas.div_ceil(BLOCK)
@@ -297,7 +447,7 @@ pub fn run_observed(
 /// Simulates block `b`: its replicas in order, pushing into the block's own accumulator.
 ///
 /// The replicas run [`LANES`] at a time in a [`ReplicaGroup`] (the paper's scheme) or a
-/// [`BaoabGroup`] (`ens.scheme` = BAOAB), structure of arrays across replicas, SIMD on the best
+/// [`BaoabGroup`] (`ens.integrator` = BAOAB), structure of arrays across replicas, SIMD on the best
 /// [`Isa`] of the machine, or one by one; every path gives the same bits (see
 /// [`ReplicaGroup`]), so the choice only changes the speed. `PHCF_KERNEL` = `scalar`,
 /// `portable`, `avx2` or `avx512` forces one, for benchmarks. The exact sampler has its own
@@ -318,12 +468,12 @@ pub fn simulate_block(
     let replicas = ens.block_replicas(b);
     // Each sketch receives one value per replica and record: no regrowth while the block runs.
     let values = (replicas.end - replicas.start) as usize;
-    acc.quantiles.iter_mut().for_each(|s| s.pending.reserve_exact(values));
+    acc.quantiles.iter_mut().for_each(|s| s.reserve(values));
     let start = ens.start().expect("the initial state is validated with the scenario");
     let mut bufs = Buffers::new(start, ens.model.vehicles());
     let (m, c, seed) = (&ens.model, ens.collision_gap, ens.seed);
     let out = (&mut acc, &mut rows, &mut bufs);
-    match ens.scheme {
+    match ens.integrator {
         Integrator::Exact => {
             crate::exact::simulate_block_exact(ens, predictions, b, progress, &mut acc, &mut rows);
             return (acc, rows);

@@ -27,24 +27,13 @@ pub fn decode_cell_checkpoint(bytes: &[u8], cell: u32) -> Result<Option<Accumula
 mod tests {
     use super::*;
     use crate::{Ensemble, Predictions, simulate_block};
-    use phcf_core::{Control, Integrator, Model, TimeGrid};
+    use phcf_core::{Control, Model, TimeGrid};
 
     #[test]
     fn a_cell_checkpoint_comes_back_for_its_cell_only() {
         let model = Model::new(5, 30.0, 0.8, 0.5, 1.0, Control::open_loop(0.5, 1.0).unwrap());
-        let ens = Ensemble {
-            model: model.unwrap(),
-            grid: TimeGrid::new(0.01, 1.0, 0.1).unwrap(),
-            initial_speed: None,
-            perturbation: None,
-            collision_gap: 0.0,
-            seed: 3,
-            replicas: 100,
-            stationary_from: 0.5,
-            trajectories: 0,
-            per_replica: false,
-            scheme: Integrator::EulerMaruyama,
-        };
+        let grid = TimeGrid::new(0.01, 1.0, 0.1).unwrap();
+        let ens = Ensemble::new(model.unwrap(), grid, 3, 100).unwrap().with_stationary_from(0.5);
         let p = Predictions::new(&ens);
         let (block, _) = simulate_block(&ens, &p, 1, &|_| {});
         let bytes = encode_cell_checkpoint(7, &block);

@@ -205,11 +205,11 @@ pub fn step_grid(dt: f64, t: f64) -> Result<TimeGrid, EnsembleError> {
 /// model (the weak error is measured against the exact theory, which only the linear model has;
 /// a linearisation is not the δt → 0 limit of a nonlinear model), at least 4 replicas for the
 /// standard errors, T > 0, at least two distinct steps each dividing T, an integrator with a δt
-/// error, and one seed per step (and the exact sampler's) after `base.seed`. The messages name
+/// error, and one seed per step (and the exact sampler's) after `base.seed()`. The messages name
 /// the scenario key or the flag (`--dt`, `--time`).
 pub fn check(base: &Ensemble, t: f64, dts: &[f64]) -> Result<(), EnsembleError> {
     let bad = |m: String| Err(EnsembleError::Invalid(m));
-    let model = &base.model;
+    let model = &base.model();
     if !model.is_linear() {
         return bad(format!(
             "model.potential = {}, control.function = {}: phcf convergence needs the linear model \
@@ -218,10 +218,10 @@ pub fn check(base: &Ensemble, t: f64, dts: &[f64]) -> Result<(), EnsembleError> 
             model.control().function_name().unwrap_or("none")
         ));
     }
-    if base.replicas < 4 {
+    if base.replicas() < 4 {
         return bad(format!(
             "ensemble.replicas = {}: must be >= 4 for standard errors",
-            base.replicas
+            base.replicas()
         ));
     }
     if !(t.is_finite() && t > 0.0) {
@@ -239,13 +239,13 @@ pub fn check(base: &Ensemble, t: f64, dts: &[f64]) -> Result<(), EnsembleError> 
         }
         step_grid(dt, t)?;
     }
-    if base.scheme == Integrator::Exact {
+    if base.integrator() == Integrator::Exact {
         return bad("time.scheme = \"exact\": has no δt error to measure; phcf convergence takes \
              \"euler-maruyama\" or \"baoab\" (and --reference exact for the exact sampler)"
             .into());
     }
-    if base.seed.checked_add(dts.len() as u64 + 1).is_none() {
-        return bad(format!("ensemble.seed = {}: too large for one seed per step", base.seed));
+    if base.seed().checked_add(dts.len() as u64 + 1).is_none() {
+        return bad(format!("ensemble.seed = {}: too large for one seed per step", base.seed()));
     }
     Ok(())
 }
@@ -306,35 +306,34 @@ pub fn measure(
     integrator: Integrator,
 ) -> Result<[Row; 2], EnsembleError> {
     let t = grid.horizon();
-    let ens = Ensemble {
-        grid,
-        seed,
-        stationary_from: t,
-        trajectories: 0,
-        per_replica: true,
-        scheme: integrator,
-        ..base.clone()
-    };
+    let ens = base
+        .clone()
+        .with_grid(grid)
+        .with_seed(seed)
+        .with_stationary_from(t)
+        .with_trajectories(0)
+        .with_per_replica(true)
+        .with_integrator(integrator);
     let pred = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
     let k = index("mean_speed");
-    let mut pbar = Vec::with_capacity(ens.replicas as usize);
+    let mut pbar = Vec::with_capacity(ens.replicas() as usize);
     let mut sink = |rows: &BlockRows| -> Result<(), String> {
         pbar.extend(rows.replicas.iter().filter(|r| r.t > 0.0).map(|r| r.values[k]));
         Ok(())
     };
     let hooks = Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut sink };
     crate::run(&ens, &pred, threads, &mut acc, hooks)?;
-    let p0 = ens.initial_speed.unwrap_or(ens.model.uniform_speed());
-    let cont = continuous::moments(&ens.model, t, p0);
-    let exact = integrator::transient(integrator, &ens.model, &grid, p0);
+    let p0 = ens.initial_speed().unwrap_or(ens.model().uniform_speed());
+    let cont = continuous::moments(ens.model(), t, p0);
+    let exact = integrator::transient(integrator, ens.model(), &grid, p0);
     let v = acc.at(1, index("speed_variance"));
     let (s2, s2_se) = sample_variance(&pbar);
     let row = |quantity, count, estimate, std_error, scheme, continuous| Row {
         quantity,
         dt: grid.dt(),
         steps: grid.steps(),
-        replicas: ens.replicas,
+        replicas: ens.replicas(),
         seed,
         count,
         estimate,
