@@ -47,9 +47,16 @@ use std::time::Duration;
 
 const N: usize = 20;
 
+/// The closed loop of the seed's Fig. 3 on its ring of N = 20, L = 141.
 fn closed_loop() -> Model {
     let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
     Model::new(N, 141.0, 0.5, 1.0, 1.0, control).unwrap()
+}
+
+/// Fig. 3's closed loop on a ring of `n` at its gap h* = 7.05 (L = 7.05 n).
+fn closed_loop_ring(n: usize) -> Model {
+    let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+    Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap()
 }
 
 /// The three models of the `model/*` benches, on Fig. 3's ring.
@@ -206,10 +213,7 @@ fn replica(c: &mut Criterion) {
     }
     // A long ring (issue 19): the same density L/N = 7.05 with N = 1000, 200 steps (the
     // same vehicle-steps as N = 20 over 10⁴), so that the per-vehicle-step figures compare.
-    let long = {
-        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        Model::new(1000, 7050.0, 0.5, 1.0, 1.0, control).unwrap()
-    };
+    let long = closed_loop_ring(1000);
     let long_scheme = Scheme::new(&long, 0.001);
     for isa in isas() {
         g.bench_function(format!("group_of_8_closed_loop_n1000_200_steps_{}", isa.name()), |b| {
@@ -343,8 +347,7 @@ fn baoab(c: &mut Criterion) {
 fn waves(c: &mut Criterion) {
     let mut g = c.benchmark_group("waves");
     for n in [20usize, 1000, 10_000] {
-        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
+        let model = closed_loop_ring(n);
         let grid = TimeGrid::new(0.1, 1.0, 0.1).unwrap();
         let ens = ensemble(1, 1.0).with_model(model).with_grid(grid).with_stationary_from(0.0);
         let predictions = Predictions::new(&ens);
@@ -376,8 +379,7 @@ fn predictions(c: &mut Criterion) {
     let mut g = c.benchmark_group("predictions");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
     for n in [20, 10_000] {
-        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
+        let model = closed_loop_ring(n);
         let ens = ensemble(8, 5.0).with_model(model);
         for threads in [1, 2] {
             g.bench_function(format!("n_{n}_threads_{threads}"), |b| {
@@ -398,5 +400,5 @@ fn run_once(ens: &Ensemble, predictions: &Predictions, threads: usize) {
     let cancel = AtomicBool::new(false);
     let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
     phcf_ensemble::run(ens, predictions, threads, &mut acc, hooks).unwrap();
-    black_box(acc.timeseries[acc.timeseries.len() - 1]);
+    black_box(acc.timeseries()[acc.timeseries().len() - 1]);
 }

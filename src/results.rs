@@ -116,7 +116,7 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
     // A linearised theory is a small-noise approximation: its z measures the nonlinearity, so
     // it does not warn row by row (one line under the table says so instead).
     let mut linearised = false;
-    for r in summary(&acc.estimators, predictions) {
+    for r in summary(acc.estimators(), predictions) {
         linearised |= r.theory_kind == Some(TheoryKind::Linearised);
         let theory = r.theory.map_or("-".to_string(), |t| format!("{t:.6}"));
         let z = r.z.map_or("-".to_string(), |z| format!("{z:.2}"));
@@ -134,7 +134,7 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
         println!("note: {note}");
     }
     explain::estimators(ens, linearised).iter().for_each(|l| println!("{l}"));
-    let e = &acc.estimators;
+    let e = acc.estimators();
     if e.diverged > 0 {
         eprintln!(
             "warning: {} replicas diverged (non-finite state), the first at t = {}; they count \

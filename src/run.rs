@@ -75,7 +75,7 @@ impl Saver<'_> {
 
 impl Observer for Saver<'_> {
     fn block(&mut self, block: &Accumulator, rows: &BlockRows) -> Result<(), String> {
-        let b = block.blocks.start;
+        let b = block.blocks().start;
         let mut r = Ok(());
         if !rows.trajectories.is_empty() {
             r = r.and_then(|_| {
@@ -120,7 +120,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     let mut acc = Accumulator::new(&ens, &predictions, blocks.clone());
     if args.resume {
         if let Some(saved) = work.restore()? {
-            if saved.blocks != blocks || saved.timeseries.len() != acc.timeseries.len() {
+            if saved.blocks() != blocks || saved.timeseries().len() != acc.timeseries().len() {
                 return Err(bad_input(format!(
                     "--resume {}: the checkpoint does not belong to this run",
                     args.dir.display()
@@ -142,7 +142,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
         eprintln!("warning: {w}");
     }
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
-    let done = (acc.next - blocks.start) * phcf_ensemble::BLOCK;
+    let done = (acc.next() - blocks.start) * phcf_ensemble::BLOCK;
     let total = ens.block_replicas(blocks.end.max(1) - 1).end.min(s.replicas)
         - ens.block_replicas(blocks.start).start;
     let template = "{bar:40} {pos}/{len} replicas  {per_sec}  elapsed {elapsed}  ETA {eta}";
@@ -176,7 +176,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
         return Err(Fail::Interrupted(format!(
             "interrupted after {} of {} replicas; the checkpoint is in {}: continue with \
              `phcf run --resume {}`",
-            (acc.next - blocks.start) * phcf_ensemble::BLOCK,
+            (acc.next() - blocks.start) * phcf_ensemble::BLOCK,
             total,
             args.dir.display(),
             args.dir.display()

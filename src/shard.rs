@@ -105,7 +105,7 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fai
     let ens = ensemble(&s, 0, false);
     // Every block exactly once, named by shard.
     let held: Vec<Vec<u64>> =
-        parts.iter().map(|p| p.blocks.iter().map(|b| b.blocks.start).collect()).collect();
+        parts.iter().map(|p| p.blocks.iter().map(|b| b.blocks().start).collect()).collect();
     let replicas = |r: std::ops::Range<u64>| {
         format!(
             "replicas {}..{}",
@@ -134,7 +134,7 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fai
     let predictions = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
     let mut by_block: Vec<&Accumulator> = parts.iter().flat_map(|p| &p.blocks).collect();
-    by_block.sort_by_key(|b| b.blocks.start);
+    by_block.sort_by_key(|b| b.blocks().start);
     for b in by_block {
         acc.merge(b);
     }

@@ -321,7 +321,8 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<(), Fail> {
             .map_err(|e| Fail::Run(format!("cell {c} ({}): {e}", grid.describe(c))))?;
         let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
         if let Some(saved) = restore(&ckpt, c)? {
-            if saved.blocks != acc.blocks || saved.timeseries.len() != acc.timeseries.len() {
+            if saved.blocks() != acc.blocks() || saved.timeseries().len() != acc.timeseries().len()
+            {
                 return Err(bad_input(format!(
                     "--resume {}: the checkpoint does not belong to this sweep",
                     dir.display()
@@ -329,7 +330,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<(), Fail> {
             }
             acc = saved;
         }
-        bar.set_position(done + (acc.next * phcf_ensemble::BLOCK).min(s.replicas));
+        bar.set_position(done + (acc.next() * phcf_ensemble::BLOCK).min(s.replicas));
         let progress = |n: u64| bar.inc(n);
         let mut error = None;
         let mut saver = Saver {

@@ -115,7 +115,7 @@ impl Work {
         let bytes = std::fs::read(&path).map_err(|e| io(&path, e))?;
         let (acc, _) = decode_accumulator(&bytes).map_err(|e: CodecError| io(&path, e))?;
         for (b, part) in self.parts()? {
-            if b >= acc.next {
+            if b >= acc.next() {
                 std::fs::remove_file(&part).map_err(|e| io(&part, e))?;
             }
         }

@@ -89,8 +89,7 @@ fn exact_sampler_closed_loop_unstable_has_the_continuous_law() {
 /// sum to L to rounding after 2000 exact steps.
 #[test]
 fn exact_streams_are_a_pure_function_of_seed_replica_and_record() {
-    let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-    let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+    let model = fig3();
     let grid = TimeGrid::new(0.01, 200.0, 0.1).unwrap();
     let run = simulate_with(Integrator::Exact, model, grid, None, 17, 75, true);
     let step = exact::kernel(&model, grid.record_time(1));
@@ -126,8 +125,7 @@ fn exact_streams_are_a_pure_function_of_seed_replica_and_record() {
 /// deterministically to lie in [0.95, 1.2]): 4 checks at α/4 each.
 #[test]
 fn the_schemes_weak_error_against_the_exact_sampler_is_order_one() {
-    let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-    let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+    let model = fig3();
     let (t, replicas) = (2.0, 100_000u64);
     let v = obs("speed_variance");
     let exact = simulate_with(

@@ -3,6 +3,7 @@
 //! the collision watch. Models are built in code (phcf_core), the theory is phcf_theory's on
 //! `model.linearised()`.
 
+use crate::util::fig3_ring;
 use crate::weak_common::threads;
 use phcf_core::{Control, Model, Potential, ReplicaStream, Scheme, SpeedFunction, State, TimeGrid};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
@@ -109,14 +110,13 @@ fn collisions_by_hand(ens: &Ensemble, r: u32, c: f64, d: f64) -> (Option<u64>, O
 /// the estimators; the binomial standard error is √(p(1 − p)/R).
 #[test]
 fn collisions_match_an_independent_count_from_per_step_states() {
-    let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-    let model = Model::new(7, 7.05 * 7.0, 0.5, 1.0, 1.0, closed).unwrap();
+    let model = fig3_ring(7);
     let barrier = model.with_potential(Potential::log_barrier(0.02, 5.5).unwrap()).unwrap();
     for (model, c, d) in [(model, 5.6, f64::NEG_INFINITY), (barrier, 5.8, 5.5)] {
         let grid = TimeGrid::new(0.01, 20.0, 0.5).unwrap();
         let ens = ensemble(model, grid, 150, 11).with_collision_gap(c);
         let (acc, rows) = run(&ens);
-        let e = &acc.estimators;
+        let e = acc.estimators();
         let (mut count, mut earliest, mut contacts) = (0u64, f64::INFINITY, 0u64);
         for r in 0..ens.replicas() as u32 {
             let (first, contact) = collisions_by_hand(&ens, r, c, d);
@@ -172,8 +172,7 @@ fn collisions_match_an_independent_count_from_per_step_states() {
 #[test]
 fn shards_and_checkpoints_carry_the_collision_state_exactly() {
     use phcf_ensemble::{decode_accumulator, encode_accumulator, simulate_block};
-    let closed = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-    let model = Model::new(7, 7.05 * 7.0, 0.5, 1.0, 1.0, closed).unwrap();
+    let model = fig3_ring(7);
     let model = model.with_potential(Potential::log_barrier(0.02, 5.5).unwrap()).unwrap();
     let ens = ensemble(model, TimeGrid::new(0.01, 20.0, 0.5).unwrap(), 300, 4);
     let ens = ens.with_collision_gap(5.8).with_per_replica(false);
@@ -188,7 +187,7 @@ fn shards_and_checkpoints_carry_the_collision_state_exactly() {
     let hooks = Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut |_| Ok(()) };
     phcf_ensemble::run(&ens, &pred, threads(), &mut full, hooks).unwrap();
     let full = through_bytes(&full);
-    let e = &full.estimators;
+    let e = full.estimators();
     assert!(e.collided > 0 && e.collisions > e.collided && e.collisions < ens.replicas());
     let shards = [0..2, 2..ens.blocks()];
     let parts: Vec<Accumulator> = shards
@@ -509,7 +508,7 @@ fn small_noise_moments_approach_the_linearisation() {
                     3.0 * kappa * s_g / (dd * dd * (dd - 4.0 * s_g) * u2)
                 }
             };
-            let e = &acc.estimators;
+            let e = acc.estimators();
             let name = model
                 .control()
                 .function_name()

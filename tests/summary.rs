@@ -146,14 +146,12 @@ fn closed_loop_fig3_growth_rate_over_a_long_horizon() {
 /// |z| > 4.9 stays below P(|Z + 0.5| > 4.9) = 5.4·10⁻⁶.
 #[test]
 fn closed_loop_fig3_wave_speed_matches_the_linear_theory() {
-    use phcf_core::{Control, Model};
     let s = run("closed-loop", "192", &[]);
     let (est, se, theory, z) = quantity(&s, "wave_speed");
     let (theory, z) = (theory.unwrap(), z.unwrap());
     assert_eq!(theory_kind(&s, "wave_speed").as_deref(), Some("exact"));
     assert_eq!((quantity(&s, "wave_mode").0, quantity(&s, "wave_mode").2), (1.0, Some(1.0)));
-    let m =
-        Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap();
+    let m = fig3();
     let w = phcf_theory::waves::dominant(&m);
     assert!(w.mode == 1 && (w.speed - theory).abs() < 1e-12, "{w:?} vs {theory}");
     assert!((theory + 4.2).abs() < 0.05, "c_1 = {theory}");

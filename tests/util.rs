@@ -1,9 +1,22 @@
 //! Helpers: run the `phcf` binary, read its Parquet back.
 
+use phcf_core::{Control, Model};
 use phcf_output::{Column, Table, read_table};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+/// The closed loop of the seed's Fig. 3 (α = 0.5, β = 1, σ = 1, γ = T = 1, ℓ = 5) on its ring
+/// of N = 20, L = 141 (the shipped `closed-loop` scenario).
+pub fn fig3() -> Model {
+    Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap()
+}
+
+/// Fig. 3's closed loop on a ring of `n` at its gap h* = 7.05 (L = 7.05 n).
+pub fn fig3_ring(n: usize) -> Model {
+    let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+    Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, c).unwrap()
+}
 
 /// A fresh temporary folder for one test.
 pub fn temp_dir(tag: &str) -> PathBuf {

@@ -2,13 +2,10 @@
 //! fails for j = 1, N − 1): V grows exponentially, yet p̄ still converges, because Σ gaps = L
 //! makes p̄ an OU process for any stability.
 
+use crate::util::fig3;
 use crate::weak_common::*;
-use phcf_core::{Control, Model, TimeGrid};
+use phcf_core::TimeGrid;
 use phcf_theory::{continuous, euler_maruyama};
-
-fn fig3() -> Model {
-    Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap()
-}
 
 /// The growth rate of E[V] over [600, 1000] at δt = 0.01, from 128 replicas (seed 51):
 /// ĝ = ln(V̄(t₂)/V̄(t₁))/(t₂ − t₁), the ensemble means V̄. Its standard error is the delta

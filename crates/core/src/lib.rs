@@ -32,6 +32,8 @@ mod baoab_group;
 mod collision;
 mod error;
 mod exact;
+#[cfg(test)]
+mod fixtures;
 mod functions;
 mod group;
 mod isa;

@@ -461,8 +461,7 @@ mod tests {
 
     #[test]
     fn exact_is_refused_for_a_model_that_is_not_linear() {
-        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        let m = crate::fixtures::fig3();
         assert!(Integrator::Exact.check(&m).is_ok());
         assert!(Integrator::EulerMaruyama.check(&m).is_ok());
         let barrier = Potential::LogBarrier { barrier: 0.5, contact: 1.0 };
@@ -476,13 +475,11 @@ mod tests {
 
     #[test]
     fn uniform_speed_and_drift_of_each_control() {
-        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        let m = crate::fixtures::fig3();
         assert!((m.uniform_speed() - 2.05).abs() < 1e-15);
         let d = m.drift();
         // At the uniform flow the control term vanishes: c0 + c_gap L/N − γ (L/N − ℓ)/T = 0.
         assert!((d.c0 + d.c_gap * m.mean_gap() - d.gamma * m.uniform_speed()).abs() < 1e-14);
-        let o = Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::open_loop(0.1, 2.05).unwrap());
-        assert_eq!(o.unwrap().uniform_speed(), 2.05);
+        assert_eq!(crate::fixtures::fig2().uniform_speed(), 2.05);
     }
 }

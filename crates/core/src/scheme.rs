@@ -442,9 +442,7 @@ mod tests {
 
     #[test]
     fn sum_of_gaps_is_kept_over_a_million_steps() {
-        let model =
-            Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap());
-        let model = model.unwrap();
+        let model = crate::fixtures::fig3();
         let mut s = State::uniform(&model, None).unwrap();
         let scheme = Scheme::new(&model, 0.001);
         let mut stream = ReplicaStream::new(1, 0);
@@ -460,7 +458,7 @@ mod tests {
     #[test]
     fn uncontrolled_mean_speed_moves_by_the_mean_noise() {
         // γ = 0: the drift telescopes (seed, 3.1), so p̄⁺ − p̄ = σ√δt mean(ξ) up to rounding.
-        let model = Model::new(20, 141.0, 1.0, 1.0, 1.0, Control::None).unwrap();
+        let model = crate::fixtures::fig1();
         let mut s = State::uniform(&model, Some(0.3)).unwrap();
         let scheme = Scheme::new(&model, 0.001);
         let mut stream = ReplicaStream::new(3, 2);

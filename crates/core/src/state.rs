@@ -98,12 +98,11 @@ impl State {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Control;
+    use crate::fixtures::fig3;
 
     #[test]
     fn a_perturbed_start_keeps_the_ring_length() {
-        let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap())
-            .unwrap();
+        let m = fig3();
         let s = State::perturbed(&m, None, 1, 0.5).unwrap();
         assert!((s.gaps().iter().sum::<f64>() - 141.0).abs() < 1e-12);
         assert_eq!(s.gaps()[0], 7.05 + 0.5);

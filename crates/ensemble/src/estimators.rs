@@ -532,15 +532,14 @@ pub fn summary(est: &Estimators, p: &Predictions) -> Vec<SummaryRow> {
 mod tests {
     use super::*;
     use crate::runner::Ensemble;
-    use phcf_core::{Control, Model, Observables, TimeGrid};
+    use phcf_core::{Observables, TimeGrid};
 
     /// A wave of mode j moving at road speed c past vehicles that drive at p*: vehicle n is at
     /// x_n = n h + p* t and its speed is p* + A cos(K(x_n − c t)), K = 2πj/L. The estimator must
     /// return c (the sign convention of phcf_theory's waves) and find the mode of most power.
     #[test]
     fn wave_speed_of_a_synthetic_travelling_wave_is_its_road_speed() {
-        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
+        let model = crate::fixtures::fig3();
         let grid = TimeGrid::new(0.1, 20.0, 0.1).unwrap();
         let ens = Ensemble::new(model, grid, 1, 1).unwrap().with_stationary_from(5.0);
         let p = Predictions::new(&ens);

@@ -20,6 +20,8 @@ mod codec;
 mod error;
 mod estimators;
 mod exact;
+#[cfg(test)]
+mod fixtures;
 mod fourier;
 mod histogram;
 pub mod mlmc;

@@ -164,14 +164,13 @@ impl<'a> PipedGroup<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use phcf_core::{Control, Model, State};
+    use phcf_core::State;
 
     /// The piped group is the group: the same states and watches after advances of every
     /// length around the chunk (shorter, equal, longer, cut in the middle), on 1 and 3 threads.
     #[test]
     fn a_piped_group_advances_as_the_group_does() {
-        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let model = Model::new(37, 37.0 * 7.05, 0.5, 1.0, 1.0, control).unwrap();
+        let model = crate::fixtures::fig3_ring(37);
         let scheme = Scheme::new(&model, 0.01);
         let start = State::uniform(&model, None).unwrap();
         // A collision gap the lanes cross at different steps.

@@ -196,8 +196,7 @@ mod tests {
 
     #[test]
     fn each_row_of_the_linear_model_has_its_kind() {
-        let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let p = Predictions::new(&ensemble(Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap()));
+        let p = Predictions::new(&ensemble(crate::fixtures::fig3()));
         let rows = summary(&Estimators::new(&p), &p);
         for r in &rows {
             let want = match r.quantity {

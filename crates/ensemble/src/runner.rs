@@ -276,18 +276,22 @@ pub struct BlockRows {
 }
 
 /// The statistics of a run so far: the blocks `blocks.start..next` are folded in.
+///
+/// The fields are closed to other crates: `blocks.start ≤ next ≤ blocks.end`, and the moments
+/// and sketches cover every (record, observable) of the ensemble; [`Accumulator::new`],
+/// [`Accumulator::merge`] and the codec keep that. Read them through the accessors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Accumulator {
     /// The blocks of this run (all of them, or a shard's).
-    pub blocks: Range<u64>,
+    pub(crate) blocks: Range<u64>,
     /// The next block to fold in.
-    pub next: u64,
+    pub(crate) next: u64,
     /// Moments per record time and observable, at index `record * NOBS + observable`.
-    pub timeseries: Vec<Moments>,
+    pub(crate) timeseries: Vec<Moments>,
     /// The accumulators of the estimators.
-    pub estimators: Estimators,
+    pub(crate) estimators: Estimators,
     /// Quantile sketches per record time and observable, indexed like `timeseries`.
-    pub quantiles: Vec<QuantileSketch>,
+    pub(crate) quantiles: Vec<QuantileSketch>,
 }
 
 impl Accumulator {
@@ -300,6 +304,32 @@ impl Accumulator {
             estimators: Estimators::new(predictions),
             quantiles: vec![QuantileSketch::default(); ens.grid.records() * NOBS],
         }
+    }
+
+    /// The blocks of this run (all of them, or a shard's).
+    pub fn blocks(&self) -> Range<u64> {
+        self.blocks.clone()
+    }
+
+    /// The next block to fold in.
+    pub fn next(&self) -> u64 {
+        self.next
+    }
+
+    /// Moments per record time and observable, at index `record * NOBS + observable`.
+    pub fn timeseries(&self) -> &[Moments] {
+        &self.timeseries
+    }
+
+    /// The accumulators of the estimators.
+    pub fn estimators(&self) -> &Estimators {
+        &self.estimators
+    }
+
+    /// Quantile sketches per record time and observable, indexed like
+    /// [`timeseries`](Self::timeseries).
+    pub fn quantiles(&self) -> &[QuantileSketch] {
+        &self.quantiles
     }
 
     /// True when every block has been folded in.

@@ -59,7 +59,7 @@ pub fn summary_rows_table(rows: &[SummaryRow]) -> Table {
 
 /// `histograms.parquet`: the final-time distributions of p̄, p_n − p̄ and the gaps.
 pub fn histograms_table(acc: &Accumulator) -> Table {
-    let e = &acc.estimators;
+    let e = acc.estimators();
     let hists = [
         ("mean_speed", &e.hist_mean_speed),
         ("speed_deviation", &e.hist_deviation),
@@ -112,7 +112,7 @@ pub fn replicas_table(rows: &BlockRows) -> Table {
 /// The table of `summary.parquet`: the one code that builds it, for `phcf run`, `phcf merge`
 /// and the summary columns of `phcf sweep`'s `sweep.parquet`.
 pub fn summary_table(acc: &Accumulator, predictions: &Predictions) -> Table {
-    summary_rows_table(&summary(&acc.estimators, predictions))
+    summary_rows_table(&summary(acc.estimators(), predictions))
 }
 
 /// Writes `timeseries.parquet`, `summary.parquet` and `histograms.parquet` of a run on `grid`

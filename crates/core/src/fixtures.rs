@@ -1,0 +1,19 @@
+//! What the unit tests of several modules share: the seed's models of Figs. 1–3 (the shipped
+//! scenarios `uncontrolled`, `open-loop` and `closed-loop`: N = 20, L = 141, so h* = 7.05).
+
+use crate::params::{Control, Model};
+
+/// The uncontrolled model of the seed's Fig. 1 (α = 1, β = 1, σ = 1, γ = 0).
+pub(crate) fn fig1() -> Model {
+    Model::new(20, 141.0, 1.0, 1.0, 1.0, Control::None).unwrap()
+}
+
+/// The open loop of the seed's Fig. 2 (α = 0.5, β = 1, σ = 1, γ = 0.1, x = 2.05).
+pub(crate) fn fig2() -> Model {
+    Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::open_loop(0.1, 2.05).unwrap()).unwrap()
+}
+
+/// The closed loop of the seed's Fig. 3 (α = 0.5, β = 1, σ = 1, γ = T = 1, ℓ = 5).
+pub(crate) fn fig3() -> Model {
+    Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap()
+}
