@@ -359,7 +359,7 @@ fn waves(c: &mut Criterion) {
                 State::from_parts(vec![7.05; n], p, 0.0)
             })
             .collect();
-        let modes = predictions.waves.modes as u64;
+        let modes = predictions.waves().modes() as u64;
         g.throughput(Throughput::Elements(10 * modes * n as u64));
         g.bench_function(format!("record_10_n{n}_modes_{modes}"), |b| {
             b.iter(|| {

@@ -104,7 +104,7 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
             m.mean(),
             m.std_error(),
             q[2],
-            m.count
+            m.count()
         );
     }
     explain::observables().iter().for_each(|l| println!("{l}"));
@@ -130,23 +130,25 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
             eprintln!("warning: {} is {z:.1} standard errors from theory", r.quantity);
         }
     }
-    if let Some(note) = &predictions.note {
+    if let Some(note) = predictions.note() {
         println!("note: {note}");
     }
     explain::estimators(ens, linearised).iter().for_each(|l| println!("{l}"));
     let e = acc.estimators();
-    if e.diverged > 0 {
+    if e.diverged() > 0 {
         eprintln!(
             "warning: {} replicas diverged (non-finite state), the first at t = {}; they count \
              only up to then",
-            e.diverged, e.earliest_divergence
+            e.diverged(),
+            e.earliest_divergence()
         );
     }
-    if e.collided > 0 {
+    if e.collided() > 0 {
         eprintln!(
             "warning: {} replicas collided (a gap reached the log barrier's contact distance d), \
              the first at t = {}; they count only up to then",
-            e.collided, e.earliest_contact
+            e.collided(),
+            e.earliest_contact()
         );
     }
     println!("\nwrote {}", dir.display());

@@ -29,12 +29,12 @@ pub fn physical(s: &Scenario, p: &Predictions) -> Vec<String> {
             s.model.uniform_speed()
         )];
     }
-    let p_neg = normal_cdf(-p.gap_mean / p.final_gap_sd);
+    let p_neg = normal_cdf(-p.gap_mean() / p.final_gap_sd());
     if p_neg > NEGATIVE_GAP {
         return vec![format!(
             "gaps may become negative (the quadratic potential does not prevent collisions): \
              theory gives P(gap < 0) = {p_neg:.2e} per vehicle at t = {}",
-            p.horizon
+            p.horizon()
         )];
     }
     Vec::new()

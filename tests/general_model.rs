@@ -144,9 +144,9 @@ fn collisions_match_an_independent_count_from_per_step_states() {
             0 < count && count < ens.replicas(),
             "{name}: {count} collisions, the test can fail"
         );
-        assert_eq!(e.replicas, ens.replicas());
-        assert_eq!((e.collisions, e.earliest_collision), (count, earliest), "{name}");
-        assert_eq!(e.collided, contacts, "{name}");
+        assert_eq!(e.replicas(), ens.replicas());
+        assert_eq!((e.collisions(), e.earliest_collision()), (count, earliest), "{name}");
+        assert_eq!(e.collided(), contacts, "{name}");
         if d.is_finite() {
             assert!(0 < contacts && contacts < ens.replicas(), "{name}: {contacts} contacts");
         }
@@ -159,8 +159,8 @@ fn collisions_match_an_independent_count_from_per_step_states() {
         assert_eq!(get("earliest_collision_time").estimate, earliest);
         assert_eq!(get("collided_replicas").estimate, contacts as f64);
         // Collided replicas are not in the estimators, nor in the last record.
-        assert_eq!(e.window_speed_variance.count, ens.replicas() - contacts - e.diverged);
-        assert_eq!(acc.at(grid.records() - 1, 0).count, ens.replicas() - contacts - e.diverged);
+        assert_eq!(e.window_speed_variance().count(), ens.replicas() - contacts - e.diverged());
+        assert_eq!(acc.at(grid.records() - 1, 0).count(), ens.replicas() - contacts - e.diverged());
     }
 }
 
@@ -188,7 +188,7 @@ fn shards_and_checkpoints_carry_the_collision_state_exactly() {
     phcf_ensemble::run(&ens, &pred, threads(), &mut full, hooks).unwrap();
     let full = through_bytes(&full);
     let e = full.estimators();
-    assert!(e.collided > 0 && e.collisions > e.collided && e.collisions < ens.replicas());
+    assert!(e.collided() > 0 && e.collisions() > e.collided() && e.collisions() < ens.replicas());
     let shards = [0..2, 2..ens.blocks()];
     let parts: Vec<Accumulator> = shards
         .into_iter()
@@ -515,8 +515,8 @@ fn small_noise_moments_approach_the_linearisation() {
                 .filter(|_| model.potential() == Potential::Quadratic);
             let name = name.unwrap_or(model.potential().name());
             for (q, m, theory) in [
-                ("Var p̄", &e.window_mean_speed_dev2, pred.limit_mean_speed_variance.unwrap()),
-                ("E[V]", &e.window_speed_variance, pred.limit_speed_variance.unwrap()),
+                ("Var p̄", e.window_mean_speed_dev2(), pred.limit_mean_speed_variance().unwrap()),
+                ("E[V]", e.window_speed_variance(), pred.limit_speed_variance().unwrap()),
             ] {
                 let s2 = sigma * sigma;
                 let (est, se) = (m.mean() / s2, m.std_error() / s2);

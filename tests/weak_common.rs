@@ -138,7 +138,7 @@ pub fn check_moments(
             ("mean_speed", theory.mean_speed[i]),
         ] {
             let m = run.at(i, name);
-            assert_eq!(m.count, replicas);
+            assert_eq!(m.count(), replicas);
             let zm = mean_z(m, expected);
             assert!(
                 zm.abs() < z,
@@ -148,7 +148,7 @@ pub fn check_moments(
             );
         }
         let m = run.at(i, "mean_speed");
-        let zv = variance_z(m.variance(), theory.mean_speed_variance[i], m.count);
+        let zv = variance_z(m.variance(), theory.mean_speed_variance[i], m.count());
         assert!(
             zv.abs() < z,
             "{what} t = {t}: Var p̄ = {} vs {label} {}: z = {zv}",

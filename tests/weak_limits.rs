@@ -31,7 +31,7 @@ fn check_limit_law(model: Model, dt: f64, horizon: f64, p0: f64, seed: u64, repl
     let what = format!("{model:?}");
 
     let pbar = run.at(1, "mean_speed");
-    assert_eq!(pbar.count, replicas, "{what}: no replica diverged");
+    assert_eq!(pbar.count(), replicas, "{what}: no replica diverged");
     let (x, v) = (st.mean_speed.unwrap(), st.mean_speed_variance.unwrap());
     let (x_c, v_c) = (ct.mean_speed.unwrap(), ct.mean_speed_variance.unwrap());
     let n = model.vehicles() as f64;
@@ -51,7 +51,7 @@ fn check_limit_law(model: Model, dt: f64, horizon: f64, p0: f64, seed: u64, repl
         pbar.mean(),
         pbar.std_error()
     );
-    let zv = variance_z(pbar.variance(), v, pbar.count);
+    let zv = variance_z(pbar.variance(), v, pbar.count());
     assert!(zv.abs() < z, "{what}: Var p̄(T) = {} vs {v}: z = {zv}", pbar.variance());
 
     let crit = ks_crit(ALPHA / checks as f64, replicas as usize);

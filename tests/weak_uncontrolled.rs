@@ -35,8 +35,8 @@ fn uncontrolled_mean_speed_diverges_as_brownian_motion_while_deviations_converge
     for i in 1..grid.records() {
         let t = grid.record_time(i);
         let pbar = run.at(i, "mean_speed");
-        assert_eq!(pbar.count, replicas);
-        let zv = variance_z(pbar.variance(), s2n * t, pbar.count);
+        assert_eq!(pbar.count(), replicas);
+        let zv = variance_z(pbar.variance(), s2n * t, pbar.count());
         assert!(
             zv.abs() < z,
             "t = {t}: Var p̄ = {} vs σ²t/N = {}: z = {zv}",

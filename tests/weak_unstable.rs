@@ -76,7 +76,7 @@ fn fig3_mean_speed_still_converges() {
     let m = run.at(1, "mean_speed");
     let zm = mean_z(m, x);
     assert!(zm.abs() < z, "E p̄(T) = {} ± {} vs {x}: z = {zm}", m.mean(), m.std_error());
-    let zv = variance_z(m.variance(), v, m.count);
+    let zv = variance_z(m.variance(), v, m.count());
     assert!(zv.abs() < z, "Var p̄(T) = {} vs {v}: z = {zv}", m.variance());
     let paper = 1.0 / (2.0 * 20.0);
     let crit = ks_crit(ALPHA / 3.0, replicas as usize) + ks_between_normals(paper, v);

@@ -22,66 +22,174 @@ pub const KS_BINS: usize = 1 << 16;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Predictions {
     /// E p̄ at each record time (the scheme's exact mean).
-    pub mean_speed: Vec<f64>,
+    pub(crate) mean_speed: Vec<f64>,
     /// Var p̄ at the horizon (the scheme's exact value).
-    pub final_mean_speed_variance: f64,
+    pub(crate) final_mean_speed_variance: f64,
     /// sd of p_n − p̄ at the horizon.
-    pub final_deviation_sd: f64,
+    pub(crate) final_deviation_sd: f64,
     /// E Δq_n = L/N.
-    pub gap_mean: f64,
+    pub(crate) gap_mean: f64,
     /// sd of Δq_n at the horizon.
-    pub final_gap_sd: f64,
+    pub(crate) final_gap_sd: f64,
     /// The horizon.
-    pub horizon: f64,
+    pub(crate) horizon: f64,
     /// Record times of the window, for the slope of log V.
-    pub window_times: Vec<f64>,
+    pub(crate) window_times: Vec<f64>,
     /// The limit of E p̄ (controlled regimes), as its window average (see [`Predictions::new`]).
-    pub limit_mean_speed: Option<f64>,
+    pub(crate) limit_mean_speed: Option<f64>,
     /// The limit of Var p̄ (controlled regimes), likewise.
-    pub limit_mean_speed_variance: Option<f64>,
+    pub(crate) limit_mean_speed_variance: Option<f64>,
     /// The limit of E V (when the deviation process converges), likewise.
-    pub limit_speed_variance: Option<f64>,
+    pub(crate) limit_speed_variance: Option<f64>,
     /// The limit of E gap variance (when the deviation process converges), likewise.
-    pub limit_gap_variance: Option<f64>,
+    pub(crate) limit_gap_variance: Option<f64>,
     /// The asymptotic growth rate of V: 0 when the deviation process converges, the scheme's
     /// 2 max_j ln ρ(M_j) / δt when it diverges, None when marginal.
-    pub growth_rate: Option<f64>,
+    pub(crate) growth_rate: Option<f64>,
     /// max Re λ over the modes j ≥ 1 (continuous time; None without a linearisation).
-    pub max_re_lambda: Option<f64>,
+    pub(crate) max_re_lambda: Option<f64>,
     /// The verdict of the exact stability condition (None without a linearisation).
-    pub stable: Option<bool>,
+    pub(crate) stable: Option<bool>,
     /// The kind of the continuous-time values (`max_re_lambda`, `stable`): `exact` for a
     /// linear model, `linearised` otherwise, None without a linearisation.
-    pub continuous_kind: Option<TheoryKind>,
+    pub(crate) continuous_kind: Option<TheoryKind>,
     /// The kind of the scheme's values (the limits, the diffusion and the growth rate):
     /// `scheme` for a linear model, `linearised` otherwise, None without a linearisation.
-    pub scheme_kind: Option<TheoryKind>,
+    pub(crate) scheme_kind: Option<TheoryKind>,
     /// Why there is no theory (a kink of V at h*), if so.
-    pub note: Option<String>,
+    pub(crate) note: Option<String>,
     /// The phase speeds c_j in the road frame of the linear modes j = 1..=J (continuous time,
     /// of kind `continuous_kind`; see phcf_theory::waves::per_mode); empty without a linearisation.
-    pub wave_speeds: Vec<f64>,
+    pub(crate) wave_speeds: Vec<f64>,
     /// The least-damped (or most unstable) linear mode j ≤ N/2 (phcf_theory::waves::dominant).
-    pub wave_mode: Option<usize>,
+    pub(crate) wave_mode: Option<usize>,
     /// What the `wave_speed` estimator needs: the Fourier modes it follows.
-    pub waves: WaveSetup,
+    pub(crate) waves: WaveSetup,
+}
+
+/// Read access to the predictions.
+impl Predictions {
+    /// E p̄ at each record time (the scheme's exact mean).
+    pub fn mean_speed(&self) -> &[f64] {
+        &self.mean_speed
+    }
+
+    /// Var p̄ at the horizon (the scheme's exact value).
+    pub fn final_mean_speed_variance(&self) -> f64 {
+        self.final_mean_speed_variance
+    }
+
+    /// sd of p_n − p̄ at the horizon.
+    pub fn final_deviation_sd(&self) -> f64 {
+        self.final_deviation_sd
+    }
+
+    /// E Δq_n = L/N.
+    pub fn gap_mean(&self) -> f64 {
+        self.gap_mean
+    }
+
+    /// sd of Δq_n at the horizon.
+    pub fn final_gap_sd(&self) -> f64 {
+        self.final_gap_sd
+    }
+
+    /// The horizon.
+    pub fn horizon(&self) -> f64 {
+        self.horizon
+    }
+
+    /// Record times of the window, for the slope of log V.
+    pub fn window_times(&self) -> &[f64] {
+        &self.window_times
+    }
+
+    /// The limit of E p̄ (controlled regimes), as its window average (see [`Predictions::new`]).
+    pub fn limit_mean_speed(&self) -> Option<f64> {
+        self.limit_mean_speed
+    }
+
+    /// The limit of Var p̄ (controlled regimes), likewise.
+    pub fn limit_mean_speed_variance(&self) -> Option<f64> {
+        self.limit_mean_speed_variance
+    }
+
+    /// The limit of E V (when the deviation process converges), likewise.
+    pub fn limit_speed_variance(&self) -> Option<f64> {
+        self.limit_speed_variance
+    }
+
+    /// The limit of E gap variance (when the deviation process converges), likewise.
+    pub fn limit_gap_variance(&self) -> Option<f64> {
+        self.limit_gap_variance
+    }
+
+    /// The asymptotic growth rate of V: 0 when the deviation process converges, the scheme's
+    /// 2 max_j ln ρ(M_j) / δt when it diverges, None when marginal.
+    pub fn growth_rate(&self) -> Option<f64> {
+        self.growth_rate
+    }
+
+    /// max Re λ over the modes j ≥ 1 (continuous time; None without a linearisation).
+    pub fn max_re_lambda(&self) -> Option<f64> {
+        self.max_re_lambda
+    }
+
+    /// The verdict of the exact stability condition (None without a linearisation).
+    pub fn stable(&self) -> Option<bool> {
+        self.stable
+    }
+
+    /// The kind of the continuous-time values (`max_re_lambda`, `stable`): `exact` for a
+    /// linear model, `linearised` otherwise, None without a linearisation.
+    pub fn continuous_kind(&self) -> Option<TheoryKind> {
+        self.continuous_kind
+    }
+
+    /// The kind of the scheme's values (the limits, the diffusion and the growth rate):
+    /// `scheme` for a linear model, `linearised` otherwise, None without a linearisation.
+    pub fn scheme_kind(&self) -> Option<TheoryKind> {
+        self.scheme_kind
+    }
+
+    /// Why there is no theory (a kink of V at h*), if so.
+    pub fn note(&self) -> Option<&str> {
+        self.note.as_deref()
+    }
+
+    /// The phase speeds c_j in the road frame of the linear modes j = 1..=J (continuous time,
+    /// of kind `continuous_kind`; see phcf_theory::waves::per_mode); empty without a linearisation.
+    pub fn wave_speeds(&self) -> &[f64] {
+        &self.wave_speeds
+    }
+
+    /// The least-damped (or most unstable) linear mode j ≤ N/2 (phcf_theory::waves::dominant).
+    pub fn wave_mode(&self) -> Option<usize> {
+        self.wave_mode
+    }
+
+    /// What the `wave_speed` estimator needs: the Fourier modes it follows.
+    pub fn waves(&self) -> &WaveSetup {
+        &self.waves
+    }
 }
 
 /// The Fourier modes j = 1, …, J of the speed deviations that the `wave_speed` estimator
-/// follows, J = min(⌊N/2⌋, [`WAVE_MODES`]), and the constants of its conversion.
+/// follows, J = min(⌊N/2⌋, [`WAVE_MODES`]), and the constants of its conversion. Built by
+/// [`WaveSetup::new`] only (the table follows from N and J); read through the accessors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WaveSetup {
     /// J, the number of modes followed.
-    pub modes: usize,
+    pub(crate) modes: usize,
     /// h* = L/N.
-    pub gap: f64,
+    pub(crate) gap: f64,
     /// N, the number of vehicles.
-    pub vehicles: usize,
+    pub(crate) vehicles: usize,
     /// cos(2πjn/N) and sin(2πjn/N) (ω^{−jn} = cos − i sin) for j = 1..=J and n = 0..N, eight
     /// modes side by side: at ((g N + n) 2 + c) 8 + m for mode j = 8g + m + 1, c = 0 for cos
     /// and 1 for sin (the last group padded with zeros), so that one vector operation
     /// advances eight modes' sums.
-    pub table: Vec<f64>,
+    pub(crate) table: Vec<f64>,
 }
 
 /// The most Fourier modes the `wave_speed` estimator follows (j = 1, …, 32): the cost per
@@ -101,6 +209,21 @@ impl WaveSetup {
         let angle = |j: usize, n: usize| angles[(j * n) % vehicles];
         let table = crate::fourier::table(modes, vehicles, angle);
         WaveSetup { modes, gap, vehicles, table }
+    }
+
+    /// J, the number of modes followed.
+    pub fn modes(&self) -> usize {
+        self.modes
+    }
+
+    /// h* = L/N.
+    pub fn gap(&self) -> f64 {
+        self.gap
+    }
+
+    /// N, the number of vehicles.
+    pub fn vehicles(&self) -> usize {
+        self.vehicles
     }
 
     /// k_j = 2πj/N, the wave number of mode j per vehicle.
@@ -275,46 +398,147 @@ impl<'a> ReplicaTrace<'a> {
 }
 
 /// The accumulators of the estimators, merged block by block in replica order.
+///
+/// The fields are closed to other crates (the replicas' traces and [`Estimators::merge`] keep
+/// them consistent with one another); read them through the accessors of the same names.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimators {
     /// Per-replica window averages of p̄.
-    pub window_mean_speed: Moments,
+    pub(crate) window_mean_speed: Moments,
     /// Per-replica window averages of (p̄(t) − E p̄(t))².
-    pub window_mean_speed_dev2: Moments,
+    pub(crate) window_mean_speed_dev2: Moments,
     /// Per-replica window averages of V.
-    pub window_speed_variance: Moments,
+    pub(crate) window_speed_variance: Moments,
     /// Per-replica window averages of the gap variance.
-    pub window_gap_variance: Moments,
+    pub(crate) window_gap_variance: Moments,
     /// Per-replica least-squares slopes of log V over the window.
-    pub log_v_slope: Moments,
+    pub(crate) log_v_slope: Moments,
     /// Per-replica (p̄(T) − E p̄(T))².
-    pub final_dev2: Moments,
+    pub(crate) final_dev2: Moments,
     /// Per mode j = 1..=J, per-replica road-frame phase speeds over the window.
-    pub wave_speed: Vec<Moments>,
+    pub(crate) wave_speed: Vec<Moments>,
     /// Per mode j = 1..=J, per-replica window averages of |ẑ_j|² (the mode's power).
-    pub wave_power: Vec<Moments>,
+    pub(crate) wave_power: Vec<Moments>,
     /// Counts of Φ((p̄(T) − E p̄(T))/sd) in [`KS_BINS`] bins.
-    pub ks: Vec<u32>,
+    pub(crate) ks: Vec<u32>,
     /// The final-time p̄.
-    pub hist_mean_speed: Histogram,
+    pub(crate) hist_mean_speed: Histogram,
     /// The final-time p_n − p̄, all vehicles.
-    pub hist_deviation: Histogram,
+    pub(crate) hist_deviation: Histogram,
     /// The final-time gaps, all vehicles.
-    pub hist_gap: Histogram,
+    pub(crate) hist_gap: Histogram,
     /// The number of replicas that diverged.
-    pub diverged: u64,
+    pub(crate) diverged: u64,
     /// The earliest record time at which one was seen non-finite (+∞ if none).
-    pub earliest_divergence: f64,
+    pub(crate) earliest_divergence: f64,
     /// The number of replicas finished (diverged and collided ones included).
-    pub replicas: u64,
+    pub(crate) replicas: u64,
     /// The number of replicas in which some gap fell below the collision gap at some step.
-    pub collisions: u64,
+    pub(crate) collisions: u64,
     /// The earliest time of such a step (+∞ if none).
-    pub earliest_collision: f64,
+    pub(crate) earliest_collision: f64,
     /// The number of replicas that collided under the log barrier (stopped at a contact).
-    pub collided: u64,
+    pub(crate) collided: u64,
     /// The earliest time of a contact (+∞ if none).
-    pub earliest_contact: f64,
+    pub(crate) earliest_contact: f64,
+}
+
+/// Read access to the accumulators.
+impl Estimators {
+    /// Per-replica window averages of p̄.
+    pub fn window_mean_speed(&self) -> &Moments {
+        &self.window_mean_speed
+    }
+
+    /// Per-replica window averages of (p̄(t) − E p̄(t))².
+    pub fn window_mean_speed_dev2(&self) -> &Moments {
+        &self.window_mean_speed_dev2
+    }
+
+    /// Per-replica window averages of V.
+    pub fn window_speed_variance(&self) -> &Moments {
+        &self.window_speed_variance
+    }
+
+    /// Per-replica window averages of the gap variance.
+    pub fn window_gap_variance(&self) -> &Moments {
+        &self.window_gap_variance
+    }
+
+    /// Per-replica least-squares slopes of log V over the window.
+    pub fn log_v_slope(&self) -> &Moments {
+        &self.log_v_slope
+    }
+
+    /// Per-replica (p̄(T) − E p̄(T))².
+    pub fn final_dev2(&self) -> &Moments {
+        &self.final_dev2
+    }
+
+    /// Per mode j = 1..=J, per-replica road-frame phase speeds over the window.
+    pub fn wave_speed(&self) -> &[Moments] {
+        &self.wave_speed
+    }
+
+    /// Per mode j = 1..=J, per-replica window averages of |ẑ_j|² (the mode's power).
+    pub fn wave_power(&self) -> &[Moments] {
+        &self.wave_power
+    }
+
+    /// Counts of Φ((p̄(T) − E p̄(T))/sd) in [`KS_BINS`] bins.
+    pub fn ks(&self) -> &[u32] {
+        &self.ks
+    }
+
+    /// The final-time p̄.
+    pub fn hist_mean_speed(&self) -> &Histogram {
+        &self.hist_mean_speed
+    }
+
+    /// The final-time p_n − p̄, all vehicles.
+    pub fn hist_deviation(&self) -> &Histogram {
+        &self.hist_deviation
+    }
+
+    /// The final-time gaps, all vehicles.
+    pub fn hist_gap(&self) -> &Histogram {
+        &self.hist_gap
+    }
+
+    /// The number of replicas that diverged.
+    pub fn diverged(&self) -> u64 {
+        self.diverged
+    }
+
+    /// The earliest record time at which one was seen non-finite (+∞ if none).
+    pub fn earliest_divergence(&self) -> f64 {
+        self.earliest_divergence
+    }
+
+    /// The number of replicas finished (diverged and collided ones included).
+    pub fn replicas(&self) -> u64 {
+        self.replicas
+    }
+
+    /// The number of replicas in which some gap fell below the collision gap at some step.
+    pub fn collisions(&self) -> u64 {
+        self.collisions
+    }
+
+    /// The earliest time of such a step (+∞ if none).
+    pub fn earliest_collision(&self) -> f64 {
+        self.earliest_collision
+    }
+
+    /// The number of replicas that collided under the log barrier (stopped at a contact).
+    pub fn collided(&self) -> u64 {
+        self.collided
+    }
+
+    /// The earliest time of a contact (+∞ if none).
+    pub fn earliest_contact(&self) -> f64 {
+        self.earliest_contact
+    }
 }
 
 impl Estimators {

@@ -14,17 +14,19 @@ pub fn normal_cdf(z: f64) -> f64 {
 
 /// A histogram with bins fixed in advance from the predicted Gaussian law N(mean, sd²), so
 /// blocks add their counts exactly. Without a usable prediction (sd = 0 or not finite) it has
-/// no bins.
+/// no bins. The fields are closed to other crates (the bins are fixed by [`Histogram::new`]);
+/// read them through [`rows`](Histogram::rows), [`counts`](Histogram::counts) and
+/// [`total`](Histogram::total).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Histogram {
     /// The predicted mean.
-    pub mean: f64,
+    pub(crate) mean: f64,
     /// The predicted standard deviation.
-    pub sd: f64,
+    pub(crate) sd: f64,
     /// The count per bin.
-    pub counts: Vec<u64>,
+    pub(crate) counts: Vec<u64>,
     /// The number of finite values seen, inside the bins or not.
-    pub total: u64,
+    pub(crate) total: u64,
 }
 
 impl Histogram {
@@ -32,6 +34,16 @@ impl Histogram {
     pub fn new(mean: f64, sd: f64) -> Self {
         let usable = mean.is_finite() && sd.is_finite() && sd > 0.0;
         Histogram { mean, sd, counts: vec![0; if usable { BINS } else { 0 }], total: 0 }
+    }
+
+    /// The count per bin (none without a usable prediction).
+    pub fn counts(&self) -> &[u64] {
+        &self.counts
+    }
+
+    /// The number of finite values seen, inside the bins or not.
+    pub fn total(&self) -> u64 {
+        self.total
     }
 
     /// The lower edge of bin `i`.

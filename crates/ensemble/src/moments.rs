@@ -5,18 +5,20 @@
 /// Values are pushed with Welford's update and blocks are merged with Chan's formula
 /// (Chan, Golub, LeVeque 1979); non-finite values are skipped, so `count` is the number of
 /// finite values. Merging in a fixed order gives bit-identical results for any thread count.
+/// The fields are closed to other crates (only [`push`](Self::push) and [`merge`](Self::merge)
+/// keep them consistent); read them through the accessors.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Moments {
     /// The number of finite values.
-    pub count: u64,
+    pub(crate) count: u64,
     /// Their mean.
-    pub mean: f64,
+    pub(crate) mean: f64,
     /// Their sum of squared deviations from the mean.
-    pub m2: f64,
+    pub(crate) m2: f64,
     /// Their minimum (+∞ when empty).
-    pub min: f64,
+    pub(crate) min: f64,
     /// Their maximum (−∞ when empty).
-    pub max: f64,
+    pub(crate) max: f64,
 }
 
 impl Default for Moments {
@@ -58,6 +60,11 @@ impl Moments {
         self.count += other.count;
         self.min = self.min.min(other.min);
         self.max = self.max.max(other.max);
+    }
+
+    /// The number of finite values.
+    pub fn count(&self) -> u64 {
+        self.count
     }
 
     /// The mean, NaN when empty.

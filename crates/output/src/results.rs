@@ -20,7 +20,7 @@ pub fn timeseries_table(acc: &Accumulator, grid: &TimeGrid) -> Table {
             let m = acc.at(record, k);
             t.push(grid.record_time(record));
             obs.push(name.to_string());
-            count.push(m.count);
+            count.push(m.count());
             mean.push(m.mean());
             var.push(m.variance());
             min.push(m.min());
@@ -61,9 +61,9 @@ pub fn summary_rows_table(rows: &[SummaryRow]) -> Table {
 pub fn histograms_table(acc: &Accumulator) -> Table {
     let e = acc.estimators();
     let hists = [
-        ("mean_speed", &e.hist_mean_speed),
-        ("speed_deviation", &e.hist_deviation),
-        ("gap", &e.hist_gap),
+        ("mean_speed", e.hist_mean_speed()),
+        ("speed_deviation", e.hist_deviation()),
+        ("gap", e.hist_gap()),
     ];
     let (mut obs, mut lo, mut hi, mut count, mut dens, mut theory) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -171,7 +171,7 @@ pub fn cell_table(grid: &Grid, cell: u32, acc: &Accumulator, time: &TimeGrid) ->
         Table::new()
             .with("observable", Column::Utf8(OBSERVABLES.iter().map(|o| o.to_string()).collect()))
             .with("t", Column::F64(vec![time.horizon(); n]))
-            .with("count", Column::U64(m.iter().map(|m| m.count).collect()))
+            .with("count", Column::U64(m.iter().map(|m| m.count()).collect()))
             .with("mean", Column::F64(m.iter().map(|m| m.mean()).collect()))
             .with("variance", Column::F64(m.iter().map(|m| m.variance()).collect()))
             .with("std_error", Column::F64(m.iter().map(|m| m.std_error()).collect()))
