@@ -47,9 +47,16 @@ use std::time::Duration;
 
 const N: usize = 20;
 
+/// The closed loop of the seed's Fig. 3 on its ring of N = 20, L = 141.
 fn closed_loop() -> Model {
     let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
     Model::new(N, 141.0, 0.5, 1.0, 1.0, control).unwrap()
+}
+
+/// Fig. 3's closed loop on a ring of `n` at its gap h* = 7.05 (L = 7.05 n).
+fn closed_loop_ring(n: usize) -> Model {
+    let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
+    Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap()
 }
 
 /// The three models of the `model/*` benches, on Fig. 3's ring.
@@ -70,19 +77,11 @@ fn isas() -> Vec<Isa> {
 }
 
 fn ensemble(replicas: u64, horizon: f64) -> Ensemble {
-    Ensemble {
-        model: closed_loop(),
-        grid: TimeGrid::new(0.001, horizon, 0.1).unwrap(),
-        initial_speed: None,
-        perturbation: None,
-        collision_gap: 5.0,
-        seed: 1,
-        replicas,
-        stationary_from: horizon / 2.0,
-        trajectories: 0,
-        per_replica: false,
-        scheme: phcf_core::Integrator::EulerMaruyama,
-    }
+    let grid = TimeGrid::new(0.001, horizon, 0.1).unwrap();
+    Ensemble::new(closed_loop(), grid, 1, replicas)
+        .unwrap()
+        .with_collision_gap(5.0)
+        .with_stationary_from(horizon / 2.0)
 }
 
 fn run(c: &mut Criterion) {
@@ -91,7 +90,7 @@ fn run(c: &mut Criterion) {
     let kernel = std::env::var("PHCF_KERNEL").unwrap_or_else(|_| "auto".into());
     let mut g = c.benchmark_group("run");
     g.sample_size(10).measurement_time(Duration::from_secs(15));
-    g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+    g.throughput(Throughput::Elements(ens.replicas() * ens.grid().steps() * N as u64));
     for threads in [1, 2] {
         g.bench_function(format!("closed_loop_512x2000_{kernel}_threads_{threads}"), |b| {
             b.iter(|| run_once(&ens, &predictions, threads))
@@ -214,10 +213,7 @@ fn replica(c: &mut Criterion) {
     }
     // A long ring (issue 19): the same density L/N = 7.05 with N = 1000, 200 steps (the
     // same vehicle-steps as N = 20 over 10⁴), so that the per-vehicle-step figures compare.
-    let long = {
-        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        Model::new(1000, 7050.0, 0.5, 1.0, 1.0, control).unwrap()
-    };
+    let long = closed_loop_ring(1000);
     let long_scheme = Scheme::new(&long, 0.001);
     for isa in isas() {
         g.bench_function(format!("group_of_8_closed_loop_n1000_200_steps_{}", isa.name()), |b| {
@@ -263,10 +259,10 @@ fn model(c: &mut Criterion) {
             })
         });
         let ens =
-            Ensemble { model, collision_gap: model.default_collision_gap(), ..ensemble(512, 2.0) };
-        let linear = Ensemble { model: model.linearised().unwrap(), ..ens.clone() };
+            ensemble(512, 2.0).with_model(model).with_collision_gap(model.default_collision_gap());
+        let linear = ens.clone().with_model(model.linearised().unwrap());
         let predictions = Predictions::new(&linear);
-        g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+        g.throughput(Throughput::Elements(ens.replicas() * ens.grid().steps() * N as u64));
         g.bench_function(format!("run_{name}_512x2000_threads_2"), |b| {
             b.iter(|| run_once(&ens, &predictions, 2))
         });
@@ -338,10 +334,10 @@ fn baoab(c: &mut Criterion) {
             });
         }
     }
-    let ens = Ensemble { scheme: Integrator::Baoab, ..ensemble(512, 2.0) };
+    let ens = ensemble(512, 2.0).with_integrator(Integrator::Baoab);
     let predictions = Predictions::new(&ens);
     g.sample_size(10).measurement_time(Duration::from_secs(15));
-    g.throughput(Throughput::Elements(ens.replicas * ens.grid.steps() * N as u64));
+    g.throughput(Throughput::Elements(ens.replicas() * ens.grid().steps() * N as u64));
     g.bench_function("run_closed_loop_512x2000_threads_1", |b| {
         b.iter(|| run_once(&ens, &predictions, 1))
     });
@@ -351,10 +347,9 @@ fn baoab(c: &mut Criterion) {
 fn waves(c: &mut Criterion) {
     let mut g = c.benchmark_group("waves");
     for n in [20usize, 1000, 10_000] {
-        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
+        let model = closed_loop_ring(n);
         let grid = TimeGrid::new(0.1, 1.0, 0.1).unwrap();
-        let ens = Ensemble { model, grid, stationary_from: 0.0, ..ensemble(1, 1.0) };
+        let ens = ensemble(1, 1.0).with_model(model).with_grid(grid).with_stationary_from(0.0);
         let predictions = Predictions::new(&ens);
         let mut speeds = vec![0.0; n];
         ReplicaStream::new(1, 0).fill_step(&mut speeds);
@@ -364,7 +359,7 @@ fn waves(c: &mut Criterion) {
                 State::from_parts(vec![7.05; n], p, 0.0)
             })
             .collect();
-        let modes = predictions.waves.modes as u64;
+        let modes = predictions.waves().modes() as u64;
         g.throughput(Throughput::Elements(10 * modes * n as u64));
         g.bench_function(format!("record_10_n{n}_modes_{modes}"), |b| {
             b.iter(|| {
@@ -384,9 +379,8 @@ fn predictions(c: &mut Criterion) {
     let mut g = c.benchmark_group("predictions");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
     for n in [20, 10_000] {
-        let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
-        let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
-        let ens = Ensemble { model, ..ensemble(8, 5.0) };
+        let model = closed_loop_ring(n);
+        let ens = ensemble(8, 5.0).with_model(model);
         for threads in [1, 2] {
             g.bench_function(format!("n_{n}_threads_{threads}"), |b| {
                 b.iter(|| black_box(Predictions::on_threads(&ens, threads).unwrap()))
@@ -406,5 +400,5 @@ fn run_once(ens: &Ensemble, predictions: &Predictions, threads: usize) {
     let cancel = AtomicBool::new(false);
     let hooks = Hooks { progress: &|_| {}, cancel: &cancel, rows: &mut |_| Ok(()) };
     phcf_ensemble::run(ens, predictions, threads, &mut acc, hooks).unwrap();
-    black_box(acc.timeseries[acc.timeseries.len() - 1]);
+    black_box(acc.timeseries()[acc.timeseries().len() - 1]);
 }

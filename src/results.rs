@@ -71,29 +71,25 @@ pub(crate) const EXACT_NOTE: &str = "exact: the continuous-time law of the linea
 
 /// The ensemble of a scenario.
 pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {
-    Ensemble {
-        model: s.model,
-        grid: s.grid,
-        initial_speed: s.initial_speed,
-        perturbation: s.perturbation,
-        collision_gap: s.collision_gap,
-        seed: s.seed,
-        replicas: s.replicas,
-        stationary_from: s.stationary_from,
-        trajectories: trajectories.min(s.replicas),
-        per_replica,
-        scheme: s.scheme,
-    }
+    Ensemble::new(s.model, s.grid, s.seed, s.replicas)
+        .expect("the scenario validates ensemble.replicas >= 1")
+        .with_initial_speed(s.initial_speed)
+        .with_perturbation(s.perturbation)
+        .with_collision_gap(s.collision_gap)
+        .with_stationary_from(s.stationary_from)
+        .with_trajectories(trajectories)
+        .with_per_replica(per_replica)
+        .with_integrator(s.scheme)
 }
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the
 /// estimates beside theory; a warning line on stderr for each |z| > 4 and for divergence.
 pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Predictions, dir: &Path) {
-    let last = ens.grid.records() - 1;
+    let last = ens.grid().records() - 1;
     println!(
         "{} replicas, t = {}: the observables across the replicas",
-        ens.replicas,
-        ens.grid.horizon()
+        ens.replicas(),
+        ens.grid().horizon()
     );
     println!(
         "  {:<16} {:>14}   {:<12} {:>10}  {:<22} {:>8}",
@@ -108,7 +104,7 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
             m.mean(),
             m.std_error(),
             q[2],
-            m.count
+            m.count()
         );
     }
     explain::observables().iter().for_each(|l| println!("{l}"));
@@ -120,7 +116,7 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
     // A linearised theory is a small-noise approximation: its z measures the nonlinearity, so
     // it does not warn row by row (one line under the table says so instead).
     let mut linearised = false;
-    for r in summary(&acc.estimators, predictions) {
+    for r in summary(acc.estimators(), predictions) {
         linearised |= r.theory_kind == Some(TheoryKind::Linearised);
         let theory = r.theory.map_or("-".to_string(), |t| format!("{t:.6}"));
         let z = r.z.map_or("-".to_string(), |z| format!("{z:.2}"));
@@ -134,23 +130,25 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
             eprintln!("warning: {} is {z:.1} standard errors from theory", r.quantity);
         }
     }
-    if let Some(note) = &predictions.note {
+    if let Some(note) = predictions.note() {
         println!("note: {note}");
     }
     explain::estimators(ens, linearised).iter().for_each(|l| println!("{l}"));
-    let e = &acc.estimators;
-    if e.diverged > 0 {
+    let e = acc.estimators();
+    if e.diverged() > 0 {
         eprintln!(
             "warning: {} replicas diverged (non-finite state), the first at t = {}; they count \
              only up to then",
-            e.diverged, e.earliest_divergence
+            e.diverged(),
+            e.earliest_divergence()
         );
     }
-    if e.collided > 0 {
+    if e.collided() > 0 {
         eprintln!(
             "warning: {} replicas collided (a gap reached the log barrier's contact distance d), \
              the first at t = {}; they count only up to then",
-            e.collided, e.earliest_contact
+            e.collided(),
+            e.earliest_contact()
         );
     }
     println!("\nwrote {}", dir.display());

@@ -75,7 +75,7 @@ impl Saver<'_> {
 
 impl Observer for Saver<'_> {
     fn block(&mut self, block: &Accumulator, rows: &BlockRows) -> Result<(), String> {
-        let b = block.blocks.start;
+        let b = block.blocks().start;
         let mut r = Ok(());
         if !rows.trajectories.is_empty() {
             r = r.and_then(|_| {
@@ -120,7 +120,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     let mut acc = Accumulator::new(&ens, &predictions, blocks.clone());
     if args.resume {
         if let Some(saved) = work.restore()? {
-            if saved.blocks != blocks || saved.timeseries.len() != acc.timeseries.len() {
+            if saved.blocks() != blocks || saved.timeseries().len() != acc.timeseries().len() {
                 return Err(bad_input(format!(
                     "--resume {}: the checkpoint does not belong to this run",
                     args.dir.display()
@@ -130,8 +130,8 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
         }
     } else {
         let options = work::Options {
-            trajectories: ens.trajectories,
-            per_replica: ens.per_replica,
+            trajectories: ens.trajectories(),
+            per_replica: ens.per_replica(),
             shard: shard.clone(),
             partial: args.partial,
             version: env!("CARGO_PKG_VERSION").to_string(),
@@ -142,7 +142,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
         eprintln!("warning: {w}");
     }
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
-    let done = (acc.next - blocks.start) * phcf_ensemble::BLOCK;
+    let done = (acc.next() - blocks.start) * phcf_ensemble::BLOCK;
     let total = ens.block_replicas(blocks.end.max(1) - 1).end.min(s.replicas)
         - ens.block_replicas(blocks.start).start;
     let template = "{bar:40} {pos}/{len} replicas  {per_sec}  elapsed {elapsed}  ETA {eta}";
@@ -176,7 +176,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
         return Err(Fail::Interrupted(format!(
             "interrupted after {} of {} replicas; the checkpoint is in {}: continue with \
              `phcf run --resume {}`",
-            (acc.next - blocks.start) * phcf_ensemble::BLOCK,
+            (acc.next() - blocks.start) * phcf_ensemble::BLOCK,
             total,
             args.dir.display(),
             args.dir.display()
@@ -184,17 +184,17 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     }
     let out = work.out()?;
     let meta = metadata(s, &shard);
-    if ens.trajectories > 0 {
+    if ens.trajectories() > 0 {
         let f = out.join(schema::TRAJECTORIES_FILE);
         work.gather_rows("traj", &f, schema::TRAJECTORIES, &meta)?;
     }
-    if ens.per_replica {
+    if ens.per_replica() {
         work.gather_rows("reps", &out.join(schema::REPLICAS_FILE), schema::REPLICAS, &meta)?;
     }
     if args.partial {
         work.gather_blocks(&out.join(work::PARTIAL_FILE))?;
     }
-    phcf_output::write_results(&acc, &ens.grid, &predictions, &out, &meta)
+    phcf_output::write_results(&acc, ens.grid(), &predictions, &out, &meta)
         .map_err(|e| Fail::Io(e.to_string()))?;
     work.publish()?;
     if !args.quiet {

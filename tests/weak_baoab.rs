@@ -41,12 +41,12 @@ fn check_baoab(model: Model, p0: Option<f64>, seed: u64, dt: f64) {
             ("mean_speed", tr.mean_speed[i]),
         ] {
             let m = run.at(i, name);
-            assert_eq!(m.count, replicas);
+            assert_eq!(m.count(), replicas);
             let zm = mean_z(m, expected);
             assert!(zm.abs() < z_mean, "{what} t = {t}: E[{name}] vs BAOAB {expected}: z = {zm}");
         }
         let m = run.at(i, "mean_speed");
-        let zv = variance_z(m.variance(), tr.mean_speed_variance[i], m.count);
+        let zv = variance_z(m.variance(), tr.mean_speed_variance[i], m.count());
         assert!(zv.abs() < z_var, "{what} t = {t}: Var p̄ = {} vs BAOAB: z = {zv}", m.variance());
         let (v, g) = (run.at(i, "speed_variance"), run.at(i, "gap_variance"));
         let pv = (em.speed_variance[i] - tr.speed_variance[i]).abs() / v.std_error();

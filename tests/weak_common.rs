@@ -138,7 +138,7 @@ pub fn check_moments(
             ("mean_speed", theory.mean_speed[i]),
         ] {
             let m = run.at(i, name);
-            assert_eq!(m.count, replicas);
+            assert_eq!(m.count(), replicas);
             let zm = mean_z(m, expected);
             assert!(
                 zm.abs() < z,
@@ -148,7 +148,7 @@ pub fn check_moments(
             );
         }
         let m = run.at(i, "mean_speed");
-        let zv = variance_z(m.variance(), theory.mean_speed_variance[i], m.count);
+        let zv = variance_z(m.variance(), theory.mean_speed_variance[i], m.count());
         assert!(
             zv.abs() < z,
             "{what} t = {t}: Var p̄ = {} vs {label} {}: z = {zv}",
@@ -191,19 +191,13 @@ pub fn simulate_with(
     replicas: u64,
     per_replica: bool,
 ) -> Run {
-    let ens = Ensemble {
-        model,
-        grid,
-        initial_speed: p0,
-        perturbation: None,
-        collision_gap: model.default_collision_gap(),
-        seed,
-        replicas,
-        stationary_from: grid.horizon(),
-        trajectories: 0,
-        per_replica,
-        scheme,
-    };
+    let ens = Ensemble::new(model, grid, seed, replicas)
+        .unwrap()
+        .with_initial_speed(p0)
+        .with_collision_gap(model.default_collision_gap())
+        .with_stationary_from(grid.horizon())
+        .with_per_replica(per_replica)
+        .with_integrator(scheme);
     let pred = Predictions::new(&ens);
     let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
     let mut per: Vec<Vec<[f64; 6]>> =
