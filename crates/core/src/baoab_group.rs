@@ -6,7 +6,7 @@ use crate::error::ParamError;
 use crate::isa::Isa;
 use crate::params::Model;
 use crate::rng::lanes::LaneNormals;
-use crate::rows::{LANES, Lanes, lane_state_into};
+use crate::rows::{LANES, Lanes, lane_group_accessors};
 use crate::state::State;
 
 /// Up to [`LANES`] replicas with consecutive indices advanced together by [`Baoab`]
@@ -52,6 +52,8 @@ pub struct BaoabGroup {
 }
 
 impl BaoabGroup {
+    lane_group_accessors!();
+
     /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) at the uniform
     /// start of [`State::uniform`] with `initial_speed`, at step 0, for the scheme `baoab` of
     /// `model`, computed with [`Isa::current`].
@@ -109,43 +111,6 @@ impl BaoabGroup {
             pad,
             watch: [watch; LANES],
         }
-    }
-
-    /// The collision watch of lane `lane` (every step so far).
-    pub fn watch(&self, lane: usize) -> &CollisionWatch {
-        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        &self.watch[lane]
-    }
-
-    /// The number of replicas in the group.
-    pub fn lanes(&self) -> usize {
-        self.normals.lanes()
-    }
-
-    /// The number of steps done.
-    pub fn steps_done(&self) -> u64 {
-        self.step
-    }
-
-    /// Computes the group with `isa` (the values do not change).
-    ///
-    /// # Panics
-    /// If this machine does not support `isa`.
-    pub fn set_isa(&mut self, isa: Isa) {
-        self.normals.set_isa(isa);
-    }
-
-    /// The state of lane `lane`, into `state` (its buffers are reused).
-    pub fn state_into(&self, lane: usize, state: &mut State) {
-        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        lane_state_into(&self.gaps, &self.speeds, &self.lead, lane, state);
-    }
-
-    /// The state of lane `lane`.
-    pub fn state(&self, lane: usize) -> State {
-        let mut s = State { gaps: Vec::new(), speeds: Vec::new(), lead: 0.0 };
-        self.state_into(lane, &mut s);
-        s
     }
 
     /// Advances every lane by `steps` steps of `baoab` (the scheme the group was made for).

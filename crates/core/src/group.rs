@@ -6,7 +6,7 @@ use crate::error::ParamError;
 use crate::isa::Isa;
 use crate::params::Model;
 use crate::rng::lanes::{LaneDraw, LaneNormals};
-use crate::rows::{LANES, Lanes, Rows, lane_state_into};
+use crate::rows::{LANES, Lanes, Rows, lane_group_accessors};
 use crate::scheme::{Coefs, Scheme};
 use crate::simd::Real;
 use crate::state::State;
@@ -55,6 +55,8 @@ pub struct ReplicaGroup {
 }
 
 impl ReplicaGroup {
+    lane_group_accessors!();
+
     /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) at the uniform
     /// start of [`State::uniform`] with `initial_speed`, at step 0, computed with
     /// [`Isa::current`].
@@ -106,12 +108,6 @@ impl ReplicaGroup {
         }
     }
 
-    /// The collision watch of lane `lane`: collisions and contacts up to the current step.
-    pub fn watch(&self, lane: usize) -> &CollisionWatch {
-        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        &self.watch[lane]
-    }
-
     /// The watches take the step just done (its smallest gaps in `min_gap`).
     #[inline(always)]
     fn watch_step(&mut self) {
@@ -123,46 +119,15 @@ impl ReplicaGroup {
         }
     }
 
-    /// The number of replicas in the group.
-    pub fn lanes(&self) -> usize {
-        self.normals.lanes()
-    }
-
     /// The replica of lane `lane`.
     pub fn replica(&self, lane: usize) -> u32 {
         assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
         self.normals.replica(lane)
     }
 
-    /// The number of steps done.
-    pub fn steps_done(&self) -> u64 {
-        self.step
-    }
-
     /// The instruction set the group is computed with.
     pub fn isa(&self) -> Isa {
         self.normals.isa()
-    }
-
-    /// Computes the group with `isa` (the values do not change).
-    ///
-    /// # Panics
-    /// If this machine does not support `isa`.
-    pub fn set_isa(&mut self, isa: Isa) {
-        self.normals.set_isa(isa);
-    }
-
-    /// The state of lane `lane`, into `state` (its buffers are reused).
-    pub fn state_into(&self, lane: usize, state: &mut State) {
-        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        lane_state_into(&self.gaps, &self.speeds, &self.lead, lane, state);
-    }
-
-    /// The state of lane `lane`.
-    pub fn state(&self, lane: usize) -> State {
-        let mut s = State { gaps: Vec::new(), speeds: Vec::new(), lead: 0.0 };
-        self.state_into(lane, &mut s);
-        s
     }
 
     /// Advances every lane by `steps` steps of `scheme` (the scheme of the group's model).

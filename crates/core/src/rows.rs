@@ -71,3 +71,49 @@ pub(crate) fn lane_state_into(
     state.speeds.extend(speeds.iter().map(|p| p[lane]));
     state.lead = lead[lane];
 }
+
+/// The accessors every lane group ([`crate::ReplicaGroup`], [`crate::BaoabGroup`]) hands out,
+/// written once: expanded inside the `impl` block of a group whose fields `normals`
+/// (its `LaneNormals`), `step`, `gaps`, `speeds`, `lead` and `watch` (one
+/// [`crate::CollisionWatch`] per lane) are the lanes' streams, the steps done and its rows.
+macro_rules! lane_group_accessors {
+    () => {
+        /// The number of replicas in the group.
+        pub fn lanes(&self) -> usize {
+            self.normals.lanes()
+        }
+
+        /// The number of steps done.
+        pub fn steps_done(&self) -> u64 {
+            self.step
+        }
+
+        /// The collision watch of lane `lane` (every step so far).
+        pub fn watch(&self, lane: usize) -> &$crate::collision::CollisionWatch {
+            assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
+            &self.watch[lane]
+        }
+
+        /// Computes the group with `isa` (the values do not change).
+        ///
+        /// # Panics
+        /// If this machine does not support `isa`.
+        pub fn set_isa(&mut self, isa: $crate::isa::Isa) {
+            self.normals.set_isa(isa);
+        }
+
+        /// The state of lane `lane`, into `state` (its buffers are reused).
+        pub fn state_into(&self, lane: usize, state: &mut $crate::state::State) {
+            assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
+            $crate::rows::lane_state_into(&self.gaps, &self.speeds, &self.lead, lane, state);
+        }
+
+        /// The state of lane `lane`.
+        pub fn state(&self, lane: usize) -> $crate::state::State {
+            let mut s = $crate::state::State { gaps: Vec::new(), speeds: Vec::new(), lead: 0.0 };
+            self.state_into(lane, &mut s);
+            s
+        }
+    };
+}
+pub(crate) use lane_group_accessors;
