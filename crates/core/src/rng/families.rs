@@ -46,7 +46,7 @@
 //! - Two keys (two seeds, levels or cells) give unrelated streams; two derived keys coincide
 //!   with probability 2⁻⁶⁴ per pair (2⁻⁶³ for the 63-bit cell seeds).
 
-use super::philox::philox4x32_10;
+use super::philox::{block_words, philox4x32_10};
 
 /// The word 2 of the Philox counter of the exact sampler's streams (ASCII "EXAC").
 ///
@@ -92,7 +92,7 @@ pub const LEVEL_TAG: u32 = 0x4d4c_4d43;
 /// The seed of the streams of level `level` under `seed` (see [`LEVEL_TAG`]).
 pub fn level_seed(seed: u64, level: u32) -> u64 {
     let x = philox4x32_10([level, 0, 0, LEVEL_TAG], [seed as u32, (seed >> 32) as u32]);
-    u64::from(x[1]) << 32 | u64::from(x[0])
+    block_words(x)[0]
 }
 
 /// The counter word of the cell-seed family of `phcf sweep --independent-cells` ("SWEE").
@@ -109,7 +109,7 @@ pub const CELL_SEED_WORD: u32 = 0x5357_4545;
 /// [`CELL_SEED_WORD`]).
 pub fn cell_seed(seed: u64, cell: u32) -> u64 {
     let x = philox4x32_10([cell, 0, 0, CELL_SEED_WORD], [seed as u32, (seed >> 32) as u32]);
-    ((u64::from(x[1]) << 32) | u64::from(x[0])) >> 1
+    block_words(x)[0] >> 1
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! replica, step), bit for bit, whatever the [`Isa`] ([`super::families`]: the scheme's
 //! family).
 
-use super::philox::{philox_columns, philox4x32_10, round_keys};
+use super::philox::{block_words, fill_bytes, philox_columns, philox4x32_10, round_keys};
 use super::ziggurat;
 use crate::isa::Isa;
 use crate::rows::{LANES, Lanes, Rows};
@@ -618,15 +618,16 @@ impl TryRng for LaneWords<'_> {
         let [lo, hi, r] = self.ctr;
         let x = philox4x32_10([self.next_block, lo, hi, r], self.key);
         self.next_block = self.next_block.wrapping_add(1);
-        self.spare = Some(u64::from(x[3]) << 32 | u64::from(x[2]));
-        Ok(u64::from(x[1]) << 32 | u64::from(x[0]))
+        let [w0, w1] = block_words(x);
+        self.spare = Some(w1);
+        Ok(w0)
     }
 
     fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
-        for chunk in dst.chunks_mut(8) {
+        fill_bytes(dst, || {
             let Ok(w) = self.try_next_u64();
-            chunk.copy_from_slice(&w.to_le_bytes()[..chunk.len()]);
-        }
+            w
+        });
         Ok(())
     }
 }

@@ -35,6 +35,21 @@ pub fn philox4x32_10(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
     c
 }
 
+/// The two 64-bit words of a block, in the order every stream takes them:
+/// `x[1]·2³² + x[0]`, then `x[3]·2³² + x[2]`.
+#[inline(always)]
+pub(crate) fn block_words(x: [u32; 4]) -> [u64; 2] {
+    [u64::from(x[1]) << 32 | u64::from(x[0]), u64::from(x[3]) << 32 | u64::from(x[2])]
+}
+
+/// Fills `dst` with the words of `next`, eight little-endian bytes a word (the last one cut
+/// short): how every word source of phcf hands out bytes.
+pub(crate) fn fill_bytes(dst: &mut [u8], mut next: impl FnMut() -> u64) {
+    for chunk in dst.chunks_mut(8) {
+        chunk.copy_from_slice(&next().to_le_bytes()[..chunk.len()]);
+    }
+}
+
 /// Four blocks of Philox4x32-10 at once, `LANES` independent counters under one key: the
 /// same values as four calls of [`philox4x32_10`], computed round by round across the lanes
 /// so the multiplications pipeline (and vectorise).

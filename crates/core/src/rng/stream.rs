@@ -277,10 +277,7 @@ impl TryRng for ReplicaStream {
     }
 
     fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
-        for chunk in dst.chunks_mut(8) {
-            let w = self.word().to_le_bytes();
-            chunk.copy_from_slice(&w[..chunk.len()]);
-        }
+        philox::fill_bytes(dst, || self.word());
         Ok(())
     }
 }

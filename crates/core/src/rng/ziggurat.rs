@@ -182,10 +182,10 @@ impl<R: TryRng<Error = Infallible>> TryRng for Replay<'_, R> {
 
     fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
         // rand_distr's normal never asks for bytes; kept word-consistent anyway.
-        for chunk in dst.chunks_mut(8) {
+        super::philox::fill_bytes(dst, || {
             let Ok(w) = self.try_next_u64();
-            chunk.copy_from_slice(&w.to_le_bytes()[..chunk.len()]);
-        }
+            w
+        });
         Ok(())
     }
 }
