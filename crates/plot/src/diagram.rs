@@ -9,6 +9,7 @@ use crate::style::{Area, DrawResult, Swatch, Tx, legend_row, register_fonts, tit
 use crate::sweep::{Sweep, SweepEngine};
 use crate::zero_line::{lin, zero_line};
 use phcf_output::schema::SWEEP_FILE;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -112,7 +113,27 @@ impl Diagram {
         let f: Vec<Vec<f64>> = self.fine.iter().map(|row| row.iter().map(pick).collect()).collect();
         zero_line(self.x, self.y, &f)
     }
+
+    /// The chart of either diagram on `area`, over the diagram's ranges: `right` pixels of
+    /// margin on the right and `y_labels` pixels of y labels (the rest is the same in both).
+    pub(crate) fn chart<'a, DB: DrawingBackend>(
+        &self,
+        area: &'a Area<DB>,
+        right: u32,
+        y_labels: u32,
+    ) -> Result<DiagramChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+        ChartBuilder::on(area)
+            .margin(12)
+            .margin_right(right)
+            .x_label_area_size(48)
+            .y_label_area_size(y_labels)
+            .build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1)
+    }
 }
+
+/// The chart of a stability diagram: the swept key(s) against the quantity or the second key.
+pub(crate) type DiagramChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 impl Draw for Diagram {
     fn draw<DB: DrawingBackend>(&self, root: &Area<DB>, tx: Tx) -> DrawResult

@@ -25,12 +25,7 @@ impl Diagram {
     {
         let s = &self.sweep;
         let (plot, bar) = body.split_horizontally(body.dim_in_pixel().0 - 130);
-        let mut chart = ChartBuilder::on(&plot)
-            .margin(12)
-            .margin_right(24)
-            .x_label_area_size(48)
-            .y_label_area_size(70)
-            .build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1)?;
+        let mut chart = self.chart(&plot, 24, 70)?;
         chart
             .configure_mesh()
             .disable_mesh()

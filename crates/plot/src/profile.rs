@@ -18,12 +18,7 @@ impl Diagram {
         DB::ErrorType: 'static,
     {
         let s = &self.sweep;
-        let mut chart = ChartBuilder::on(body)
-            .margin(12)
-            .margin_right(30)
-            .x_label_area_size(48)
-            .y_label_area_size(90)
-            .build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1)?;
+        let mut chart = self.chart(body, 30, 90)?;
         chart
             .configure_mesh()
             .light_line_style(WHITE.mix(0.0))
