@@ -6,7 +6,7 @@ use crate::error::ParamError;
 use crate::isa::Isa;
 use crate::params::Model;
 use crate::rng::lanes::LaneNormals;
-use crate::rows::{LANES, Lanes, lane_group_accessors};
+use crate::rows::{LANES, Lanes, lane_group_accessors, lane_start};
 use crate::state::State;
 
 /// Up to [`LANES`] replicas with consecutive indices advanced together by [`Baoab`]
@@ -91,15 +91,12 @@ impl BaoabGroup {
         first: u32,
         lanes: usize,
     ) -> Self {
+        let (normals, watch) = lane_start(model, start, collision_gap, seed, first, lanes);
         let n = model.vehicles();
-        let normals = LaneNormals::new(seed, first, lanes, n);
-        assert_eq!(start.vehicles(), n, "a start of N = {n} vehicles");
         let gaps: Vec<Lanes> = start.gaps.iter().map(|&g| [g; LANES]).collect();
         let mut force = vec![[0.0; LANES]; n];
         baoab.forces(&gaps, &mut force);
         let pad = vec![[0.0; LANES]; n + 2 * baoab.band()];
-        let mut watch = CollisionWatch::new(model, collision_gap);
-        watch.observe_state(0, start);
         BaoabGroup {
             normals,
             step: 0,
@@ -109,7 +106,7 @@ impl BaoabGroup {
             force,
             xi_pad: pad.clone(),
             pad,
-            watch: [watch; LANES],
+            watch,
         }
     }
 

@@ -6,7 +6,7 @@ use crate::error::ParamError;
 use crate::isa::Isa;
 use crate::params::Model;
 use crate::rng::lanes::{LaneDraw, LaneNormals};
-use crate::rows::{LANES, Lanes, Rows, lane_group_accessors};
+use crate::rows::{LANES, Lanes, Rows, lane_group_accessors, lane_start};
 use crate::scheme::{Coefs, Scheme};
 use crate::simd::Real;
 use crate::state::State;
@@ -92,11 +92,7 @@ impl ReplicaGroup {
         first: u32,
         lanes: usize,
     ) -> Self {
-        let n = model.vehicles();
-        let normals = LaneNormals::new(seed, first, lanes, n);
-        assert_eq!(start.vehicles(), n, "a start of N = {n} vehicles");
-        let mut watch = CollisionWatch::new(model, collision_gap);
-        watch.observe_state(0, start);
+        let (normals, watch) = lane_start(model, start, collision_gap, seed, first, lanes);
         ReplicaGroup {
             normals,
             step: 0,
@@ -104,7 +100,7 @@ impl ReplicaGroup {
             speeds: start.speeds.iter().map(|&p| [p; LANES]).collect(),
             lead: [start.lead; LANES],
             min_gap: [f64::INFINITY; LANES],
-            watch: [watch; LANES],
+            watch,
         }
     }
 

@@ -72,6 +72,28 @@ pub(crate) fn lane_state_into(
     state.lead = lead[lane];
 }
 
+/// The streams and the collision watches (one per lane, having seen `start` at step 0) of a
+/// new group of replicas `first .. first + lanes` of `seed`: how every group starts.
+///
+/// # Panics
+/// If `lanes` is not in 1..=[`LANES`], the replica indices pass 2³² − 1, or `start` does not
+/// have the model's N vehicles.
+pub(crate) fn lane_start(
+    model: &crate::params::Model,
+    start: &State,
+    collision_gap: f64,
+    seed: u64,
+    first: u32,
+    lanes: usize,
+) -> (crate::rng::lanes::LaneNormals, [crate::collision::CollisionWatch; LANES]) {
+    let n = model.vehicles();
+    let normals = crate::rng::lanes::LaneNormals::new(seed, first, lanes, n);
+    assert_eq!(start.vehicles(), n, "a start of N = {n} vehicles");
+    let mut watch = crate::collision::CollisionWatch::new(model, collision_gap);
+    watch.observe_state(0, start);
+    (normals, [watch; LANES])
+}
+
 /// The accessors every lane group ([`crate::ReplicaGroup`], [`crate::BaoabGroup`]) hands out,
 /// written once: expanded inside the `impl` block of a group whose fields `normals`
 /// (its `LaneNormals`), `step`, `gaps`, `speeds`, `lead` and `watch` (one
