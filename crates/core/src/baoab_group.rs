@@ -6,7 +6,7 @@ use crate::error::ParamError;
 use crate::isa::Isa;
 use crate::params::Model;
 use crate::rng::lanes::LaneNormals;
-use crate::rows::{LANES, Lanes, lane_state_into};
+use crate::rows::{LANES, Lanes, lane_group_accessors, lane_start};
 use crate::state::State;
 
 /// Up to [`LANES`] replicas with consecutive indices advanced together by [`Baoab`]
@@ -52,6 +52,8 @@ pub struct BaoabGroup {
 }
 
 impl BaoabGroup {
+    lane_group_accessors!();
+
     /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) at the uniform
     /// start of [`State::uniform`] with `initial_speed`, at step 0, for the scheme `baoab` of
     /// `model`, computed with [`Isa::current`].
@@ -89,15 +91,12 @@ impl BaoabGroup {
         first: u32,
         lanes: usize,
     ) -> Self {
+        let (normals, watch) = lane_start(model, start, collision_gap, seed, first, lanes);
         let n = model.vehicles();
-        let normals = LaneNormals::new(seed, first, lanes, n);
-        assert_eq!(start.vehicles(), n, "a start of N = {n} vehicles");
         let gaps: Vec<Lanes> = start.gaps.iter().map(|&g| [g; LANES]).collect();
         let mut force = vec![[0.0; LANES]; n];
         baoab.forces(&gaps, &mut force);
         let pad = vec![[0.0; LANES]; n + 2 * baoab.band()];
-        let mut watch = CollisionWatch::new(model, collision_gap);
-        watch.observe_state(0, start);
         BaoabGroup {
             normals,
             step: 0,
@@ -107,45 +106,8 @@ impl BaoabGroup {
             force,
             xi_pad: pad.clone(),
             pad,
-            watch: [watch; LANES],
+            watch,
         }
-    }
-
-    /// The collision watch of lane `lane` (every step so far).
-    pub fn watch(&self, lane: usize) -> &CollisionWatch {
-        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        &self.watch[lane]
-    }
-
-    /// The number of replicas in the group.
-    pub fn lanes(&self) -> usize {
-        self.normals.lanes()
-    }
-
-    /// The number of steps done.
-    pub fn steps_done(&self) -> u64 {
-        self.step
-    }
-
-    /// Computes the group with `isa` (the values do not change).
-    ///
-    /// # Panics
-    /// If this machine does not support `isa`.
-    pub fn set_isa(&mut self, isa: Isa) {
-        self.normals.set_isa(isa);
-    }
-
-    /// The state of lane `lane`, into `state` (its buffers are reused).
-    pub fn state_into(&self, lane: usize, state: &mut State) {
-        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        lane_state_into(&self.gaps, &self.speeds, &self.lead, lane, state);
-    }
-
-    /// The state of lane `lane`.
-    pub fn state(&self, lane: usize) -> State {
-        let mut s = State { gaps: Vec::new(), speeds: Vec::new(), lead: 0.0 };
-        self.state_into(lane, &mut s);
-        s
     }
 
     /// Advances every lane by `steps` steps of `baoab` (the scheme the group was made for).

@@ -6,7 +6,7 @@ use crate::error::ParamError;
 use crate::isa::Isa;
 use crate::params::Model;
 use crate::rng::lanes::{LaneDraw, LaneNormals};
-use crate::rows::{LANES, Lanes, Rows, lane_state_into};
+use crate::rows::{LANES, Lanes, Rows, lane_group_accessors, lane_start};
 use crate::scheme::{Coefs, Scheme};
 use crate::simd::Real;
 use crate::state::State;
@@ -55,6 +55,8 @@ pub struct ReplicaGroup {
 }
 
 impl ReplicaGroup {
+    lane_group_accessors!();
+
     /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) at the uniform
     /// start of [`State::uniform`] with `initial_speed`, at step 0, computed with
     /// [`Isa::current`].
@@ -90,11 +92,7 @@ impl ReplicaGroup {
         first: u32,
         lanes: usize,
     ) -> Self {
-        let n = model.vehicles();
-        let normals = LaneNormals::new(seed, first, lanes, n);
-        assert_eq!(start.vehicles(), n, "a start of N = {n} vehicles");
-        let mut watch = CollisionWatch::new(model, collision_gap);
-        watch.observe_state(0, start);
+        let (normals, watch) = lane_start(model, start, collision_gap, seed, first, lanes);
         ReplicaGroup {
             normals,
             step: 0,
@@ -102,14 +100,8 @@ impl ReplicaGroup {
             speeds: start.speeds.iter().map(|&p| [p; LANES]).collect(),
             lead: [start.lead; LANES],
             min_gap: [f64::INFINITY; LANES],
-            watch: [watch; LANES],
+            watch,
         }
-    }
-
-    /// The collision watch of lane `lane`: collisions and contacts up to the current step.
-    pub fn watch(&self, lane: usize) -> &CollisionWatch {
-        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        &self.watch[lane]
     }
 
     /// The watches take the step just done (its smallest gaps in `min_gap`).
@@ -123,46 +115,15 @@ impl ReplicaGroup {
         }
     }
 
-    /// The number of replicas in the group.
-    pub fn lanes(&self) -> usize {
-        self.normals.lanes()
-    }
-
     /// The replica of lane `lane`.
     pub fn replica(&self, lane: usize) -> u32 {
         assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
         self.normals.replica(lane)
     }
 
-    /// The number of steps done.
-    pub fn steps_done(&self) -> u64 {
-        self.step
-    }
-
     /// The instruction set the group is computed with.
     pub fn isa(&self) -> Isa {
         self.normals.isa()
-    }
-
-    /// Computes the group with `isa` (the values do not change).
-    ///
-    /// # Panics
-    /// If this machine does not support `isa`.
-    pub fn set_isa(&mut self, isa: Isa) {
-        self.normals.set_isa(isa);
-    }
-
-    /// The state of lane `lane`, into `state` (its buffers are reused).
-    pub fn state_into(&self, lane: usize, state: &mut State) {
-        assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
-        lane_state_into(&self.gaps, &self.speeds, &self.lead, lane, state);
-    }
-
-    /// The state of lane `lane`.
-    pub fn state(&self, lane: usize) -> State {
-        let mut s = State { gaps: Vec::new(), speeds: Vec::new(), lead: 0.0 };
-        self.state_into(lane, &mut s);
-        s
     }
 
     /// Advances every lane by `steps` steps of `scheme` (the scheme of the group's model).

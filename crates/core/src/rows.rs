@@ -71,3 +71,71 @@ pub(crate) fn lane_state_into(
     state.speeds.extend(speeds.iter().map(|p| p[lane]));
     state.lead = lead[lane];
 }
+
+/// The streams and the collision watches (one per lane, having seen `start` at step 0) of a
+/// new group of replicas `first .. first + lanes` of `seed`: how every group starts.
+///
+/// # Panics
+/// If `lanes` is not in 1..=[`LANES`], the replica indices pass 2³² − 1, or `start` does not
+/// have the model's N vehicles.
+pub(crate) fn lane_start(
+    model: &crate::params::Model,
+    start: &State,
+    collision_gap: f64,
+    seed: u64,
+    first: u32,
+    lanes: usize,
+) -> (crate::rng::lanes::LaneNormals, [crate::collision::CollisionWatch; LANES]) {
+    let n = model.vehicles();
+    let normals = crate::rng::lanes::LaneNormals::new(seed, first, lanes, n);
+    assert_eq!(start.vehicles(), n, "a start of N = {n} vehicles");
+    let mut watch = crate::collision::CollisionWatch::new(model, collision_gap);
+    watch.observe_state(0, start);
+    (normals, [watch; LANES])
+}
+
+/// The accessors every lane group ([`crate::ReplicaGroup`], [`crate::BaoabGroup`]) hands out,
+/// written once: expanded inside the `impl` block of a group whose fields `normals`
+/// (its `LaneNormals`), `step`, `gaps`, `speeds`, `lead` and `watch` (one
+/// [`crate::CollisionWatch`] per lane) are the lanes' streams, the steps done and its rows.
+macro_rules! lane_group_accessors {
+    () => {
+        /// The number of replicas in the group.
+        pub fn lanes(&self) -> usize {
+            self.normals.lanes()
+        }
+
+        /// The number of steps done.
+        pub fn steps_done(&self) -> u64 {
+            self.step
+        }
+
+        /// The collision watch of lane `lane` (every step so far).
+        pub fn watch(&self, lane: usize) -> &$crate::collision::CollisionWatch {
+            assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
+            &self.watch[lane]
+        }
+
+        /// Computes the group with `isa` (the values do not change).
+        ///
+        /// # Panics
+        /// If this machine does not support `isa`.
+        pub fn set_isa(&mut self, isa: $crate::isa::Isa) {
+            self.normals.set_isa(isa);
+        }
+
+        /// The state of lane `lane`, into `state` (its buffers are reused).
+        pub fn state_into(&self, lane: usize, state: &mut $crate::state::State) {
+            assert!(lane < self.lanes(), "lane {lane} of a group of {}", self.lanes());
+            $crate::rows::lane_state_into(&self.gaps, &self.speeds, &self.lead, lane, state);
+        }
+
+        /// The state of lane `lane`.
+        pub fn state(&self, lane: usize) -> $crate::state::State {
+            let mut s = $crate::state::State { gaps: Vec::new(), speeds: Vec::new(), lead: 0.0 };
+            self.state_into(lane, &mut s);
+            s
+        }
+    };
+}
+pub(crate) use lane_group_accessors;
