@@ -37,8 +37,8 @@
 //! `cargo bench --bench kernels` runs them; BENCHMARKS.md holds the figures.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use phcf_core::{
-    Baoab, BaoabGroup, Control, Integrator, Isa, LANES, Model, Potential, ReplicaGroup,
-    ReplicaStream, Scheme, SpeedFunction, State, TimeGrid, philox4x32_10,
+    Baoab, BaoabGroup, Control, EulerMaruyama, Integrator, Isa, LANES, Model, Potential,
+    ReplicaGroup, ReplicaStream, SpeedFunction, State, TimeGrid, philox4x32_10,
 };
 use phcf_ensemble::{Accumulator, Ensemble, Hooks, Predictions, QuantileSketch};
 use std::hint::black_box;
@@ -147,7 +147,7 @@ fn generator(c: &mut Criterion) {
 
 fn step(c: &mut Criterion) {
     let model = closed_loop();
-    let scheme = Scheme::new(&model, 0.001);
+    let scheme = EulerMaruyama::new(&model, 0.001);
     let mut g = c.benchmark_group("step");
     g.throughput(Throughput::Elements(64 * N as u64));
     let xi: Vec<f64> = (0..N).map(|n| 0.01 * (n as f64 - 9.5)).collect();
@@ -184,7 +184,7 @@ fn step(c: &mut Criterion) {
 
 fn replica(c: &mut Criterion) {
     let model = closed_loop();
-    let scheme = Scheme::new(&model, 0.001);
+    let scheme = EulerMaruyama::new(&model, 0.001);
     let steps = 10_000u64;
     let mut g = c.benchmark_group("replica");
     g.throughput(Throughput::Elements(steps * N as u64));
@@ -214,7 +214,7 @@ fn replica(c: &mut Criterion) {
     // A long ring (issue 19): the same density L/N = 7.05 with N = 1000, 200 steps (the
     // same vehicle-steps as N = 20 over 10⁴), so that the per-vehicle-step figures compare.
     let long = closed_loop_ring(1000);
-    let long_scheme = Scheme::new(&long, 0.001);
+    let long_scheme = EulerMaruyama::new(&long, 0.001);
     for isa in isas() {
         g.bench_function(format!("group_of_8_closed_loop_n1000_200_steps_{}", isa.name()), |b| {
             b.iter(|| {
@@ -233,7 +233,7 @@ fn model(c: &mut Criterion) {
     let mut g = c.benchmark_group("model");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
     for (name, model) in models() {
-        let scheme = Scheme::new(&model, 0.001);
+        let scheme = EulerMaruyama::new(&model, 0.001);
         g.throughput(Throughput::Elements(steps * (N * LANES) as u64));
         for isa in isas() {
             g.bench_function(format!("group_of_8_{name}_n20_1e4_steps_{}", isa.name()), |b| {

@@ -12,7 +12,7 @@
 //!
 //! `cargo run --release --example kernel_parts -- 20 100 1000 10000` (`KERNEL_PARTS_ISA=avx512`
 //! for one instruction set only, e.g. under `perf record`).
-use phcf_core::{Baoab, BaoabGroup, Control, Isa, LANES, Model, ReplicaGroup, Scheme};
+use phcf_core::{Baoab, BaoabGroup, Control, EulerMaruyama, Isa, LANES, Model, ReplicaGroup};
 use std::hint::black_box;
 
 /// The thread's CPU time in ns.
@@ -45,7 +45,7 @@ fn main() {
     for n in ns {
         let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
         let model = Model::new(n, 7.05 * n as f64, 0.5, 1.0, 1.0, control).unwrap();
-        let scheme = Scheme::new(&model, 0.001);
+        let scheme = EulerMaruyama::new(&model, 0.001);
         let baoab = Baoab::new(&model, 0.001);
         let steps = (200_000 / n as u64).max(20);
         let units = (steps * (n * LANES) as u64) as f64;

@@ -5,7 +5,9 @@
 
 use crate::util::fig3_ring;
 use crate::weak_common::threads;
-use phcf_core::{Control, Model, Potential, ReplicaStream, Scheme, SpeedFunction, State, TimeGrid};
+use phcf_core::{
+    Control, EulerMaruyama, Model, Potential, ReplicaStream, SpeedFunction, State, TimeGrid,
+};
 use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
 use phcf_theory::Complex;
 use std::sync::atomic::AtomicBool;
@@ -48,7 +50,7 @@ fn run(ens: &Ensemble) -> (Accumulator, Vec<Vec<[f64; 6]>>) {
 }
 
 /// `Ensemble::perturbation` starts every replica from `State::perturbed`: at σ = 0 every
-/// replica's observables at every record are those of `Scheme::step` run from it (exactly:
+/// replica's observables at every record are those of `EulerMaruyama::step` run from it (exactly:
 /// the same operations), for bando and for the log barrier.
 #[test]
 fn the_runner_starts_from_the_perturbed_state() {
@@ -60,7 +62,7 @@ fn the_runner_starts_from_the_perturbed_state() {
         let ens = ensemble(model, grid, 10, 1).with_perturbation(Some((2, 0.3)));
         let (_, rows) = run(&ens);
         let mut s = State::perturbed(&model, None, 2, 0.3).unwrap();
-        let scheme = Scheme::new(&model, grid.dt());
+        let scheme = EulerMaruyama::new(&model, grid.dt());
         let xi = vec![0.0; 10];
         for record in 0..grid.records() {
             if record > 0 {
@@ -78,10 +80,10 @@ fn the_runner_starts_from_the_perturbed_state() {
 }
 
 /// The collision state of one replica computed in the test from its per-step states
-/// (`ReplicaStream` + `Scheme::step`, the minimum gap taken here from the state): the first
+/// (`ReplicaStream` + `EulerMaruyama::step`, the minimum gap taken here from the state): the first
 /// step with a gap below `c` (or at contact), and the step of the contact (gap ≤ d), if any.
 fn collisions_by_hand(ens: &Ensemble, r: u32, c: f64, d: f64) -> (Option<u64>, Option<u64>) {
-    let scheme = Scheme::new(ens.model(), ens.grid().dt());
+    let scheme = EulerMaruyama::new(ens.model(), ens.grid().dt());
     let mut s = ens.start().unwrap();
     let mut stream = ReplicaStream::new(ens.seed(), r);
     let mut xi = vec![0.0; ens.model().vehicles()];
@@ -249,7 +251,7 @@ fn bando_is_the_optimal_velocity_model_of_1995() {
         let control = Control::feedback(a, bando_1995()).unwrap();
         let model = Model::new(20, 40.0, 0.0, 0.0, 0.1, control).unwrap();
         let dt = 0.01;
-        let scheme = Scheme::new(&model, dt);
+        let scheme = EulerMaruyama::new(&model, dt);
         let mut s = State::perturbed(&model, None, 1, 0.1).unwrap();
         let mut stream = ReplicaStream::new(7, 0);
         let mut xi = vec![0.0; 20];
@@ -385,7 +387,7 @@ fn small_perturbations_follow_the_linearised_scheme() {
                 let next = m * powers[powers.len() - 1];
                 powers.push(next);
             }
-            let scheme = Scheme::new(&model, dt);
+            let scheme = EulerMaruyama::new(&model, dt);
             let mut s = State::perturbed(&model, None, j, eps).unwrap();
             let z0 = mode_of(&s, h, p, j);
             let mut b = Vec::with_capacity(steps);

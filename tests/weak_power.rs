@@ -29,7 +29,7 @@
 //! the balance becomes the Itô one.
 
 use crate::weak_common::*;
-use phcf_core::{Control, Model, ReplicaStream, Scheme, State, TimeGrid};
+use phcf_core::{Control, EulerMaruyama, Model, ReplicaStream, State, TimeGrid};
 use phcf_theory::{continuous, euler_maruyama, power};
 
 /// H = ½|p|² + ½α²|Δq|² of a state.
@@ -76,7 +76,7 @@ fn balances(
     seed: u64,
     replicas: u32,
 ) -> Vec<Vec<[f64; 3]>> {
-    let scheme = Scheme::new(model, grid.dt());
+    let scheme = EulerMaruyama::new(model, grid.dt());
     let dt = grid.dt();
     let one = |r: u32| -> Vec<[f64; 3]> {
         let mut s = State::uniform(model, Some(p0)).unwrap();

@@ -3,11 +3,11 @@
 
 use crate::collision::CollisionWatch;
 use crate::error::ParamError;
+use crate::euler_maruyama::{Coefs, EulerMaruyama};
 use crate::isa::Isa;
 use crate::params::Model;
 use crate::rng::lanes::{LaneDraw, LaneNormals};
 use crate::rows::{LANES, Lanes, Rows, lane_group_accessors, lane_start};
-use crate::scheme::{Coefs, Scheme};
 use crate::simd::Real;
 use crate::state::State;
 use crate::terms::{Interaction, Steering, with_terms};
@@ -17,16 +17,16 @@ use crate::terms::{Interaction, Steering, with_terms};
 ///
 /// Each step draws the normals of every lane at once (Philox and the ziggurat's common case
 /// across lanes, the rare lanes where a draw needs more words redone in scalar code), and then
-/// runs the kernel of [`Scheme`] across lanes. The normals are those of
+/// runs the kernel of [`EulerMaruyama`] across lanes. The normals are those of
 /// [`crate::ReplicaStream`] for the same (seed, replica, step), and the kernel performs the
-/// same IEEE-754 operations in the same order as [`Scheme::step`], so **every lane is
+/// same IEEE-754 operations in the same order as [`EulerMaruyama::step`], so **every lane is
 /// bit-identical to the replica run alone**, whatever the [`Isa`].
 ///
 /// ```
-/// use phcf_core::{Control, Model, ReplicaGroup, ReplicaStream, Scheme, State};
+/// use phcf_core::{Control, Model, ReplicaGroup, ReplicaStream, EulerMaruyama, State};
 ///
 /// let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0)?)?;
-/// let scheme = Scheme::new(&model, 0.001);
+/// let scheme = EulerMaruyama::new(&model, 0.001);
 /// let mut group = ReplicaGroup::new(&model, None, 42, 100, 8)?; // seed 42, replicas 100..108
 /// group.advance(&scheme, 1000);
 ///
@@ -127,7 +127,7 @@ impl ReplicaGroup {
     }
 
     /// Advances every lane by `steps` steps of `scheme` (the scheme of the group's model).
-    pub fn advance(&mut self, scheme: &Scheme, steps: u64) {
+    pub fn advance(&mut self, scheme: &EulerMaruyama, steps: u64) {
         #[cfg(target_arch = "x86_64")]
         use x86::{steps_avx2, steps_avx512, steps_sse2};
         let kinds = scheme.kinds();
@@ -154,13 +154,13 @@ impl ReplicaGroup {
     }
 
     /// Advances the state of every lane by one step of `scheme` with the normals `xi`
-    /// (`[vehicle][lane]`) instead of the group's own, as [`Scheme::step`] does for one
+    /// (`[vehicle][lane]`) instead of the group's own, as [`EulerMaruyama::step`] does for one
     /// replica, and returns the smallest new gap of every lane; the streams and the collision
     /// watches do not move.
     ///
     /// # Panics
     /// If `xi` does not have one row per vehicle.
-    pub fn step_with(&mut self, scheme: &Scheme, xi: &[[f64; LANES]]) -> [f64; LANES] {
+    pub fn step_with(&mut self, scheme: &EulerMaruyama, xi: &[[f64; LANES]]) -> [f64; LANES] {
         assert_eq!(xi.len(), self.speeds.len(), "one row of normals per vehicle");
         let isa = self.isa();
         let ReplicaGroup { speeds, gaps, lead, min_gap, .. } = self;
@@ -189,7 +189,7 @@ impl ReplicaGroup {
 #[inline(always)]
 unsafe fn steps<V: LaneDraw, I: Interaction, C: Steering>(
     g: &mut ReplicaGroup,
-    scheme: &Scheme,
+    scheme: &EulerMaruyama,
     steps: u64,
 ) {
     let k = Coefs::<V>::of(scheme);
@@ -208,7 +208,11 @@ type StateRows<'a> = (&'a mut [Lanes], &'a mut [Lanes], &'a mut Lanes, &'a mut L
 
 /// The [`kernel`] alone on vectors `V`, the model class of `scheme` chosen once.
 #[inline(always)]
-fn kernel_of<V: Real>(scheme: &Scheme, (speeds, gaps, lead, min_gap): StateRows, xi: &[Lanes]) {
+fn kernel_of<V: Real>(
+    scheme: &EulerMaruyama,
+    (speeds, gaps, lead, min_gap): StateRows,
+    xi: &[Lanes],
+) {
     let k = Coefs::<V>::of(scheme);
     with_terms!(scheme.kinds(), kernel::<V>(&k, speeds, gaps, lead, min_gap, xi))
 }
@@ -283,14 +287,16 @@ fn kernel<V: Real, I: Interaction, C: Steering>(
 /// `#[target_feature]` wrappers of [`steps`] and [`kernel_of`] (vectors of 2, 4 and 8 doubles).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Interaction, Lanes, ReplicaGroup, Scheme, StateRows, Steering, kernel_of, steps};
+    use super::{
+        EulerMaruyama, Interaction, Lanes, ReplicaGroup, StateRows, Steering, kernel_of, steps,
+    };
     pub(super) use crate::simd::x86::{F64x2, F64x4, F64x8};
 
     /// [`steps`] with SSE2 (the x86-64 baseline).
     #[target_feature(enable = "sse2")]
     pub(super) fn steps_sse2<I: Interaction, C: Steering>(
         g: &mut ReplicaGroup,
-        scheme: &Scheme,
+        scheme: &EulerMaruyama,
         n: u64,
     ) {
         // SAFETY: this function is compiled for SSE2, so this machine runs it.
@@ -301,7 +307,7 @@ mod x86 {
     #[target_feature(enable = "avx2")]
     pub(super) fn steps_avx2<I: Interaction, C: Steering>(
         g: &mut ReplicaGroup,
-        scheme: &Scheme,
+        scheme: &EulerMaruyama,
         n: u64,
     ) {
         // SAFETY: this function is compiled for AVX2, so this machine runs it.
@@ -312,7 +318,7 @@ mod x86 {
     #[target_feature(enable = "avx512f")]
     pub(super) fn steps_avx512<I: Interaction, C: Steering>(
         g: &mut ReplicaGroup,
-        scheme: &Scheme,
+        scheme: &EulerMaruyama,
         n: u64,
     ) {
         // SAFETY: this function is compiled for AVX-512F, so this machine runs it.
@@ -321,13 +327,13 @@ mod x86 {
 
     /// [`kernel_of`] with AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) fn kernel_avx2(scheme: &Scheme, rows: StateRows, xi: &[Lanes]) {
+    pub(super) fn kernel_avx2(scheme: &EulerMaruyama, rows: StateRows, xi: &[Lanes]) {
         kernel_of::<F64x4>(scheme, rows, xi)
     }
 
     /// [`kernel_of`] with AVX-512F.
     #[target_feature(enable = "avx512f")]
-    pub(super) fn kernel_avx512(scheme: &Scheme, rows: StateRows, xi: &[Lanes]) {
+    pub(super) fn kernel_avx512(scheme: &EulerMaruyama, rows: StateRows, xi: &[Lanes]) {
         kernel_of::<F64x8>(scheme, rows, xi)
     }
 }
@@ -369,7 +375,7 @@ mod tests {
             .collect()
     }
 
-    /// Every lane equals its replica run alone (ReplicaStream + Scheme::step) bit for bit, at
+    /// Every lane equals its replica run alone (ReplicaStream + EulerMaruyama::step) bit for bit, at
     /// every step, for every potential × control, instruction set, lane count and odd and
     /// even N, and so does its collision watch (a collision gap of 6.7 below L/N = 7.05 is
     /// crossed at different steps in different lanes; the weak barrier κ = 0.02, d = 6.6 is
@@ -381,7 +387,7 @@ mod tests {
         for isa in isas() {
             for (n, lanes) in [(20, 8), (7, 5), (2, 1), (33, 8)] {
                 for model in models(n) {
-                    let scheme = Scheme::new(&model, 0.01);
+                    let scheme = EulerMaruyama::new(&model, 0.01);
                     let start = State::perturbed(&model, None, 1, 0.2).unwrap();
                     let mut group = ReplicaGroup::from_state(&model, &start, 6.7, 99, 1000, lanes);
                     group.set_isa(isa);
@@ -441,11 +447,11 @@ mod tests {
         assert!(collisions > 0 && contacts > 0, "{collisions} collisions, {contacts} contacts");
     }
 
-    /// `normals(step)` is the lanes' streams at that step; `step_with` is `Scheme::step`.
+    /// `normals(step)` is the lanes' streams at that step; `step_with` is `EulerMaruyama::step`.
     #[test]
     fn normals_and_step_with_are_the_stream_and_the_scheme() {
         let model = models(20).pop().unwrap();
-        let scheme = Scheme::new(&model, 0.001);
+        let scheme = EulerMaruyama::new(&model, 0.001);
         for isa in isas() {
             let mut g = ReplicaGroup::new(&model, None, 5, 40, 8).unwrap();
             g.set_isa(isa);
@@ -475,7 +481,7 @@ mod tests {
     #[test]
     fn portable_kernel_agrees() {
         let model = models(7).pop().unwrap();
-        let scheme = Scheme::new(&model, 0.01);
+        let scheme = EulerMaruyama::new(&model, 0.01);
         let mut g = ReplicaGroup::new(&model, None, 3, 11, 8).unwrap();
         let xi = g.normals(1 << 32 | 9).to_vec();
         let mut h = g.clone();
@@ -491,7 +497,7 @@ mod tests {
     #[test]
     fn instruction_sets_and_batching_agree() {
         let model = models(20).pop().unwrap();
-        let scheme = Scheme::new(&model, 0.001);
+        let scheme = EulerMaruyama::new(&model, 0.001);
         let runs: Vec<ReplicaGroup> = isas()
             .into_iter()
             .flat_map(|isa| {

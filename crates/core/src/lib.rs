@@ -2,17 +2,17 @@
 //! (Ackermann, Ehrhardt, Kruse, Tordeux, section 2) and the paper's scheme.
 //!
 //! N vehicles on a ring of length L follow Eq. (ModMicro) with U(x) = (αx)²/2; the
-//! [`Scheme`] advances one replica by explicit Euler–Maruyama for the speeds and then the
+//! [`EulerMaruyama`] advances one replica by explicit Euler–Maruyama for the speeds and then the
 //! positions with the new speeds, and [`ReplicaStream`] gives the counter-based normals of
 //! every (seed, replica, step).
 //!
 //! ```
-//! use phcf_core::{Control, Model, Observables, ReplicaStream, Scheme, State, TimeGrid};
+//! use phcf_core::{Control, Model, Observables, ReplicaStream, EulerMaruyama, State, TimeGrid};
 //!
 //! let control = Control::closed_loop(1.0, 1.0, 5.0)?; // γ, T, ℓ
 //! let model = Model::new(20, 141.0, 0.5, 1.0, 1.0, control)?; // N, L, α, β, σ
 //! let grid = TimeGrid::new(0.001, 1.0, 0.1)?; // δt, horizon, record interval
-//! let scheme = Scheme::new(&model, grid.dt());
+//! let scheme = EulerMaruyama::new(&model, grid.dt());
 //! let mut state = State::uniform(&model, None)?; // equal gaps, speed (L/N − ℓ)/T
 //! let mut stream = ReplicaStream::new(42, 0); // seed, replica
 //! let mut xi = vec![0.0; model.vehicles()];
@@ -31,6 +31,7 @@ mod baoab;
 mod baoab_group;
 mod collision;
 mod error;
+mod euler_maruyama;
 mod exact;
 #[cfg(test)]
 mod fixtures;
@@ -41,7 +42,6 @@ mod observables;
 mod params;
 mod rng;
 mod rows;
-mod scheme;
 mod simd;
 mod state;
 mod tanh;
@@ -51,6 +51,7 @@ pub use baoab::{Baoab, BaoabScratch};
 pub use baoab_group::BaoabGroup;
 pub use collision::CollisionWatch;
 pub use error::{ErrorKind, ParamError};
+pub use euler_maruyama::EulerMaruyama;
 pub use exact::{EXACT_LANES, ExactStep};
 pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::ReplicaGroup;
@@ -62,5 +63,4 @@ pub use rng::{
     families, level_seed, philox4x32_10, philox4x32_10_lanes,
 };
 pub use rows::LANES;
-pub use scheme::Scheme;
 pub use state::State;

@@ -8,7 +8,7 @@
 //! The paper's linear model is [`Affine`] with [`Quadratic`], whose expression is the one the
 //! kernels had before the general class, operation for operation (value stability).
 
-use crate::scheme::Coefs;
+use crate::euler_maruyama::Coefs;
 use crate::simd::Real;
 use crate::tanh::tanh;
 
@@ -94,7 +94,7 @@ macro_rules! with_terms {
         $crate::terms::with_terms!($kinds, $f::<>($($arg),*))
     };
     ($kinds:expr, $f:ident :: <$($v:ty),*> ($($arg:expr),* $(,)?)) => {{
-        use $crate::scheme::{ControlKind as C, PotentialKind as P};
+        use $crate::euler_maruyama::{ControlKind as C, PotentialKind as P};
         use $crate::terms::{Affine, Bando, Barrier, Quadratic, Saturated};
         match $kinds {
             (P::Quadratic, C::Affine) => $f::<$($v,)* Quadratic, Affine>($($arg),*),

@@ -19,7 +19,7 @@
 //! kernel draws every step itself; on more threads the draws (about three quarters of a step's
 //! cost) spread over them with no barrier between steps.
 
-use phcf_core::{CollisionWatch, LANES, ReplicaGroup, Scheme};
+use phcf_core::{CollisionWatch, EulerMaruyama, LANES, ReplicaGroup};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -50,7 +50,7 @@ pub(crate) struct PipedGroup<'a> {
     own: ReplicaGroup,
     /// More such copies: one per draw in flight, taken and put back.
     streams: Mutex<Vec<ReplicaGroup>>,
-    scheme: &'a Scheme,
+    scheme: &'a EulerMaruyama,
     /// The collision watch of every lane, as `advance` keeps it.
     watch: Vec<CollisionWatch>,
     /// The steps done.
@@ -61,7 +61,7 @@ pub(crate) struct PipedGroup<'a> {
 
 impl<'a> PipedGroup<'a> {
     /// The group `group` (at step 0) advanced with `scheme`.
-    pub(crate) fn new(group: ReplicaGroup, scheme: &'a Scheme) -> Self {
+    pub(crate) fn new(group: ReplicaGroup, scheme: &'a EulerMaruyama) -> Self {
         assert_eq!(group.steps_done(), 0, "a piped group starts at step 0");
         let n = group.state(0).vehicles();
         let watch = (0..group.lanes()).map(|l| *group.watch(l)).collect();
@@ -171,7 +171,7 @@ mod tests {
     #[test]
     fn a_piped_group_advances_as_the_group_does() {
         let model = crate::fixtures::fig3_ring(37);
-        let scheme = Scheme::new(&model, 0.01);
+        let scheme = EulerMaruyama::new(&model, 0.01);
         let start = State::uniform(&model, None).unwrap();
         // A collision gap the lanes cross at different steps.
         let group = || ReplicaGroup::from_state(&model, &start, 6.6, 7, 40, 6);

@@ -7,8 +7,8 @@ use crate::pipeline::PipedGroup;
 use crate::quantiles::QuantileSketch;
 use crate::tape::{Record, Sink, Tape};
 use phcf_core::{
-    Baoab, BaoabGroup, CollisionWatch, Integrator, Isa, LANES, Model, OBSERVABLES, Observables,
-    ReplicaGroup, ReplicaStream, Scheme, State, TimeGrid,
+    Baoab, BaoabGroup, CollisionWatch, EulerMaruyama, Integrator, Isa, LANES, Model, OBSERVABLES,
+    Observables, ReplicaGroup, ReplicaStream, State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -509,7 +509,7 @@ pub fn simulate_block(
             return (acc, rows);
         }
         Integrator::EulerMaruyama => {
-            let scheme = Scheme::new(m, ens.grid.dt());
+            let scheme = EulerMaruyama::new(m, ens.grid.dt());
             let alone = |state: &mut State, xi: &[f64]| scheme.step(state, xi);
             let group = |isa: Isa, first: u64, lanes: usize, start: &State, piped: bool| {
                 let mut g = ReplicaGroup::from_state(m, start, c, seed, first as u32, lanes);
@@ -639,7 +639,7 @@ trait Lanes {
 #[allow(clippy::large_enum_variant)]
 enum EulerGroup<'a> {
     /// [`ReplicaGroup::advance`].
-    Plain(ReplicaGroup, &'a Scheme),
+    Plain(ReplicaGroup, &'a EulerMaruyama),
     /// The normals drawn ahead on the run's pool (the same bits).
     Piped(PipedGroup<'a>),
 }
@@ -683,7 +683,7 @@ impl Lanes for SplitGroup<'_> {
 /// How [`simulate_block`] advances replicas.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Kernel {
-    /// One replica at a time: [`ReplicaStream`] and [`Scheme::step`] (or [`Baoab::step`]).
+    /// One replica at a time: [`ReplicaStream`] and [`EulerMaruyama::step`] (or [`Baoab::step`]).
     Scalar,
     /// [`LANES`] replicas at a time on an instruction set.
     Group(Isa),

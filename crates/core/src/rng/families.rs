@@ -22,7 +22,7 @@
 //! # The scheme's replica streams (value-stable: changing them is a breaking change)
 //! Replica r of `seed` is [`crate::ReplicaStream::new`]`(seed, r)`, and its step k gives the N
 //! normals ξ^k (one per vehicle, in vehicle order) of time step k. Euler–Maruyama
-//! ([`crate::Scheme`]) and BAOAB ([`crate::Baoab`], through its O step) both read these
+//! ([`crate::EulerMaruyama`]) and BAOAB ([`crate::Baoab`], through its O step) both read these
 //! normals: BAOAB is no family of its own. The time grid has fewer than 2³² steps
 //! ([`crate::TimeGrid`]), so word 2 of the counter (k >> 32) is always 0: the room above is
 //! the exact sampler's. The lanes of a group ([`crate::ReplicaGroup`], [`crate::BaoabGroup`])

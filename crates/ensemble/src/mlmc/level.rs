@@ -2,7 +2,7 @@
 
 use super::problem::Problem;
 use super::stream::{LevelStream, level_seed};
-use phcf_core::{LANES, Observables, ReplicaGroup, Scheme};
+use phcf_core::{EulerMaruyama, LANES, Observables, ReplicaGroup};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -25,12 +25,12 @@ pub struct Coupled {
 
 /// Sample `sample` of level `level`: the fine path at δt_l = δt_0/2^l with the normals ξ^k of
 /// its [`LevelStream`], and (l ≥ 1) the coarse path at δt_{l−1} driven by (ξ^{2k} + ξ^{2k+1})/√2,
-/// both by the paper's scheme ([`Scheme::step`]) from the problem's initial state.
+/// both by the paper's scheme ([`EulerMaruyama::step`]) from the problem's initial state.
 pub fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
     let model = p.model();
     let n = model.vehicles();
     let mut stream = LevelStream::new(p.seed(), level, sample as u32);
-    let fine_scheme = Scheme::new(model, p.dt(level));
+    let fine_scheme = EulerMaruyama::new(model, p.dt(level));
     let mut fine = p.initial().clone();
     let mut xi = vec![0.0; n];
     let steps = p.steps(level);
@@ -42,7 +42,7 @@ pub fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
         let f = p.quantity().of(&Observables::of(model, &fine));
         return Coupled { fine: f, coarse: 0.0, cost: n as u64 * steps };
     }
-    let coarse_scheme = Scheme::new(model, p.dt(level - 1));
+    let coarse_scheme = EulerMaruyama::new(model, p.dt(level - 1));
     let mut coarse = p.initial().clone();
     let mut xi2 = vec![0.0; n];
     let mut xc = vec![0.0; n];
@@ -189,7 +189,7 @@ fn one_by_one(p: &Problem, level: u32, samples: Range<u64>) -> LevelSums {
 /// run alone (the group's contract; checked by a test here), so this only changes the speed.
 fn level0_groups(p: &Problem, p0: f64, samples: Range<u64>) -> LevelSums {
     let model = p.model();
-    let scheme = Scheme::new(model, p.dt(0));
+    let scheme = EulerMaruyama::new(model, p.dt(0));
     let seed = level_seed(p.seed(), 0);
     let steps = p.steps(0);
     let cost = model.vehicles() as u64 * steps;

@@ -36,7 +36,7 @@ fn level_sums_are_bit_identical_for_any_thread_count() {
 /// δt_1 on the same stream, its coarse path the scheme at δt_0 on (ξ^{2k} + ξ^{2k+1})/√2.
 #[test]
 fn coupled_sample_is_the_scheme_on_the_level_stream() {
-    use phcf_core::{Observables, Scheme};
+    use phcf_core::{EulerMaruyama, Observables};
     let p = problem(open(), 0.4, 0.1, "energy");
     let m = *p.model();
     let run = |dt: f64, steps: u64, level: u32, pair: bool| {
@@ -51,7 +51,7 @@ fn coupled_sample_is_the_scheme_on_the_level_stream() {
                     *a = (*a + b) / 2f64.sqrt();
                 }
             }
-            Scheme::new(&m, dt).step(&mut x, &a);
+            EulerMaruyama::new(&m, dt).step(&mut x, &a);
         }
         Observables::of(&m, &x).energy
     };

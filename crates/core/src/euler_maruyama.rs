@@ -22,7 +22,7 @@ use crate::terms::{Interaction, Steering, with_terms};
 /// barrier's U'(x) = α²x − κ/(x − d) is evaluated once per gap and carried to the next
 /// vehicle. The model class is chosen once per call, never per vehicle.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scheme {
+pub struct EulerMaruyama {
     d: Drift,
     dt: f64,
     noise: f64,
@@ -64,7 +64,7 @@ struct Law {
     max_speed: f64,
 }
 
-impl Scheme {
+impl EulerMaruyama {
     /// The scheme of `model` with step `dt` (validated by [`crate::TimeGrid`]).
     pub fn new(model: &Model, dt: f64) -> Self {
         let mut law = Law::default();
@@ -95,7 +95,7 @@ impl Scheme {
                 }
             },
         };
-        Scheme {
+        EulerMaruyama {
             d: model.drift(),
             dt,
             noise: model.sigma() * dt.sqrt(),
@@ -170,7 +170,7 @@ pub(crate) struct Coefs<V> {
 
 impl<V: Real> Coefs<V> {
     #[inline(always)]
-    pub(crate) fn of(s: &Scheme) -> Self {
+    pub(crate) fn of(s: &EulerMaruyama) -> Self {
         let Drift { c0, c_gap, gamma, beta, alpha2 } = s.d;
         let l = s.law;
         Coefs {
@@ -242,7 +242,7 @@ impl<V: Real> Coefs<V> {
 /// p⁺_1), so the interior loops have no branch and no modular index.
 #[inline]
 fn step_ring<I: Interaction, C: Steering>(
-    s: &Scheme,
+    s: &EulerMaruyama,
     gaps: &mut [f64],
     speeds: &mut [f64],
     xi: &[f64],
@@ -373,7 +373,7 @@ mod tests {
                 q: (0..7).map(|n| n as f64 * model.mean_gap()).collect(),
                 p: fast.speeds().to_vec(),
             };
-            let scheme = Scheme::new(&model, dt);
+            let scheme = EulerMaruyama::new(&model, dt);
             let mut stream = ReplicaStream::new(5, 1);
             let mut xi = vec![0.0; 7];
             let mut positions = Vec::new();
@@ -404,7 +404,7 @@ mod tests {
             let model = Model::new(20, 141.0, 0.5, 1.0, 0.0, control).unwrap();
             let mut s = State::uniform(&model, None).unwrap();
             let start = s.clone();
-            let scheme = Scheme::new(&model, 0.001);
+            let scheme = EulerMaruyama::new(&model, 0.001);
             let xi = vec![0.0; 20];
             for _ in 0..100_000 {
                 scheme.step(&mut s, &xi);
@@ -428,7 +428,7 @@ mod tests {
         let gaps: Vec<f64> = gaps.iter().map(|g| g + shift / 20.0).collect();
         let mut s = State::from_parts(gaps, speeds, 0.0);
         let p0 = s.speeds().iter().sum::<f64>() / 20.0;
-        let scheme = Scheme::new(&model, dt);
+        let scheme = EulerMaruyama::new(&model, dt);
         let xi = vec![0.0; 20];
         for k in 1..=20_000 {
             scheme.step(&mut s, &xi);
@@ -444,7 +444,7 @@ mod tests {
     fn sum_of_gaps_is_kept_over_a_million_steps() {
         let model = crate::fixtures::fig3();
         let mut s = State::uniform(&model, None).unwrap();
-        let scheme = Scheme::new(&model, 0.001);
+        let scheme = EulerMaruyama::new(&model, 0.001);
         let mut stream = ReplicaStream::new(1, 0);
         let mut xi = vec![0.0; 20];
         for _ in 0..1_000_000 {
@@ -460,7 +460,7 @@ mod tests {
         // γ = 0: the drift telescopes (seed, 3.1), so p̄⁺ − p̄ = σ√δt mean(ξ) up to rounding.
         let model = crate::fixtures::fig1();
         let mut s = State::uniform(&model, Some(0.3)).unwrap();
-        let scheme = Scheme::new(&model, 0.001);
+        let scheme = EulerMaruyama::new(&model, 0.001);
         let mut stream = ReplicaStream::new(3, 2);
         let mut xi = vec![0.0; 20];
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
