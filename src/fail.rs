@@ -41,3 +41,14 @@ impl fmt::Display for Fail {
         }
     }
 }
+
+/// A refusal of phcf-output is bad input (exit 2); any other of its failures is an I/O failure
+/// while writing the results (exit 1), with its message unchanged.
+impl From<phcf_output::OutputError> for Fail {
+    fn from(e: phcf_output::OutputError) -> Self {
+        match e {
+            phcf_output::OutputError::Refused(m) => Fail::BadInput(m),
+            e => Fail::Io(e.to_string()),
+        }
+    }
+}

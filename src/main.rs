@@ -16,9 +16,9 @@ mod sweep;
 mod sweep_merge;
 mod theory_cmd;
 mod warnings;
-mod work;
 
 use fail::{Fail, bad_input};
+use phcf_output::work::{Job, output_folder};
 use phcf_scenario as scenario;
 
 /// Monte-Carlo ensembles of the stochastic port-Hamiltonian car-following model.
@@ -119,7 +119,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 )));
             }
             let args = if let Some(dir) = resume {
-                let w = work::Work::of(&dir);
+                let w = phcf_output::work::Work::of(&dir);
                 let (text, opts) = w.load()?;
                 let origin = format!("{}", w.path.join("run.toml").display());
                 let scenario =
@@ -142,7 +142,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 let partial = shard.is_some();
                 let shard = shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::parse)?;
                 let scenario = overrides.load(&path, &sets)?;
-                let dir = results::output_folder(ensemble.common.out, &scenario.name, force)?;
+                let dir = output_folder(ensemble.common.out, &scenario.name, Job::Run, force)?;
                 run::RunArgs {
                     scenario,
                     dir,

@@ -13,16 +13,15 @@ use crate::Format;
 use crate::fail::{Fail, bad_input};
 use crate::results::metadata;
 use phcf_core::State;
-use phcf_ensemble::mlmc::{self, Estimate, Options, Problem, Quantity, TestReport, step_is_stable};
+use phcf_ensemble::mlmc::{self, Estimate, Options, Problem, Quantity, TestReport};
 use phcf_output::{
-    MlmcLevel, MlmcSummary, mlmc_levels, mlmc_summary_table, mlmc_table, write_table,
+    MLMC_FILE, MlmcLevel, MlmcSummary, mlmc_levels, mlmc_metadata, mlmc_rows, mlmc_summary_table,
+    mlmc_table, write_table,
 };
 use phcf_scenario::Scenario;
 use serde_json::{Value, json};
 use std::path::PathBuf;
 
-/// The name of the per-level file.
-const MLMC_FILE: &str = "mlmc.parquet";
 /// The name of the per-ε file.
 const SUMMARY_FILE: &str = "summary.parquet";
 
@@ -97,36 +96,9 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
         return Err(bad_input(format!("--epsilon {e}: every ε must be finite and > 0")));
     }
     let h = s.grid.dt() * s.grid.record_every() as f64;
-    let t = args.time.unwrap_or(s.grid.horizon());
-    let k = (t / h).round();
-    if !(t.is_finite() && t > 0.0 && k >= 1.0 && (t / h - k).abs() <= 1e-9 * k) {
-        return Err(bad_input(format!(
-            "--time {t}: must be a positive multiple of time.record_every = {h}"
-        )));
-    }
-    let (dt0, dt0_source) = match args.dt0 {
-        Some(d) => {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(bad_input(format!("--dt0 {d}: must be finite and > 0")));
-            }
-            if step_is_stable(&s.model, d) == Some(false) {
-                return Err(bad_input(format!(
-                    "--dt0 {d}: the scheme is unstable at this step by phcf-theory (a decaying \
-                     mode or the mean speed grows); must be smaller"
-                )));
-            }
-            (d, "given")
-        }
-        None => match mlmc::default_dt0(&s.model, h, t) {
-            Some(d) => (d, "default"),
-            None => {
-                return Err(bad_input(format!(
-                    "--dt0: no step record_every/m (m <= 1024) is stable by phcf-theory for this \
-                     model; pass --dt0 (> 0, dividing --time {t})"
-                )));
-            }
-        },
-    };
+    let (t, dt0, dt0_source) =
+        mlmc::time_and_dt0(&s.model, h, s.grid.horizon(), args.time, args.dt0)
+            .map_err(|e| bad_input(e.to_string()))?;
     let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
     let initial = match s.perturbation {
         Some((mode, a)) => State::perturbed(&s.model, s.initial_speed, mode, a),
@@ -192,31 +164,6 @@ fn summary_json(p: &Problem, r: &MlmcSummary) -> Value {
     })
 }
 
-/// Giles' warnings of the convergence test: kurtosis > 100 on the finest level, and any
-/// consistency check > 1.
-fn warnings(test: &TestReport) -> Vec<String> {
-    let mut w = Vec::new();
-    if let Some(last) = test.levels.last() {
-        let k = last.sums.kurtosis();
-        if k > 100.0 {
-            w.push(format!(
-                "WARNING: kurtosis on finest level = {k:.3}: indicates MLMC correction \
-                 dominated by a few rare paths; for information on the connection to \
-                 variance of sample variances, see http://mathworld.wolfram.com/\
-                 SampleVarianceDistribution.html"
-            ));
-        }
-    }
-    let worst = test.levels.iter().map(|l| l.check).fold(0.0, f64::max);
-    if worst > 1.0 {
-        w.push(format!(
-            "WARNING: maximum consistency error = {worst:.3}: indicates identity \
-             E[Pf-Pc] = E[Pf] - E[Pc] not satisfied"
-        ));
-    }
-    w
-}
-
 fn print_levels(rows: &[&MlmcLevel]) {
     println!(
         " {:>2} {:>12} {:>12} {:>11} {:>11} {:>9} {:>7} {:>10} {:>11}",
@@ -272,50 +219,14 @@ pub(crate) fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
         .and_then(|r| r)
         .map_err(|e| Fail::Run(e.to_string()))?;
     let theory = p.quantity().theory(p.model(), t, p0).filter(|_| s.perturbation.is_none());
-    let mut levels: Vec<MlmcLevel> = Vec::new();
-    if let Some(r) = &test {
-        levels.extend(r.levels.iter().map(|l| MlmcLevel {
-            epsilon: None,
-            level: l.level,
-            dt: l.dt,
-            sums: l.sums,
-            check: l.check,
-        }));
-    }
-    let mut summary = Vec::new();
-    for (i, e) in estimates.iter().enumerate() {
-        levels.extend(mlmc_levels(&p, e));
-        let std_cost = match &test {
-            Some(r) => r.complexity[i].std_cost,
-            None => e.standard_cost(&p, e.var_for_standard_cost(), THETA),
-        };
-        summary.push(MlmcSummary { estimate: e, theory, std_cost });
-    }
+    let (levels, summary) = mlmc_rows(&p, test.as_ref(), &estimates, theory, THETA);
     let mut meta = metadata(&s, "0/1");
-    meta.replicas = estimates.iter().flat_map(|e| e.levels.iter().map(|l| l.samples)).sum();
-    let extra = [
-        ("phcf.mlmc.quantity", p.quantity().name()),
-        ("phcf.mlmc.time", t.to_string()),
-        ("phcf.mlmc.dt0", p.dt(0).to_string()),
-        ("phcf.mlmc.dt0_source", dt0_source.to_string()),
-        ("phcf.mlmc.theta", THETA.to_string()),
-        ("phcf.mlmc.initial_samples", opts.initial_samples.to_string()),
-        ("phcf.mlmc.max_level", opts.max_level.to_string()),
-        ("phcf.mlmc.cost_unit", "vehicle-steps".to_string()),
-        ("phcf.mlmc.streams", "mlmc-level (Philox4x32-10, derived key per level)".to_string()),
-    ];
-    meta.extra.extend(extra.map(|(k, v)| (k.to_string(), v)));
-    if let Some(r) = &test {
-        meta.extra.insert("phcf.mlmc.test.alpha".into(), r.alpha.to_string());
-        meta.extra.insert("phcf.mlmc.test.beta".into(), r.beta.to_string());
-        meta.extra.insert("phcf.mlmc.test.gamma".into(), r.gamma.to_string());
-        meta.extra.insert("phcf.mlmc.test.samples".into(), r.samples.to_string());
-    }
+    mlmc_metadata(&mut meta, &p, dt0_source, THETA, &opts, &estimates, test.as_ref());
     std::fs::create_dir_all(&dir).map_err(|e| Fail::Io(format!("{}: {e}", dir.display())))?;
     let io = |e: phcf_output::OutputError| Fail::Io(e.to_string());
     write_table(&dir.join(MLMC_FILE), &mlmc_table(&levels), &meta).map_err(io)?;
     write_table(&dir.join(SUMMARY_FILE), &mlmc_summary_table(&p, &summary), &meta).map_err(io)?;
-    let warn = test.as_ref().map(warnings).unwrap_or_default();
+    let warn = test.as_ref().map(TestReport::warnings).unwrap_or_default();
     match args.format {
         Format::Json => {
             let v = json!({

@@ -2,72 +2,13 @@
 //! scenario, the three result files and the tables on stdout.
 
 use crate::explain;
-use crate::fail::{Fail, bad_input};
-use crate::work::Work;
-use phcf_core::{Integrator, OBSERVABLES};
+use phcf_core::OBSERVABLES;
 use phcf_ensemble::{Accumulator, Ensemble, Predictions, summary};
-use phcf_output::{Metadata, schema};
 use phcf_scenario::Scenario;
 use phcf_theory::TheoryKind;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// The folder the results go to, checked before any work: an existing result is never
-/// overwritten without `--force`, and a path that is a file is refused.
-pub(crate) fn output_folder(
-    out: Option<PathBuf>,
-    name: &str,
-    force: bool,
-) -> Result<PathBuf, Fail> {
-    let dir = out.unwrap_or_else(|| Path::new("runs").join(name));
-    if dir.is_file() {
-        return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
-    }
-    if dir.join(schema::TIMESERIES_FILE).exists() && !force {
-        return Err(bad_input(format!(
-            "--out {}: holds a finished result; pass --force to replace it",
-            dir.display()
-        )));
-    }
-    if Work::of(&dir).exists() && !force {
-        return Err(bad_input(format!(
-            "--out {}: holds an interrupted run; continue it with `phcf run --resume {}` or \
-             pass --force to start over",
-            dir.display(),
-            dir.display()
-        )));
-    }
-    Ok(dir)
-}
-
-/// The metadata of every file of a run.
-/// Besides the five `phcf.*` keys of docs/DESIGN.md: `phcf.scheme` (the integrator, `time.scheme`)
-/// and, for the exact sampler, `phcf.scheme_note` (what is exact and what is sampled only at
-/// record times).
-pub(crate) fn metadata(s: &Scenario, shard: &str) -> Metadata {
-    let mut extra = std::collections::BTreeMap::new();
-    extra.insert(KEY_SCHEME.to_string(), s.scheme.name().to_string());
-    if s.scheme == Integrator::Exact {
-        extra.insert(KEY_SCHEME_NOTE.to_string(), EXACT_NOTE.to_string());
-    }
-    Metadata {
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        scenario: s.resolved.clone(),
-        seed: s.seed,
-        replicas: s.replicas,
-        shard: shard.to_string(),
-        extra,
-    }
-}
-
-/// The metadata key of the integrator.
-pub(crate) const KEY_SCHEME: &str = "phcf.scheme";
-/// The metadata key of the exact sampler's note.
-pub(crate) const KEY_SCHEME_NOTE: &str = "phcf.scheme_note";
-/// The note of an exact run.
-pub(crate) const EXACT_NOTE: &str = "exact: the continuous-time law of the linear model sampled at the \
-    record times (one exact Gaussian step per record interval, no time-step bias); min_gap and \
-    collisions are evaluated at the record times only, not in continuous time between them; \
-    theory values are the continuous-time model's";
+pub(crate) use phcf_output::run_metadata as metadata;
 
 /// The ensemble of a scenario.
 pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {

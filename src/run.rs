@@ -4,15 +4,15 @@ use crate::fail::{Fail, bad_input};
 use crate::results::{ensemble, metadata, report};
 use crate::shard::Shard;
 use crate::warnings;
-use crate::work::{self, Work};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use phcf_ensemble::{Accumulator, BlockRows, Observer, Predictions};
+use phcf_ensemble::{Accumulator, Predictions};
 use phcf_output::schema;
+use phcf_output::work::{self, Saver, Work};
 use phcf_scenario::Scenario;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// What `phcf run` was asked, after parsing.
 pub(crate) struct RunArgs {
@@ -52,53 +52,6 @@ pub(crate) fn progress_bar(total: u64, quiet: bool, template: &str) -> ProgressB
     let bar = ProgressBar::with_draw_target(Some(total), target);
     bar.set_style(ProgressStyle::with_template(template).expect("a valid template"));
     bar
-}
-
-/// Stores the rows and (for shards) block states of each block, and checkpoints.
-struct Saver<'a> {
-    work: &'a Work,
-    keep_blocks: bool,
-    every: Duration,
-    last: Instant,
-    error: Option<Fail>,
-}
-
-impl Saver<'_> {
-    fn keep(&mut self, r: Result<(), Fail>) -> Result<(), String> {
-        r.map_err(|e| {
-            let msg = e.to_string();
-            self.error = Some(e);
-            msg
-        })
-    }
-}
-
-impl Observer for Saver<'_> {
-    fn block(&mut self, block: &Accumulator, rows: &BlockRows) -> Result<(), String> {
-        let b = block.blocks.start;
-        let mut r = Ok(());
-        if !rows.trajectories.is_empty() {
-            r = r.and_then(|_| {
-                self.work.put_rows("traj", b, &phcf_output::trajectories_table(rows))
-            });
-        }
-        if !rows.replicas.is_empty() {
-            r = r.and_then(|_| self.work.put_rows("reps", b, &phcf_output::replicas_table(rows)));
-        }
-        if self.keep_blocks {
-            r = r.and_then(|_| self.work.put_block(b, block));
-        }
-        self.keep(r)
-    }
-
-    fn folded(&mut self, acc: &Accumulator) -> Result<(), String> {
-        if self.last.elapsed() >= self.every && !acc.is_complete() {
-            self.last = Instant::now();
-            let r = self.work.checkpoint(acc);
-            return self.keep(r);
-        }
-        Ok(())
-    }
 }
 
 /// Runs the scenario (or resumes it) and writes the output folder.
@@ -150,13 +103,8 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     bar.set_position(done.min(total));
     bar.reset_eta();
     let progress = |n: u64| bar.inc(n);
-    let mut saver = Saver {
-        work: &work,
-        keep_blocks: args.partial,
-        every: Duration::from_secs_f64(args.checkpoint_every),
-        last: Instant::now(),
-        error: None,
-    };
+    let every = Duration::from_secs_f64(args.checkpoint_every);
+    let mut saver = Saver::run(&work, args.partial, every);
     let result = phcf_ensemble::run_observed(
         &ens,
         &predictions,
@@ -167,8 +115,8 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
         &mut saver,
     );
     bar.finish_and_clear();
-    if let Some(e) = saver.error.take() {
-        return Err(e);
+    if let Some(e) = saver.take_error() {
+        return Err(e.into());
     }
     result.map_err(|e| Fail::Run(e.to_string()))?;
     if !acc.is_complete() {
@@ -194,8 +142,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     if args.partial {
         work.gather_blocks(&out.join(work::PARTIAL_FILE))?;
     }
-    phcf_output::write_results(&acc, &ens.grid, &predictions, &out, &meta)
-        .map_err(|e| Fail::Io(e.to_string()))?;
+    phcf_output::write_results(&acc, &ens.grid, &predictions, &out, &meta)?;
     work.publish()?;
     if !args.quiet {
         report(&acc, &ens, &predictions, &args.dir);

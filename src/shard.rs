@@ -5,10 +5,9 @@
 //! shards in replica order, exactly as a single run does, so its files are bit-identical.
 
 use crate::fail::{Fail, bad_input};
-use crate::results::{ensemble, metadata};
-use crate::work::{self, PARTIAL_FILE};
-use phcf_ensemble::{Accumulator, Predictions, decode_accumulator};
-use phcf_output::{read_metadata, schema};
+use crate::results::ensemble;
+use phcf_output::merge::{RUN_SAME, RunShard, differs, write_merged_run};
+use phcf_output::work::{Job, output_folder};
 use phcf_scenario::{self as scenario, Scenario};
 use std::path::{Path, PathBuf};
 
@@ -48,57 +47,30 @@ pub(crate) fn parse(text: &str) -> Result<Shard, Fail> {
     }
 }
 
-struct Part {
-    dir: PathBuf,
-    blocks: Vec<Accumulator>,
-}
-
-fn read_part(dir: &Path) -> Result<(Part, std::collections::BTreeMap<String, String>), Fail> {
-    let name = dir.display();
-    let meta = read_metadata(&dir.join(schema::TIMESERIES_FILE))
-        .map_err(|e| bad_input(format!("{name}: not a finished shard folder: {e}")))?;
-    let bytes = std::fs::read(dir.join(PARTIAL_FILE))
-        .map_err(|e| bad_input(format!("{name}: no {PARTIAL_FILE} (run with --shard I/N): {e}")))?;
-    let mut rest = &bytes[..];
-    let mut blocks = Vec::new();
-    while !rest.is_empty() {
-        let (acc, tail) = decode_accumulator(rest)
-            .map_err(|e| bad_input(format!("{name}/{PARTIAL_FILE}: {e}")))?;
-        blocks.push(acc);
-        rest = tail;
-    }
-    Ok((Part { dir: dir.to_path_buf(), blocks }, meta))
-}
-
 /// `phcf merge DIR… --out OUT`: checks the shards and writes the merged result.
 pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
     if dirs.is_empty() {
         return Err(bad_input("phcf merge: give the shard folders to merge"));
     }
-    if dirs.iter().any(|d| d.join(crate::sweep::SWEEP_FILE).is_file()) {
+    if dirs.iter().any(|d| d.join(phcf_output::sweep::SWEEP_FILE).is_file()) {
         return crate::sweep_merge::merge(dirs, out, force);
     }
-    let out_dir = crate::results::output_folder(Some(out.to_path_buf()), "", force)?;
-    let mut parts = Vec::new();
-    let mut first: Option<(PathBuf, std::collections::BTreeMap<String, String>)> = None;
+    let out_dir = output_folder(Some(out.to_path_buf()), "", Job::Run, force)?;
+    let mut parts: Vec<RunShard> = Vec::new();
     for dir in dirs {
-        let (part, meta) = read_part(dir)?;
-        if let Some((d0, m0)) = &first {
-            for key in ["phcf.version", "phcf.scenario", "phcf.seed", "phcf.replicas"] {
-                if meta.get(key) != m0.get(key) {
-                    return Err(bad_input(format!(
-                        "phcf merge: {} has another {key} than {}",
-                        dir.display(),
-                        d0.display()
-                    )));
-                }
-            }
-        } else {
-            first = Some((dir.clone(), meta));
+        let part = RunShard::read(dir)?;
+        if let Some(key) =
+            parts.first().and_then(|p0: &RunShard| differs(&p0.meta, &part.meta, &RUN_SAME))
+        {
+            return Err(bad_input(format!(
+                "phcf merge: {} has another {key} than {}",
+                dir.display(),
+                parts[0].dir.display()
+            )));
         }
         parts.push(part);
     }
-    let (d0, meta) = first.expect("at least one shard");
+    let (d0, meta) = (&parts[0].dir, &parts[0].meta);
     let text = meta.get("phcf.scenario").cloned().unwrap_or_default();
     let origin = format!("{}: phcf.scenario", d0.display());
     let s: Scenario = scenario::parse(&text, &origin, &[]).map_err(|e| bad_input(e.to_string()))?;
@@ -131,23 +103,7 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fai
             replicas(r.clone())
         )),
     })?;
-    let predictions = Predictions::new(&ens);
-    let mut acc = Accumulator::new(&ens, &predictions, 0..ens.blocks());
-    let mut by_block: Vec<&Accumulator> = parts.iter().flat_map(|p| &p.blocks).collect();
-    by_block.sort_by_key(|b| b.blocks.start);
-    for b in by_block {
-        acc.merge(b);
-    }
-    std::fs::create_dir_all(&out_dir)
-        .map_err(|e| bad_input(format!("--out {}: cannot create: {e}", out_dir.display())))?;
-    let w = work::Work::of(&out_dir);
-    let stage = {
-        std::fs::create_dir_all(&w.path).map_err(|e| Fail::Io(e.to_string()))?;
-        w.out()?
-    };
-    phcf_output::write_results(&acc, &ens.grid, &predictions, &stage, &metadata(&s, "0/1"))
-        .map_err(|e| Fail::Io(e.to_string()))?;
-    w.publish()?;
+    write_merged_run(&parts, &s, &ens, &out_dir)?;
     println!("merged {} shards ({} replicas) into {}", parts.len(), s.replicas, out_dir.display());
     Ok(())
 }

@@ -20,6 +20,9 @@ pub enum ErrorKind {
     Schema,
     /// A key-value metadata entry is missing or does not parse.
     Metadata,
+    /// A request refused before any work ([`OutputError::Refused`]): the command line's bad
+    /// input.
+    Refused,
 }
 
 /// An error of reading or writing an output file.
@@ -71,6 +74,21 @@ pub enum OutputError {
         /// Why it was refused.
         reason: String,
     },
+    /// A request refused before any work, in the command line's words: an output folder that
+    /// holds a result and no `--force`, a file where a folder should be, a resume state that is
+    /// missing, damaged or of another run.
+    Refused(String),
+    /// A failure at `path` of a work folder's life cycle, shown as `path: detail` (the
+    /// detail is the underlying error's text, with no `I/O error:` prefix).
+    At {
+        /// The file or folder concerned.
+        path: PathBuf,
+        /// The underlying error's text.
+        detail: String,
+    },
+    /// A failure of a work folder's life cycle described in the command line's words (shown as
+    /// is).
+    Failed(String),
     /// An error concerning the file at `path`.
     WithPath {
         /// The file read or written (the target, not its temporary file).
@@ -92,13 +110,15 @@ impl OutputError {
             | OutputError::UnsupportedColumn { .. } => ErrorKind::Schema,
             OutputError::MissingKey { .. } | OutputError::BadValue { .. } => ErrorKind::Metadata,
             OutputError::WithPath { source, .. } => source.kind(),
+            OutputError::Refused(_) => ErrorKind::Refused,
+            OutputError::At { .. } | OutputError::Failed(_) => ErrorKind::Io,
         }
     }
 
     /// The path this error concerns, if it carries one.
     pub fn path(&self) -> Option<&std::path::Path> {
         match self {
-            OutputError::WithPath { path, .. } => Some(path),
+            OutputError::WithPath { path, .. } | OutputError::At { path, .. } => Some(path),
             _ => None,
         }
     }
@@ -106,6 +126,16 @@ impl OutputError {
     /// Wraps `self` with the path it concerns.
     pub(crate) fn at(self, path: impl Into<PathBuf>) -> OutputError {
         OutputError::WithPath { path: path.into(), source: Box::new(self) }
+    }
+
+    /// The failure `e` at `path`, shown as `path: e`.
+    pub(crate) fn at_path(path: &std::path::Path, e: impl fmt::Display) -> OutputError {
+        OutputError::At { path: path.to_path_buf(), detail: e.to_string() }
+    }
+
+    /// A refusal with this message.
+    pub(crate) fn refused(msg: impl Into<String>) -> OutputError {
+        OutputError::Refused(msg.into())
     }
 }
 
@@ -127,6 +157,8 @@ impl fmt::Display for OutputError {
                 write!(f, "metadata key `{key}` = {value:?}: {reason}")
             }
             OutputError::WithPath { path, source } => write!(f, "{}: {source}", path.display()),
+            OutputError::Refused(m) | OutputError::Failed(m) => write!(f, "{m}"),
+            OutputError::At { path, detail } => write!(f, "{}: {detail}", path.display()),
         }
     }
 }

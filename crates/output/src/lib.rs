@@ -40,25 +40,33 @@
 mod atomic;
 mod convert;
 mod error;
+pub mod merge;
 mod metadata;
 mod mlmc;
 mod reader;
 mod results;
+mod run_metadata;
 pub mod schema;
+pub mod sweep;
 mod table;
 #[cfg(test)]
 mod tests;
+pub mod work;
 mod writer;
 
 pub use atomic::atomic_write;
 pub use error::{ErrorKind, OutputError};
 pub use metadata::{KEY_REPLICAS, KEY_SCENARIO, KEY_SEED, KEY_SHARD, KEY_VERSION, Metadata};
-pub use mlmc::{MlmcLevel, MlmcSummary, mlmc_levels, mlmc_summary_table, mlmc_table};
+pub use mlmc::{
+    MLMC_FILE, MlmcLevel, MlmcSummary, mlmc_levels, mlmc_metadata, mlmc_rows, mlmc_summary_table,
+    mlmc_table,
+};
 pub use reader::{read_metadata, read_table};
 pub use results::{
     cell_key_columns, cell_summary_table, cell_table, convergence_table, histograms_table,
     replicas_table, summary_rows_table, summary_table, timeseries_table, trajectories_table,
     write_results,
 };
+pub use run_metadata::{EXACT_NOTE, KEY_SCHEME, KEY_SCHEME_NOTE, run_metadata};
 pub use table::{Column, ColumnType, Table};
 pub use writer::{ROW_GROUP_ROWS, TableWriter, write_table};

@@ -2,7 +2,74 @@
 //! `summary.parquet` (one row per ε).
 
 use crate::{Column, Table};
-use phcf_ensemble::mlmc::{Estimate, LevelSums, Problem, consistency};
+use phcf_ensemble::mlmc::{Estimate, LevelSums, Options, Problem, TestReport, consistency};
+
+/// The name of the per-level file of `phcf mlmc`.
+pub const MLMC_FILE: &str = "mlmc.parquet";
+
+/// The rows of `mlmc.parquet` and `summary.parquet`: the convergence test's levels (if it
+/// ran), then per ε its levels and its estimate beside `theory` and the standard Monte-Carlo
+/// cost (the test's, else [`Estimate::standard_cost`] with `theta`).
+pub fn mlmc_rows<'a>(
+    p: &Problem,
+    test: Option<&TestReport>,
+    estimates: &'a [Estimate],
+    theory: Option<f64>,
+    theta: f64,
+) -> (Vec<MlmcLevel>, Vec<MlmcSummary<'a>>) {
+    let mut levels: Vec<MlmcLevel> = Vec::new();
+    if let Some(r) = test {
+        levels.extend(r.levels.iter().map(|l| MlmcLevel {
+            epsilon: None,
+            level: l.level,
+            dt: l.dt,
+            sums: l.sums,
+            check: l.check,
+        }));
+    }
+    let mut summary = Vec::new();
+    for (i, e) in estimates.iter().enumerate() {
+        levels.extend(mlmc_levels(p, e));
+        let std_cost = match test {
+            Some(r) => r.complexity[i].std_cost,
+            None => e.standard_cost(p, e.var_for_standard_cost(), theta),
+        };
+        summary.push(MlmcSummary { estimate: e, theory, std_cost });
+    }
+    (levels, summary)
+}
+
+/// Adds to the run metadata `meta` the `phcf.mlmc.*` keys of `phcf mlmc` (and the replicas:
+/// every sample of every level).
+pub fn mlmc_metadata(
+    meta: &mut crate::Metadata,
+    p: &Problem,
+    dt0_source: &str,
+    theta: f64,
+    opts: &Options,
+    estimates: &[Estimate],
+    test: Option<&TestReport>,
+) {
+    meta.replicas = estimates.iter().flat_map(|e| e.levels.iter().map(|l| l.samples)).sum();
+    let extra = [
+        ("phcf.mlmc.quantity", p.quantity().name()),
+        ("phcf.mlmc.time", p.horizon().to_string()),
+        ("phcf.mlmc.dt0", p.dt(0).to_string()),
+        ("phcf.mlmc.dt0_source", dt0_source.to_string()),
+        ("phcf.mlmc.theta", theta.to_string()),
+        ("phcf.mlmc.initial_samples", opts.initial_samples.to_string()),
+        ("phcf.mlmc.max_level", opts.max_level.to_string()),
+        ("phcf.mlmc.cost_unit", "vehicle-steps".to_string()),
+        ("phcf.mlmc.streams", "mlmc-level (Philox4x32-10, derived key per level)".to_string()),
+    ];
+    meta.extra.extend(extra.map(|(k, v)| (k.to_string(), v)));
+    if let Some(r) = test {
+        meta.extra.insert("phcf.mlmc.test.alpha".into(), r.alpha.to_string());
+        meta.extra.insert("phcf.mlmc.test.beta".into(), r.beta.to_string());
+        meta.extra.insert("phcf.mlmc.test.gamma".into(), r.gamma.to_string());
+        meta.extra.insert("phcf.mlmc.test.samples".into(), r.samples.to_string());
+    }
+}
 
 /// One row of `mlmc.parquet`: a level of the convergence test (no ε) or of the adaptive run
 /// at ε.

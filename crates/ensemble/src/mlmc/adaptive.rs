@@ -281,6 +281,33 @@ pub struct TestReport {
     pub complexity: Vec<Complexity>,
 }
 
+impl TestReport {
+    /// Giles' warnings of the convergence test, in his words: kurtosis > 100 on the finest
+    /// level, and any consistency check > 1.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if let Some(last) = self.levels.last() {
+            let k = last.sums.kurtosis();
+            if k > 100.0 {
+                w.push(format!(
+                    "WARNING: kurtosis on finest level = {k:.3}: indicates MLMC correction \
+                     dominated by a few rare paths; for information on the connection to \
+                     variance of sample variances, see http://mathworld.wolfram.com/\
+                     SampleVarianceDistribution.html"
+                ));
+            }
+        }
+        let worst = self.levels.iter().map(|l| l.check).fold(0.0, f64::max);
+        if worst > 1.0 {
+            w.push(format!(
+                "WARNING: maximum consistency error = {worst:.3}: indicates identity \
+                 E[Pf-Pc] = E[Pf] - E[Pc] not satisfied"
+            ));
+        }
+        w
+    }
+}
+
 /// Giles' `mlmc_test`: N samples on each level 0..=L (the samples 0..N of each level's
 /// streams), the per-level statistics and fitted orders, then [`mlmc`] at each ε with its cost
 /// beside the standard Monte-Carlo cost.

@@ -39,7 +39,7 @@ pub use adaptive::{
     optimal_samples,
 };
 pub use level::{Coupled, LevelSums, SAMPLE_BLOCK, coupled_sample, sample_level};
-pub use problem::{MAX_LEVEL, Problem, Quantity, default_dt0, step_is_stable};
+pub use problem::{MAX_LEVEL, Problem, Quantity, default_dt0, step_is_stable, time_and_dt0};
 pub use stream::{LEVEL_TAG, LevelStream, level_seed};
 
 /// Runs `f` on a rayon pool of `threads` threads (the level sums do not depend on it).

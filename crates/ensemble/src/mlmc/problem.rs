@@ -193,6 +193,40 @@ pub fn default_dt0(model: &Model, record_every: f64, horizon: f64) -> Option<f64
         .find(|&dt| step_is_stable(model, dt) == Some(true))
 }
 
+/// The time T and the step δt_0 of `phcf mlmc`, checked, with where δt_0 came from (`given` or
+/// `default`): T (`time`, else `horizon`) must be a positive multiple of the record interval
+/// `record_every`; a given δt_0 finite, > 0 and not unstable by [`step_is_stable`], else the
+/// [`default_dt0`]. The errors name the flag (`--time`, `--dt0`).
+pub fn time_and_dt0(
+    model: &Model,
+    record_every: f64,
+    horizon: f64,
+    time: Option<f64>,
+    dt0: Option<f64>,
+) -> Result<(f64, f64, &'static str), EnsembleError> {
+    let (h, t) = (record_every, time.unwrap_or(horizon));
+    let bad = |m: String| Err(EnsembleError::Invalid(m));
+    let k = (t / h).round();
+    if !(t.is_finite() && t > 0.0 && k >= 1.0 && (t / h - k).abs() <= 1e-9 * k) {
+        return bad(format!("--time {t}: must be a positive multiple of time.record_every = {h}"));
+    }
+    match dt0 {
+        Some(d) if !(d.is_finite() && d > 0.0) => bad(format!("--dt0 {d}: must be finite and > 0")),
+        Some(d) if step_is_stable(model, d) == Some(false) => bad(format!(
+            "--dt0 {d}: the scheme is unstable at this step by phcf-theory (a decaying mode or \
+             the mean speed grows); must be smaller"
+        )),
+        Some(d) => Ok((t, d, "given")),
+        None => match default_dt0(model, h, t) {
+            Some(d) => Ok((t, d, "default")),
+            None => bad(format!(
+                "--dt0: no step record_every/m (m <= 1024) is stable by phcf-theory for this \
+                 model; pass --dt0 (> 0, dividing --time {t})"
+            )),
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

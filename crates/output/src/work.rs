@@ -1,0 +1,378 @@
+//! The work folder of a run in progress, `DIR/.phcf-work/`: the resolved scenario and options,
+//! the checkpoint, the rows and block states written so far. Every file in it is written
+//! atomically, so a run killed at any moment leaves a consistent folder to resume from; the
+//! results are moved into `DIR` only when the run is complete.
+//!
+//! Also the checks of an output folder before any work ([`output_folder`]), the moves of
+//! the finished files into it ([`publish`]), and the one checkpoint saver of runs and sweep
+//! cells ([`Saver`]).
+
+use crate::error::OutputError;
+use crate::{Metadata, Table, TableWriter, atomic_write, read_table, schema};
+use phcf_ensemble::studies::cell_checkpoint::encode_cell_checkpoint;
+use phcf_ensemble::{
+    Accumulator, BlockRows, CodecError, Observer, decode_accumulator, encode_accumulator,
+};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// The name of the work folder inside an output folder.
+pub const WORK: &str = ".phcf-work";
+/// The partial state of a shard: the states of its blocks, in order.
+pub const PARTIAL_FILE: &str = "partial.bin";
+
+/// The files a finished run may hold (all replaced together by a new result).
+pub const RESULT_FILES: [&str; 6] = [
+    schema::TIMESERIES_FILE,
+    schema::SUMMARY_FILE,
+    schema::HISTOGRAMS_FILE,
+    schema::TRAJECTORIES_FILE,
+    schema::REPLICAS_FILE,
+    PARTIAL_FILE,
+];
+
+fn io(path: &Path, e: impl std::fmt::Display) -> OutputError {
+    OutputError::at_path(path, e)
+}
+
+/// What an output folder is about to receive, for [`output_folder`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Job {
+    /// `phcf run` or `phcf merge` of run shards: refuses a finished result or an interrupted
+    /// run without `--force`.
+    Run,
+    /// `phcf sweep`: refuses a finished sweep or an interrupted sweep or run without `--force`.
+    Sweep,
+    /// `phcf merge` of sweep shards: refuses a finished sweep without `--force`.
+    SweepMerge,
+}
+
+/// The folder the results go to, `out` or else `runs/<default_name>`, checked before any work:
+/// an existing result is never overwritten without `force`, and a path that is a file is
+/// refused.
+pub fn output_folder(
+    out: Option<PathBuf>,
+    default_name: &str,
+    job: Job,
+    force: bool,
+) -> Result<PathBuf, OutputError> {
+    let dir = out.unwrap_or_else(|| Path::new("runs").join(default_name));
+    let d = dir.display();
+    if dir.is_file() {
+        return Err(OutputError::refused(format!("--out {d}: is a file, not a folder")));
+    }
+    let (finished, what) = match job {
+        Job::Run => (schema::TIMESERIES_FILE, "result"),
+        Job::Sweep | Job::SweepMerge => (schema::SWEEP_FILE, "sweep"),
+    };
+    if dir.join(finished).exists() && !force {
+        return Err(OutputError::refused(format!(
+            "--out {d}: holds a finished {what}; pass --force to replace it"
+        )));
+    }
+    let interrupted = match job {
+        Job::Run => Some(("run", "run")),
+        Job::Sweep => Some(("sweep or run", "sweep")),
+        Job::SweepMerge => None,
+    };
+    if let Some((what, command)) = interrupted
+        && dir.join(WORK).exists()
+        && !force
+    {
+        return Err(OutputError::refused(format!(
+            "--out {d}: holds an interrupted {what}; continue it with `phcf {command} --resume \
+             {d}` or pass --force to start over"
+        )));
+    }
+    Ok(dir)
+}
+
+/// The options of a run that a resume must repeat, stored beside the scenario.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Options {
+    /// `--trajectories K`.
+    pub trajectories: u64,
+    /// `--per-replica`.
+    pub per_replica: bool,
+    /// `--shard I/N` as "I/N" ("0/1" for a whole run).
+    pub shard: String,
+    /// Whether the block states are kept for a merge (`--shard` was given).
+    pub partial: bool,
+    /// The version of phcf that started the run.
+    pub version: String,
+}
+
+/// A work folder.
+#[derive(Debug)]
+pub struct Work {
+    /// The output folder.
+    pub dir: PathBuf,
+    /// `dir/.phcf-work`.
+    pub path: PathBuf,
+}
+
+impl Work {
+    /// The work folder of `dir` (not created).
+    pub fn of(dir: &Path) -> Self {
+        Work { dir: dir.to_path_buf(), path: dir.join(WORK) }
+    }
+
+    /// True when `dir` holds an interrupted run.
+    pub fn exists(&self) -> bool {
+        self.path.is_dir()
+    }
+
+    /// Creates a fresh work folder (removing an old one) with the scenario and options.
+    pub fn create(&self, resolved: &str, options: &Options) -> Result<(), OutputError> {
+        if self.path.exists() {
+            std::fs::remove_dir_all(&self.path).map_err(|e| io(&self.path, e))?;
+        }
+        std::fs::create_dir_all(self.path.join("parts")).map_err(|e| {
+            OutputError::refused(format!(
+                "--out {}: cannot create the folder: {e}",
+                self.dir.display()
+            ))
+        })?;
+        let opts = serde_json::to_string_pretty(options).expect("options serialise");
+        self.write("run.toml", resolved.as_bytes())?;
+        self.write("run.json", opts.as_bytes())
+    }
+
+    fn write(&self, name: &str, bytes: &[u8]) -> Result<(), OutputError> {
+        let path = self.path.join(name);
+        atomic_write(&path, bytes).map_err(|e| {
+            OutputError::refused(format!("--out {}: cannot write: {e}", self.dir.display()))
+        })
+    }
+
+    /// The scenario text and options of an interrupted run.
+    pub fn load(&self) -> Result<(String, Options), OutputError> {
+        let read = |name: &str| {
+            let p = self.path.join(name);
+            std::fs::read_to_string(&p).map_err(|e| {
+                OutputError::refused(format!(
+                    "--resume {}: no interrupted run to resume ({}: {e})",
+                    self.dir.display(),
+                    p.display()
+                ))
+            })
+        };
+        let (toml, json) = (read("run.toml")?, read("run.json")?);
+        let opts: Options = serde_json::from_str(&json).map_err(|e| {
+            OutputError::refused(format!(
+                "--resume {}: run.json is damaged: {e}",
+                self.dir.display()
+            ))
+        })?;
+        Ok((toml, opts))
+    }
+
+    /// Writes the checkpoint: the accumulator after its last folded block.
+    pub fn checkpoint(&self, acc: &Accumulator) -> Result<(), OutputError> {
+        atomic_write(&self.path.join("checkpoint.bin"), &encode_accumulator(acc))
+            .map_err(|e| io(&self.path, e))
+    }
+
+    /// The checkpoint, if one was written; the rows and block states of blocks past it are
+    /// removed, since the resumed run writes them again.
+    pub fn restore(&self) -> Result<Option<Accumulator>, OutputError> {
+        let path = self.path.join("checkpoint.bin");
+        if !path.exists() {
+            return Ok(None);
+        }
+        let bytes = std::fs::read(&path).map_err(|e| io(&path, e))?;
+        let (acc, _) = decode_accumulator(&bytes).map_err(|e: CodecError| io(&path, e))?;
+        for (b, part) in self.parts()? {
+            if b >= acc.next {
+                std::fs::remove_file(&part).map_err(|e| io(&part, e))?;
+            }
+        }
+        Ok(Some(acc))
+    }
+
+    fn part(&self, kind: &str, block: u64) -> PathBuf {
+        self.path.join("parts").join(format!("{block:012}.{kind}"))
+    }
+
+    /// Every part file with its block, in block order.
+    fn parts(&self) -> Result<Vec<(u64, PathBuf)>, OutputError> {
+        let dir = self.path.join("parts");
+        let mut parts = Vec::new();
+        for entry in std::fs::read_dir(&dir).map_err(|e| io(&dir, e))? {
+            let path = entry.map_err(|e| io(&dir, e))?.path();
+            let block = path
+                .file_name()
+                .and_then(|n| n.to_str())
+                .and_then(|n| n.split('.').next().and_then(|b| b.parse::<u64>().ok()));
+            if let (Some(b), false) = (block, path.to_string_lossy().contains(".tmp-")) {
+                parts.push((b, path));
+            }
+        }
+        parts.sort();
+        Ok(parts)
+    }
+
+    /// Stores a part of kind `kind` for `block`: a Parquet batch of rows.
+    pub fn put_rows(&self, kind: &str, block: u64, table: &Table) -> Result<(), OutputError> {
+        let meta = Metadata::default();
+        crate::write_table(&self.part(kind, block), table, &meta).map_err(|e| io(&self.path, e))
+    }
+
+    /// Stores the state of `block` (shards keep every block's state for the merge).
+    pub fn put_block(&self, block: u64, acc: &Accumulator) -> Result<(), OutputError> {
+        atomic_write(&self.part("state", block), &encode_accumulator(acc))
+            .map_err(|e| io(&self.path, e))
+    }
+
+    /// Concatenates the row parts of `kind` into `out`, a file of `schema`.
+    pub fn gather_rows(
+        &self,
+        kind: &str,
+        out: &Path,
+        schema: schema::Schema,
+        meta: &Metadata,
+    ) -> Result<(), OutputError> {
+        let mut w = TableWriter::create(out, schema, meta).map_err(|e| io(out, e))?;
+        for (_, part) in self.parts()?.into_iter().filter(|(_, p)| ends(p, kind)) {
+            let (t, _) = read_table(&part).map_err(|e| io(&part, e))?;
+            w.write_batch(&t).map_err(|e| io(out, e))?;
+        }
+        w.finish().map_err(|e| io(out, e))
+    }
+
+    /// Concatenates the block states into the shard's partial state `out`.
+    pub fn gather_blocks(&self, out: &Path) -> Result<(), OutputError> {
+        let mut bytes = Vec::new();
+        for (_, part) in self.parts()?.into_iter().filter(|(_, p)| ends(p, "state")) {
+            bytes.extend(std::fs::read(&part).map_err(|e| io(&part, e))?);
+        }
+        atomic_write(out, &bytes).map_err(|e| io(out, e))
+    }
+
+    /// The folder the final files are written to before they are moved into `dir`.
+    pub fn out(&self) -> Result<PathBuf, OutputError> {
+        fresh_dir(&self.path.join("out"))
+    }
+
+    /// Moves the finished files into `dir`, removes the files of an older result that this
+    /// one does not have, then the work folder.
+    pub fn publish(&self) -> Result<(), OutputError> {
+        publish(&self.path.join("out"), &self.dir, &RESULT_FILES)?;
+        std::fs::remove_dir_all(&self.path).map_err(|e| io(&self.path, e))
+    }
+}
+
+/// `dir`, emptied (removed and created again).
+pub(crate) fn fresh_dir(dir: &Path) -> Result<PathBuf, OutputError> {
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| io(dir, e))?;
+    }
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    Ok(dir.to_path_buf())
+}
+
+fn ends(p: &Path, kind: &str) -> bool {
+    p.extension().is_some_and(|e| e == kind)
+}
+
+/// Moves the files or folders `names` of `from` into `dir` (each rename is atomic), removing
+/// those of `dir` that `from` does not have.
+pub fn publish(from: &Path, dir: &Path, names: &[&str]) -> Result<(), OutputError> {
+    for name in names {
+        let (src, dst) = (from.join(name), dir.join(name));
+        if dst.is_dir() {
+            std::fs::remove_dir_all(&dst).map_err(|e| io(&dst, e))?;
+        }
+        if src.exists() {
+            std::fs::rename(&src, &dst).map_err(|e| io(&dst, e))?;
+        } else if dst.exists() {
+            std::fs::remove_file(&dst).map_err(|e| io(&dst, e))?;
+        }
+    }
+    Ok(())
+}
+
+/// What a [`Saver`] saves.
+#[derive(Debug)]
+enum Target<'a> {
+    /// A run: the rows of each block, the block states (shards), the checkpoint.
+    Run { work: &'a Work, keep_blocks: bool },
+    /// A sweep's cell: the checkpoint of the cell in progress at `path`.
+    Cell { path: &'a Path, cell: u32 },
+}
+
+/// The observer of a run or a sweep cell that stores what it must and checkpoints every so
+/// often; a failure stops the run and is kept for [`Saver::take_error`].
+#[derive(Debug)]
+pub struct Saver<'a> {
+    target: Target<'a>,
+    every: Duration,
+    last: Instant,
+    error: Option<OutputError>,
+}
+
+impl<'a> Saver<'a> {
+    /// The saver of a run in `work`, keeping every block's state when `keep_blocks`.
+    pub fn run(work: &'a Work, keep_blocks: bool, every: Duration) -> Self {
+        Self::new(Target::Run { work, keep_blocks }, every)
+    }
+
+    /// The saver of the sweep's cell `cell`, checkpointing to `path`.
+    pub fn cell(path: &'a Path, cell: u32, every: Duration) -> Self {
+        Self::new(Target::Cell { path, cell }, every)
+    }
+
+    fn new(target: Target<'a>, every: Duration) -> Self {
+        Saver { target, every, last: Instant::now(), error: None }
+    }
+
+    /// Writes the checkpoint of `acc` now.
+    pub fn checkpoint(&self, acc: &Accumulator) -> Result<(), OutputError> {
+        match self.target {
+            Target::Run { work, .. } => work.checkpoint(acc),
+            Target::Cell { path, cell } => {
+                atomic_write(path, &encode_cell_checkpoint(cell, acc)).map_err(|e| io(path, e))
+            }
+        }
+    }
+
+    /// The failure that stopped the run, if one did.
+    pub fn take_error(&mut self) -> Option<OutputError> {
+        self.error.take()
+    }
+
+    fn keep(&mut self, r: Result<(), OutputError>) -> Result<(), String> {
+        r.map_err(|e| {
+            let msg = e.to_string();
+            self.error = Some(e);
+            msg
+        })
+    }
+}
+
+impl Observer for Saver<'_> {
+    fn block(&mut self, block: &Accumulator, rows: &BlockRows) -> Result<(), String> {
+        let Target::Run { work, keep_blocks } = self.target else { return Ok(()) };
+        let b = block.blocks.start;
+        let mut r = Ok(());
+        if !rows.trajectories.is_empty() {
+            r = r.and_then(|_| work.put_rows("traj", b, &crate::trajectories_table(rows)));
+        }
+        if !rows.replicas.is_empty() {
+            r = r.and_then(|_| work.put_rows("reps", b, &crate::replicas_table(rows)));
+        }
+        if keep_blocks {
+            r = r.and_then(|_| work.put_block(b, block));
+        }
+        self.keep(r)
+    }
+
+    fn folded(&mut self, acc: &Accumulator) -> Result<(), String> {
+        if self.last.elapsed() >= self.every && !acc.is_complete() {
+            self.last = Instant::now();
+            let r = self.checkpoint(acc);
+            return self.keep(r);
+        }
+        Ok(())
+    }
+}
