@@ -38,6 +38,14 @@ pub fn estimators(ens: &Ensemble, linearised: bool) -> Vec<String> {
         "  max_re_lambda, stable (1 or 0): theory only; diverged_replicas, earliest_divergence_time: \
          counts"
             .to_string(),
+            format!(
+            "  collision_probability: the fraction of replicas in which some gap fell below \
+             analysis.collision_gap = {} at some step (every step is checked; default d under \
+             the log barrier, else ℓ for the closed loop and the saturated V, else 0); \
+             earliest_collision_time: the first such time; collided_replicas: the replicas \
+             stopped at a contact of the log barrier (a gap reached d)",
+            ens.collision_gap
+        ),
     ];
     if linearised {
         lines.push(

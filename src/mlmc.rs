@@ -47,7 +47,7 @@ pub(crate) struct MlmcArgs {
     #[arg(long)]
     time: Option<f64>,
     /// The RMSE targets ε, comma-separated (each > 0).
-    #[arg(long, value_delimiter = ',', required = true)]
+    #[arg(long, value_delimiter = ',', required = true, allow_negative_numbers = true)]
     epsilon: Vec<f64>,
     /// The step δt_0 of level 0 (default: the largest record_every/m that is stable).
     #[arg(long)]

@@ -6,7 +6,7 @@ use crate::fail::{Fail, bad_input};
 use crate::work::Work;
 use phcf_core::{Integrator, OBSERVABLES};
 use phcf_ensemble::{Accumulator, Ensemble, Predictions, summary};
-use phcf_output::{Metadata, schema};
+use phcf_output::{Metadata, number, schema};
 use phcf_scenario::Scenario;
 use phcf_theory::TheoryKind;
 use std::path::{Path, PathBuf};
@@ -102,12 +102,12 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
     for (k, name) in OBSERVABLES.iter().enumerate() {
         let m = acc.at(last, k);
         let q = acc.quantiles_at(last, k).quantiles();
-        let range = format!("[{:.4}, {:.4}]", q[0], q[4]);
+        let range = format!("[{}, {}]", number(q[0], 4), number(q[4], 4));
         println!(
-            "  {name:<16} {:>14.6} ± {:<12.3e} {:>10.4}  {range:<22} {:>8}",
-            m.mean(),
+            "  {name:<16} {:>14} ± {:<12.3e} {:>10}  {range:<22} {:>8}",
+            number(m.mean(), 6),
             m.std_error(),
-            q[2],
+            number(q[2], 4),
             m.count
         );
     }
@@ -122,12 +122,16 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
     let mut linearised = false;
     for r in summary(&acc.estimators, predictions) {
         linearised |= r.theory_kind == Some(TheoryKind::Linearised);
-        let theory = r.theory.map_or("-".to_string(), |t| format!("{t:.6}"));
+        let theory = r.theory.map_or("-".to_string(), |t| number(t, 6));
         let z = r.z.map_or("-".to_string(), |z| format!("{z:.2}"));
         let kind = r.theory_kind.map_or("-", |k| k.name());
         println!(
-            "{:<28} {:>14.6} {:>12.3e} {:>14} {:>8}  {kind}",
-            r.quantity, r.estimate, r.std_error, theory, z
+            "{:<28} {:>14} {:>12.3e} {:>14} {:>8}  {kind}",
+            r.quantity,
+            number(r.estimate, 6),
+            r.std_error,
+            theory,
+            z
         );
         let exact_kind = r.theory_kind != Some(TheoryKind::Linearised);
         if let Some(z) = r.z.filter(|z| z.abs() > 4.0 && exact_kind) {

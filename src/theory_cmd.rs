@@ -123,7 +123,7 @@ pub(crate) fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64)
 pub(crate) fn print_table(v: &Value) {
     let f = |x: &Value| match x {
         Value::Null => "-".to_string(),
-        Value::Number(n) => format!("{:.6}", n.as_f64().unwrap_or(f64::NAN)),
+        Value::Number(n) => phcf_output::number(n.as_f64().unwrap_or(f64::NAN), 6),
         other => other.to_string(),
     };
     let s = |x: &Value| x.as_str().unwrap_or("-").to_string();

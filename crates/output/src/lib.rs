@@ -42,6 +42,7 @@ mod convert;
 mod error;
 mod metadata;
 mod mlmc;
+mod number;
 mod reader;
 mod results;
 pub mod schema;
@@ -54,6 +55,7 @@ pub use atomic::atomic_write;
 pub use error::{ErrorKind, OutputError};
 pub use metadata::{KEY_REPLICAS, KEY_SCENARIO, KEY_SEED, KEY_SHARD, KEY_VERSION, Metadata};
 pub use mlmc::{MlmcLevel, MlmcSummary, mlmc_levels, mlmc_summary_table, mlmc_table};
+pub use number::number;
 pub use reader::{read_metadata, read_table};
 pub use results::{
     cell_key_columns, cell_summary_table, cell_table, convergence_table, histograms_table,

@@ -9,7 +9,32 @@ use std::collections::BTreeSet;
 use phcf_core::TimeGrid;
 
 use crate::STATIONARY_FRACTION;
-use crate::render::fmt_time;
+use crate::error::ScenarioError;
+use crate::render::{fmt_float, fmt_time};
+
+/// A fix that would raise a key of the file by more than this factor is absurd (a horizon of
+/// 10³⁰⁰ after `--set time.dt=1e300`): the error names the typed key that is out of range
+/// instead.
+const ABSURD: f64 = 1e3;
+
+/// What a grid error ends with: the `--set`s that make the scenario valid, or, when those would
+/// be absurd, the typed keys that are out of range for the file.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum GridFix {
+    /// `; add --set …`.
+    Add(String),
+    /// `; the typed … is out of range …`.
+    OutOfRange(String),
+}
+
+/// `e` with the end that `fix` gives it.
+pub(crate) fn attach(e: ScenarioError, fix: Option<GridFix>) -> ScenarioError {
+    match fix {
+        Some(GridFix::Add(sets)) => e.with_fix(Some(sets)),
+        Some(GridFix::OutOfRange(note)) => e.with_note(&note),
+        None => e,
+    }
+}
 
 /// The keys of the time grid.
 const GRID: [&str; 3] = ["time.dt", "time.horizon", "time.record_every"];
@@ -51,13 +76,46 @@ fn typed_time(x: f64) -> Option<(f64, String)> {
 /// The fix for a time grid that failed on the key `failed`: when the failing key comes from the
 /// file and another grid key was typed, the file's horizon rounded to whole steps of δt, the
 /// largest record interval up to the file's that divides it, and the window if it no longer
-/// fits (`window`: the file's `analysis.stationary_from`, when the file gives it).
+/// fits (`window`: the file's `analysis.stationary_from`, when the file gives it). When that
+/// fix would raise a key of the file more than [`ABSURD`]-fold, the typed grid keys are named
+/// as out of range for the file's instead.
 pub(crate) fn grid(
     failed: &str,
     typed: &BTreeSet<String>,
     (dt, horizon, record): (f64, f64, f64),
     window: Option<f64>,
-) -> Option<String> {
+) -> Option<GridFix> {
+    let fix = grid_sets(failed, typed, (dt, horizon, record), window)?;
+    let file = [("time.horizon", horizon), ("time.record_every", record)];
+    let absurd = fix.iter().any(|(k, v)| {
+        let was = file.iter().find(|(key, _)| key == k).map(|&(_, w)| w);
+        was.is_some_and(|w| v.parse::<f64>().map_or(true, |v| v > ABSURD * w))
+    });
+    if !absurd {
+        return sets(&fix).map(GridFix::Add);
+    }
+    let values = [("time.dt", dt), ("time.horizon", horizon), ("time.record_every", record)];
+    let (mine, theirs): (Vec<_>, Vec<_>) = values.iter().partition(|(k, _)| typed.contains(*k));
+    let list = |v: &[&(&str, f64)]| {
+        let shown: Vec<String> =
+            v.iter().map(|(k, x)| format!("{k} = {}", fmt_float(*x))).collect();
+        shown.join(", ")
+    };
+    Some(GridFix::OutOfRange(format!(
+        "; the typed {} is out of range for the file's {} (a fix of the file's keys would \
+         raise them more than {ABSURD}-fold)",
+        list(&mine),
+        list(&theirs)
+    )))
+}
+
+/// The `(key, value)` pairs of the fix of [`grid`], before the absurdity check.
+fn grid_sets(
+    failed: &str,
+    typed: &BTreeSet<String>,
+    (dt, horizon, record): (f64, f64, f64),
+    window: Option<f64>,
+) -> Option<Vec<(&'static str, String)>> {
     if typed.contains(failed) || failed == "time.dt" || !typed_any(typed, &GRID) {
         return None;
     }
@@ -80,7 +138,7 @@ pub(crate) fn grid(
     if !typed.contains("analysis.stationary_from") && window.is_some_and(|w| w >= end) {
         fixes.push(("analysis.stationary_from", fmt_time(STATIONARY_FRACTION * end)));
     }
-    sets(&fixes)
+    Some(fixes)
 }
 
 /// The fix for the file's window `analysis.stationary_from` outside the horizon `end` that a
@@ -103,5 +161,27 @@ mod tests {
         assert_eq!(largest_divisor_up_to(5000, 99), 50);
         assert_eq!(largest_divisor_up_to(83333, 33), 1);
         assert_eq!(largest_divisor_up_to(1, 1), 1);
+    }
+
+    fn typed(keys: &[&str]) -> BTreeSet<String> {
+        keys.iter().map(|k| k.to_string()).collect()
+    }
+
+    #[test]
+    fn an_absurd_fix_names_the_typed_key_instead() {
+        // --set time.dt=1e300 on the file's horizon 250 and record interval 0.1.
+        let fix = grid("time.horizon", &typed(&["time.dt"]), (1e300, 250.0, 0.1), Some(100.0));
+        assert_eq!(
+            fix,
+            Some(GridFix::OutOfRange(
+                "; the typed time.dt = 1e300 is out of range for the file's time.horizon = \
+                 250.0, time.record_every = 0.1 (a fix of the file's keys would raise them more \
+                 than 1000-fold)"
+                    .to_string()
+            ))
+        );
+        // An ordinary δt still gets its exact fix.
+        let fix = grid("time.horizon", &typed(&["time.dt"]), (0.003, 250.0, 0.1), None);
+        assert!(matches!(fix, Some(GridFix::Add(ref s)) if s.starts_with("--set time.horizon=")));
     }
 }

@@ -134,32 +134,64 @@ fn keeps_stable_modes(
     bounded.iter().all(|&j| radius[j] <= 1.0 + NEUTRAL)
 }
 
+/// A root λ of a mode's characteristic polynomial with |Re λ| ≤ `MARGINAL` |λ| is marginal: on
+/// the imaginary axis to rounding (Bando's mode j = N/4 at γ = V'(h*), λ = i, computes as
+/// Re λ = ±10⁻¹⁷), neither decaying nor growing.
+pub const MARGINAL: f64 = 1e-9;
+
+/// Whether the largest stable step checks mode j, whose characteristic polynomial is
+/// λ² + aλ + b (`chars[j]`): every root decays (Re λ < −`MARGINAL` |λ|), or the mode is
+/// conservative (a = 0: both roots marginal, and both schemes are symplectic on it, ρ = 1
+/// exactly below their limit), or its only marginal root is λ = 0 exactly (b = 0: a conserved
+/// quantity both schemes keep exactly). Left out: a mode with a growing root, and a damped mode
+/// with a marginal root λ ≠ 0, on which a scheme's ρ is 1 + O(δt³) from its consistency error
+/// (BAOAB's ρ = 1 + δt³/12 on Bando's λ = i), neither decay nor growth.
+fn checked(a: Complex<f64>, b: Complex<f64>) -> bool {
+    if a == Complex::ZERO {
+        return true;
+    }
+    quadratic_roots(a, b).iter().all(|l| {
+        let marginal = l.re.abs() <= MARGINAL * l.norm();
+        (l.re < 0.0 && !marginal) || *l == Complex::ZERO
+    })
+}
+
 /// The largest stable step of `integrator` for the linear `model`: the smallest δt > 0 at which
-/// a mode that is bounded in continuous time grows (or, for Euler–Maruyama, p̄ diverges:
-/// γδt ≥ 2), found on a geometric scan from 10⁻⁴ by factors 1.05 and refined by bisection to a
-/// relative 10⁻¹⁰. `None` when no δt up to 10⁴ is unstable (or every mode grows in continuous
-/// time and γ = 0, so that there is nothing to keep).
+/// a mode that decays in continuous time grows (or, for Euler–Maruyama, p̄ diverges: γδt ≥ 2).
+/// The modes checked are those of `checked`: modes that grow in continuous time are left out,
+/// and so are damped modes with a marginal root (|Re λ| ≤ [`MARGINAL`] |λ|), which neither
+/// decay nor grow. Found by [`first_failure`]: a geometric scan from 10⁻⁴ by factors 1.05 (from
+/// below 10⁻⁴ by halving first when δt = 10⁻⁴ already fails, as for a stiff control, γδt ≥ 2
+/// at δt = 10⁻⁴), refined by bisection to a relative 10⁻¹⁰. `None` when no δt up to 10⁴ is
+/// unstable (or no mode is checked and γ = 0, so that there is nothing to keep);
+/// `Some(0.0)` when every δt down to the smallest positive f64 is unstable.
 pub fn stability_limit(integrator: Integrator, model: &Model) -> Option<f64> {
     if integrator == Integrator::Exact {
         return None; // exact at every step
     }
     let chars = map_modes(model.vehicles(), |j| characteristic(model, j));
-    let bounded: Vec<usize> = (1..model.vehicles())
-        .filter(|&j| {
-            let (a, b) = chars[j];
-            quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
-        })
-        .collect();
+    let bounded: Vec<usize> =
+        (1..model.vehicles()).filter(|&j| checked(chars[j].0, chars[j].1)).collect();
     first_failure(|dt| keeps_stable_modes(integrator, model, dt, &bounded, &chars))
 }
 
 /// The smallest δt > 0 at which `ok` fails: a geometric scan from 10⁻⁴ by factors 1.05, then a
-/// bisection to a relative 10⁻¹⁰ (10⁻⁴ itself when `ok` fails there); `None` when `ok` holds up
-/// to 10⁴.
+/// bisection to a relative 10⁻¹⁰; when `ok` fails at 10⁻⁴ already, δt is halved until `ok`
+/// holds and the scan starts there (`Some(0.0)` if it never holds down to the smallest
+/// subnormal). `None` when `ok` holds up to 10⁴.
 pub(crate) fn first_failure(ok: impl Fn(f64) -> bool) -> Option<f64> {
     let mut lo = 1e-4;
     if !ok(lo) {
-        return Some(lo);
+        // Stiff: halve down to a stable δt (at most ~1000 halvings to the smallest subnormal).
+        loop {
+            lo *= 0.5;
+            if lo == 0.0 {
+                return Some(0.0);
+            }
+            if ok(lo) {
+                break;
+            }
+        }
     }
     let mut hi = lo;
     while ok(hi) {
@@ -171,6 +203,9 @@ pub(crate) fn first_failure(ok: impl Fn(f64) -> bool) -> Option<f64> {
     }
     while hi - lo > 1e-10 * lo {
         let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break; // adjacent floats (subnormal δt)
+        }
         if ok(mid) { lo = mid } else { hi = mid }
     }
     Some(lo)
@@ -180,6 +215,7 @@ pub(crate) fn first_failure(ok: impl Fn(f64) -> bool) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::fixtures::{close, models};
+    use crate::{baoab, continuous, euler_maruyama};
     use phcf_core::Control;
 
     #[test]
@@ -217,7 +253,7 @@ mod tests {
         let bounded: Vec<usize> = (1..model.vehicles())
             .filter(|&j| {
                 let (a, b) = characteristic(model, j);
-                quadratic_roots(a, b).iter().all(|l| l.re <= 0.0)
+                checked(a, b)
             })
             .collect();
         first_failure(|dt: f64| {
@@ -249,5 +285,105 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Bando's model on the shipped ring, linearised (α = β = 0, γ = V'(h*) = 1, T = 1): mode
+    /// j = N/4 = 5 has the root λ = i exactly.
+    fn bando() -> Model {
+        Model::new(20, 141.0, 0.0, 0.0, 0.1, Control::closed_loop(1.0, 1.0, 6.05).unwrap()).unwrap()
+    }
+
+    /// The first δt of a fine geometric grid (factor 1.0005) at which a mode whose continuous
+    /// roots both have Re λ < −10⁻⁶ gets an eigenvalue of its one-step map outside the unit
+    /// circle, the eigenvalues from tr/2 ± √(tr²/4 − det) of `step(j)`; or γδt ≥ 2 for
+    /// Euler–Maruyama.
+    fn scanned_limit(integrator: Integrator, m: &Model, from: f64) -> f64 {
+        let decaying: Vec<usize> = (1..m.vehicles())
+            .filter(|&j| continuous::eigenvalues(m)[j].iter().all(|l| l.re < -1e-6))
+            .collect();
+        let radius = |dt: f64, j: usize| {
+            let mj = match integrator {
+                Integrator::Baoab => baoab::step(m, dt, j),
+                _ => euler_maruyama::step(m, dt, j),
+            };
+            let (half, det) = (0.5 * mj.trace(), mj.determinant());
+            let d = (half * half - det).sqrt();
+            (half + d).norm().max((half - d).norm())
+        };
+        let mut dt = from;
+        loop {
+            let em = integrator == Integrator::EulerMaruyama && m.gamma() * dt >= 2.0;
+            if em || decaying.iter().any(|&j| radius(dt, j) > 1.0 + 1e-12) {
+                return dt;
+            }
+            dt *= 1.0005;
+        }
+    }
+
+    #[test]
+    fn a_marginal_mode_does_not_set_the_limit() {
+        let m = bando();
+        let roots = continuous::eigenvalues(&m)[5];
+        assert!(roots.iter().any(|l| l.re.abs() < 1e-15 && (l.im - 1.0).abs() < 1e-15));
+        // BAOAB's ρ on the marginal mode is 1 + δt³/12: growth of 10⁻⁹ at δt = 0.0023, once the
+        // limit printed for the shipped scenario.
+        assert!(baoab::stability(&m, 0.01).spectral_radius[5] > 1.0 + 1e-8);
+        for integrator in [Integrator::Baoab, Integrator::EulerMaruyama] {
+            let limit = stability_limit(integrator, &m).unwrap();
+            let scan = scanned_limit(integrator, &m, 1e-3);
+            assert!(
+                limit < scan && scan < limit * 1.0006,
+                "{integrator:?}: limit {limit}, scan {scan}"
+            );
+            assert!(limit > 0.5, "{integrator:?}: {limit}");
+        }
+    }
+
+    #[test]
+    fn an_exactly_marginal_mode_of_an_open_loop() {
+        // β = 0, α = 0 for the open loop: every mode j ≥ 1 has the roots 0 (the gap, conserved)
+        // and −γ; they stay checked (λ = 0 is kept exactly), and Euler–Maruyama's limit is 2/γ.
+        let m = Model::new(8, 40.0, 0.0, 0.0, 1.0, Control::open_loop(4.0, 2.0).unwrap()).unwrap();
+        let em = stability_limit(Integrator::EulerMaruyama, &m).unwrap();
+        assert!(close(em, 0.5, 1e-9), "{em}");
+        // The undamped oscillator's modes are conservative: checked, ρ = 1 below 1/α exactly
+        // (tested above); a damped mode with a marginal root λ ≠ 0 is not.
+        let (a, b) = characteristic(&bando(), 5);
+        assert!(!checked(a, b));
+        let (a, b) = characteristic(&bando(), 6);
+        assert!(checked(a, b));
+    }
+
+    #[test]
+    fn stiff_controls_have_their_limit_below_the_old_floor() {
+        // The shipped closed loop (α = 0.5, β = 1, T = 1, ℓ = 5) with a stiff γ: Euler–Maruyama
+        // loses p̄ at γδt = 2, δt = 2/γ, far below the old scan's start at 10⁻⁴.
+        for gamma in [1e4, 1e6, 1e8, 1e12] {
+            let m = Model::new(
+                20,
+                141.0,
+                0.5,
+                1.0,
+                1.0,
+                Control::closed_loop(gamma, 1.0, 5.0).unwrap(),
+            )
+            .unwrap();
+            let em = stability_limit(Integrator::EulerMaruyama, &m).unwrap();
+            assert!(em <= 2.0 / gamma && em > 0.999 * 2.0 / gamma, "γ = {gamma}: {em}");
+            for integrator in [Integrator::EulerMaruyama, Integrator::Baoab] {
+                let limit = stability_limit(integrator, &m).unwrap();
+                let s = |dt| stability(integrator, &m, dt);
+                assert!(s(0.99 * limit).converges(), "{integrator:?} γ = {gamma} below {limit}");
+                assert!(!s(1.01 * limit).converges(), "{integrator:?} γ = {gamma} above {limit}");
+                let scan = scanned_limit(integrator, &m, 1e-3 * limit);
+                assert!(limit < scan && scan < limit * 1.0006, "{integrator:?}: {limit}, {scan}");
+            }
+        }
+        // Beyond any representable step: γ = 10³⁰⁸ needs δt < 2·10⁻³⁰⁸.
+        let m =
+            Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1e308, 1.0, 5.0).unwrap())
+                .unwrap();
+        let em = stability_limit(Integrator::EulerMaruyama, &m).unwrap();
+        assert!(em < 2e-308, "{em}");
     }
 }

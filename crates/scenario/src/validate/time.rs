@@ -33,7 +33,7 @@ pub(super) fn grid(
 ) -> Result<TimeGrid, ScenarioError> {
     let grid = TimeGrid::new(dt, horizon, record_every).map_err(|e| {
         let fix = fixes::grid(e.key(), typed, (dt, horizon, record_every), file_window);
-        ScenarioError::from_param(e).with_fix(fix)
+        fixes::attach(ScenarioError::from_param(e), fix)
     })?;
     record_rows(&grid, record_every)?;
     Ok(grid)
