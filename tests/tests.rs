@@ -3,6 +3,7 @@
 mod util;
 
 mod determinism;
+mod edges;
 mod exact;
 mod files;
 mod general_model;

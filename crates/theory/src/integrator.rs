@@ -379,11 +379,16 @@ mod tests {
                 assert!(limit < scan && scan < limit * 1.0006, "{integrator:?}: {limit}, {scan}");
             }
         }
-        // Beyond any representable step: γ = 10³⁰⁸ needs δt < 2·10⁻³⁰⁸.
+        // At the edge of f64: γ = 10³⁰⁸ needs δt < 2·10⁻³⁰⁸ (Euler–Maruyama); BAOAB loses the
+        // modes at δt ≈ √2·10⁻¹⁵⁴ (the gap feedback γ/T = 10³⁰⁸ in the kick, as √2/√γ above).
         let m =
             Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1e308, 1.0, 5.0).unwrap())
                 .unwrap();
         let em = stability_limit(Integrator::EulerMaruyama, &m).unwrap();
-        assert!(em < 2e-308, "{em}");
+        assert!(em < 2e-308 && em > 1.99e-308, "{em}");
+        let baoab = stability_limit(Integrator::Baoab, &m).expect("a limit");
+        assert!(baoab > 1e-155 && baoab < 1e-153, "{baoab}");
+        assert!(stability(Integrator::Baoab, &m, 0.99 * baoab).stable, "{baoab}");
+        assert!(!stability(Integrator::Baoab, &m, 1.01 * baoab).stable, "{baoab}");
     }
 }

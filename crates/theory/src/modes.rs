@@ -95,8 +95,23 @@ pub(crate) fn characteristic(model: &Model, j: usize) -> (Complex<f64>, Complex<
 ///
 /// For real a ≥ 0, s is the principal square root and the order is the seed's: index k = 0 is
 /// ½[−a + √(a² − 4b)] and k = 1 is ½[−a − √(a² − 4b)].
+///
+/// Where a² − 4b overflows (γ near 10³⁰⁸) the roots are those of the polynomial scaled by
+/// c = max(|a|, √|b|), λ = cν with ν² + (a/c)ν + b/c² = 0; elsewhere the bits are unscaled.
 pub(crate) fn quadratic_roots(a: Complex<f64>, b: Complex<f64>) -> [Complex<f64>; 2] {
-    let mut s = (a * a - 4.0 * b).sqrt();
+    let disc = a * a - 4.0 * b;
+    let c = a.norm().max(b.norm().sqrt());
+    if !disc.is_finite() && a.is_finite() && b.is_finite() && c.is_finite() && c > 0.0 {
+        let (a, b) = (a / c, b / c / c);
+        return roots_of(a, b, a * a - 4.0 * b).map(|nu| nu * c);
+    }
+    roots_of(a, b, disc)
+}
+
+/// The roots of λ² + aλ + b = 0 from the discriminant `disc` = a² − 4b (see
+/// [`quadratic_roots`]).
+fn roots_of(a: Complex<f64>, b: Complex<f64>, disc: Complex<f64>) -> [Complex<f64>; 2] {
+    let mut s = disc.sqrt();
     if (a.conj() * s).re < 0.0 {
         s = -s;
     }
