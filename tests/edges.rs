@@ -78,7 +78,8 @@ fn stiff_controls_have_the_limit_two_over_gamma() {
     // Extreme magnitudes in scientific notation, ordinary ones as before.
     let o = phcf_ok(&["theory", path.to_str().unwrap(), "--set", "control.gamma=1e308"]);
     let table = String::from_utf8_lossy(&o.stdout);
-    assert!(table.contains("max Re λ (j >= 1)    -5.00000e307 (exact)"), "{table}");
+    assert!(table.contains("sufficient γT+2(αT)²  1.00000e308 > 2 holds"), "{table}");
+    assert!(table.contains("max Re λ (j >= 1)    -0.048943 (exact)"), "{table}");
     assert!(table.lines().all(|l| l.len() < 200), "{table}");
     let o = phcf_ok(&["theory", path.to_str().unwrap()]);
     let table = String::from_utf8_lossy(&o.stdout);
