@@ -148,3 +148,31 @@ fn an_absurd_step_names_the_key_out_of_range() {
     assert!(err.contains("the typed time.dt = 1e300 is out of range"), "{err}");
     assert!(!err.contains("add --set") && err.len() < 400, "{err}");
 }
+
+/// A nonlinear model that is not Bando's (the log barrier, U''(h*) ≠ 0) is judged by the
+/// linear condition on its equivalent parameters, named as such.
+#[test]
+fn a_linearised_warning_names_the_equivalent_parameters() {
+    let dir = temp_dir("edges-barrier");
+    let out = dir.join("out");
+    let mut args = vec!["run".to_string(), scenario("log-barrier").to_str().unwrap().to_string()];
+    for s in [
+        "control.gamma=0.05",
+        "model.beta=0",
+        "time.horizon=1",
+        "time.record_every=0.5",
+        "analysis.stationary_from=0.5",
+    ] {
+        args.extend(["--set".to_string(), s.to_string()]);
+    }
+    args.extend(["--replicas", "2", "--force", "--out"].map(String::from));
+    args.push(out.to_str().unwrap().to_string());
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let err = String::from_utf8_lossy(&phcf(&args).stderr).to_string();
+    assert!(
+        err.contains("the linearised closed loop at the uniform gap h* = 7.0500")
+            && err.contains("T_eq = 1/V'(h*) = 1.0000 and α_eq² = U''(h*) = 0.3690")
+            && err.contains("theory (linearised) predicts"),
+        "{err}"
+    );
+}
