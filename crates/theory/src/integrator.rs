@@ -160,7 +160,7 @@ fn checked(a: Complex<f64>, b: Complex<f64>) -> bool {
 /// a mode that decays in continuous time grows (or, for Euler–Maruyama, p̄ diverges: γδt ≥ 2).
 /// The modes checked are those of `checked`: modes that grow in continuous time are left out,
 /// and so are damped modes with a marginal root (|Re λ| ≤ [`MARGINAL`] |λ|), which neither
-/// decay nor grow. Found by [`first_failure`]: a geometric scan from 10⁻⁴ by factors 1.05 (from
+/// decay nor grow. Found by `first_failure`: a geometric scan from 10⁻⁴ by factors 1.05 (from
 /// below 10⁻⁴ by halving first when δt = 10⁻⁴ already fails, as for a stiff control, γδt ≥ 2
 /// at δt = 10⁻⁴), refined by bisection to a relative 10⁻¹⁰. `None` when no δt up to 10⁴ is
 /// unstable (or no mode is checked and γ = 0, so that there is nothing to keep);
