@@ -43,6 +43,7 @@ mod error;
 pub mod merge;
 mod metadata;
 mod mlmc;
+mod number;
 mod reader;
 mod results;
 mod run_metadata;
@@ -61,6 +62,7 @@ pub use mlmc::{
     MLMC_FILE, MlmcLevel, MlmcSummary, mlmc_levels, mlmc_metadata, mlmc_rows, mlmc_summary_table,
     mlmc_table,
 };
+pub use number::number;
 pub use reader::{read_metadata, read_table};
 pub use results::{
     cell_key_columns, cell_summary_table, cell_table, convergence_table, histograms_table,
