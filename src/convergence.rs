@@ -132,7 +132,7 @@ pub(crate) fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
         if tty {
             eprintln!("δt = {dt}: {} replicas × {} steps …", s.replicas, (t / dt).round());
         }
-        let pair = measure(dt, s.seed + i as u64, s.scheme)?;
+        let pair = measure(dt, s.seed + i as u64, s.integrator)?;
         if pair[0].count < s.replicas {
             eprintln!(
                 "warning: δt = {dt}: {} of {} replicas diverged before T = {t}; the estimates \

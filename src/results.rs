@@ -21,7 +21,7 @@ pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> En
         .with_stationary_from(s.stationary_from)
         .with_trajectories(trajectories)
         .with_per_replica(per_replica)
-        .with_integrator(s.scheme)
+        .with_integrator(s.integrator)
 }
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the

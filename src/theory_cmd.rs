@@ -14,7 +14,7 @@ use serde_json::{Value, json};
 
 /// The theory of a scenario as JSON (the `--format json` output; the table prints the same).
 pub(crate) fn theory_json(s: &Scenario) -> Value {
-    model_json(&s.name, &s.model, s.scheme, s.grid.dt())
+    model_json(&s.name, &s.model, s.integrator, s.grid.dt())
 }
 
 /// The theory of `model` under `scheme` at step δt as JSON.

@@ -10,8 +10,8 @@ use phcf_scenario::Scenario;
 /// record times).
 pub fn run_metadata(s: &Scenario, shard: &str) -> Metadata {
     let mut extra = std::collections::BTreeMap::new();
-    extra.insert(KEY_SCHEME.to_string(), s.scheme.name().to_string());
-    if s.scheme == Integrator::Exact {
+    extra.insert(KEY_SCHEME.to_string(), s.integrator.name().to_string());
+    if s.integrator == Integrator::Exact {
         extra.insert(KEY_SCHEME_NOTE.to_string(), EXACT_NOTE.to_string());
     }
     Metadata {

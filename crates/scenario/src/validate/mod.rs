@@ -46,7 +46,7 @@ pub struct Scenario {
     /// The start of the window for limit estimates: 0 ≤ stationary_from < horizon.
     pub stationary_from: f64,
     /// The integrator (`time.scheme`, default the paper's Euler–Maruyama scheme).
-    pub scheme: Integrator,
+    pub integrator: Integrator,
     /// The gap below which two vehicles have collided (`analysis.collision_gap`; default
     /// [`Model::default_collision_gap`]).
     pub collision_gap: f64,
@@ -128,7 +128,7 @@ pub(crate) fn validate(
         replicas,
         seed,
         stationary_from,
-        scheme,
+        integrator: scheme,
         collision_gap,
         perturbation,
         resolved,
