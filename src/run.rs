@@ -142,7 +142,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     if args.partial {
         work.gather_blocks(&out.join(work::PARTIAL_FILE))?;
     }
-    phcf_output::write_results(&acc, &ens.grid(), &predictions, &out, &meta)?;
+    phcf_output::write_results(&acc, ens.grid(), &predictions, &out, &meta)?;
     work.publish()?;
     if !args.quiet {
         report(&acc, &ens, &predictions, &args.dir);

@@ -95,7 +95,7 @@ pub fn write_merged_run(
         w.out()?
     };
     let meta = run_metadata(s, "0/1");
-    crate::write_results(&acc, &ens.grid(), &predictions, &stage, &meta)
+    crate::write_results(&acc, ens.grid(), &predictions, &stage, &meta)
         .map_err(|e| OutputError::Failed(e.to_string()))?;
     w.publish()
 }

@@ -193,7 +193,7 @@ impl SweepWork {
         };
         let none = Metadata::default();
         if timeseries {
-            let t = crate::timeseries_table(acc, &ens.grid());
+            let t = crate::timeseries_table(acc, ens.grid());
             put("timeseries", &t, &run_metadata(s, "0/1"))?;
         }
         put("cells", &crate::cell_table(grid, c, acc, &s.grid), &none)?;
