@@ -15,7 +15,6 @@ mod shard;
 mod sweep;
 mod sweep_merge;
 mod theory_cmd;
-mod warnings;
 
 use fail::{Fail, bad_input};
 use phcf_output::work::{Job, output_folder};

@@ -3,10 +3,10 @@
 use crate::fail::{Fail, bad_input};
 use crate::results::{ensemble, metadata, report};
 use crate::shard::Shard;
-use crate::warnings;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use phcf_ensemble::{Accumulator, Predictions};
 use phcf_output::schema;
+use phcf_output::warnings;
 use phcf_output::work::{self, Saver, Work};
 use phcf_scenario::Scenario;
 use std::io::IsTerminal;

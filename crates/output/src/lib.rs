@@ -52,6 +52,7 @@ pub mod sweep;
 mod table;
 #[cfg(test)]
 mod tests;
+pub mod warnings;
 pub mod work;
 mod writer;
 

@@ -1,4 +1,4 @@
-//! Warnings for input that is valid but physically doubtful: one line each, saying what
+//! Warnings (printed by `phcf run` before the work) for input that is valid but physically doubtful: one line each, saying what
 //! theory predicts.
 
 use phcf_core::Control;
@@ -109,6 +109,6 @@ fn limit_text(limit: f64) -> String {
     if limit == 0.0 {
         "no representable δt is stable".to_string()
     } else {
-        format!("δt < {}", phcf_output::number(limit, 6))
+        format!("δt < {}", crate::number(limit, 6))
     }
 }
