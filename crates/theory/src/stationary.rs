@@ -32,6 +32,28 @@ pub struct Stationary {
     pub energy: Option<f64>,
 }
 
+/// The stationary covariances of the deviation modes j = 1 … N − 1 under a one-step recursion
+/// ẑ⁺ = M_j ẑ + noise of covariance Q_j at δt (an integrator's `step` and `noise`): the solutions
+/// of P = M_j P M_j* + Q_j, when the integrator is `stable` (None otherwise, or when a mode has
+/// no solution).
+pub(crate) fn discrete_modes(
+    model: &Model,
+    dt: f64,
+    stable: bool,
+    step: fn(&Model, f64, usize) -> ModeMatrix,
+    noise: fn(&Model, f64, usize) -> ModeMatrix,
+) -> Option<Vec<ModeMatrix>> {
+    if !stable {
+        return None;
+    }
+    crate::parallel::map_modes(model.vehicles() - 1, |i| {
+        let j = i + 1;
+        crate::lyapunov::discrete_lyapunov(&step(model, dt, j), &noise(model, dt, j))
+    })
+    .into_iter()
+    .collect()
+}
+
 impl Stationary {
     pub(crate) fn assemble(
         model: &Model,

@@ -6,11 +6,10 @@
 //! [`Integrator::Baoab`]: phcf_core::Integrator::Baoab
 
 use crate::integrator::{Stability, check_dt, from_modes};
-use crate::lyapunov::discrete_lyapunov;
 use crate::modes::{ModeMatrix, drift, quadratic_roots, wave};
 use crate::moments::Moments;
 use crate::parallel::map_modes;
-use crate::stationary::Stationary;
+use crate::stationary::{Stationary, discrete_modes};
 use crate::transient::{MeanStep, Recursion, Transient, after_steps, at_records, half};
 use nalgebra::Complex;
 use phcf_core::{Model, TimeGrid};
@@ -122,17 +121,7 @@ pub fn stationary(model: &Model, dt: f64) -> Stationary {
         let s2 = model.sigma() * model.sigma();
         (model.uniform_speed(), s2 / (2.0 * model.gamma() * n as f64))
     });
-    let modes = if s.stable {
-        map_modes(n - 1, |i| {
-            let j = i + 1;
-            discrete_lyapunov(&step(model, dt, j), &noise(model, dt, j))
-        })
-        .into_iter()
-        .collect()
-    } else {
-        None
-    };
-    Stationary::assemble(model, mean, modes)
+    Stationary::assemble(model, mean, discrete_modes(model, dt, s.stable, step, noise))
 }
 
 #[cfg(test)]

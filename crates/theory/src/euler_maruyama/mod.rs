@@ -7,12 +7,11 @@
 //!
 //! [`Integrator::EulerMaruyama`]: phcf_core::Integrator::EulerMaruyama
 
-use crate::integrator::{Stability, check_dt};
-use crate::lyapunov::discrete_lyapunov;
+use crate::integrator::{Stability, check_dt, from_modes};
 use crate::modes::{ModeMatrix, characteristic, drift, quadratic_roots};
 use crate::moments::Moments;
 use crate::parallel::map_modes;
-use crate::stationary::Stationary;
+use crate::stationary::{Stationary, discrete_modes};
 use crate::transient::{MeanStep, Recursion, Transient, after_steps, at_records, half};
 use nalgebra::Complex;
 use phcf_core::{Model, TimeGrid};
@@ -120,17 +119,11 @@ pub fn stability(model: &Model, dt: f64) -> Stability {
     let rates = map_modes(n, |j| {
         log_modulus_rate(kappas[j][0], dt).max(log_modulus_rate(kappas[j][1], dt))
     });
-    let (worst_mode, growth_rate) = (1..n)
-        .map(|j| (j, rates[j]))
-        .fold((0, f64::NEG_INFINITY), |b, x| if x.1 > b.1 { x } else { b });
+    // p̄ converges under Euler–Maruyama only for 0 < γδt < 2 (not for every γ > 0).
     let gdt = model.gamma() * dt;
     Stability {
-        dt,
-        spectral_radius,
-        growth_rate,
-        worst_mode,
-        stable: growth_rate < 0.0,
         mean_speed_converges: gdt > 0.0 && gdt < 2.0,
+        ..from_modes(model, dt, spectral_radius, &rates)
     }
 }
 
@@ -151,17 +144,7 @@ pub fn stationary(model: &Model, dt: f64) -> Stationary {
         let gdt = d.gamma * dt;
         ((d.c0 + d.c_gap * model.mean_gap()) / d.gamma, s2 / (n as f64 * d.gamma * (2.0 - gdt)))
     });
-    let modes = if s.stable {
-        map_modes(n - 1, |i| {
-            let j = i + 1;
-            discrete_lyapunov(&step(model, dt, j), &noise(model, dt, j))
-        })
-        .into_iter()
-        .collect()
-    } else {
-        None
-    };
-    Stationary::assemble(model, mean, modes)
+    Stationary::assemble(model, mean, discrete_modes(model, dt, s.stable, step, noise))
 }
 
 /// The exact moment recursion of Euler–Maruyama at step δt from the uniform start at speed p0:
