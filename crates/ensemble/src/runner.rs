@@ -690,15 +690,15 @@ enum Kernel {
 }
 
 /// The kernel of this process: `PHCF_KERNEL` = `scalar`, `portable`, `avx2` or `avx512` when
-/// set to a kernel this machine runs, else groups on [`Isa::best`].
+/// set to a kernel this machine runs, else groups on [`Isa::current`].
 fn kernel() -> Kernel {
     static KERNEL: OnceLock<Kernel> = OnceLock::new();
     *KERNEL.get_or_init(|| {
-        let best = Kernel::Group(Isa::best());
+        // `scalar` is the runner's own choice (replica by replica); every other name is an
+        // instruction set, read once by `Isa::current`.
         match std::env::var("PHCF_KERNEL").as_deref() {
             Ok("scalar") => Kernel::Scalar,
-            Ok(name) => Isa::from_name(name).map_or(best, Kernel::Group),
-            Err(_) => best,
+            _ => Kernel::Group(Isa::current()),
         }
     })
 }
