@@ -35,6 +35,7 @@ mod euler_maruyama;
 mod exact;
 #[cfg(test)]
 mod fixtures;
+mod fleet;
 mod functions;
 mod group;
 mod isa;
@@ -53,6 +54,7 @@ pub use collision::CollisionWatch;
 pub use error::{ErrorKind, ParamError};
 pub use euler_maruyama::EulerMaruyama;
 pub use exact::{EXACT_LANES, ExactStep};
+pub use fleet::{Fleet, Vehicle};
 pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::ReplicaGroup;
 pub use isa::Isa;
