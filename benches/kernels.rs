@@ -182,6 +182,26 @@ fn step(c: &mut Criterion) {
     g.finish();
 }
 
+/// Replica 0 of seed 1 alone, `steps` steps of `scheme` from the uniform start.
+fn alone(model: &Model, scheme: &EulerMaruyama, steps: u64) -> State {
+    let mut state = State::uniform(model, None).unwrap();
+    let mut stream = ReplicaStream::new(1, 0);
+    let mut xi = vec![0.0; model.vehicles()];
+    for _ in 0..steps {
+        stream.fill_step(&mut xi);
+        scheme.step(&mut state, &xi);
+    }
+    state
+}
+
+/// Replicas 0..8 of seed 1 as one group on `isa`, `steps` steps; replica 0's state.
+fn group(model: &Model, scheme: &EulerMaruyama, isa: Isa, steps: u64) -> State {
+    let mut group = ReplicaGroup::new(model, None, 1, 0, LANES).unwrap();
+    group.set_isa(isa);
+    group.advance(scheme, steps);
+    group.state(0)
+}
+
 fn replica(c: &mut Criterion) {
     let model = closed_loop();
     let scheme = EulerMaruyama::new(&model, 0.001);
@@ -189,26 +209,12 @@ fn replica(c: &mut Criterion) {
     let mut g = c.benchmark_group("replica");
     g.throughput(Throughput::Elements(steps * N as u64));
     g.bench_function("closed_loop_n20_1e4_steps", |b| {
-        b.iter(|| {
-            let mut state = State::uniform(&model, None).unwrap();
-            let mut stream = ReplicaStream::new(1, 0);
-            let mut xi = [0.0; N];
-            for _ in 0..steps {
-                stream.fill_step(&mut xi);
-                scheme.step(&mut state, &xi);
-            }
-            black_box(state)
-        })
+        b.iter(|| black_box(alone(&model, &scheme, steps)))
     });
     g.throughput(Throughput::Elements(steps * (N * LANES) as u64));
     for isa in isas() {
         g.bench_function(format!("group_of_8_closed_loop_n20_1e4_steps_{}", isa.name()), |b| {
-            b.iter(|| {
-                let mut group = ReplicaGroup::new(&model, None, 1, 0, LANES).unwrap();
-                group.set_isa(isa);
-                group.advance(&scheme, steps);
-                black_box(group.state(0))
-            })
+            b.iter(|| black_box(group(&model, &scheme, isa, steps)))
         });
     }
     // A long ring (issue 19): the same density L/N = 7.05 with N = 1000, 200 steps (the
@@ -217,12 +223,7 @@ fn replica(c: &mut Criterion) {
     let long_scheme = EulerMaruyama::new(&long, 0.001);
     for isa in isas() {
         g.bench_function(format!("group_of_8_closed_loop_n1000_200_steps_{}", isa.name()), |b| {
-            b.iter(|| {
-                let mut group = ReplicaGroup::new(&long, None, 1, 0, LANES).unwrap();
-                group.set_isa(isa);
-                group.advance(&long_scheme, 200);
-                black_box(group.state(0))
-            })
+            b.iter(|| black_box(group(&long, &long_scheme, isa, 200)))
         });
     }
     g.finish();
@@ -237,26 +238,12 @@ fn model(c: &mut Criterion) {
         g.throughput(Throughput::Elements(steps * (N * LANES) as u64));
         for isa in isas() {
             g.bench_function(format!("group_of_8_{name}_n20_1e4_steps_{}", isa.name()), |b| {
-                b.iter(|| {
-                    let mut group = ReplicaGroup::new(&model, None, 1, 0, LANES).unwrap();
-                    group.set_isa(isa);
-                    group.advance(&scheme, steps);
-                    black_box(group.state(0))
-                })
+                b.iter(|| black_box(group(&model, &scheme, isa, steps)))
             });
         }
         g.throughput(Throughput::Elements(steps * N as u64));
         g.bench_function(format!("replica_{name}_n20_1e4_steps"), |b| {
-            b.iter(|| {
-                let mut state = State::uniform(&model, None).unwrap();
-                let mut stream = ReplicaStream::new(1, 0);
-                let mut xi = [0.0; N];
-                for _ in 0..steps {
-                    stream.fill_step(&mut xi);
-                    scheme.step(&mut state, &xi);
-                }
-                black_box(state)
-            })
+            b.iter(|| black_box(alone(&model, &scheme, steps)))
         });
         let ens =
             ensemble(512, 2.0).with_model(model).with_collision_gap(model.default_collision_gap());
