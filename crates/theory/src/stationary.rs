@@ -87,6 +87,7 @@ impl Stationary {
 
 #[cfg(test)]
 mod tests {
+    use super::Stationary;
     use crate::continuous::stationary;
     use crate::euler_maruyama;
     use crate::fixtures::{self, fig3};
@@ -108,6 +109,19 @@ mod tests {
         (a - b).abs() <= rel * a.abs().max(b.abs())
     }
 
+    /// The four deviation variances of a dense solve equal the law's to 1e-10 relative.
+    fn assert_deviation_law(obs: &dense::Observed, law: &Stationary, m: &Model) {
+        let pairs = [
+            (obs.speed_variance, law.speed_variance),
+            (obs.gap_variance, law.gap_variance),
+            (obs.relative_speed_variance, law.relative_speed_variance),
+            (obs.vehicle_gap_variance, law.vehicle_gap_variance),
+        ];
+        for (dense, law) in pairs {
+            assert!(close(dense, law.unwrap(), 1e-10), "{dense} against {law:?} for {m:?}");
+        }
+    }
+
     #[test]
     fn euler_maruyama_law_matches_the_dense_recursion_to_convergence() {
         for (m, dt) in [(closed_stable(5), 0.05), (open(5), 0.02), (none(5), 0.05)] {
@@ -119,14 +133,7 @@ mod tests {
                 dq = &k * dq * k.transpose();
             }
             let obs = dense::observe(&dense::discrete_stationary(&dm, &dq));
-            assert!(close(obs.speed_variance, law.speed_variance.unwrap(), 1e-10), "{m:?}");
-            assert!(close(obs.gap_variance, law.gap_variance.unwrap(), 1e-10));
-            assert!(close(
-                obs.relative_speed_variance,
-                law.relative_speed_variance.unwrap(),
-                1e-10
-            ));
-            assert!(close(obs.vehicle_gap_variance, law.vehicle_gap_variance.unwrap(), 1e-10));
+            assert_deviation_law(&obs, &law, &m);
             if m.gamma() > 0.0 {
                 assert!(close(
                     obs.vehicle_speed_variance,
@@ -147,14 +154,7 @@ mod tests {
         for m in [closed_stable(5), open(5), none(5), closed_stable(4)] {
             let law = stationary(&m);
             let obs = dense::observe(&dense::continuous_deviation_stationary(&m));
-            assert!(close(obs.speed_variance, law.speed_variance.unwrap(), 1e-10), "{m:?}");
-            assert!(close(obs.gap_variance, law.gap_variance.unwrap(), 1e-10));
-            assert!(close(
-                obs.relative_speed_variance,
-                law.relative_speed_variance.unwrap(),
-                1e-10
-            ));
-            assert!(close(obs.vehicle_gap_variance, law.vehicle_gap_variance.unwrap(), 1e-10));
+            assert_deviation_law(&obs, &law, &m);
         }
     }
 
