@@ -1,6 +1,15 @@
 //! Bit-identical output for any thread count (issue: ensembles to Parquet).
 
 use crate::util::*;
+use std::path::Path;
+
+/// The values of a run folder's timeseries, summary and histograms, bit for bit.
+fn result_bits(out: &Path) -> Vec<Bits> {
+    ["timeseries.parquet", "summary.parquet", "histograms.parquet"]
+        .iter()
+        .map(|f| bits(&read(out, f).0))
+        .collect()
+}
 
 #[test]
 fn one_two_and_seven_threads_give_identical_files() {
@@ -27,10 +36,7 @@ fn one_two_and_seven_threads_give_identical_files() {
             // The quantile columns are compared too: with 200 replicas ⌊2εn⌋ = 2, so the
             // quantile summary compresses across the 4 blocks.
             assert!(read(&out, "timeseries.parquet").0.column("q50").is_some());
-            let files: Vec<_> = ["timeseries.parquet", "summary.parquet", "histograms.parquet"]
-                .iter()
-                .map(|f| bits(&read(&out, f).0))
-                .collect();
+            let files = result_bits(&out);
             match &reference {
                 None => reference = Some(files),
                 Some(r) => assert!(r == &files, "{name}: {threads} threads differ from 1"),
@@ -83,10 +89,7 @@ fn every_kernel_and_scheme_gives_identical_files_for_the_general_model() {
                 let (summary, _) = read(&out, "summary.parquet");
                 let (p, _, _, _) = quantity(&summary, "collision_probability");
                 assert!(p > 0.0, "{name} {scheme}: no collision to compare");
-                let files: Vec<_> = ["timeseries.parquet", "summary.parquet", "histograms.parquet"]
-                    .iter()
-                    .map(|f| bits(&read(&out, f).0))
-                    .collect();
+                let files = result_bits(&out);
                 match &reference {
                     None => reference = Some(files),
                     Some(r) => {

@@ -64,8 +64,11 @@ pub fn strs<'a>(t: &'a Table, name: &str) -> &'a [String] {
     }
 }
 
+/// Every column of a table with floats as bit patterns: (name, numbers, texts) per column.
+pub type Bits = Vec<(String, Vec<u64>, Vec<String>)>;
+
 /// Every column of a table with floats as bit patterns, for bit-for-bit comparisons.
-pub fn bits(t: &Table) -> Vec<(String, Vec<u64>, Vec<String>)> {
+pub fn bits(t: &Table) -> Bits {
     t.columns
         .iter()
         .map(|(name, c)| {
