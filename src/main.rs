@@ -141,7 +141,14 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 let partial = shard.is_some();
                 let shard = shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::parse)?;
                 let scenario = overrides.load(&path, &sets)?;
-                let dir = output_folder(ensemble.common.out, &scenario.name, Job::Run, force)?;
+                let dir = phcf_output::work::folder(ensemble.common.out, &scenario.name);
+                if partial
+                    && !force
+                    && run::shard_done(&scenario, &dir, trajectories, per_replica, &shard)
+                {
+                    return Ok(());
+                }
+                let dir = output_folder(Some(dir), "", Job::Run, force)?;
                 run::RunArgs {
                     scenario,
                     dir,

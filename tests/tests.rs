@@ -13,6 +13,7 @@ mod overrides;
 mod plot;
 mod quantiles;
 mod reliability;
+mod requeue;
 mod scenarios;
 mod shards;
 mod statistics;

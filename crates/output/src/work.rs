@@ -20,15 +20,18 @@ use std::time::{Duration, Instant};
 pub const WORK: &str = ".phcf-work";
 /// The partial state of a shard: the states of its blocks, in order.
 pub const PARTIAL_FILE: &str = "partial.bin";
+/// What a finished shard was run with ([`Finished`]): how a rerun recognises its own result.
+pub const SHARD_FILE: &str = "shard.json";
 
 /// The files a finished run may hold (all replaced together by a new result).
-pub const RESULT_FILES: [&str; 6] = [
+pub const RESULT_FILES: [&str; 7] = [
     schema::TIMESERIES_FILE,
     schema::SUMMARY_FILE,
     schema::HISTOGRAMS_FILE,
     schema::TRAJECTORIES_FILE,
     schema::REPLICAS_FILE,
     PARTIAL_FILE,
+    SHARD_FILE,
 ];
 
 fn io(path: &Path, e: impl std::fmt::Display) -> OutputError {
@@ -47,16 +50,20 @@ pub enum Job {
     SweepMerge,
 }
 
-/// The folder the results go to, `out` or else `runs/<default_name>`, checked before any work:
-/// an existing result is never overwritten without `force`, and a path that is a file is
-/// refused.
+/// The folder the results go to: `out`, or else `runs/<default_name>`.
+pub fn folder(out: Option<PathBuf>, default_name: &str) -> PathBuf {
+    out.unwrap_or_else(|| Path::new("runs").join(default_name))
+}
+
+/// The folder the results go to ([`folder`]), checked before any work: an existing result is
+/// never overwritten without `force`, and a path that is a file is refused.
 pub fn output_folder(
     out: Option<PathBuf>,
     default_name: &str,
     job: Job,
     force: bool,
 ) -> Result<PathBuf, OutputError> {
-    let dir = out.unwrap_or_else(|| Path::new("runs").join(default_name));
+    let dir = folder(out, default_name);
     let d = dir.display();
     if dir.is_file() {
         return Err(OutputError::refused(format!("--out {d}: is a file, not a folder")));
@@ -100,6 +107,37 @@ pub struct Options {
     pub partial: bool,
     /// The version of phcf that started the run.
     pub version: String,
+}
+
+/// A run as a rerun must repeat it to be the same run: the resolved scenario (with the seed
+/// and the replica count) and the [`Options`] (shard, the flags that change the files, the
+/// version). A finished shard keeps it in [`SHARD_FILE`], written with its result.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Finished {
+    /// The resolved scenario TOML, after `--set`, `--seed`, `--replicas`.
+    pub scenario: String,
+    /// The options of the run.
+    pub options: Options,
+}
+
+impl Finished {
+    /// True when `dir` holds the finished result of exactly this run and no run in progress:
+    /// its result files and a [`SHARD_FILE`] equal to `self`. A folder finished by a phcf
+    /// that wrote no [`SHARD_FILE`], or whose file cannot be read, is not recognised.
+    pub fn is_in(&self, dir: &Path) -> bool {
+        let done = dir.join(schema::TIMESERIES_FILE).is_file() && !dir.join(WORK).exists();
+        done && std::fs::read_to_string(dir.join(SHARD_FILE))
+            .ok()
+            .and_then(|text| serde_json::from_str::<Finished>(&text).ok())
+            .is_some_and(|f| f == *self)
+    }
+
+    /// Writes [`SHARD_FILE`] into `out`, the folder of the result before it is published.
+    pub fn write(&self, out: &Path) -> Result<(), OutputError> {
+        let text = serde_json::to_string_pretty(self).expect("a run serialises");
+        let path = out.join(SHARD_FILE);
+        atomic_write(&path, text.as_bytes()).map_err(|e| io(&path, e))
+    }
 }
 
 /// A work folder.
