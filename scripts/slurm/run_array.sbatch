@@ -6,7 +6,8 @@
 #
 # Task I of N runs replicas of blocks ⌊I·B/N⌋..⌊(I+1)·B/N⌋ (B = ⌈R/64⌉ blocks) into
 # OUT/shard-I; the streams depend only on (seed, replica, step), so a shard is reproducible on
-# any node, and the merge is bit-identical to a single run. N must not exceed B.
+# any node, and the merge is bit-identical to a single run. N must not exceed B. A requeued
+# task continues from its checkpoint, or, when its shard had finished, exits 0 untouched.
 #SBATCH --job-name=phcf-shard
 #SBATCH --cpus-per-task=2
 #SBATCH --time=04:00:00
