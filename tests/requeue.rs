@@ -140,6 +140,14 @@ fn a_finished_shard_is_accepted_on_a_rerun_and_another_runs_result_refused() {
         assert!(&after[name].0 == bytes, "--force: {name} differs from the first run");
     }
 
+    // A finished shard that lost one of its files is not the finished result.
+    let aside = dir.join("partial.bin");
+    std::fs::rename(shard.join("partial.bin"), &aside).unwrap();
+    let lost = task();
+    assert_eq!(lost.status.code(), Some(2), "no partial.bin: {}", stderr(&lost));
+    std::fs::rename(&aside, shard.join("partial.bin")).unwrap();
+    assert!(task().status.success(), "partial.bin back: the same run again");
+
     // A finished shard without its record (as an older phcf wrote it) is not recognised.
     std::fs::remove_file(shard.join("shard.json")).unwrap();
     let old = task();

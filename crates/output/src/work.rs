@@ -122,14 +122,24 @@ pub struct Finished {
 
 impl Finished {
     /// True when `dir` holds the finished result of exactly this run and no run in progress:
-    /// its result files and a [`SHARD_FILE`] equal to `self`. A folder finished by a phcf
-    /// that wrote no [`SHARD_FILE`], or whose file cannot be read, is not recognised.
+    /// every file the run writes and a [`SHARD_FILE`] equal to `self`. A folder finished by
+    /// a phcf that wrote no [`SHARD_FILE`], or whose file cannot be read, is not recognised.
     pub fn is_in(&self, dir: &Path) -> bool {
-        let done = dir.join(schema::TIMESERIES_FILE).is_file() && !dir.join(WORK).exists();
-        done && std::fs::read_to_string(dir.join(SHARD_FILE))
-            .ok()
-            .and_then(|text| serde_json::from_str::<Finished>(&text).ok())
-            .is_some_and(|f| f == *self)
+        let o = &self.options;
+        let files = [
+            (schema::TIMESERIES_FILE, true),
+            (schema::SUMMARY_FILE, true),
+            (schema::HISTOGRAMS_FILE, true),
+            (schema::TRAJECTORIES_FILE, o.trajectories > 0),
+            (schema::REPLICAS_FILE, o.per_replica),
+            (PARTIAL_FILE, o.partial),
+        ];
+        let done = files.iter().all(|(f, kept)| !kept || dir.join(f).is_file());
+        done && !dir.join(WORK).exists()
+            && std::fs::read_to_string(dir.join(SHARD_FILE))
+                .ok()
+                .and_then(|text| serde_json::from_str::<Finished>(&text).ok())
+                .is_some_and(|f| f == *self)
     }
 
     /// Writes [`SHARD_FILE`] into `out`, the folder of the result before it is published.
