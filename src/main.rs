@@ -8,6 +8,7 @@ mod explain;
 mod fail;
 mod mlmc;
 mod plot;
+mod rare;
 mod results;
 mod run;
 mod scenario_args;
@@ -89,6 +90,8 @@ enum Command {
     Convergence(convergence::ConvergenceArgs),
     /// Multilevel Monte Carlo of E[P(X_T)] to RMSE ε (Giles), or with --test his mlmc_test.
     Mlmc(mlmc::MlmcArgs),
+    /// The probability of a rare event before T by adaptive multilevel splitting.
+    Rare(rare::RareArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -162,6 +165,7 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
         Command::Plot(args) => plot::plot(args),
         Command::Convergence(args) => convergence::convergence(args),
         Command::Mlmc(args) => mlmc::mlmc(args),
+        Command::Rare(args) => rare::rare(args),
         Command::Theory { scenario, format } => {
             let s = scenario.load(&[])?;
             let v = theory_cmd::theory_json(&s);

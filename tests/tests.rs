@@ -12,6 +12,7 @@ mod mlmc;
 mod overrides;
 mod plot;
 mod quantiles;
+mod rare;
 mod reliability;
 mod scenarios;
 mod shards;

@@ -29,6 +29,7 @@ mod moments;
 mod pipeline;
 mod predictions;
 mod quantiles;
+pub mod rare;
 mod runner;
 pub mod studies;
 mod tape;

@@ -44,6 +44,7 @@ pub mod merge;
 mod metadata;
 mod mlmc;
 mod number;
+mod rare;
 mod reader;
 mod results;
 mod run_metadata;
@@ -64,6 +65,9 @@ pub use mlmc::{
     mlmc_table,
 };
 pub use number::number;
+pub use rare::{
+    LEVELS_FILE, RARE_FILE, RareTheory, levels_table, rare_metadata, rare_summary_table, rare_table,
+};
 pub use reader::{read_metadata, read_table};
 pub use results::{
     cell_key_columns, cell_summary_table, cell_table, convergence_table, histograms_table,

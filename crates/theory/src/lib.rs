@@ -87,6 +87,7 @@ pub mod baoab;
 pub mod continuous;
 pub mod euler_maruyama;
 pub mod exact;
+pub mod first_passage;
 pub mod integrator;
 pub mod linearisation;
 pub mod modes;

@@ -16,6 +16,9 @@
 //! | MLMC level keys | the seed | `[l, 0, 0, LEVEL_TAG]` (one block per level) | w3 = [`LEVEL_TAG`] |
 //! | MLMC samples | [`level_seed`]`(seed, l)` | the scheme's, r = the sample, k = the fine step | the key |
 //! | sweep cell seeds | the sweep's seed | `[c, 0, 0, CELL_SEED_WORD]` (one block per cell) | w3 = [`CELL_SEED_WORD`] |
+//! | AMS run keys (`phcf rare`) | the seed | `[run, 0, 0, RARE_TAG]` (one block per run: two keys) | w3 = [`RARE_TAG`] |
+//! | AMS paths | [`rare_keys`]`(seed, run).0` | `[i, k, q, j]`: iteration q, replica j, time step k | the key |
+//! | AMS survivor picks | [`rare_keys`]`(seed, run).1` | `[j, q, a, 0]`: attempt a of replica j's pick at iteration q | the key |
 //!
 //! The key of a seed s is always (s mod 2³², s >> 32).
 //!
@@ -112,6 +115,52 @@ pub fn cell_seed(seed: u64, cell: u32) -> u64 {
     block_words(x)[0] >> 1
 }
 
+/// The tag of the family of adaptive multilevel splitting (`phcf rare`), "RARE" in ASCII.
+///
+/// # Stream contract (value-stable: changing it is a breaking change)
+/// - Run `run` under `seed` has two keys, the four words of one Philox4x32-10 block
+///   `x = philox4x32_10([run, 0, 0, RARE_TAG], [seed mod 2³², seed >> 32])`: the path key
+///   `x1·2³² + x0` and the pick key `x3·2³² + x2` ([`rare_keys`]). The scheme's family never
+///   sees them but by a 2⁻⁶⁴ accident, and different runs have unrelated keys, so the runs are
+///   independent.
+/// - The path that replica j (< 2³²) starts at iteration q (< 2³²; q = 0 is the initial
+///   sampling, q ≥ 1 a branch) draws the N normals of its step from time step k to k + 1
+///   (k < 2³²) from [`crate::ReplicaStream`]`::new(path key, j)` at the stream step
+///   [`rare_stream_step`]`(q, k)` = `q·2³² + k`: Philox counters `[block i, k, q, j]`. A branch
+///   of iteration q continues on counters no other path reads (another q or j), so its
+///   continuation is fresh; the initial paths (q = 0) are the scheme's replica streams under
+///   the path key.
+/// - Attempt a of the pick of replica j at iteration q is the 64-bit word `x1·2³² + x0` of
+///   `philox4x32_10([j, q, a, 0], pick key)`; the survivor is chosen by Lemire's
+///   multiply-and-reject, exactly uniform (a rejected attempt moves to a + 1).
+///
+/// So a run's result is a pure function of (seed, run): bit-identical for any thread count.
+pub const RARE_TAG: u32 = 0x5241_5245;
+
+/// The (path key, pick key) of AMS run `run` under `seed` (see [`RARE_TAG`]).
+pub fn rare_keys(seed: u64, run: u32) -> (u64, u64) {
+    let x = philox4x32_10([run, 0, 0, RARE_TAG], [seed as u32, (seed >> 32) as u32]);
+    let [a, b] = block_words(x);
+    (a, b)
+}
+
+/// The stream step of time step `step` of the path started at iteration `iteration` (see
+/// [`RARE_TAG`]): `iteration·2³² + step`.
+///
+/// # Panics
+/// If `step` ≥ 2³² or `iteration` ≥ 2³².
+pub fn rare_stream_step(iteration: u64, step: u64) -> u64 {
+    assert!(step < 1 << 32 && iteration < 1 << 32, "step {step}, iteration {iteration} < 2^32");
+    (iteration << 32) | step
+}
+
+/// Attempt `attempt` of the uniform pick of replica `replica` at iteration `iteration` under
+/// the pick key `key` (see [`RARE_TAG`]): one 64-bit word.
+pub fn rare_pick_word(key: u64, iteration: u32, replica: u32, attempt: u32) -> u64 {
+    let x = philox4x32_10([replica, iteration, attempt, 0], [key as u32, (key >> 32) as u32]);
+    block_words(x)[0]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,6 +171,7 @@ mod tests {
         assert_eq!(EXACT_STREAM_TAG.to_be_bytes()[4..], *b"EXAC");
         assert_eq!(LEVEL_TAG.to_be_bytes(), *b"MLMC");
         assert_eq!(CELL_SEED_WORD.to_be_bytes(), *b"SWEE");
+        assert_eq!(RARE_TAG.to_be_bytes(), *b"RARE");
     }
 
     /// The exact sampler's steps: the tag in word 2 (the high half), 2m + h in word 1.
@@ -148,6 +198,24 @@ mod tests {
         assert_ne!(level_seed(43, 0), level_seed(42, 0));
         assert!((0..1000).all(|c| cell_seed(u64::MAX, c) < 1 << 63));
     }
+
+    /// The AMS keys are the four words of one block, the stream steps put the iteration in
+    /// word 2 of the counter, and the values are pinned.
+    #[test]
+    fn rare_keys_are_one_block_and_value_stable() {
+        let x = philox4x32_10([3, 0, 0, 0x5241_5245], [7, 0]);
+        let (a, b) = rare_keys(7, 3);
+        assert_eq!(a, (u64::from(x[1]) << 32) | u64::from(x[0]));
+        assert_eq!(b, (u64::from(x[3]) << 32) | u64::from(x[2]));
+        assert_ne!(rare_keys(7, 4), rare_keys(7, 3));
+        assert_eq!(rare_stream_step(5, 9), (5 << 32) | 9);
+        let y = philox4x32_10([2, 5, 1, 0], [b as u32, (b >> 32) as u32]);
+        assert_eq!(rare_pick_word(b, 5, 2, 1), (u64::from(y[1]) << 32) | u64::from(y[0]));
+        assert_eq!(rare_keys(42, 0), RARE_KEYS_42_0);
+    }
+
+    /// `rare_keys(42, 0)`, recorded when the family was added.
+    const RARE_KEYS_42_0: (u64, u64) = (7_991_923_100_540_341_118, 5_880_323_935_346_276_416);
 
     /// `level_seed(42, 0)` and `cell_seed(42, 1)`, recorded when the families were gathered
     /// here (and checked against an independent transcription of Philox4x32-10).
