@@ -316,6 +316,7 @@ fn bad_rare_input_exits_2_with_one_line_and_writes_nothing() {
         ("time-off-grid", vec![open, "--event", "mean_speed>3", "--time", "0.0005"], "--time"),
         ("variance-0", vec![open, "--event", "speed_variance>0"], "speed_variance>0"),
         ("threads-0", vec![open, "--event", "mean_speed>3", "--threads", "0"], "--threads"),
+        ("bad-score", vec![open, "--event", "mean_speed>3", "--score", "min"], "--score min"),
     ];
     for (tag, args, needle) in cases {
         let out = dir.join(tag);
