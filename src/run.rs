@@ -5,12 +5,13 @@ use crate::results::{ensemble, metadata, report};
 use crate::shard::Shard;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use phcf_ensemble::{Accumulator, Predictions};
-use phcf_output::schema;
 use phcf_output::warnings;
 use phcf_output::work::{self, Saver, Work};
+use phcf_output::{row_files, schema};
 use phcf_scenario::Scenario;
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -70,6 +71,13 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     drop(pool);
     let work = Work::of(&args.dir);
     let shard = args.shard.to_string();
+    let meta = metadata(s, &shard);
+    // The kept trajectories stream into the work folder as the replicas run.
+    let single = row_files::keeps_one(ens.trajectories(), s.replicas, blocks.clone());
+    let ens = match ens.trajectories() {
+        0 => ens,
+        _ => ens.with_trajectory_sink(Arc::new(work.trajectory_parts(&meta, single))),
+    };
     let mut acc = Accumulator::new(&ens, &predictions, blocks.clone());
     if args.resume {
         if let Some(saved) = work.restore()? {
@@ -131,13 +139,13 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
         )));
     }
     let out = work.out()?;
-    let meta = metadata(s, &shard);
     if ens.trajectories() > 0 {
         let f = out.join(schema::TRAJECTORIES_FILE);
-        work.gather_rows("traj", &f, schema::TRAJECTORIES, &meta)?;
+        work.gather_rows("traj", &f, schema::TRAJECTORIES, &meta, single)?;
     }
     if ens.per_replica() {
-        work.gather_rows("reps", &out.join(schema::REPLICAS_FILE), schema::REPLICAS, &meta)?;
+        let f = out.join(schema::REPLICAS_FILE);
+        work.gather_rows("reps", &f, schema::REPLICAS, &meta, false)?;
     }
     if args.partial {
         work.gather_blocks(&out.join(work::PARTIAL_FILE))?;

@@ -77,7 +77,9 @@ pub(crate) fn simulate_block_exact(
         // record is observed at its step of the grid, as the scheme observes every step.
         let mut watches = vec![CollisionWatch::new(ens.model(), ens.collision_gap()); lanes];
         let keep_rows = ens.per_replica() || first < ens.trajectories();
-        let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
+        let mut lane_rows: Vec<BlockRows> = std::iter::repeat_with(BlockRows::default)
+            .take(if keep_rows { lanes } else { 0 })
+            .collect();
         for record in 0..ens.grid().records() {
             let record_step = record as u64 * ens.grid().record_every();
             if record > 0 {

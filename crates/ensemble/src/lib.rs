@@ -32,6 +32,7 @@ mod quantiles;
 mod runner;
 pub mod studies;
 mod tape;
+mod trajectories;
 
 pub use codec::{CodecError, decode_accumulator, encode_accumulator};
 pub use error::{EnsembleError, ErrorKind};
@@ -46,3 +47,4 @@ pub use runner::{
     Accumulator, BLOCK, BlockRows, DIVERGED, Ensemble, Hooks, NOBS, Observer, ReplicaRow,
     TrajectoryRow, pool, run, run_observed, simulate_block,
 };
+pub use trajectories::{Trajectories, TrajectorySink, TrajectoryWriter};

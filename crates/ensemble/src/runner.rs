@@ -6,14 +6,15 @@ use crate::moments::Moments;
 use crate::pipeline::PipedGroup;
 use crate::quantiles::QuantileSketch;
 use crate::tape::{Record, Sink, Tape};
+use crate::trajectories::{SharedSink, Trajectories, TrajectorySink};
 use phcf_core::{
     Baoab, BaoabGroup, CollisionWatch, EulerMaruyama, Integrator, Isa, LANES, Model, OBSERVABLES,
     Observables, ReplicaGroup, ReplicaStream, State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
-use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 
 /// Replicas per block. Part of the determinism contract: blocks are the unit of the ordered
 /// merge, so changing it changes the rounding of the statistics (not the streams).
@@ -55,6 +56,8 @@ pub struct Ensemble {
     trajectories: u64,
     /// Keep every replica's observables at every record time.
     per_replica: bool,
+    /// Where the kept trajectories go as they are simulated (None: into [`BlockRows`]).
+    trajectory_sink: Option<SharedSink>,
     /// The integrator: the paper's Euler–Maruyama scheme at δt, BAOAB, or the exact sampler
     /// (one exact step per record interval; the model must be linear, see `Integrator::check`).
     integrator: Integrator,
@@ -87,6 +90,7 @@ impl Ensemble {
             stationary_from: 0.0,
             trajectories: 0,
             per_replica: false,
+            trajectory_sink: None,
             integrator: Integrator::EulerMaruyama,
         })
     }
@@ -139,6 +143,13 @@ impl Ensemble {
     #[must_use]
     pub fn with_trajectories(self, trajectories: u64) -> Self {
         Ensemble { trajectories: trajectories.min(self.replicas), ..self }
+    }
+
+    /// The same ensemble streaming the kept trajectories to `sink` as the replicas run,
+    /// instead of keeping them in each block's [`BlockRows`] (which then only lists them).
+    #[must_use]
+    pub fn with_trajectory_sink(self, sink: Arc<dyn TrajectorySink>) -> Self {
+        Ensemble { trajectory_sink: Some(SharedSink(sink)), ..self }
     }
 
     /// The same ensemble keeping (or not) every replica's observables at every record time.
@@ -267,10 +278,11 @@ pub struct ReplicaRow {
 }
 
 /// The rows a block hands to the writer, in replica order.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Default)]
 pub struct BlockRows {
-    /// Trajectory rows of the kept replicas of the block.
-    pub trajectories: Vec<TrajectoryRow>,
+    /// The trajectories of the kept replicas of the block (streamed to the ensemble's
+    /// trajectory sink when it has one).
+    pub trajectories: Trajectories,
     /// Per-replica rows (when asked for).
     pub replicas: Vec<ReplicaRow>,
 }
@@ -506,6 +518,7 @@ pub fn simulate_block(
     match ens.integrator {
         Integrator::Exact => {
             crate::exact::simulate_block_exact(ens, predictions, b, progress, &mut acc, &mut rows);
+            rows.trajectories.seal();
             return (acc, rows);
         }
         Integrator::EulerMaruyama => {
@@ -539,6 +552,7 @@ pub fn simulate_block(
         }
     }
     acc.quantiles.iter_mut().for_each(QuantileSketch::seal);
+    rows.trajectories.seal();
     (acc, rows)
 }
 
@@ -795,7 +809,9 @@ fn replica_group<'p>(
     let mut last = vec![ens.grid.steps(); lanes];
     // Rows are kept per replica (and appended in replica order) only when there are any.
     let keep_rows = ens.per_replica || first < ens.trajectories;
-    let mut lane_rows = vec![BlockRows::default(); if keep_rows { lanes } else { 0 }];
+    let mut lane_rows: Vec<BlockRows> = std::iter::repeat_with(BlockRows::default)
+        .take(if keep_rows { lanes } else { 0 })
+        .collect();
     for record in 0..ens.grid.records() {
         if record > 0 {
             if !alive.contains(&true) {
@@ -862,16 +878,9 @@ pub(crate) fn record_replica(
     if r < ens.trajectories {
         state.positions_into(positions);
         let l = ens.model.length();
-        for (v, (&q, &p)) in positions.iter().zip(state.speeds()).enumerate() {
-            let position = q.rem_euclid(l);
-            rows.trajectories.push(TrajectoryRow {
-                replica: r,
-                t,
-                vehicle: v as u32 + 1,
-                position,
-                speed: p,
-            });
-        }
+        let on_ring = positions.iter().map(|q| q.rem_euclid(l));
+        let sink = ens.trajectory_sink.as_ref();
+        rows.trajectories.record(sink, r, t, on_ring, state.speeds());
     }
     true
 }

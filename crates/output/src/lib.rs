@@ -46,8 +46,10 @@ mod mlmc;
 mod number;
 mod reader;
 mod results;
+pub mod row_files;
 mod run_metadata;
 pub mod schema;
+mod segments;
 pub mod sweep;
 mod table;
 #[cfg(test)]
@@ -68,8 +70,9 @@ pub use reader::{read_metadata, read_table};
 pub use results::{
     cell_key_columns, cell_summary_table, cell_table, convergence_table, histograms_table,
     replicas_table, summary_rows_table, summary_table, timeseries_table, trajectories_table,
-    write_results,
+    trajectory_rows_table, write_results,
 };
 pub use run_metadata::{EXACT_NOTE, KEY_SCHEME, KEY_SCHEME_NOTE, run_metadata};
+pub use segments::{Batches, PIECE, SegmentWriter};
 pub use table::{Column, ColumnType, Table};
 pub use writer::{ROW_GROUP_ROWS, TableWriter, write_table};

@@ -6,7 +6,9 @@ use crate::{Column, Metadata, OutputError, Table, schema, write_table};
 use phcf_core::{OBSERVABLES, TimeGrid};
 use phcf_ensemble::studies::convergence::Row;
 use phcf_ensemble::studies::grid::Grid;
-use phcf_ensemble::{Accumulator, BlockRows, NOBS, Predictions, QUANTILES, SummaryRow, summary};
+use phcf_ensemble::{
+    Accumulator, BlockRows, NOBS, Predictions, QUANTILES, SummaryRow, TrajectoryRow, summary,
+};
 use std::path::Path;
 
 /// `timeseries.parquet`: one row per (record time, observable).
@@ -86,9 +88,13 @@ pub fn histograms_table(acc: &Accumulator) -> Table {
         .with("theory_density", Column::OptF64(theory))
 }
 
-/// A batch of `trajectories.parquet`.
+/// A batch of `trajectories.parquet`: the rows a block kept in memory.
 pub fn trajectories_table(rows: &BlockRows) -> Table {
-    let r = &rows.trajectories;
+    trajectory_rows_table(rows.trajectories.rows())
+}
+
+/// A batch of `trajectories.parquet`.
+pub fn trajectory_rows_table(r: &[TrajectoryRow]) -> Table {
     Table::new()
         .with("replica", Column::U64(r.iter().map(|x| x.replica).collect()))
         .with("t", Column::F64(r.iter().map(|x| x.t).collect()))

@@ -118,6 +118,34 @@ impl Column {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+
+    /// Appends the values at `rows` of `other`, a column of the same type.
+    ///
+    /// # Panics
+    /// If `other` is of another type (check the tables' schemas first).
+    pub(crate) fn extend_from(&mut self, other: &Column, rows: std::ops::Range<usize>) {
+        match (self, other) {
+            (Column::F64(a), Column::F64(b)) => a.extend_from_slice(&b[rows]),
+            (Column::OptF64(a), Column::OptF64(b)) => a.extend_from_slice(&b[rows]),
+            (Column::U64(a), Column::U64(b)) => a.extend_from_slice(&b[rows]),
+            (Column::U32(a), Column::U32(b)) => a.extend_from_slice(&b[rows]),
+            (Column::Utf8(a), Column::Utf8(b)) => a.extend_from_slice(&b[rows]),
+            (Column::OptUtf8(a), Column::OptUtf8(b)) => a.extend_from_slice(&b[rows]),
+            (a, b) => panic!("a {} column extended by a {} one", a.column_type(), b.column_type()),
+        }
+    }
+
+    /// Removes every value, keeping the allocation.
+    pub(crate) fn clear(&mut self) {
+        match self {
+            Column::F64(v) => v.clear(),
+            Column::OptF64(v) => v.clear(),
+            Column::U64(v) => v.clear(),
+            Column::U32(v) => v.clear(),
+            Column::Utf8(v) => v.clear(),
+            Column::OptUtf8(v) => v.clear(),
+        }
+    }
 }
 
 /// A table: named columns, in order, all of the same length.

@@ -8,7 +8,8 @@
 //! cells ([`Saver`]).
 
 use crate::error::OutputError;
-use crate::{Metadata, Table, TableWriter, atomic_write, read_table, schema};
+use crate::row_files::{self, TrajectoryParts};
+use crate::{Metadata, Table, atomic_write, schema};
 use phcf_ensemble::studies::cell_checkpoint::encode_cell_checkpoint;
 use phcf_ensemble::{
     Accumulator, BlockRows, CodecError, Observer, decode_accumulator, encode_accumulator,
@@ -224,20 +225,30 @@ impl Work {
             .map_err(|e| io(&self.path, e))
     }
 
-    /// Concatenates the row parts of `kind` into `out`, a file of `schema`.
+    /// The sink that streams the kept trajectories into part files as the replicas run, with
+    /// the run's metadata `meta`; `single` when the run keeps one replica
+    /// ([`row_files::keeps_one`]), whose part is then the final file.
+    pub fn trajectory_parts(&self, meta: &Metadata, single: bool) -> TrajectoryParts {
+        TrajectoryParts::new(self.path.join("parts"), meta, single)
+    }
+
+    /// Concatenates the row parts of `kind` into `out`, a file of `schema`, one batch per
+    /// block, a piece at a time ([`row_files::concat_blocks`]). The single trajectory part of
+    /// a run that keeps one replica (`single`) is the final file already: it is moved.
     pub fn gather_rows(
         &self,
         kind: &str,
         out: &Path,
         schema: schema::Schema,
         meta: &Metadata,
+        single: bool,
     ) -> Result<(), OutputError> {
-        let mut w = TableWriter::create(out, schema, meta).map_err(|e| io(out, e))?;
-        for (_, part) in self.parts()?.into_iter().filter(|(_, p)| ends(p, kind)) {
-            let (t, _) = read_table(&part).map_err(|e| io(&part, e))?;
-            w.write_batch(&t).map_err(|e| io(out, e))?;
+        let parts: Vec<PathBuf> =
+            self.parts()?.into_iter().filter(|(_, p)| ends(p, kind)).map(|(_, p)| p).collect();
+        if let ([part], true) = (&parts[..], single && kind == row_files::TRAJ) {
+            return std::fs::rename(part, out).map_err(|e| io(out, e));
         }
-        w.finish().map_err(|e| io(out, e))
+        row_files::concat_blocks(&parts, out, schema, meta).map_err(|e| io(out, e))
     }
 
     /// Concatenates the block states into the shard's partial state `out`.
@@ -354,8 +365,12 @@ impl Observer for Saver<'_> {
     fn block(&mut self, block: &Accumulator, rows: &BlockRows) -> Result<(), String> {
         let Target::Run { work, keep_blocks } = self.target else { return Ok(()) };
         let b = block.blocks().start;
-        let mut r = Ok(());
-        if !rows.trajectories.is_empty() {
+        let mut r = match rows.trajectories.error() {
+            Some(e) => Err(OutputError::Failed(e.to_string())),
+            None => Ok(()),
+        };
+        // Rows kept in memory (an ensemble without a trajectory sink).
+        if !rows.trajectories.rows().is_empty() {
             r = r.and_then(|_| work.put_rows("traj", b, &crate::trajectories_table(rows)));
         }
         if !rows.replicas.is_empty() {

@@ -59,13 +59,25 @@ impl TableWriter {
         fields: &[(&str, ColumnType)],
         meta: &Metadata,
     ) -> Result<TableWriter, OutputError> {
-        Self::create_inner(path, fields, meta).map_err(|e| e.at(path))
+        Self::with_row_groups(path, fields, meta, ROW_GROUP_ROWS)
+    }
+
+    /// As [`TableWriter::create`], in row groups of `rows` rows (for work files only: the
+    /// output folder's files have row groups of [`ROW_GROUP_ROWS`]).
+    pub(crate) fn with_row_groups(
+        path: &Path,
+        fields: &[(&str, ColumnType)],
+        meta: &Metadata,
+        rows: usize,
+    ) -> Result<TableWriter, OutputError> {
+        Self::create_inner(path, fields, meta, rows).map_err(|e| e.at(path))
     }
 
     fn create_inner(
         path: &Path,
         fields: &[(&str, ColumnType)],
         meta: &Metadata,
+        rows: usize,
     ) -> Result<TableWriter, OutputError> {
         if fields.is_empty() {
             return Err(OutputError::SchemaMismatch { detail: "a table needs a column".into() });
@@ -83,7 +95,7 @@ impl TableWriter {
         ));
         let props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(ZstdLevel::default()))
-            .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
+            .set_max_row_group_row_count(Some(rows))
             .set_key_value_metadata(Some(
                 map.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect(),
             ))
