@@ -71,14 +71,59 @@ impl RunShard {
     }
 }
 
+/// The row files of the shards to carry into the merged folder, in block order: the
+/// trajectories (the shards that have the file) and the per-replica rows (all shards or none).
+struct RowFiles {
+    trajectories: Vec<PathBuf>,
+    replicas: Vec<PathBuf>,
+}
+
+/// The row files of `shards`, checked: the kept trajectories are those of replicas 0, 1, …
+/// without a gap (as one run keeps them), and every shard or none has `replicas.parquet`.
+fn row_files(shards: &[RunShard]) -> Result<RowFiles, OutputError> {
+    let mut order: Vec<&RunShard> = shards.iter().collect();
+    order.sort_by_key(|p| p.blocks.first().map(|b| b.blocks().start));
+    let has = |p: &RunShard, f: &str| p.dir.join(f).is_file();
+    let (traj, reps) = (schema::TRAJECTORIES_FILE, schema::REPLICAS_FILE);
+    let trajectories: Vec<PathBuf> =
+        order.iter().filter(|p| has(p, traj)).map(|p| p.dir.join(traj)).collect();
+    let mut next = 0;
+    for f in &trajectories {
+        for r in crate::row_files::replicas_in(f)? {
+            if r != next {
+                return Err(OutputError::refused(format!(
+                    "phcf merge: {} holds the trajectories of replica {r} where replica {next} \
+                     comes next: the shards kept different --trajectories",
+                    f.display()
+                )));
+            }
+            next += 1;
+        }
+    }
+    let with: Vec<&&RunShard> = order.iter().filter(|p| has(p, reps)).collect();
+    if let (Some(a), Some(b)) = (with.first(), order.iter().find(|p| !has(p, reps))) {
+        return Err(OutputError::refused(format!(
+            "phcf merge: {} has {reps} and {} has not: run every shard with --per-replica, \
+             or none",
+            a.dir.display(),
+            b.dir.display()
+        )));
+    }
+    let replicas = with.iter().map(|p| p.dir.join(reps)).collect();
+    Ok(RowFiles { trajectories, replicas })
+}
+
 /// Folds the blocks of `shards` (each block exactly once, checked by the caller) in block
-/// order and writes the run's result files into `out_dir`, as a single run of `s` would.
+/// order and writes the run's result files into `out_dir`, as a single run of `s` would: the
+/// statistics, and the kept trajectories and per-replica rows of the shards that have them,
+/// concatenated in block order with the bytes of the single run's files.
 pub fn write_merged_run(
     shards: &[RunShard],
     s: &Scenario,
     ens: &Ensemble,
     out_dir: &Path,
 ) -> Result<(), OutputError> {
+    let rows = row_files(shards)?;
     let predictions = Predictions::new(ens);
     let mut acc = Accumulator::new(ens, &predictions, 0..ens.blocks());
     let mut by_block: Vec<&Accumulator> = shards.iter().flat_map(|p| &p.blocks).collect();
@@ -95,8 +140,17 @@ pub fn write_merged_run(
         w.out()?
     };
     let meta = run_metadata(s, "0/1");
-    crate::write_results(&acc, ens.grid(), &predictions, &stage, &meta)
-        .map_err(|e| OutputError::Failed(e.to_string()))?;
+    let failed = |e: OutputError| OutputError::Failed(e.to_string());
+    crate::write_results(&acc, ens.grid(), &predictions, &stage, &meta).map_err(failed)?;
+    let concat = |files: &[PathBuf], name: &str, fields: schema::Schema| {
+        crate::row_files::concat_blocks(files, &stage.join(name), fields, &meta).map_err(failed)
+    };
+    if !rows.trajectories.is_empty() {
+        concat(&rows.trajectories, schema::TRAJECTORIES_FILE, schema::TRAJECTORIES)?;
+    }
+    if !rows.replicas.is_empty() {
+        concat(&rows.replicas, schema::REPLICAS_FILE, schema::REPLICAS)?;
+    }
     w.publish()
 }
 
