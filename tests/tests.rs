@@ -17,6 +17,7 @@ mod scenarios;
 mod shards;
 mod statistics;
 mod stats_stability;
+mod streamed_rows;
 mod summary;
 mod sweep;
 mod value_stability;

@@ -173,3 +173,89 @@ impl Batches {
         inner().map(Some).map_err(|e| e.at(&self.path))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::atomic::tests::TestDir;
+    use crate::{ROW_GROUP_ROWS, read_table, schema};
+
+    /// `n` rows of trajectory columns from `seed`: values that neither repeat nor compress
+    /// away, so pages and dictionaries fill as in a run.
+    fn rows(n: usize, seed: u64) -> Table {
+        let mut x = seed;
+        let mut next = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let position: Vec<f64> = (0..n).map(|_| 100.0 * next()).collect();
+        let speed: Vec<f64> = (0..n).map(|_| 2.0 + next()).collect();
+        Table::new()
+            .with("replica", Column::U64(vec![seed; n]))
+            .with("t", Column::F64((0..n).map(|i| (i / 1000) as f64 * 0.1).collect()))
+            .with("vehicle", Column::U32((0..n).map(|i| (i % 1000) as u32 + 1).collect()))
+            .with("position", Column::F64(position))
+            .with("speed", Column::F64(speed))
+    }
+
+    fn slice(t: &Table, r: std::ops::Range<usize>) -> Table {
+        Table { columns: t.columns.iter().map(|(n, c)| (n.clone(), c.select(r.clone()))).collect() }
+    }
+
+    /// Pieces of `t` of uneven sizes (up to 150 000 rows, none a multiple of 1024).
+    fn pieces(t: &Table) -> Vec<Table> {
+        let (mut out, mut from, mut k) = (Vec::new(), 0, 0usize);
+        while from < t.num_rows() {
+            let to = (from + 1 + (k * 48_611) % 150_000).min(t.num_rows());
+            out.push(slice(t, from..to));
+            (from, k) = (to, k + 1);
+        }
+        out
+    }
+
+    /// Segments pushed in uneven pieces give the bytes of one `write_batch` per segment, over
+    /// three row groups with segments starting inside them; and the negative control: the
+    /// same pieces handed straight to the Parquet writer give other bytes (the alignment is
+    /// what keeps them).
+    #[test]
+    fn pieces_give_the_bytes_of_one_batch_per_segment() {
+        let dir = TestDir::new("segments");
+        let segments: Vec<Table> = [1_000_003, 17, 0, 900_000, 500_001]
+            .iter()
+            .enumerate()
+            .map(|(k, &n)| rows(n, k as u64 + 1))
+            .collect();
+        assert!(segments.iter().map(Table::num_rows).sum::<usize>() > 2 * ROW_GROUP_ROWS);
+        let meta = Metadata { seed: 3, ..Metadata::default() };
+        let whole = dir.0.join("whole.parquet");
+        let mut w = TableWriter::create(&whole, schema::TRAJECTORIES, &meta).unwrap();
+        segments.iter().for_each(|t| w.write_batch(t).unwrap());
+        w.finish().unwrap();
+        let streamed = dir.0.join("streamed.parquet");
+        let mut s = SegmentWriter::create(&streamed, schema::TRAJECTORIES, &meta).unwrap();
+        let direct = dir.0.join("direct.parquet");
+        let mut d = TableWriter::create(&direct, schema::TRAJECTORIES, &meta).unwrap();
+        for t in &segments {
+            s.segment().unwrap();
+            for p in pieces(t) {
+                s.push(&p).unwrap();
+                d.write_batch(&p).unwrap();
+            }
+        }
+        s.finish().unwrap();
+        d.finish().unwrap();
+        let bytes = |p: &Path| std::fs::read(p).unwrap();
+        assert!(bytes(&whole) == bytes(&streamed), "the streamed file's bytes differ");
+        assert!(bytes(&whole) != bytes(&direct), "the control: unaligned pieces, other bytes");
+        // And read back a piece at a time: the same rows as the whole file.
+        let mut b = Batches::open(&streamed).unwrap();
+        let (all, _) = read_table(&streamed).unwrap();
+        let mut at = 0;
+        while let Some(t) = b.next_table().unwrap() {
+            assert!(t.num_rows() <= PIECE);
+            assert_eq!(t, slice(&all, at..at + t.num_rows()));
+            at += t.num_rows();
+        }
+        assert_eq!(at, all.num_rows());
+    }
+}
