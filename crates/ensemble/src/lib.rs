@@ -33,6 +33,7 @@ pub mod rare;
 mod runner;
 pub mod studies;
 mod tape;
+mod trajectories;
 
 pub use codec::{CodecError, decode_accumulator, encode_accumulator};
 pub use error::{EnsembleError, ErrorKind};
@@ -47,3 +48,4 @@ pub use runner::{
     Accumulator, BLOCK, BlockRows, DIVERGED, Ensemble, Hooks, NOBS, Observer, ReplicaRow,
     TrajectoryRow, pool, run, run_observed, simulate_block,
 };
+pub use trajectories::{Trajectories, TrajectorySink, TrajectoryWriter};
