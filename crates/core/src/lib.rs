@@ -59,10 +59,10 @@ pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::ReplicaGroup;
 pub use isa::Isa;
 pub use observables::{OBSERVABLES, Observables};
-pub use params::{Control, Drift, Integrator, Model, TimeGrid};
+pub use params::{Control, Drift, Integrator, Model, Noise, TimeGrid};
 pub use rng::{
-    CELL_SEED_WORD, EXACT_STREAM_TAG, LEVEL_TAG, ReplicaStream, cell_seed, exact_stream_step,
-    families, level_seed, philox4x32_10, philox4x32_10_lanes,
+    CELL_SEED_WORD, EXACT_STREAM_TAG, LEVEL_TAG, ReplicaStream, cell_seed, discrete,
+    exact_stream_step, families, level_seed, philox4x32_10, philox4x32_10_lanes,
 };
 pub use rows::LANES;
 pub use state::State;

@@ -317,6 +317,65 @@ impl Integrator {
     }
 }
 
+/// The law of the increments ξ of the schemes (scenario key `time.noise`): the Brownian
+/// increment of a step is σ√δt ξ (Euler–Maruyama) or S ξ (BAOAB's O step).
+///
+/// For weak quantities (moments, laws in the limit δt → 0) ξ need not be Gaussian: Kloeden &
+/// Platen's simplified weak schemes (Numerical Solution of SDEs, §14.1) take discrete ξ with
+/// the Gaussian's first moments. All three have E ξ = E ξ³ = 0 and E ξ² = 1, so the mean and
+/// covariance of a linear model's scheme are those of the Gaussian run exactly. The bits and
+/// the exact probabilities are in `crate::rng::discrete` ([`crate::families`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Noise {
+    /// `gaussian`: standard normals (the ziggurat on the scheme's streams). The default.
+    #[default]
+    Gaussian,
+    /// `two-point`: ξ = ±1 with probability ½ each (one bit): weak order 1 with
+    /// Euler–Maruyama (E ξ⁴ = 1, not 3, so BAOAB's second order is lost).
+    TwoPoint,
+    /// `three-point`: ξ = ±c with probability m/2³² each and 0 otherwise, m = ⌊2³²/6⌋,
+    /// c = √(2³¹/m) ≈ √3 (one 32-bit word): E ξ² = 1, E ξ⁴ = 2³¹/m = 3 (1 + 9.3·10⁻¹⁰), the
+    /// odd moments 0: weak order 2 with BAOAB.
+    ThreePoint,
+}
+
+impl Noise {
+    /// Every noise, in the order of the scenario's allowed values.
+    pub const ALL: [Noise; 3] = [Noise::Gaussian, Noise::TwoPoint, Noise::ThreePoint];
+
+    /// The scenario name of the noise.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Noise::Gaussian => "gaussian",
+            Noise::TwoPoint => "two-point",
+            Noise::ThreePoint => "three-point",
+        }
+    }
+
+    /// True for Gaussian increments: the tail and first-passage quantities (collision
+    /// probabilities, the minimum gap, rare-event estimates) and the exact sampler need them;
+    /// the discrete increments are bounded (|ξ| ≤ √3), so those quantities are biased in a
+    /// way the weak order does not cover.
+    pub fn is_gaussian(&self) -> bool {
+        *self == Noise::Gaussian
+    }
+
+    /// Checks that the noise fits the integrator: the exact sampler is exact only with
+    /// Gaussian draws; the error names the key `time.noise`.
+    pub fn check(&self, integrator: Integrator) -> Result<(), ParamError> {
+        if integrator == Integrator::Exact && !self.is_gaussian() {
+            return Err(ParamError::new(
+                ErrorKind::OutOfRange,
+                "time.noise",
+                format!("\"{}\"", self.name()),
+                "\"gaussian\" with time.scheme = \"exact\" (the exact transition is exact only \
+                 with Gaussian draws)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The time grid: step δt, a horizon of `steps` steps, a record every `record_every` steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeGrid {

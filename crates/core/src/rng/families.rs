@@ -13,6 +13,7 @@
 //! |---|---|---|---|
 //! | the scheme's replica streams | the seed | `[i, k, 0, r]`, k < 2³² the time step | none: w2 = 0 |
 //! | the exact sampler | the seed | `[i, 2m + h, EXACT_STREAM_TAG, r]` | w2 = [`EXACT_STREAM_TAG`] |
+//! | the discrete increments (`time.noise` two-point, three-point) | the seed | `[b, k, DISCRETE_NOISE_TAG, r]`, k < 2³² the time step | w2 = [`crate::discrete::DISCRETE_NOISE_TAG`] |
 //! | MLMC level keys | the seed | `[l, 0, 0, LEVEL_TAG]` (one block per level) | w3 = [`LEVEL_TAG`] |
 //! | MLMC samples | [`level_seed`]`(seed, l)` | the scheme's, r = the sample, k = the fine step | the key |
 //! | sweep cell seeds | the sweep's seed | `[c, 0, 0, CELL_SEED_WORD]` (one block per cell) | w3 = [`CELL_SEED_WORD`] |
@@ -27,6 +28,14 @@
 //! ([`crate::TimeGrid`]), so word 2 of the counter (k >> 32) is always 0: the room above is
 //! the exact sampler's. The lanes of a group ([`crate::ReplicaGroup`], [`crate::BaoabGroup`])
 //! and every instruction set draw the same normals, bit for bit.
+//!
+//! # The discrete increments (value-stable)
+//! Under `time.noise = "two-point"` or `"three-point"` the scheme's increments of (replica r,
+//! step k) are not the normals above but the discrete ones of [`crate::discrete`]: bit n
+//! (two-point) or 32-bit word n (three-point) of the blocks at `[b, k, DISCRETE_NOISE_TAG, r]`,
+//! with the thresholds and exact probabilities stated there. Both laws read the same
+//! counters (a run uses one of them), so a two-point and a three-point run of one seed share
+//! their bits. Euler–Maruyama and BAOAB read them as they read the normals.
 //!
 //! # Value stability
 //! Every tag, layout and derivation in this file is part of the output contract: the same

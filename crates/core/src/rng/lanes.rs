@@ -4,11 +4,15 @@
 //!
 //! The normals of every lane are those of [`crate::ReplicaStream`] for the lane's (seed,
 //! replica, step), bit for bit, whatever the [`Isa`] ([`super::families`]: the scheme's
-//! family).
+//! family). Under a non-Gaussian [`Noise`] the lanes draw the discrete increments of
+//! [`super::discrete`] instead: the same Philox across lanes on that family's counters, then
+//! the bits to increments, again those of [`crate::ReplicaStream::with_noise`] bit for bit.
 
+use super::discrete::{self, DISCRETE_NOISE_TAG};
 use super::philox::{block_words, fill_bytes, philox_columns, philox4x32_10, round_keys};
 use super::ziggurat;
 use crate::isa::Isa;
+use crate::params::Noise;
 use crate::rows::{LANES, Lanes, Rows};
 use crate::simd::Real;
 use rand_core::{Infallible, TryRng};
@@ -48,6 +52,8 @@ pub(crate) struct LaneNormals {
     /// Supported on this machine: set from [`Isa::current`] or by [`Self::set_isa`], which
     /// checks it. The `unsafe` dispatch on it rests on this.
     isa: Isa,
+    /// The law of the increments.
+    noise: Noise,
 }
 
 impl LaneNormals {
@@ -72,6 +78,51 @@ impl LaneNormals {
             xi: Rows::new([0.0; LANES], n),
             passed: vec![0; n],
             isa: Isa::current(),
+            noise: Noise::Gaussian,
+        }
+    }
+
+    /// Draws the increments of `noise` from now on ([`Noise::Gaussian`]: the normals).
+    pub(crate) fn set_noise(&mut self, noise: Noise) {
+        self.noise = noise;
+    }
+
+    /// The law of the increments.
+    pub(crate) fn noise(&self) -> Noise {
+        self.noise
+    }
+
+    /// The blocks of a step of the discrete increments, or `None` for the Gaussian noise.
+    #[inline(always)]
+    fn discrete_blocks(&self) -> Option<usize> {
+        (!self.noise.is_gaussian()).then(|| discrete::blocks(self.noise, self.xi.len()))
+    }
+
+    /// The discrete increments of the step from the rows of words of its blocks (row 2b + i:
+    /// word i of block b, [`super::discrete`]'s layout), lane by lane (the loops vectorise).
+    #[inline(always)]
+    fn discrete_rows(&mut self) {
+        let (words, xi) = (&self.words, &mut self.xi[..]);
+        match self.noise {
+            Noise::TwoPoint => {
+                for (j, x) in xi.iter_mut().enumerate() {
+                    let w = &words[2 * (j / 128) + (j % 128) / 64];
+                    let bit = (j % 64) as u32;
+                    for l in 0..LANES {
+                        x[l] = discrete::two_point(w[l], bit);
+                    }
+                }
+            }
+            _ => {
+                let c = discrete::three_point_magnitude();
+                for (j, x) in xi.iter_mut().enumerate() {
+                    let w = &words[2 * (j / 4) + (j % 4) / 2];
+                    let shift = 32 * (j % 2) as u32;
+                    for l in 0..LANES {
+                        x[l] = discrete::three_point((w[l] >> shift) as u32, c);
+                    }
+                }
+            }
         }
     }
 
@@ -135,8 +186,16 @@ impl LaneNormals {
 
     /// The words of the current step in portable Rust.
     fn words_columns(&mut self) {
-        for b in 0..self.words.len() / 2 {
-            let (w0, w1) = philox_columns(self.counters(b as u32), self.key);
+        self.words_columns_at((self.step >> 32) as u32, self.words.len() / 2);
+    }
+
+    /// The words of blocks `0..blocks` of the current step with word 2 of the counters `hi`,
+    /// in portable Rust.
+    fn words_columns_at(&mut self, hi: u32, blocks: usize) {
+        for b in 0..blocks {
+            let mut c = self.counters(b as u32);
+            c[2] = [u64::from(hi); LANES];
+            let (w0, w1) = philox_columns(c, self.key);
             self.words[2 * b] = w0;
             self.words[2 * b + 1] = w1;
         }
@@ -231,6 +290,10 @@ impl LaneDraw for f64 {
     #[inline(always)]
     unsafe fn draw(n: &mut LaneNormals, step: u64) {
         n.step = step;
+        if let Some(blocks) = n.discrete_blocks() {
+            n.words_columns_at(DISCRETE_NOISE_TAG, blocks);
+            return n.discrete_rows();
+        }
         n.words_columns();
         n.draw();
     }
@@ -295,8 +358,8 @@ mod x86 {
     };
     use super::super::ziggurat;
     use super::{
-        LANES, LaneDraw, LaneNormals, LaneWords, PHILOX_PASS, REDO_GATHER_RATIO, first_rejected,
-        redo_rows,
+        DISCRETE_NOISE_TAG, LANES, LaneDraw, LaneNormals, LaneWords, PHILOX_PASS,
+        REDO_GATHER_RATIO, first_rejected, redo_rows,
     };
     pub(super) use crate::simd::x86::{F64x2, F64x4, F64x8};
     use std::arch::x86_64::*;
@@ -307,7 +370,14 @@ mod x86 {
         unsafe fn draw(n: &mut LaneNormals, step: u64) {
             n.step = step;
             // SAFETY: SSE2 is part of the x86-64 baseline.
-            unsafe { words_sse2(n) };
+            unsafe {
+                if let Some(blocks) = n.discrete_blocks() {
+                    words_sse2(n, DISCRETE_NOISE_TAG, blocks);
+                    return n.discrete_rows();
+                }
+                let (hi, blocks) = ((n.step >> 32) as u32, n.words.len() / 2);
+                words_sse2(n, hi, blocks);
+            }
             n.draw();
         }
     }
@@ -319,7 +389,12 @@ mod x86 {
             n.step = step;
             // SAFETY: this machine runs AVX2 (the caller's contract).
             unsafe {
-                words_avx2(n);
+                if let Some(blocks) = n.discrete_blocks() {
+                    words_avx2(n, DISCRETE_NOISE_TAG, blocks);
+                    return n.discrete_rows();
+                }
+                let (hi, blocks) = ((n.step >> 32) as u32, n.words.len() / 2);
+                words_avx2(n, hi, blocks);
                 n.draw_avx2();
             }
         }
@@ -333,6 +408,10 @@ mod x86 {
             n.step = step;
             // SAFETY: this machine runs AVX-512F (the caller's contract).
             unsafe {
+                if let Some(blocks) = n.discrete_blocks() {
+                    words_avx512(n, DISCRETE_NOISE_TAG, blocks);
+                    return n.discrete_rows();
+                }
                 let all = words_and_draw_avx512(n);
                 redo_avx512(n, all, REDO_GATHER_RATIO);
             }
@@ -353,15 +432,16 @@ mod x86 {
         unsafe { F64x8::draw(n, step) }
     }
 
-    /// The words of the current step with AVX2: 4 lanes per vector, two vectors per block
-    /// index (the first rounds' lane-independent products on scalars).
+    /// The words of blocks `0..blocks` of the current step, word 2 of the counters `hi`, with
+    /// AVX2: 4 lanes per vector, two vectors per block index (the first rounds'
+    /// lane-independent products on scalars).
     #[target_feature(enable = "avx2")]
-    pub(super) fn words_avx2(g: &mut LaneNormals) {
+    pub(super) fn words_avx2(g: &mut LaneNormals, hi: u32, blocks: usize) {
         let r = g.replicas.map(u64::from);
         // SAFETY: `r` holds 8 words; the two loads read 0..4 and 4..8.
         let r = unsafe { [0, 4].map(|v| _mm256_loadu_si256(r[v..v + 4].as_ptr().cast())) };
-        let (lo, hi) = (g.step as u32, (g.step >> 32) as u32);
-        for b in 0..g.words.len() / 2 {
+        let lo = g.step as u32;
+        for b in 0..blocks {
             let v = rounds_of_step_avx2(b as u32, lo, hi, r, &g.keys);
             let (row0, row1) = g.words[2 * b..2 * b + 2].split_at_mut(1);
             for k in 0..2 {
@@ -402,6 +482,41 @@ mod x86 {
             };
         }
         all
+    }
+
+    /// The words of blocks `0..blocks` of the current step, word 2 of the counters `hi`, with
+    /// AVX-512F: the 8 lanes in one vector per block index, up to [`PHILOX_PASS`] block
+    /// indices through the rounds together (the discrete increments' words: no ziggurat).
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn words_avx512(g: &mut LaneNormals, hi: u32, blocks: usize) {
+        #[allow(clippy::needless_range_loop)] // v indexes the four columns
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        fn pass<const K: usize>(g: &mut LaneNormals, b: usize, hi: u32, r: __m512i) -> usize {
+            let c = rounds_of_step_avx512::<K>(b as u32, g.step as u32, hi, r, &g.keys);
+            for v in 0..K {
+                let (w0, w1) = pack_avx512([c[0][v], c[1][v], c[2][v], c[3][v]]);
+                let j = 2 * (b + v);
+                // SAFETY: the rows hold LANES = 8 words (unaligned stores).
+                unsafe {
+                    _mm512_storeu_epi64(g.words[j].as_mut_ptr().cast(), w0);
+                    _mm512_storeu_epi64(g.words[j + 1].as_mut_ptr().cast(), w1);
+                }
+            }
+            K
+        }
+        let r = g.replicas.map(u64::from);
+        // SAFETY: `r` holds 8 words (unaligned load).
+        let r = unsafe { _mm512_loadu_epi64(r.as_ptr().cast()) };
+        let mut b = 0;
+        while b < blocks {
+            b += match (blocks - b).min(PHILOX_PASS) {
+                1 => pass::<1>(g, b, hi, r),
+                2 => pass::<2>(g, b, hi, r),
+                3 => pass::<3>(g, b, hi, r),
+                _ => pass::<4>(g, b, hi, r),
+            };
+        }
     }
 
     /// Blocks b .. b + K of the step into their rows of words, and the normals of the rows
@@ -540,14 +655,15 @@ mod x86 {
         }
     }
 
-    /// The words of the current step with SSE2: 2 lanes per vector, four vectors per block.
+    /// The words of blocks `0..blocks` of the current step, word 2 of the counters `hi`, with
+    /// SSE2: 2 lanes per vector, four vectors per block.
     #[target_feature(enable = "sse2")]
-    pub(super) fn words_sse2(g: &mut LaneNormals) {
-        let [lo, hi, r] = g.counters(0)[1..].try_into().unwrap();
-        let [lo, hi] = [lo[0], hi[0]].map(|w| _mm_set1_epi64x(w as i64));
+    pub(super) fn words_sse2(g: &mut LaneNormals, hi: u32, blocks: usize) {
+        let [lo, _, r] = g.counters(0)[1..].try_into().unwrap();
+        let [lo, hi] = [lo[0], u64::from(hi)].map(|w| _mm_set1_epi64x(w as i64));
         // SAFETY: `r` holds 8 words; the loads read 0..2, 2..4, 4..6 and 6..8.
         let r = unsafe { [0, 2, 4, 6].map(|v| _mm_loadu_si128(r[v..v + 2].as_ptr().cast())) };
-        for b in 0..g.words.len() / 2 {
+        for b in 0..blocks {
             let c0 = _mm_set1_epi64x(b as i64);
             let mut v = [[c0; 4], [lo; 4], [hi; 4], r];
             rounds_sse2(&mut v, &g.keys);
@@ -675,6 +791,38 @@ mod tests {
         }
         // About 1.2 % of first words fail the test; the redo path was exercised.
         assert!(slow > total / 200, "{slow} rejected words of {total}");
+    }
+
+    /// The discrete increments of the lanes are those of `ReplicaStream::with_noise` (the
+    /// scalar reference, block by block), bit for bit, for every instruction set, lane count,
+    /// N across the block sizes (1 to 300: several blocks of 128 and of 4, odd ends) and
+    /// steps up to 2³² − 1.
+    #[test]
+    fn discrete_increments_of_the_lanes_are_the_streams() {
+        for noise in [Noise::TwoPoint, Noise::ThreePoint] {
+            for isa in isas() {
+                for (n, lanes) in
+                    [(1, 8), (3, 2), (4, 8), (5, 8), (20, 8), (127, 3), (129, 8), (300, 7)]
+                {
+                    let mut g = LaneNormals::new(0x5eed, 90, lanes, n);
+                    g.set_isa(isa);
+                    g.set_noise(noise);
+                    let mut xi = vec![0.0; n];
+                    for step in (0..20).chain([u64::from(u32::MAX)]) {
+                        let rows = g.normals(step).to_vec();
+                        for l in 0..lanes {
+                            let mut s = ReplicaStream::with_noise(0x5eed, 90 + l as u32, noise);
+                            s.seek(step);
+                            s.fill_step(&mut xi);
+                            let col: Vec<u64> = rows.iter().map(|r| r[l].to_bits()).collect();
+                            let want: Vec<u64> = xi.iter().map(|x| x.to_bits()).collect();
+                            let name = (noise.name(), isa.name());
+                            assert!(col == want, "{name:?}: N {n}, lane {l}, step {step}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// Words of a column that the ziggurat's first test rejects: a wedge word (layer
@@ -830,7 +978,8 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: SSE2 is part of the x86-64 baseline.
         unsafe {
-            x86::words_sse2(&mut g)
+            let (hi, blocks) = ((g.step >> 32) as u32, g.words.len() / 2);
+            x86::words_sse2(&mut g, hi, blocks)
         };
         #[cfg(not(target_arch = "x86_64"))]
         g.words_columns();

@@ -1,8 +1,9 @@
 //! The counter-based streams of standard normals: one per (seed, replica, step).
 
 use super::philox::{self, philox_columns, round_keys};
-use super::ziggurat;
+use super::{discrete, ziggurat};
 use crate::isa::Isa;
+use crate::params::Noise;
 use rand_core::{Infallible, TryRng};
 
 /// The random stream of one replica, seekable to any step.
@@ -17,6 +18,10 @@ use rand_core::{Infallible, TryRng};
 ///   consumes one 64-bit word per attempt. So the increments ξ^k of replica r are a pure
 ///   function of (seed, r, k): the same for any thread count, block size or shard split, and a
 ///   resumed run continues the exact stream.
+/// - Under a non-Gaussian [`Noise`] ([`Self::with_noise`]) the increments of step `k` are the
+///   discrete ones of that family instead (`rng/discrete.rs`: its own counters, the tag
+///   [`super::discrete::DISCRETE_NOISE_TAG`] in word 2; k < 2³²), again a pure function of
+///   (seed, r, k).
 ///
 /// # How it is computed (not part of the contract)
 /// [`ReplicaStream::fill_step`] computes the ⌈n/2⌉ blocks a step of n normals needs in one go,
@@ -39,6 +44,8 @@ pub struct ReplicaStream {
     /// Supported on this machine: set from [`Isa::current`] or by [`Self::set_isa`], which
     /// checks it. The `unsafe` dispatch on it rests on this.
     isa: Isa,
+    /// The law of the increments.
+    noise: Noise,
 }
 
 /// Words buffered at most: 16 blocks per refill.
@@ -59,7 +66,19 @@ impl ReplicaStream {
             len: 0,
             used: 0,
             isa: Isa::current(),
+            noise: Noise::Gaussian,
         }
+    }
+
+    /// The stream of `replica` under `seed` whose steps give the increments of `noise`
+    /// ([`Self::new`] for [`Noise::Gaussian`]).
+    pub fn with_noise(seed: u64, replica: u32, noise: Noise) -> Self {
+        ReplicaStream { noise, ..Self::new(seed, replica) }
+    }
+
+    /// The law of the increments of [`Self::fill_step`].
+    pub fn noise(&self) -> Noise {
+        self.noise
     }
 
     /// Computes the stream with `isa` (the values do not change).
@@ -85,9 +104,15 @@ impl ReplicaStream {
         self.step
     }
 
-    /// Fills `out` with the standard normals of the current step, then moves to the next step.
+    /// Fills `out` with the increments of the current step (standard normals, or those of the
+    /// stream's [`Noise`]), then moves to the next step.
     #[inline]
     pub fn fill_step(&mut self, out: &mut [f64]) {
+        if !self.noise.is_gaussian() {
+            discrete::fill(self.noise, self.key, self.replica, self.step, out);
+            self.seek(self.step + 1);
+            return;
+        }
         let n = out.len();
         // The cursor lives in registers; it is written back around the (rare) calls that
         // move it, so the loop carries no dependency through memory.
