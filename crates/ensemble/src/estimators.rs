@@ -65,6 +65,9 @@ pub struct Predictions {
     pub(crate) wave_mode: Option<usize>,
     /// What the `wave_speed` estimator needs: the Fourier modes it follows.
     pub(crate) waves: WaveSetup,
+    /// False under a discrete `time.noise`: the tail and first-passage rows (the collision
+    /// rows) are then NaN, since bounded increments bias them beyond the weak order.
+    pub(crate) gaussian_noise: bool,
 }
 
 /// Read access to the predictions.
@@ -744,11 +747,17 @@ pub fn summary(est: &Estimators, p: &Predictions) -> Vec<SummaryRow> {
         z: None,
         theory_kind,
     });
-    let (p, se) = est.collision_probability();
-    rows.push(bare("collision_probability", p, se));
+    let (prob, se) = est.collision_probability();
     let earliest = if est.collisions > 0 { est.earliest_collision } else { f64::NAN };
-    rows.push(bare("earliest_collision_time", earliest, 0.0));
-    rows.push(bare("collided_replicas", est.collided as f64, 0.0));
+    let collisions = [
+        bare("collision_probability", prob, se),
+        bare("earliest_collision_time", earliest, 0.0),
+        bare("collided_replicas", est.collided as f64, 0.0),
+    ];
+    // First passages below a gap: under bounded (discrete) increments not covered by the weak
+    // order, so not reported (README, "The noise").
+    let na = |r: SummaryRow| SummaryRow { estimate: f64::NAN, std_error: f64::NAN, ..r };
+    rows.extend(collisions.map(|r| if p.gaussian_noise { r } else { na(r) }));
     rows
 }
 

@@ -53,6 +53,7 @@ impl Predictions {
                 wave_speeds: Vec::new(),
                 wave_mode: None,
                 waves: waves(ens),
+                gaussian_noise: ens.noise().is_gaussian(),
             },
         }
     }
@@ -117,6 +118,7 @@ impl Predictions {
                 .collect(),
             wave_mode: Some(waves::dominant(model).mode),
             waves,
+            gaussian_noise: ens.noise().is_gaussian(),
         }
     }
 }

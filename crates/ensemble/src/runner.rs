@@ -7,8 +7,8 @@ use crate::pipeline::PipedGroup;
 use crate::quantiles::QuantileSketch;
 use crate::tape::{Record, Sink, Tape};
 use phcf_core::{
-    Baoab, BaoabGroup, CollisionWatch, EulerMaruyama, Integrator, Isa, LANES, Model, OBSERVABLES,
-    Observables, ReplicaGroup, ReplicaStream, State, TimeGrid,
+    Baoab, BaoabGroup, CollisionWatch, EulerMaruyama, Integrator, Isa, LANES, Model, Noise,
+    OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -58,6 +58,8 @@ pub struct Ensemble {
     /// The integrator: the paper's Euler–Maruyama scheme at δt, BAOAB, or the exact sampler
     /// (one exact step per record interval; the model must be linear, see `Integrator::check`).
     integrator: Integrator,
+    /// The law of the scheme's increments (`time.noise`; Gaussian under the exact sampler).
+    noise: Noise,
 }
 
 impl Ensemble {
@@ -88,6 +90,7 @@ impl Ensemble {
             trajectories: 0,
             per_replica: false,
             integrator: Integrator::EulerMaruyama,
+            noise: Noise::Gaussian,
         })
     }
 
@@ -151,6 +154,22 @@ impl Ensemble {
     #[must_use]
     pub fn with_integrator(self, integrator: Integrator) -> Self {
         Ensemble { integrator, ..self }
+    }
+
+    /// The same ensemble with the increments of `noise` (the scenario's `time.noise`).
+    ///
+    /// # Panics
+    /// Under the exact sampler with a non-Gaussian noise (the scenario refuses it:
+    /// [`Noise::check`]).
+    #[must_use]
+    pub fn with_noise(self, noise: Noise) -> Self {
+        assert!(noise.check(self.integrator).is_ok(), "the exact sampler needs Gaussian draws");
+        Ensemble { noise, ..self }
+    }
+
+    /// The law of the scheme's increments.
+    pub fn noise(&self) -> Noise {
+        self.noise
     }
 
     /// The model.
@@ -501,7 +520,7 @@ pub fn simulate_block(
     acc.quantiles.iter_mut().for_each(|s| s.reserve(values));
     let start = ens.start().expect("the initial state is validated with the scenario");
     let mut bufs = Buffers::new(start, ens.model.vehicles());
-    let (m, c, seed) = (&ens.model, ens.collision_gap, ens.seed);
+    let (m, c, seed, noise) = (&ens.model, ens.collision_gap, ens.seed, ens.noise);
     let out = (&mut acc, &mut rows, &mut bufs);
     match ens.integrator {
         Integrator::Exact => {
@@ -512,7 +531,8 @@ pub fn simulate_block(
             let scheme = EulerMaruyama::new(m, ens.grid.dt());
             let alone = |state: &mut State, xi: &[f64]| scheme.step(state, xi);
             let group = |isa: Isa, first: u64, lanes: usize, start: &State, piped: bool| {
-                let mut g = ReplicaGroup::from_state(m, start, c, seed, first as u32, lanes);
+                let g = ReplicaGroup::from_state(m, start, c, seed, first as u32, lanes);
+                let mut g = g.with_noise(noise);
                 g.set_isa(isa);
                 if piped {
                     EulerGroup::Piped(PipedGroup::new(g, &scheme))
@@ -531,7 +551,8 @@ pub fn simulate_block(
             };
             // BaoabGroup draws its normals inside its steps: no pipeline.
             let group = |isa: Isa, first: u64, lanes: usize, start: &State, _piped: bool| {
-                let mut g = BaoabGroup::from_state(m, &baoab, start, c, seed, first as u32, lanes);
+                let g = BaoabGroup::from_state(m, &baoab, start, c, seed, first as u32, lanes);
+                let mut g = g.with_noise(noise);
                 g.set_isa(isa);
                 SplitGroup(g, &baoab)
             };
@@ -731,7 +752,7 @@ fn replica_alone(
     let n = ens.model.vehicles();
     let mut xi = vec![0.0; n];
     let mut state = bufs.start.clone();
-    let mut stream = ReplicaStream::new(ens.seed, r as u32);
+    let mut stream = ReplicaStream::with_noise(ens.seed, r as u32, ens.noise);
     let mut trace = ReplicaTrace::new(predictions, ens.window_start());
     let mut watch = CollisionWatch::new(&ens.model, ens.collision_gap);
     let mut contact = watch.observe_state(0, &state);

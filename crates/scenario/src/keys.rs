@@ -135,7 +135,7 @@ pub(crate) const NAME_RULE: &str =
 
 /// Every key of the format, in the order of the format (the messages list a table's keys in
 /// this order).
-pub(crate) static KEYS: [Key; 30] = [
+pub(crate) static KEYS: [Key; 31] = [
     Key {
         table: "",
         key: "name",
@@ -388,6 +388,22 @@ pub(crate) static KEYS: [Key; 30] = [
         absent: Value("euler-maruyama"),
         takes: Every,
         meaning: "the integrator",
+    },
+    Key {
+        table: "time",
+        key: "noise",
+        symbol: "",
+        domain: Names(&[
+            Name { name: "gaussian", note: "", meaning: "standard normal increments" },
+            name("two-point", "ξ = ±1, probability 1/2 each (weak order 1)"),
+            name(
+                "three-point",
+                "ξ = ±√3, probability 1/6 each, 0 otherwise (weak order 2 with baoab; \"gaussian\" only with \"exact\")",
+            ),
+        ]),
+        absent: Value("gaussian"),
+        takes: Every,
+        meaning: "the law of the increments ξ of the scheme (Kloeden & Platen §14.1)",
     },
     Key {
         table: "ensemble",

@@ -15,7 +15,7 @@ mod time;
 
 use std::collections::BTreeSet;
 
-use phcf_core::{Control, Integrator, Model, SpeedFunction, TimeGrid};
+use phcf_core::{Control, Integrator, Model, Noise, SpeedFunction, TimeGrid};
 use toml::{Table, Value};
 
 pub use analysis::STATIONARY_FRACTION;
@@ -47,6 +47,8 @@ pub struct Scenario {
     pub stationary_from: f64,
     /// The integrator (`time.scheme`, default the paper's Euler–Maruyama scheme).
     pub integrator: Integrator,
+    /// The law of the increments (`time.noise`, default Gaussian; Gaussian under `"exact"`).
+    pub noise: Noise,
     /// The gap below which two vehicles have collided (`analysis.collision_gap`; default
     /// [`Model::default_collision_gap`]).
     pub collision_gap: f64,
@@ -116,6 +118,7 @@ pub(crate) fn validate(
     let file_window = given.filter(|_| !typed.contains("analysis.stationary_from"));
     let grid = time::grid(times, typed, file_window)?;
     let scheme = time::integrator(&doc, &model)?;
+    let noise = time::noise(&doc, scheme)?;
     let (replicas, seed) = ensemble::ensemble(&doc)?;
     let stationary_from = analysis::window(given, &grid, typed)?;
     let collision_gap = analysis::collision_gap(&doc, &model)?;
@@ -129,6 +132,7 @@ pub(crate) fn validate(
         seed,
         stationary_from,
         integrator: scheme,
+        noise,
         collision_gap,
         perturbation,
         resolved,

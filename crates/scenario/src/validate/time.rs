@@ -1,11 +1,12 @@
 //! `[time]`: the grid (δt, the horizon and the record interval, checked by [`TimeGrid::new`],
 //! with the fix an error suggests when an override moved a key of the file) and the
 //! integrator. The rules between keys: at most [`MAX_RECORD_ROWS`] rows of record times ×
-//! observables, and `"exact"` only for a linear model ([`Integrator::check`]).
+//! observables, `"exact"` only for a linear model ([`Integrator::check`]) and only with the
+//! Gaussian noise ([`Noise::check`]).
 
 use std::collections::BTreeSet;
 
-use phcf_core::{Integrator, Model, OBSERVABLES, TimeGrid};
+use phcf_core::{Integrator, Model, Noise, OBSERVABLES, TimeGrid};
 use toml::Value;
 
 use crate::error::{ErrorKind, ScenarioError};
@@ -83,4 +84,18 @@ pub(super) fn integrator(doc: &Doc, model: &Model) -> Result<Integrator, Scenari
     };
     scheme.check(model).map_err(ScenarioError::from_param)?;
     Ok(scheme)
+}
+
+/// The law of the increments of `time.noise` (default Gaussian), if it fits the integrator.
+pub(super) fn noise(doc: &Doc, scheme: Integrator) -> Result<Noise, ScenarioError> {
+    let noise = match doc.string("time", "noise")? {
+        None => Noise::default(),
+        Some(name) => Noise::ALL.into_iter().find(|n| n.name() == name).ok_or_else(|| {
+            let shown = show(&Value::String(name.to_string()));
+            let key = keys::the("time", "noise");
+            ScenarioError::range(ErrorKind::OutOfRange, &key.param(), shown, key.range())
+        })?,
+    };
+    noise.check(scheme).map_err(ScenarioError::from_param)?;
+    Ok(noise)
 }
