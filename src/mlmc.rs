@@ -91,6 +91,15 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
     let threads = args.common.threads()?;
     let seed: Vec<String> = args.common.seed_set().into_iter().collect();
     let s = args.overrides.load(&args.scenario, &seed)?;
+    if !s.noise.is_gaussian() {
+        // The coarse path sums two fine increments: the next level's law only when Gaussian.
+        return Err(bad_input(format!(
+            "time.noise = \"{}\": phcf mlmc needs \"gaussian\" (a coarse step takes the sum of \
+             two fine increments, of the coarser level's law only for Gaussian increments, so \
+             the levels would not telescope)",
+            s.noise.name()
+        )));
+    }
     let quantity = Quantity::parse(&args.quantity).map_err(|e| bad_input(e.to_string()))?;
     if let Some(e) = args.epsilon.iter().find(|e| !(e.is_finite() && **e > 0.0)) {
         return Err(bad_input(format!("--epsilon {e}: every ε must be finite and > 0")));

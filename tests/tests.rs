@@ -9,6 +9,7 @@ mod files;
 mod general_model;
 mod long_rings;
 mod mlmc;
+mod noise;
 mod overrides;
 mod plot;
 mod quantiles;
