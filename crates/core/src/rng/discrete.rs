@@ -67,12 +67,18 @@ pub(crate) fn two_point(w: u64, bit: u32) -> f64 {
 /// [`three_point_magnitude`].
 #[inline(always)]
 pub(crate) fn three_point(u: u32, c: f64) -> f64 {
-    // Branch-free: the sign bit from m ≤ u < 2m, the magnitude c or 0 from u < 2m (so the
-    // zero is +0).
-    let m = THREE_POINT_THRESHOLD;
-    let sign = u64::from(u.wrapping_sub(m) < m) << 63;
-    let mag = if u < 2 * THREE_POINT_THRESHOLD { c.to_bits() } else { 0 };
-    f64::from_bits(mag | sign)
+    f64::from_bits(three_point_bits(u64::from(u), c.to_bits()))
+}
+
+/// [`three_point`] on the bits: `u` < 2³² in a 64-bit lane, `c` the bits of c. Only 64-bit
+/// integer operations (subtract, logical shift, and, or), so that the lanes of a group
+/// vectorise: u < 2m and u ≥ m are the sign bits of u − 2m and u − m.
+#[inline(always)]
+pub(crate) fn three_point_bits(u: u64, c: u64) -> u64 {
+    let m = u64::from(THREE_POINT_THRESHOLD);
+    let below_2m = u.wrapping_sub(2 * m) >> 63;
+    let from_m = 1 ^ (u.wrapping_sub(m) >> 63);
+    (c & below_2m.wrapping_neg()) | (from_m & below_2m) << 63
 }
 
 /// Increment `j` (`j < per_block`) of the block whose words are `w` ([w₀, w₁]).

@@ -114,12 +114,13 @@ impl LaneNormals {
                 }
             }
             _ => {
-                let c = discrete::three_point_magnitude();
+                let c = discrete::three_point_magnitude().to_bits();
                 for (j, x) in xi.iter_mut().enumerate() {
                     let w = &words[2 * (j / 4) + (j % 4) / 2];
                     let shift = 32 * (j % 2) as u32;
                     for l in 0..LANES {
-                        x[l] = discrete::three_point((w[l] >> shift) as u32, c);
+                        let u = (w[l] >> shift) & 0xffff_ffff;
+                        x[l] = f64::from_bits(discrete::three_point_bits(u, c));
                     }
                 }
             }
@@ -358,7 +359,7 @@ mod x86 {
     };
     use super::super::ziggurat;
     use super::{
-        DISCRETE_NOISE_TAG, LANES, LaneDraw, LaneNormals, LaneWords, PHILOX_PASS,
+        DISCRETE_NOISE_TAG, LANES, LaneDraw, LaneNormals, LaneWords, Lanes, Noise, PHILOX_PASS,
         REDO_GATHER_RATIO, first_rejected, redo_rows,
     };
     pub(super) use crate::simd::x86::{F64x2, F64x4, F64x8};
@@ -391,7 +392,7 @@ mod x86 {
             unsafe {
                 if let Some(blocks) = n.discrete_blocks() {
                     words_avx2(n, DISCRETE_NOISE_TAG, blocks);
-                    return n.discrete_rows();
+                    return discrete_rows_avx2(n);
                 }
                 let (hi, blocks) = ((n.step >> 32) as u32, n.words.len() / 2);
                 words_avx2(n, hi, blocks);
@@ -410,7 +411,7 @@ mod x86 {
             unsafe {
                 if let Some(blocks) = n.discrete_blocks() {
                     words_avx512(n, DISCRETE_NOISE_TAG, blocks);
-                    return n.discrete_rows();
+                    return discrete_rows_avx512(n);
                 }
                 let all = words_and_draw_avx512(n);
                 redo_avx512(n, all, REDO_GATHER_RATIO);
@@ -482,6 +483,109 @@ mod x86 {
             };
         }
         all
+    }
+
+    /// [`LaneNormals::discrete_rows`] with AVX2, 4 lanes per vector (the compiler keeps the
+    /// portable loops scalar): two-point ξ = 1 with the word's bit shifted into the sign;
+    /// three-point c masked by u < 2m, the sign by m ≤ u < 2m (signed 64-bit compares of
+    /// u < 2³²), the same bits as [`super::discrete::three_point_bits`].
+    #[target_feature(enable = "avx2")]
+    fn discrete_rows_avx2(g: &mut LaneNormals) {
+        let (words, xi) = (&g.words, &mut g.xi[..]);
+        let sign = _mm256_set1_epi64x(i64::MIN);
+        let rows = |x: &mut Lanes, w: &[u64; LANES], f: &dyn Fn(__m256i) -> __m256i| {
+            for h in [0, 4] {
+                // SAFETY: rows hold LANES = 8 words; h..h + 4 is in bounds (unaligned).
+                unsafe {
+                    let v = _mm256_loadu_si256(w[h..h + 4].as_ptr().cast());
+                    _mm256_storeu_si256(x[h..h + 4].as_mut_ptr().cast(), f(v));
+                }
+            }
+        };
+        match g.noise {
+            Noise::TwoPoint => {
+                let one = _mm256_set1_epi64x(1f64.to_bits() as i64);
+                for (j, x) in xi.iter_mut().enumerate() {
+                    let w = &words[2 * (j / 128) + (j % 128) / 64];
+                    let count = _mm_cvtsi32_si128(63 - (j % 64) as i32);
+                    let f = |v| {
+                        _mm256_or_si256(_mm256_and_si256(_mm256_sll_epi64(v, count), sign), one)
+                    };
+                    rows(x, w, &f);
+                }
+            }
+            _ => {
+                let m = i64::from(super::super::discrete::THREE_POINT_THRESHOLD);
+                let c = _mm256_set1_epi64x(
+                    super::super::discrete::three_point_magnitude().to_bits() as i64,
+                );
+                let (m1, m2) = (_mm256_set1_epi64x(m - 1), _mm256_set1_epi64x(2 * m));
+                let lo = _mm256_set1_epi64x(0xffff_ffff);
+                for (j, x) in xi.iter_mut().enumerate() {
+                    let w = &words[2 * (j / 4) + (j % 4) / 2];
+                    let count = _mm_cvtsi32_si128(32 * (j % 2) as i32);
+                    let f = |v| {
+                        let u = _mm256_and_si256(_mm256_srl_epi64(v, count), lo);
+                        let below_2m = _mm256_cmpgt_epi64(m2, u);
+                        let from_m = _mm256_cmpgt_epi64(u, m1);
+                        let neg = _mm256_and_si256(_mm256_and_si256(from_m, below_2m), sign);
+                        _mm256_or_si256(_mm256_and_si256(c, below_2m), neg)
+                    };
+                    rows(x, w, &f);
+                }
+            }
+        }
+    }
+
+    /// [`discrete_rows_avx2`] with AVX-512F, the 8 lanes in one vector (the compares into
+    /// mask registers).
+    #[target_feature(enable = "avx512f")]
+    fn discrete_rows_avx512(g: &mut LaneNormals) {
+        let (words, xi) = (&g.words, &mut g.xi[..]);
+        let sign = _mm512_set1_epi64(i64::MIN);
+        let row = |x: &mut Lanes, w: &[u64; LANES], f: &dyn Fn(__m512i) -> __m512i| {
+            // SAFETY: rows hold LANES = 8 words (unaligned load and store).
+            unsafe {
+                let v = _mm512_loadu_epi64(w.as_ptr().cast());
+                _mm512_storeu_epi64(x.as_mut_ptr().cast(), f(v));
+            }
+        };
+        match g.noise {
+            Noise::TwoPoint => {
+                let one = _mm512_set1_epi64(1f64.to_bits() as i64);
+                for (j, x) in xi.iter_mut().enumerate() {
+                    let w = &words[2 * (j / 128) + (j % 128) / 64];
+                    let count = _mm_cvtsi32_si128(63 - (j % 64) as i32);
+                    // 0xEA: (a & b) | c.
+                    let f = |v| {
+                        _mm512_ternarylogic_epi64::<0xEA>(_mm512_sll_epi64(v, count), sign, one)
+                    };
+                    row(x, w, &f);
+                }
+            }
+            _ => {
+                let m = i64::from(super::super::discrete::THREE_POINT_THRESHOLD);
+                let c = _mm512_set1_epi64(
+                    super::super::discrete::three_point_magnitude().to_bits() as i64,
+                );
+                let (m1, m2) = (_mm512_set1_epi64(m - 1), _mm512_set1_epi64(2 * m));
+                let lo = _mm512_set1_epi64(0xffff_ffff);
+                for (j, x) in xi.iter_mut().enumerate() {
+                    let w = &words[2 * (j / 4) + (j % 4) / 2];
+                    let count = _mm_cvtsi32_si128(32 * (j % 2) as i32);
+                    let f = |v| {
+                        let u = _mm512_and_si512(_mm512_srl_epi64(v, count), lo);
+                        let below_2m = _mm512_cmpgt_epi64_mask(m2, u);
+                        let neg = _mm512_cmpgt_epi64_mask(u, m1) & below_2m;
+                        _mm512_or_si512(
+                            _mm512_maskz_mov_epi64(below_2m, c),
+                            _mm512_maskz_mov_epi64(neg, sign),
+                        )
+                    };
+                    row(x, w, &f);
+                }
+            }
+        }
     }
 
     /// The words of blocks `0..blocks` of the current step, word 2 of the counters `hi`, with
