@@ -394,11 +394,11 @@ pub(crate) static KEYS: [Key; 31] = [
         key: "noise",
         symbol: "",
         domain: Names(&[
-            Name { name: "gaussian", note: "", meaning: "standard normal increments" },
+            name("gaussian", "standard normals (the only one with \"exact\")"),
             name("two-point", "ξ = ±1, probability 1/2 each (weak order 1)"),
             name(
                 "three-point",
-                "ξ = ±√3, probability 1/6 each, 0 otherwise (weak order 2 with baoab; \"gaussian\" only with \"exact\")",
+                "ξ = ±c (c ≈ √3), probability ⌊2³²/6⌋/2³² ≈ 1/6 each, 0 otherwise (weak order 2 with baoab)",
             ),
         ]),
         absent: Value("gaussian"),
