@@ -80,6 +80,13 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
     if let Some(note) = predictions.note() {
         println!("note: {note}");
     }
+    if !ens.noise().is_gaussian() {
+        println!(
+            "note: time.noise = \"{}\": the collision rows are NaN (bounded increments bias first \
+             passages beyond the weak order; README, \"The noise\")",
+            ens.noise().name()
+        );
+    }
     explain::estimators(ens, linearised).iter().for_each(|l| println!("{l}"));
     let e = acc.estimators();
     if e.diverged() > 0 {
