@@ -477,16 +477,22 @@ fn two_point_runs_are_bit_identical_across_threads_shards_and_kernels() {
     }
 }
 
-/// A two-point run interrupted by SIGKILL after a checkpoint resumes to the files of the
-/// uninterrupted run, bit for bit.
+/// A two-point run (2048 replicas × 4000 steps) interrupted by SIGKILL after a checkpoint
+/// resumes to the files of the uninterrupted run, bit for bit.
 #[test]
 fn an_interrupted_two_point_run_resumes_bit_for_bit() {
     let dir = temp_dir("noise-resume");
     let long = |out: &Path| {
         let mut a =
             run_args(out, "euler-maruyama", &["--threads", "2", "--checkpoint-every", "0.1"]);
-        let i = a.iter().position(|x| x == "300").unwrap();
-        a[i] = "2048".into();
+        for (from, to) in [
+            ("300", "2048"),
+            ("time.horizon=10", "time.horizon=200"),
+            ("analysis.stationary_from=5", "analysis.stationary_from=100"),
+        ] {
+            let i = a.iter().position(|x| x == from).unwrap();
+            a[i] = to.into();
+        }
         a
     };
     let full = dir.join("full");

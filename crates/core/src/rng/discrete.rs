@@ -23,7 +23,7 @@
 //!
 //! So a step of N vehicles takes ⌈N/128⌉ blocks (two-point) or ⌈N/4⌉ (three-point), against
 //! about N/2 and the ziggurat for the Gaussian; the lanes of a group
-//! ([`super::lanes::LaneNormals`]) compute the same blocks one replica per SIMD lane, and
+//! ([`crate::ReplicaGroup`], [`crate::BaoabGroup`]) compute the same blocks one replica per SIMD lane, and
 //! every instruction set gives the same bits.
 
 use super::philox::{block_words, philox4x32_10};
