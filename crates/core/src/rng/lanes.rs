@@ -493,7 +493,10 @@ mod x86 {
     fn discrete_rows_avx2(g: &mut LaneNormals) {
         let (words, xi) = (&g.words, &mut g.xi[..]);
         let sign = _mm256_set1_epi64x(i64::MIN);
-        let rows = |x: &mut Lanes, w: &[u64; LANES], f: &dyn Fn(__m256i) -> __m256i| {
+        /// Row `x` of increments from row `w` of words, 4 lanes at a time through `f`.
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        fn rows(x: &mut Lanes, w: &[u64; LANES], f: impl Fn(__m256i) -> __m256i) {
             for h in [0, 4] {
                 // SAFETY: rows hold LANES = 8 words; h..h + 4 is in bounds (unaligned).
                 unsafe {
@@ -501,7 +504,7 @@ mod x86 {
                     _mm256_storeu_si256(x[h..h + 4].as_mut_ptr().cast(), f(v));
                 }
             }
-        };
+        }
         match g.noise {
             Noise::TwoPoint => {
                 let one = _mm256_set1_epi64x(1f64.to_bits() as i64);
@@ -511,7 +514,7 @@ mod x86 {
                     let f = |v| {
                         _mm256_or_si256(_mm256_and_si256(_mm256_sll_epi64(v, count), sign), one)
                     };
-                    rows(x, w, &f);
+                    rows(x, w, f);
                 }
             }
             _ => {
@@ -531,7 +534,7 @@ mod x86 {
                         let neg = _mm256_and_si256(_mm256_and_si256(from_m, below_2m), sign);
                         _mm256_or_si256(_mm256_and_si256(c, below_2m), neg)
                     };
-                    rows(x, w, &f);
+                    rows(x, w, f);
                 }
             }
         }
@@ -543,13 +546,16 @@ mod x86 {
     fn discrete_rows_avx512(g: &mut LaneNormals) {
         let (words, xi) = (&g.words, &mut g.xi[..]);
         let sign = _mm512_set1_epi64(i64::MIN);
-        let row = |x: &mut Lanes, w: &[u64; LANES], f: &dyn Fn(__m512i) -> __m512i| {
+        /// Row `x` of increments from row `w` of words through `f`.
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        fn row(x: &mut Lanes, w: &[u64; LANES], f: impl Fn(__m512i) -> __m512i) {
             // SAFETY: rows hold LANES = 8 words (unaligned load and store).
             unsafe {
                 let v = _mm512_loadu_epi64(w.as_ptr().cast());
                 _mm512_storeu_epi64(x.as_mut_ptr().cast(), f(v));
             }
-        };
+        }
         match g.noise {
             Noise::TwoPoint => {
                 let one = _mm512_set1_epi64(1f64.to_bits() as i64);
@@ -560,7 +566,7 @@ mod x86 {
                     let f = |v| {
                         _mm512_ternarylogic_epi64::<0xEA>(_mm512_sll_epi64(v, count), sign, one)
                     };
-                    row(x, w, &f);
+                    row(x, w, f);
                 }
             }
             _ => {
@@ -582,7 +588,7 @@ mod x86 {
                             _mm512_maskz_mov_epi64(neg, sign),
                         )
                     };
-                    row(x, w, &f);
+                    row(x, w, f);
                 }
             }
         }
