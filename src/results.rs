@@ -82,8 +82,9 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
     }
     if !ens.noise().is_gaussian() {
         println!(
-            "note: time.noise = \"{}\": the collision rows are NaN (bounded increments bias first \
-             passages beyond the weak order; README, \"The noise\")",
+            "note: time.noise = \"{}\": collision_probability and earliest_collision_time are NaN \
+             (bounded increments bias first passages beyond the weak order; README, \"The \
+             noise\")",
             ens.noise().name()
         );
     }

@@ -431,7 +431,7 @@ const FILES: [&str; 3] = ["timeseries.parquet", "summary.parquet", "histograms.p
 
 /// A two-point run through the whole program, both schemes: 1 and 2 threads, every
 /// `PHCF_KERNEL`, and 3 shards merged give the single run bit for bit; it differs from the
-/// Gaussian run (the noise is used) and its collision rows are NaN.
+/// Gaussian run (the noise is used) and its `collision_probability` is NaN.
 #[test]
 fn two_point_runs_are_bit_identical_across_threads_shards_and_kernels() {
     let dir = temp_dir("noise-shards");

@@ -65,8 +65,9 @@ pub struct Predictions {
     pub(crate) wave_mode: Option<usize>,
     /// What the `wave_speed` estimator needs: the Fourier modes it follows.
     pub(crate) waves: WaveSetup,
-    /// False under a discrete `time.noise`: the tail and first-passage rows (the collision
-    /// rows) are then NaN, since bounded increments bias them beyond the weak order.
+    /// False under a discrete `time.noise`: the first-passage rows (`collision_probability`,
+    /// `earliest_collision_time`) are then NaN, since bounded increments bias them beyond the
+    /// weak order.
     pub(crate) gaussian_noise: bool,
 }
 
@@ -749,15 +750,14 @@ pub fn summary(est: &Estimators, p: &Predictions) -> Vec<SummaryRow> {
     });
     let (prob, se) = est.collision_probability();
     let earliest = if est.collisions > 0 { est.earliest_collision } else { f64::NAN };
-    let collisions = [
-        bare("collision_probability", prob, se),
-        bare("earliest_collision_time", earliest, 0.0),
-        bare("collided_replicas", est.collided as f64, 0.0),
-    ];
+    let first_passages =
+        [bare("collision_probability", prob, se), bare("earliest_collision_time", earliest, 0.0)];
     // First passages below a gap: under bounded (discrete) increments not covered by the weak
-    // order, so not reported (README, "The noise").
+    // order, so not estimated (README, "The noise"); the count of stopped replicas is a fact
+    // of the run and stays.
     let na = |r: SummaryRow| SummaryRow { estimate: f64::NAN, std_error: f64::NAN, ..r };
-    rows.extend(collisions.map(|r| if p.gaussian_noise { r } else { na(r) }));
+    rows.extend(first_passages.map(|r| if p.gaussian_noise { r } else { na(r) }));
+    rows.push(bare("collided_replicas", est.collided as f64, 0.0));
     rows
 }
 
