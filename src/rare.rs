@@ -105,6 +105,13 @@ fn plan(args: &RareArgs) -> Result<Plan, Fail> {
              time.scheme=euler-maruyama or baoab",
         ));
     }
+    if !s.noise.is_gaussian() {
+        return Err(bad_input(format!(
+            "time.noise = \"{}\": phcf rare needs \"gaussian\" (bounded discrete increments bias \
+             first passages and tails, which the weak order does not cover)",
+            s.noise.name()
+        )));
+    }
     if s.model.sigma() <= 0.0 {
         return Err(bad_input(
             "model.sigma (σ) = 0: phcf rare needs noise (σ > 0); the path is deterministic",

@@ -22,6 +22,7 @@ pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> En
         .with_trajectories(trajectories)
         .with_per_replica(per_replica)
         .with_integrator(s.integrator)
+        .with_noise(s.noise)
 }
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the
@@ -78,6 +79,14 @@ pub(crate) fn report(acc: &Accumulator, ens: &Ensemble, predictions: &Prediction
     }
     if let Some(note) = predictions.note() {
         println!("note: {note}");
+    }
+    if !ens.noise().is_gaussian() {
+        println!(
+            "note: time.noise = \"{}\": collision_probability and earliest_collision_time are NaN \
+             (bounded increments bias first passages beyond the weak order; README, \"The \
+             noise\")",
+            ens.noise().name()
+        );
     }
     explain::estimators(ens, linearised).iter().for_each(|l| println!("{l}"));
     let e = acc.estimators();

@@ -313,6 +313,11 @@ fn bad_rare_input_exits_2_with_one_line_and_writes_nothing() {
             vec![open, "--event", "mean_speed>3", "--set", "model.sigma=0"],
             "model.sigma",
         ),
+        (
+            "two-point",
+            vec![open, "--event", "mean_speed>3", "--set", "time.noise=two-point"],
+            "time.noise = \"two-point\"",
+        ),
         ("time-off-grid", vec![open, "--event", "mean_speed>3", "--time", "0.0005"], "--time"),
         ("variance-0", vec![open, "--event", "speed_variance>0"], "speed_variance>0"),
         ("threads-0", vec![open, "--event", "mean_speed>3", "--threads", "0"], "--threads"),
