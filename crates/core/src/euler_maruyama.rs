@@ -48,6 +48,10 @@ pub(crate) enum ControlKind {
     Bando,
     /// γ (V(Δq_n) − p_n), the saturated V.
     Saturated,
+    /// γ (V(Δq_n) − p_n), Helbing & Tilch's V1 + V2 tanh(C1 (h − l_c) − C2).
+    Tanh,
+    /// γ (V(Δq_n) − p_n), Orosz et al.'s cosine V.
+    Cosine,
 }
 
 /// The parameters of the nonlinear terms (0 where the model has none).
@@ -62,6 +66,12 @@ struct Law {
     vehicle_length: f64,
     inv_time_gap: f64,
     max_speed: f64,
+    v1: f64,
+    v2: f64,
+    c1: f64,
+    tanh_shift: f64,
+    stop_gap: f64,
+    pi_over_span: f64,
 }
 
 impl EulerMaruyama {
@@ -92,6 +102,18 @@ impl EulerMaruyama {
                     law.inv_time_gap = 1.0 / time_gap;
                     law.max_speed = max_speed;
                     ControlKind::Saturated
+                }
+                SpeedFunction::Tanh { v1, v2, c1, c2, l_c } => {
+                    (law.v1, law.v2, law.c1) = (v1, v2, c1);
+                    // C1 (h − l_c) − C2 = C1 h − (C1 l_c + C2): one product and one difference.
+                    law.tanh_shift = c1 * l_c + c2;
+                    ControlKind::Tanh
+                }
+                SpeedFunction::Cosine { max_speed, h_st, h_go } => {
+                    law.half_max_speed = 0.5 * max_speed;
+                    law.stop_gap = h_st;
+                    law.pi_over_span = std::f64::consts::PI / (h_go - h_st);
+                    ControlKind::Cosine
                 }
             },
         };
@@ -164,6 +186,16 @@ pub(crate) struct Coefs<V> {
     pub(crate) vehicle_length: V,
     pub(crate) inv_time_gap: V,
     pub(crate) max_speed: V,
+    pub(crate) v1: V,
+    pub(crate) v2: V,
+    pub(crate) c1: V,
+    pub(crate) tanh_shift: V,
+    pub(crate) stop_gap: V,
+    pub(crate) pi_over_span: V,
+    /// π.
+    pub(crate) pi: V,
+    /// 1.
+    pub(crate) one: V,
     /// +∞, the start of the minimum of the new gaps.
     pub(crate) infinity: V,
 }
@@ -192,6 +224,14 @@ impl<V: Real> Coefs<V> {
             vehicle_length: V::splat(l.vehicle_length),
             inv_time_gap: V::splat(l.inv_time_gap),
             max_speed: V::splat(l.max_speed),
+            v1: V::splat(l.v1),
+            v2: V::splat(l.v2),
+            c1: V::splat(l.c1),
+            tanh_shift: V::splat(l.tanh_shift),
+            stop_gap: V::splat(l.stop_gap),
+            pi_over_span: V::splat(l.pi_over_span),
+            pi: V::splat(std::f64::consts::PI),
+            one: V::splat(1.0),
             infinity: V::splat(f64::INFINITY),
         }
     }
@@ -347,11 +387,15 @@ mod tests {
         let bando = Control::feedback(0.8, SpeedFunction::bando(2.0, 7.0, 1.5).unwrap()).unwrap();
         let saturated =
             Control::feedback(0.8, SpeedFunction::saturated(1.3, 4.0, 3.0).unwrap()).unwrap();
+        let tanh = SpeedFunction::tanh(1.2, 1.0, 0.5, 0.4, 3.0).unwrap();
+        let tanh = Control::feedback(0.8, tanh).unwrap();
+        let cosine =
+            Control::feedback(0.8, SpeedFunction::cosine(3.0, 3.0, 12.0).unwrap()).unwrap();
         let barrier = Potential::log_barrier(0.5, 2.0).unwrap();
         [Potential::Quadratic, barrier]
             .into_iter()
             .flat_map(|u| {
-                [none, open, closed, bando, saturated].into_iter().map(move |c| {
+                [none, open, closed, bando, saturated, tanh, cosine].into_iter().map(move |c| {
                     Model::new(7, 50.0, 0.7, 0.6, 0.9, c).unwrap().with_potential(u).unwrap()
                 })
             })

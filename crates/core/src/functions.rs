@@ -92,6 +92,38 @@ pub enum SpeedFunction {
         /// v_max, the largest speed (> 0).
         max_speed: f64,
     },
+    /// V(h) = V1 + V2 tanh(C1 (h − l_c) − C2), in the published form of Helbing & Tilch (Phys.
+    /// Rev. E 58 (1998) 133: V1 = 6.75 m/s, V2 = 7.91 m/s, C1 = 0.13 m⁻¹, C2 = 1.57,
+    /// l_c = 5 m, their fit of Bando et al.'s data). V is used as published, negative values
+    /// included: V < 0 below h₀ = l_c + (C2 − artanh(V1/V2))/C1 when V1 < V2 (7.32 m with the
+    /// published values), where a driver would rather stop. phcf does not clip it at 0, so that
+    /// V stays smooth (the linearisation holds at every gap); a run that reaches such gaps has
+    /// left the model's range of validity.
+    Tanh {
+        /// V1, the speed at the inflection point h = l_c + C2/C1 (finite).
+        v1: f64,
+        /// V2, half the range of V (> 0): V → V1 ± V2 as h → ±∞.
+        v2: f64,
+        /// C1, the steepness (> 0), per unit of gap.
+        c1: f64,
+        /// C2, the shift of the inflection point (finite).
+        c2: f64,
+        /// l_c, the vehicle length of the fit (≥ 0).
+        l_c: f64,
+    },
+    /// V(h) = 0 for h ≤ h_st, (v_max/2)(1 − cos(π (h − h_st)/(h_go − h_st))) for
+    /// h_st < h < h_go, v_max for h ≥ h_go (Orosz, Wilson, Szalai & Stépán, Phys. Rev. E 80
+    /// (2009) 046205; Orosz, Wilson & Stépán, Phil. Trans. R. Soc. A 368 (2010) 4455:
+    /// v_max = 30 m/s, h_st = 5 m, h_go = 35 m). V is C¹: V' = 0 at h_st and h_go from both
+    /// sides, so it has no kink.
+    Cosine {
+        /// v_max, the speed for h ≥ h_go (> 0).
+        max_speed: f64,
+        /// h_st, the gap at and below which V = 0 (≥ 0).
+        h_st: f64,
+        /// h_go, the gap at and above which V = v_max (> h_st).
+        h_go: f64,
+    },
 }
 
 /// Where a speed function has no derivative (the kinks of [`SpeedFunction::Saturated`]).
@@ -124,11 +156,32 @@ impl SpeedFunction {
         Ok(SpeedFunction::Saturated { time_gap, vehicle_length, max_speed })
     }
 
-    /// The scenario name: `bando` or `saturated`.
+    /// Helbing & Tilch's function, validated: V1 and C2 finite, V2 > 0, C1 > 0, l_c ≥ 0.
+    pub fn tanh(v1: f64, v2: f64, c1: f64, c2: f64, l_c: f64) -> Result<Self, ParamError> {
+        let v1 = check("control.v1 (V1)", v1, "a real number", |_| true)?;
+        let v2 = check("control.v2 (V2)", v2, "> 0", |v| v > 0.0)?;
+        let c1 = check("control.c1 (C1)", c1, "> 0", |c| c > 0.0)?;
+        let c2 = check("control.c2 (C2)", c2, "a real number", |_| true)?;
+        let l_c = check("control.l_c (l_c)", l_c, ">= 0", |l| l >= 0.0)?;
+        Ok(SpeedFunction::Tanh { v1, v2, c1, c2, l_c })
+    }
+
+    /// Orosz et al.'s cosine function, validated: v_max > 0, h_st ≥ 0, h_go > h_st.
+    pub fn cosine(max_speed: f64, h_st: f64, h_go: f64) -> Result<Self, ParamError> {
+        let max_speed = check("control.max_speed (v_max)", max_speed, "> 0", |v| v > 0.0)?;
+        let h_st = check("control.h_st (h_st)", h_st, ">= 0", |h| h >= 0.0)?;
+        let allowed = format!("> 0 and > control.h_st = {h_st}");
+        let h_go = check("control.h_go (h_go)", h_go, &allowed, |h| h > h_st && h > 0.0)?;
+        Ok(SpeedFunction::Cosine { max_speed, h_st, h_go })
+    }
+
+    /// The scenario name: `bando`, `saturated`, `tanh` or `cosine`.
     pub fn name(&self) -> &'static str {
         match self {
             SpeedFunction::Bando { .. } => "bando",
             SpeedFunction::Saturated { .. } => "saturated",
+            SpeedFunction::Tanh { .. } => "tanh",
+            SpeedFunction::Cosine { .. } => "cosine",
         }
     }
 
@@ -141,6 +194,11 @@ impl SpeedFunction {
             }
             SpeedFunction::Saturated { time_gap, vehicle_length, max_speed } => {
                 ((h - vehicle_length) / time_gap).max(0.0).min(max_speed)
+            }
+            SpeedFunction::Tanh { v1, v2, c1, c2, l_c } => v1 + v2 * (c1 * (h - l_c) - c2).tanh(),
+            SpeedFunction::Cosine { max_speed, h_st, h_go } => {
+                let s = ((h - h_st) / (h_go - h_st)).clamp(0.0, 1.0);
+                0.5 * max_speed * (1.0 - (std::f64::consts::PI * s).cos())
             }
         }
     }
@@ -160,6 +218,19 @@ impl SpeedFunction {
                     Ok(1.0 / time_gap)
                 } else {
                     Ok(0.0)
+                }
+            }
+            SpeedFunction::Tanh { v2, c1, c2, l_c, .. } => {
+                let t = (c1 * (h - l_c) - c2).tanh();
+                Ok(v2 * c1 * (1.0 - t * t))
+            }
+            SpeedFunction::Cosine { max_speed, h_st, h_go } => {
+                let span = h_go - h_st;
+                if h <= h_st || h >= h_go {
+                    Ok(0.0)
+                } else {
+                    let x = std::f64::consts::PI / span;
+                    Ok(0.5 * max_speed * x * (x * (h - h_st)).sin())
                 }
             }
         }
@@ -189,6 +260,8 @@ mod tests {
         let barrier = Potential::log_barrier(2.0, 1.5).unwrap();
         let bando = SpeedFunction::bando(2.0, 2.0, 1.0).unwrap();
         let saturated = SpeedFunction::saturated(1.0, 5.0, 3.0).unwrap();
+        let tanh = SpeedFunction::tanh(6.75, 7.91, 0.13, 1.57, 5.0).unwrap();
+        let cosine = SpeedFunction::cosine(3.0, 2.0, 10.0).unwrap();
         let e = 1e-5;
         for x in [1.7, 2.0, 3.3, 7.05, 12.0] {
             for u in [Potential::Quadratic, barrier] {
@@ -197,11 +270,43 @@ mod tests {
                 let d2 = (u.derivative(0.25, x + e) - u.derivative(0.25, x - e)) / (2.0 * e);
                 assert!((d2 - u.second_derivative(0.25, x)).abs() < 1e-5, "{u:?} U'' at {x}");
             }
-            for v in [bando, saturated] {
+            for v in [bando, saturated, tanh, cosine] {
                 let d = (v.value(x + e) - v.value(x - e)) / (2.0 * e);
                 assert!((d - v.derivative(x).unwrap()).abs() < 1e-6, "{v:?} V' at {x}");
             }
         }
+        // The cosine's V' is continuous at h_st and h_go (0 on both sides): differences across
+        // them are O(e) and the derivative there is 0.
+        for x in [2.0, 10.0] {
+            assert_eq!(cosine.derivative(x), Ok(0.0));
+            let d = (cosine.value(x + e) - cosine.value(x - e)) / (2.0 * e);
+            assert!(d.abs() < 1e-4, "cosine V' across {x}: {d}");
+        }
+    }
+
+    /// Helbing & Tilch's published values: V(l_c) = V1 − V2 tanh C2 < 0 (used as published),
+    /// V = 0 at h₀ = l_c + (C2 − artanh(V1/V2))/C1 ≈ 7.32 m, V → V1 + V2 = 14.66 m/s.
+    #[test]
+    fn tanh_of_helbing_and_tilch() {
+        let v = SpeedFunction::tanh(6.75, 7.91, 0.13, 1.57, 5.0).unwrap();
+        assert!((v.value(5.0) - (6.75 - 7.91 * 1.57f64.tanh())).abs() < 1e-14);
+        assert!(v.value(5.0) < 0.0);
+        let h0 = 5.0 + (1.57 - (6.75f64 / 7.91).atanh()) / 0.13;
+        assert!(v.value(h0).abs() < 1e-13 && (h0 - 7.32).abs() < 5e-3, "h0 = {h0}");
+        assert!((v.value(1e4) - 14.66).abs() < 1e-12);
+    }
+
+    /// Orosz et al.'s cosine: 0 up to h_st, v_max/2 half-way, v_max from h_go on.
+    #[test]
+    fn cosine_of_orosz_et_al() {
+        let v = SpeedFunction::cosine(30.0, 5.0, 35.0).unwrap();
+        assert_eq!(
+            (v.value(0.0), v.value(5.0), v.value(35.0), v.value(50.0)),
+            (0.0, 0.0, 30.0, 30.0)
+        );
+        assert!((v.value(20.0) - 15.0).abs() < 1e-13);
+        let want = 15.0 * (1.0 - (std::f64::consts::PI * 0.25).cos());
+        assert!((v.value(12.5) - want).abs() < 1e-13);
     }
 
     #[test]
@@ -245,5 +350,16 @@ mod tests {
             SpeedFunction::saturated(1.0, 5.0, -1.0).unwrap_err().key(),
             "control.max_speed"
         );
+        let tanh = |v1, v2, c1, c2, l| SpeedFunction::tanh(v1, v2, c1, c2, l).unwrap_err().key();
+        assert_eq!(tanh(f64::NAN, 1.0, 1.0, 1.0, 1.0), "control.v1");
+        assert_eq!(tanh(1.0, 0.0, 1.0, 1.0, 1.0), "control.v2");
+        assert_eq!(tanh(1.0, 1.0, -1.0, 1.0, 1.0), "control.c1");
+        assert_eq!(tanh(1.0, 1.0, 1.0, f64::INFINITY, 1.0), "control.c2");
+        assert_eq!(tanh(1.0, 1.0, 1.0, 1.0, -1.0), "control.l_c");
+        assert!(SpeedFunction::tanh(-1.0, 1.0, 1.0, -2.0, 0.0).is_ok());
+        assert_eq!(SpeedFunction::cosine(0.0, 5.0, 35.0).unwrap_err().key(), "control.max_speed");
+        assert_eq!(SpeedFunction::cosine(1.0, -5.0, 35.0).unwrap_err().key(), "control.h_st");
+        let e = SpeedFunction::cosine(1.0, 5.0, 5.0).unwrap_err();
+        assert_eq!((e.key(), e.allowed()), ("control.h_go", "> 0 and > control.h_st = 5"));
     }
 }

@@ -356,11 +356,15 @@ mod tests {
         use crate::{Potential, SpeedFunction};
         let bando = SpeedFunction::bando(2.0, 7.0, 1.5).unwrap();
         let saturated = SpeedFunction::saturated(1.0, 5.0, 3.0).unwrap();
+        let tanh = SpeedFunction::tanh(1.2, 1.0, 0.5, 0.4, 3.0).unwrap();
+        let cosine = SpeedFunction::cosine(3.0, 3.0, 12.0).unwrap();
         let controls = [
             Control::None,
             Control::open_loop(0.3, 1.7).unwrap(),
             Control::feedback(1.0, bando).unwrap(),
             Control::feedback(1.0, saturated).unwrap(),
+            Control::feedback(1.0, tanh).unwrap(),
+            Control::feedback(1.0, cosine).unwrap(),
             Control::closed_loop(1.0, 1.0, 5.0).unwrap(),
         ];
         let barrier = Potential::log_barrier(0.02, 6.6).unwrap();

@@ -30,6 +30,7 @@
 mod baoab;
 mod baoab_group;
 mod collision;
+mod cosine;
 mod error;
 mod euler_maruyama;
 mod exact;

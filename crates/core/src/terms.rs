@@ -8,6 +8,7 @@
 //! The paper's linear model is [`Affine`] with [`Quadratic`], whose expression is the one the
 //! kernels had before the general class, operation for operation (value stability).
 
+use crate::cosine::cos;
 use crate::euler_maruyama::Coefs;
 use crate::simd::Real;
 use crate::tanh::tanh;
@@ -87,6 +88,32 @@ impl Steering for Saturated {
     }
 }
 
+/// Helbing & Tilch's V(h) = V1 + V2 tanh(C1 (h − l_c) − C2), as V1 + V2 tanh(C1 h − (C1 l_c + C2))
+/// with C1 l_c + C2 computed once: C = γ (V(Δq_n) − p_n).
+pub(crate) struct Tanh;
+
+impl Steering for Tanh {
+    #[inline(always)]
+    fn control<V: Real>(k: &Coefs<V>, g: V, p: V) -> V {
+        let v = k.v1 + k.v2 * tanh(k.c1 * g - k.tanh_shift);
+        k.gamma * (v - p)
+    }
+}
+
+/// Orosz et al.'s V(h) = (v_max/2)(1 − cos(π s)), s = (h − h_st)/(h_go − h_st) clamped to
+/// [0, 1], as π s = min(π, max(0, (h − h_st)·(π/(h_go − h_st)))) with [`crate::cosine`]'s cos:
+/// C = γ (V(Δq_n) − p_n).
+pub(crate) struct Cosine;
+
+impl Steering for Cosine {
+    #[inline(always)]
+    fn control<V: Real>(k: &Coefs<V>, g: V, p: V) -> V {
+        let x = k.pi.min(k.zero.max((g - k.stop_gap) * k.pi_over_span));
+        let v = k.half_max_speed * (k.one - cos(x));
+        k.gamma * (v - p)
+    }
+}
+
 /// `with_terms!(kinds, f::<T…>(args…))` calls `f::<T…, I, C>(args…)` with the [`Interaction`]
 /// I and the [`Steering`] C of `kinds` (a `(PotentialKind, ControlKind)` pair).
 macro_rules! with_terms {
@@ -95,7 +122,7 @@ macro_rules! with_terms {
     };
     ($kinds:expr, $f:ident :: <$($v:ty),*> ($($arg:expr),* $(,)?)) => {{
         use $crate::euler_maruyama::{ControlKind as C, PotentialKind as P};
-        use $crate::terms::{Affine, Bando, Barrier, Quadratic, Saturated};
+        use $crate::terms::{Affine, Bando, Barrier, Cosine, Quadratic, Saturated, Tanh};
         match $kinds {
             (P::Quadratic, C::Affine) => $f::<$($v,)* Quadratic, Affine>($($arg),*),
             (P::Quadratic, C::Bando) => $f::<$($v,)* Quadratic, Bando>($($arg),*),
@@ -103,6 +130,10 @@ macro_rules! with_terms {
             (P::Barrier, C::Affine) => $f::<$($v,)* Barrier, Affine>($($arg),*),
             (P::Barrier, C::Bando) => $f::<$($v,)* Barrier, Bando>($($arg),*),
             (P::Barrier, C::Saturated) => $f::<$($v,)* Barrier, Saturated>($($arg),*),
+            (P::Quadratic, C::Tanh) => $f::<$($v,)* Quadratic, Tanh>($($arg),*),
+            (P::Barrier, C::Tanh) => $f::<$($v,)* Barrier, Tanh>($($arg),*),
+            (P::Quadratic, C::Cosine) => $f::<$($v,)* Quadratic, Cosine>($($arg),*),
+            (P::Barrier, C::Cosine) => $f::<$($v,)* Barrier, Cosine>($($arg),*),
         }
     }};
 }

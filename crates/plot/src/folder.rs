@@ -143,6 +143,14 @@ impl Run {
                     "closed-loop control uₙ = V(Δqₙ), saturated V, γ = {gamma}, T = {time_gap}, \
                      ℓ = {vehicle_length}, v_max = {max_speed}"
                 ),
+                SpeedFunction::Tanh { v1, v2, c1, c2, l_c } => format!(
+                    "closed-loop control uₙ = V(Δqₙ), V = V1 + V2 tanh(C1 (h − l_c) − C2), \
+                     γ = {gamma}, V1 = {v1}, V2 = {v2}, C1 = {c1}, C2 = {c2}, l_c = {l_c}"
+                ),
+                SpeedFunction::Cosine { max_speed, h_st, h_go } => format!(
+                    "closed-loop control uₙ = V(Δqₙ), cosine V, γ = {gamma}, v_max = {max_speed}, \
+                     h_st = {h_st}, h_go = {h_go}"
+                ),
             },
         }
     }

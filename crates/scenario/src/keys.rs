@@ -135,7 +135,7 @@ pub(crate) const NAME_RULE: &str =
 
 /// Every key of the format, in the order of the format (the messages list a table's keys in
 /// this order).
-pub(crate) static KEYS: [Key; 30] = [
+pub(crate) static KEYS: [Key; 37] = [
     Key {
         table: "",
         key: "name",
@@ -241,6 +241,12 @@ pub(crate) static KEYS: [Key; 30] = [
             name("linear", "V = (h − ℓ)/T"),
             name("bando", "V = (v_max/2)[tanh((h − h_c)/w) + tanh(h_c/w)]"),
             name("saturated", "V = min(v_max, max(0, (h − ℓ)/T))"),
+            name("tanh", "V = V1 + V2 tanh(C1 (h − l_c) − C2) (Helbing & Tilch 1998; V < 0 kept)"),
+            name(
+                "cosine",
+                "V = (v_max/2)(1 − cos(π (h − h_st)/(h_go − h_st))) between h_st and h_go, 0 \
+                 below, v_max above (Orosz et al. 2009)",
+            ),
         ]),
         absent: Value("linear"),
         takes: Only(&["closed-loop"]),
@@ -279,7 +285,7 @@ pub(crate) static KEYS: [Key; 30] = [
         symbol: "v_max",
         domain: real(Above(0.0)),
         absent: Required,
-        takes: Only(&["closed-loop bando", "closed-loop saturated"]),
+        takes: Only(&["closed-loop bando", "closed-loop saturated", "closed-loop cosine"]),
         meaning: "the largest speed of V",
     },
     Key {
@@ -299,6 +305,69 @@ pub(crate) static KEYS: [Key; 30] = [
         absent: Value("1"),
         takes: Only(&["closed-loop bando"]),
         meaning: "the width of V's step",
+    },
+    Key {
+        table: "control",
+        key: "v1",
+        symbol: "V1",
+        domain: real(Any),
+        absent: Required,
+        takes: Only(&["closed-loop tanh"]),
+        meaning: "V1: the speed at V's inflection (Helbing & Tilch: 6.75 m/s)",
+    },
+    Key {
+        table: "control",
+        key: "v2",
+        symbol: "V2",
+        domain: real(Above(0.0)),
+        absent: Required,
+        takes: Only(&["closed-loop tanh"]),
+        meaning: "V2: half the range of V, V → V1 + V2 as h → ∞ (Helbing & Tilch: 7.91 m/s)",
+    },
+    Key {
+        table: "control",
+        key: "c1",
+        symbol: "C1",
+        domain: real(Above(0.0)),
+        absent: Required,
+        takes: Only(&["closed-loop tanh"]),
+        meaning: "C1: the steepness of V, per unit of gap (Helbing & Tilch: 0.13 1/m)",
+    },
+    Key {
+        table: "control",
+        key: "c2",
+        symbol: "C2",
+        domain: real(Any),
+        absent: Required,
+        takes: Only(&["closed-loop tanh"]),
+        meaning: "C2: the shift of V's inflection to h = l_c + C2/C1 (Helbing & Tilch: 1.57)",
+    },
+    Key {
+        table: "control",
+        key: "l_c",
+        symbol: "l_c",
+        domain: real(AtLeast(0.0)),
+        absent: Required,
+        takes: Only(&["closed-loop tanh"]),
+        meaning: "l_c: the vehicle length of V's fit (Helbing & Tilch: 5 m)",
+    },
+    Key {
+        table: "control",
+        key: "h_st",
+        symbol: "h_st",
+        domain: real(AtLeast(0.0)),
+        absent: Required,
+        takes: Only(&["closed-loop cosine"]),
+        meaning: "h_st: the gap at and below which V = 0 (Orosz et al.: 5 m)",
+    },
+    Key {
+        table: "control",
+        key: "h_go",
+        symbol: "h_go",
+        domain: real(Above(0.0)),
+        absent: Required,
+        takes: Only(&["closed-loop cosine"]),
+        meaning: "h_go: the gap at and above which V = v_max, > h_st (Orosz et al.: 35 m)",
     },
     Key {
         table: "control",
@@ -675,7 +744,7 @@ mod tests {
         assert_eq!(what("control", "gamma"), "a number > 0; absent or 0 for kind \"none\"");
         assert_eq!(
             what("control", "function"),
-            r#""linear" (the default), "bando" or "saturated", closed-loop only"#
+            r#""linear" (the default), "bando", "saturated", "tanh" or "cosine", closed-loop only"#
         );
         assert_eq!(
             what("time", "scheme"),

@@ -24,7 +24,7 @@ const fn variant(table: &'static str, when: &'static [(&'static str, &'static st
 }
 
 /// Every kind of every table with kinds.
-pub(crate) const VARIANTS: [Variant; 10] = [
+pub(crate) const VARIANTS: [Variant; 12] = [
     variant("model", &[("potential", "quadratic")]),
     variant("model", &[("potential", "log-barrier")]),
     variant("control", &[("kind", "none")]),
@@ -32,6 +32,8 @@ pub(crate) const VARIANTS: [Variant; 10] = [
     variant("control", &[("kind", "closed-loop"), ("function", "linear")]),
     variant("control", &[("kind", "closed-loop"), ("function", "bando")]),
     variant("control", &[("kind", "closed-loop"), ("function", "saturated")]),
+    variant("control", &[("kind", "closed-loop"), ("function", "tanh")]),
+    variant("control", &[("kind", "closed-loop"), ("function", "cosine")]),
     variant("time", &[("scheme", "euler-maruyama")]),
     variant("time", &[("scheme", "exact")]),
     variant("time", &[("scheme", "baoab")]),
@@ -261,7 +263,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(VARIANTS.iter().filter(|v| v.table == "control").count(), 5);
+        assert_eq!(VARIANTS.iter().filter(|v| v.table == "control").count(), 7);
         let names: Vec<String> =
             KIND_TABLES.iter().flat_map(|t| selectors(t).map(Key::full)).collect();
         assert_eq!(names, ["model.potential", "control.kind", "control.function", "time.scheme"]);
@@ -271,7 +273,7 @@ mod tests {
     fn the_kinds_take_the_keys_of_their_rows() {
         let keys: Vec<(String, Vec<&str>, Vec<&str>)> =
             VARIANTS.iter().map(|v| (v.label(), v.keys(), v.tolerated())).collect();
-        let want: [(&str, &[&str], &[&str]); 10] = [
+        let want: [(&str, &[&str], &[&str]); 12] = [
             ("quadratic", &[], &[]),
             ("log-barrier", &["barrier", "contact"], &[]),
             ("none", &[], &["gamma"]),
@@ -279,6 +281,8 @@ mod tests {
             ("closed-loop linear", &["gamma", "time_gap", "vehicle_length"], &[]),
             ("closed-loop bando", &["gamma", "max_speed", "critical_gap", "width"], &[]),
             ("closed-loop saturated", &["gamma", "time_gap", "vehicle_length", "max_speed"], &[]),
+            ("closed-loop tanh", &["gamma", "v1", "v2", "c1", "c2", "l_c"], &[]),
+            ("closed-loop cosine", &["gamma", "max_speed", "h_st", "h_go"], &[]),
             ("euler-maruyama", &[], &[]),
             ("exact", &[], &[]),
             ("baoab", &[], &[]),

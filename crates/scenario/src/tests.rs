@@ -276,6 +276,26 @@ const BANDO: [&str; 5] = [
     "--unset control.time_gap",
     "--unset control.vehicle_length",
 ];
+/// Helbing & Tilch's published V.
+const TANH: [&str; 8] = [
+    "control.function=tanh",
+    "control.v1=6.75",
+    "control.v2=7.91",
+    "control.c1=0.13",
+    "control.c2=1.57",
+    "control.l_c=5",
+    "--unset control.time_gap",
+    "--unset control.vehicle_length",
+];
+/// Orosz et al.'s cosine V.
+const COSINE: [&str; 6] = [
+    "control.function=cosine",
+    "control.max_speed=30",
+    "control.h_st=5",
+    "control.h_go=35",
+    "--unset control.time_gap",
+    "--unset control.vehicle_length",
+];
 
 /// `CLOSED` with its linear function replaced by `sets` (the `--unset`s of `BANDO` done on
 /// the text).
@@ -399,7 +419,9 @@ fn the_bando_and_saturated_functions() {
         CLOSED,
         &["control.function=band"],
         ErrorKind::OutOfRange,
-        &["one of \"linear\", \"bando\", \"saturated\" (did you mean \"bando\"?)"],
+        &[
+            "one of \"linear\", \"bando\", \"saturated\", \"tanh\", \"cosine\" (did you mean \"bando\"?)",
+        ],
     );
     // Saturated: the linear keys and v_max.
     let s = ok(CLOSED, &["control.function=saturated", "control.max_speed=3"]);
@@ -836,6 +858,8 @@ fn taking(key: &Key) -> (String, Vec<String>) {
         "closed-loop saturated" => {
             (CLOSED.to_string(), vec!["control.function=saturated", "control.max_speed=3"])
         }
+        "closed-loop tanh" => closed_with(&TANH),
+        "closed-loop cosine" => closed_with(&COSINE),
         "open-loop" => (OPEN.to_string(), vec![]),
         _ => (CLOSED.to_string(), vec![]),
     };
@@ -884,7 +908,7 @@ fn the_key_tables_ranges_are_the_ones_checked() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 18 + 20, "18 ranges, 20 real keys");
+    assert_eq!(checked, 23 + 27, "23 ranges, 27 real keys");
 }
 
 // Property tests: the loader never panics, every rejection is an error value on one line,

@@ -41,6 +41,10 @@ pub(super) fn control(doc: &Doc) -> Result<Control, ScenarioError> {
                     req("vehicle_length")?,
                     req("max_speed")?,
                 ),
+                "tanh" => {
+                    SpeedFunction::tanh(req("v1")?, req("v2")?, req("c1")?, req("c2")?, req("l_c")?)
+                }
+                "cosine" => SpeedFunction::cosine(req("max_speed")?, req("h_st")?, req("h_go")?),
                 _ => {
                     let (t, l) = (req("time_gap")?, req("vehicle_length")?);
                     return Control::closed_loop(g, t, l).map_err(hint);
