@@ -89,6 +89,7 @@ pub mod euler_maruyama;
 pub mod exact;
 pub mod integrator;
 pub mod linearisation;
+pub mod mixed;
 pub mod modes;
 pub mod power;
 pub mod waves;
