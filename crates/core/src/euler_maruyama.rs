@@ -1,12 +1,16 @@
 //! The drift of Eq. (ModMicro) and the paper's scheme (seed, section 4): explicit
 //! Euler–Maruyama for the speeds, then the positions with the new speeds.
 
+use std::sync::Arc;
+
+use crate::fleet::Fleet;
 use crate::functions::{Potential, SpeedFunction};
 use crate::params::{Control, Drift, Model};
+use crate::per_vehicle::PerVehicle;
 use crate::simd::Real;
 use crate::state::State;
 use crate::tanh::tanh_f64;
-use crate::terms::{Interaction, Steering, with_terms};
+use crate::terms::{Interaction, Steering, with_potential, with_steering, with_terms};
 
 /// One step of the seed's scheme for a model and a step δt:
 ///
@@ -21,13 +25,18 @@ use crate::terms::{Interaction, Steering, with_terms};
 /// the control term is γ (V(Δq_n) − p_n) with bando's or the saturated V, and the log
 /// barrier's U'(x) = α²x − κ/(x − d) is evaluated once per gap and carried to the next
 /// vehicle. The model class is chosen once per call, never per vehicle.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// A mixed fleet ([`EulerMaruyama::with_fleet`]) has γ_n, the control's coefficients and
+/// σ_n √δt per vehicle ([`crate::per_vehicle`]): the ring in runs of one control kind, each
+/// run's kernel chosen once per step.
+#[derive(Debug, Clone, PartialEq)]
 pub struct EulerMaruyama {
     d: Drift,
     dt: f64,
     noise: f64,
     kinds: (PotentialKind, ControlKind),
     law: Law,
+    fleet: Option<Arc<PerVehicle>>,
 }
 
 /// The potential of a scheme, as the kernels know it.
@@ -48,20 +57,47 @@ pub(crate) enum ControlKind {
     Bando,
     /// γ (V(Δq_n) − p_n), the saturated V.
     Saturated,
+    /// A mixed fleet: the control of each vehicle from [`PerVehicle`] (by runs of the kinds
+    /// above).
+    Mixed,
 }
 
 /// The parameters of the nonlinear terms (0 where the model has none).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct Law {
+pub(crate) struct Law {
     barrier: f64,
     contact: f64,
-    half_max_speed: f64,
-    critical_gap: f64,
-    inv_width: f64,
-    bando_offset: f64,
-    vehicle_length: f64,
-    inv_time_gap: f64,
-    max_speed: f64,
+    pub(crate) half_max_speed: f64,
+    pub(crate) critical_gap: f64,
+    pub(crate) inv_width: f64,
+    pub(crate) bando_offset: f64,
+    pub(crate) vehicle_length: f64,
+    pub(crate) inv_time_gap: f64,
+    pub(crate) max_speed: f64,
+}
+
+/// The kernel's kind of `control` and its function's parameters, into `law`.
+pub(crate) fn steering(control: Control, law: &mut Law) -> ControlKind {
+    match control {
+        Control::None | Control::OpenLoop { .. } | Control::ClosedLoop { .. } => {
+            ControlKind::Affine
+        }
+        Control::Feedback { function, .. } => match function {
+            SpeedFunction::Bando { max_speed, critical_gap, width } => {
+                law.half_max_speed = 0.5 * max_speed;
+                law.critical_gap = critical_gap;
+                law.inv_width = 1.0 / width;
+                law.bando_offset = tanh_f64(critical_gap * law.inv_width);
+                ControlKind::Bando
+            }
+            SpeedFunction::Saturated { time_gap, vehicle_length, max_speed } => {
+                law.vehicle_length = vehicle_length;
+                law.inv_time_gap = 1.0 / time_gap;
+                law.max_speed = max_speed;
+                ControlKind::Saturated
+            }
+        },
+    }
 }
 
 impl EulerMaruyama {
@@ -75,33 +111,33 @@ impl EulerMaruyama {
                 PotentialKind::Barrier
             }
         };
-        let control = match model.control() {
-            Control::None | Control::OpenLoop { .. } | Control::ClosedLoop { .. } => {
-                ControlKind::Affine
-            }
-            Control::Feedback { function, .. } => match function {
-                SpeedFunction::Bando { max_speed, critical_gap, width } => {
-                    law.half_max_speed = 0.5 * max_speed;
-                    law.critical_gap = critical_gap;
-                    law.inv_width = 1.0 / width;
-                    law.bando_offset = tanh_f64(critical_gap * law.inv_width);
-                    ControlKind::Bando
-                }
-                SpeedFunction::Saturated { time_gap, vehicle_length, max_speed } => {
-                    law.vehicle_length = vehicle_length;
-                    law.inv_time_gap = 1.0 / time_gap;
-                    law.max_speed = max_speed;
-                    ControlKind::Saturated
-                }
-            },
-        };
+        let control = steering(model.control(), &mut law);
         EulerMaruyama {
             d: model.drift(),
             dt,
             noise: model.sigma() * dt.sqrt(),
             kinds: (potential, control),
             law,
+            fleet: None,
         }
+    }
+
+    /// The same scheme for the mixed fleet `fleet` (of the model's N vehicles): γ_n, u_n and
+    /// σ_n per vehicle, the potential, α and β the model's. A homogeneous fleet gives the bits
+    /// of the scheme of its model.
+    ///
+    /// # Panics
+    /// If `fleet` does not have the model's N vehicles.
+    #[must_use]
+    pub fn with_fleet(mut self, fleet: &Fleet) -> Self {
+        self.fleet = Some(Arc::new(PerVehicle::new(fleet, self.dt)));
+        self.kinds.1 = ControlKind::Mixed;
+        self
+    }
+
+    /// The per-vehicle coefficients of a mixed fleet, if any.
+    pub(crate) fn fleet(&self) -> Option<&PerVehicle> {
+        self.fleet.as_deref()
     }
 
     /// δt.
@@ -136,7 +172,10 @@ impl EulerMaruyama {
     #[inline]
     pub fn step(&self, state: &mut State, xi: &[f64]) -> f64 {
         let (gaps, speeds) = (&mut state.gaps, &mut state.speeds);
-        let (lead, min_gap) = with_terms!(self.kinds, step_ring(self, gaps, speeds, xi));
+        let (lead, min_gap) = match &self.fleet {
+            Some(f) => with_potential!(self.kinds.0, step_ring_mixed(self, f, gaps, speeds, xi)),
+            None => with_terms!(self.kinds, step_ring(self, gaps, speeds, xi)),
+        };
         state.lead += lead;
         min_gap
     }
@@ -148,12 +187,12 @@ pub(crate) struct Coefs<V> {
     pub(crate) c0: V,
     pub(crate) c_gap: V,
     pub(crate) gamma: V,
-    beta: V,
+    pub(crate) beta: V,
     pub(crate) alpha2: V,
-    two: V,
+    pub(crate) two: V,
     /// δt.
     pub(crate) dt: V,
-    noise: V,
+    pub(crate) noise: V,
     pub(crate) zero: V,
     pub(crate) barrier: V,
     pub(crate) contact: V,
@@ -280,9 +319,79 @@ fn step_ring<I: Interaction, C: Steering>(
     (k.dt * speeds[0], Coefs::min4(m))
 }
 
+/// [`step_ring`] for a mixed fleet: the speeds run by run ([`PerVehicle`]'s runs of one
+/// control kind C, each vehicle's coefficients from its own row), the gaps as in `step_ring`;
+/// the same operations in the same order, vehicle by vehicle.
+#[inline]
+fn step_ring_mixed<I: Interaction>(
+    s: &EulerMaruyama,
+    fleet: &PerVehicle,
+    gaps: &mut [f64],
+    speeds: &mut [f64],
+    xi: &[f64],
+) -> (f64, f64) {
+    let n = speeds.len();
+    assert!(n >= 2 && gaps.len() == n && xi.len() == n && fleet.len() == n);
+    let k = Coefs::<f64>::of(s);
+    let p_first = speeds[0];
+    let g_last = gaps[n - 1];
+    let f_last = I::force(&k, g_last);
+    let mut carry = (speeds[n - 1], g_last, f_last);
+    for run in fleet.runs() {
+        let (g, p) = (&gaps[..], &mut speeds[..]);
+        with_steering!(
+            run.kind,
+            speed_run_scalar::<I>(&k, fleet, run, g, p, xi, &mut carry, p_first)
+        );
+    }
+    let mut m = [k.infinity; 4];
+    for i in 0..n - 1 {
+        gaps[i] = k.gap(gaps[i], speeds[i], speeds[i + 1]);
+        m[i % 4] = Real::min(m[i % 4], gaps[i]);
+    }
+    gaps[n - 1] = k.gap(gaps[n - 1], speeds[n - 1], speeds[0]);
+    m[(n - 1) % 4] = Real::min(m[(n - 1) % 4], gaps[n - 1]);
+    (k.dt * speeds[0], Coefs::min4(m))
+}
+
+/// The new speeds of the vehicles of `run` (one control kind C), from the old state;
+/// `carry` is (p_{n−1}, Δq_{n−1}, U'(Δq_{n−1})) of the vehicle behind the run's first and
+/// becomes that of its last; the last vehicle of the ring reads `p_first`, the old p_1.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn speed_run_scalar<I: Interaction, C: Steering>(
+    base: &Coefs<f64>,
+    fleet: &PerVehicle,
+    run: &crate::per_vehicle::Run,
+    gaps: &[f64],
+    speeds: &mut [f64],
+    xi: &[f64],
+    carry: &mut (f64, f64, f64),
+    p_first: f64,
+) {
+    let n = speeds.len();
+    let (mut p_prev, mut g_prev, mut f_prev) = *carry;
+    let inner = run.end.min(n - 1);
+    for i in run.start..inner {
+        let k = base.of_vehicle(fleet.vehicle(i));
+        let (p, g) = (speeds[i], gaps[i]);
+        let f = I::force(&k, g);
+        speeds[i] = k.speed::<I, C>((g, g_prev), (f, f_prev), p_prev, p, speeds[i + 1], xi[i]);
+        (p_prev, g_prev, f_prev) = (p, g, f);
+    }
+    if run.end == n {
+        let k = base.of_vehicle(fleet.vehicle(n - 1));
+        let (p, g) = (speeds[n - 1], gaps[n - 1]);
+        let f = I::force(&k, g);
+        speeds[n - 1] = k.speed::<I, C>((g, g_prev), (f, f_prev), p_prev, p, p_first, xi[n - 1]);
+        (p_prev, g_prev, f_prev) = (p, g, f);
+    }
+    *carry = (p_prev, g_prev, f_prev);
+}
+
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)] // the reference indexes as the seed's formulas do
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::params::Control;
     use crate::rng::ReplicaStream;

@@ -6,11 +6,12 @@ use crate::error::ParamError;
 use crate::euler_maruyama::{Coefs, EulerMaruyama};
 use crate::isa::Isa;
 use crate::params::Model;
+use crate::per_vehicle::{PerVehicle, Run};
 use crate::rng::lanes::{LaneDraw, LaneNormals};
 use crate::rows::{LANES, Lanes, Rows, lane_group_accessors, lane_start};
 use crate::simd::Real;
 use crate::state::State;
-use crate::terms::{Interaction, Steering, with_terms};
+use crate::terms::{Interaction, Steering, with_potential, with_steering, with_terms};
 
 /// Up to [`LANES`] replicas with consecutive indices, stored as structure of arrays across
 /// replicas (`speeds[n][lane]`), advanced together by the seed's scheme.
@@ -129,8 +130,26 @@ impl ReplicaGroup {
     /// Advances every lane by `steps` steps of `scheme` (the scheme of the group's model).
     pub fn advance(&mut self, scheme: &EulerMaruyama, steps: u64) {
         #[cfg(target_arch = "x86_64")]
-        use x86::{steps_avx2, steps_avx512, steps_sse2};
+        use x86::{mixed_avx2, mixed_avx512, mixed_sse2, steps_avx2, steps_avx512, steps_sse2};
         let kinds = scheme.kinds();
+        if scheme.fleet().is_some() {
+            // SAFETY (every arm): as below.
+            match self.isa() {
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx512 => unsafe {
+                    with_potential!(kinds.0, mixed_avx512(self, scheme, steps))
+                },
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx2 => unsafe { with_potential!(kinds.0, mixed_avx2(self, scheme, steps)) },
+                #[cfg(target_arch = "x86_64")]
+                Isa::Portable => unsafe {
+                    with_potential!(kinds.0, mixed_sse2(self, scheme, steps))
+                },
+                #[cfg(not(target_arch = "x86_64"))]
+                _ => unsafe { with_potential!(kinds.0, steps_mixed::<f64>(self, scheme, steps)) },
+            }
+            return;
+        }
         // SAFETY (every arm): the group's instruction set is supported on this machine (the
         // invariant of `LaneNormals::isa`), and `Isa::Avx512` guarantees AVX-512F, `Isa::Avx2`
         // AVX2; SSE2 is part of the x86-64 baseline.
@@ -192,12 +211,48 @@ unsafe fn steps<V: LaneDraw, I: Interaction, C: Steering>(
     scheme: &EulerMaruyama,
     steps: u64,
 ) {
+    // SAFETY: the caller's contract.
+    unsafe { steps_of::<V>(g, scheme, steps, kernel::<V, I, C>) }
+}
+
+/// [`steps`] for a mixed fleet: the [`kernel_mixed`] of the scheme's per-vehicle coefficients.
+///
+/// # Safety
+/// This machine runs the instruction set of `V`.
+#[inline(always)]
+unsafe fn steps_mixed<V: LaneDraw, I: Interaction>(
+    g: &mut ReplicaGroup,
+    scheme: &EulerMaruyama,
+    steps: u64,
+) {
+    let fleet = scheme.fleet().expect("a mixed scheme");
+    let kern = |k: &Coefs<V>,
+                s: &mut [Lanes],
+                gaps: &mut [Lanes],
+                l: &mut Lanes,
+                m: &mut Lanes,
+                xi: &[Lanes]| { kernel_mixed::<V, I>(k, fleet, s, gaps, l, m, xi) };
+    // SAFETY: the caller's contract.
+    unsafe { steps_of::<V>(g, scheme, steps, kern) }
+}
+
+/// The step loop of [`steps`] and [`steps_mixed`] around a kernel `kern` on vectors `V`.
+///
+/// # Safety
+/// This machine runs the instruction set of `V`.
+#[inline(always)]
+unsafe fn steps_of<V: LaneDraw>(
+    g: &mut ReplicaGroup,
+    scheme: &EulerMaruyama,
+    steps: u64,
+    kern: impl Fn(&Coefs<V>, &mut [Lanes], &mut [Lanes], &mut Lanes, &mut Lanes, &[Lanes]),
+) {
     let k = Coefs::<V>::of(scheme);
     for _ in 0..steps {
         // SAFETY: the caller's contract.
         unsafe { V::draw(&mut g.normals, g.step) };
         let xi = g.normals.xi();
-        kernel::<V, I, C>(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &mut g.min_gap, xi);
+        kern(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &mut g.min_gap, xi);
         g.step += 1;
         g.watch_step();
     }
@@ -214,7 +269,13 @@ fn kernel_of<V: Real>(
     xi: &[Lanes],
 ) {
     let k = Coefs::<V>::of(scheme);
-    with_terms!(scheme.kinds(), kernel::<V>(&k, speeds, gaps, lead, min_gap, xi))
+    match scheme.fleet() {
+        Some(f) => with_potential!(
+            scheme.kinds().0,
+            kernel_mixed::<V>(&k, f, speeds, gaps, lead, min_gap, xi)
+        ),
+        None => with_terms!(scheme.kinds(), kernel::<V>(&k, speeds, gaps, lead, min_gap, xi)),
+    }
 }
 
 /// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals `xi`:
@@ -258,29 +319,117 @@ fn kernel<V: Real, I: Interaction, C: Steering>(
         let new_last =
             k.speed::<I, C>((g_last, g_prev), (f_last, f_prev), p_prev, p, p_first, ld(&xi[n - 1]));
         st(&mut speeds[n - 1], new_last);
-        // The smallest new gap in four running minima (gap i into minimum i mod 4), as in
-        // `step_ring`: four chains of `min` instead of one.
-        let mut m = [k.infinity; 4];
-        let mut i = 0;
-        while i + 4 < n {
-            for (u, m) in m.iter_mut().enumerate() {
-                let new = k.gap(ld(&gaps[i + u]), ld(&speeds[i + u]), ld(&speeds[i + u + 1]));
-                st(&mut gaps[i + u], new);
-                *m = m.min(new);
-            }
-            i += 4;
-        }
-        for i in i..n - 1 {
-            let new = k.gap(ld(&gaps[i]), ld(&speeds[i]), ld(&speeds[i + 1]));
-            st(&mut gaps[i], new);
-            m[i % 4] = m[i % 4].min(new);
-        }
-        let new = k.gap(g_last, new_last, ld(&speeds[0]));
-        st(&mut gaps[n - 1], new);
-        m[(n - 1) % 4] = m[(n - 1) % 4].min(new);
-        Coefs::min4(m).store(&mut min_gap[h..]);
-        (ld(lead) + k.dt * ld(&speeds[0])).store(&mut lead[h..]);
+        gap_pass(k, h, speeds, gaps, lead, min_gap, (g_last, new_last));
     }
+}
+
+/// The second pass of a step at lanes `h..h + V::WIDTH`: the new gaps from the new speeds,
+/// their smallest into `min_gap` and the lead's displacement; `last` is the old gap N and
+/// the new speed of vehicle N.
+#[inline(always)]
+fn gap_pass<V: Real>(
+    k: &Coefs<V>,
+    h: usize,
+    speeds: &[Lanes],
+    gaps: &mut [Lanes],
+    lead: &mut Lanes,
+    min_gap: &mut Lanes,
+    (g_last, new_last): (V, V),
+) {
+    let n = speeds.len();
+    let ld = |row: &Lanes| V::load(&row[h..]);
+    let st = |row: &mut Lanes, v: V| v.store(&mut row[h..]);
+    // The smallest new gap in four running minima (gap i into minimum i mod 4), as in
+    // `step_ring`: four chains of `min` instead of one.
+    let mut m = [k.infinity; 4];
+    let mut i = 0;
+    while i + 4 < n {
+        for (u, m) in m.iter_mut().enumerate() {
+            let new = k.gap(ld(&gaps[i + u]), ld(&speeds[i + u]), ld(&speeds[i + u + 1]));
+            st(&mut gaps[i + u], new);
+            *m = m.min(new);
+        }
+        i += 4;
+    }
+    for i in i..n - 1 {
+        let new = k.gap(ld(&gaps[i]), ld(&speeds[i]), ld(&speeds[i + 1]));
+        st(&mut gaps[i], new);
+        m[i % 4] = m[i % 4].min(new);
+    }
+    let new = k.gap(g_last, new_last, ld(&speeds[0]));
+    st(&mut gaps[n - 1], new);
+    m[(n - 1) % 4] = m[(n - 1) % 4].min(new);
+    Coefs::min4(m).store(&mut min_gap[h..]);
+    (ld(lead) + k.dt * ld(&speeds[0])).store(&mut lead[h..]);
+}
+
+/// [`kernel`] for a mixed fleet: the speeds run by run of `fleet` (each run's steering C
+/// chosen once, each vehicle's coefficients loaded from its row and broadcast across the
+/// lanes: [`PerVehicle`]), then the [`gap_pass`]; the same operations lane by lane as
+/// `EulerMaruyama::step` of the fleet.
+#[inline(always)]
+fn kernel_mixed<V: Real, I: Interaction>(
+    k: &Coefs<V>,
+    fleet: &PerVehicle,
+    speeds: &mut [Lanes],
+    gaps: &mut [Lanes],
+    lead: &mut Lanes,
+    min_gap: &mut Lanes,
+    xi: &[Lanes],
+) {
+    let n = speeds.len();
+    assert_eq!(fleet.len(), n, "a fleet of N = {n} vehicles");
+    let (gaps, xi) = (&mut gaps[..n], &xi[..n]);
+    for h in (0..LANES).step_by(V::WIDTH) {
+        let p_first = V::load(&speeds[0][h..]);
+        let g_last = V::load(&gaps[n - 1][h..]);
+        let mut carry = (V::load(&speeds[n - 1][h..]), g_last, I::force(k, g_last));
+        for run in fleet.runs() {
+            let rows = (&mut speeds[..], &gaps[..], xi);
+            with_steering!(
+                run.kind,
+                speed_run::<V, I>(k, fleet, run, h, rows, &mut carry, p_first)
+            );
+        }
+        let new_last = V::load(&speeds[n - 1][h..]);
+        gap_pass(k, h, speeds, gaps, lead, min_gap, (g_last, new_last));
+    }
+}
+
+/// The new speeds of the vehicles of `run` (one control kind C) at lanes `h..h + V::WIDTH`,
+/// from the old state, as `speed_run_scalar` of the scheme: `carry` is (p, Δq, U'(Δq)) of the
+/// vehicle behind the run's first and becomes its last's; vehicle N reads `p_first`.
+#[inline(always)]
+fn speed_run<V: Real, I: Interaction, C: Steering>(
+    base: &Coefs<V>,
+    fleet: &PerVehicle,
+    run: &Run,
+    h: usize,
+    (speeds, gaps, xi): (&mut [Lanes], &[Lanes], &[Lanes]),
+    carry: &mut (V, V, V),
+    p_first: V,
+) {
+    let n = speeds.len();
+    let ld = |row: &Lanes| V::load(&row[h..]);
+    let (mut p_prev, mut g_prev, mut f_prev) = *carry;
+    for i in run.start..run.end.min(n - 1) {
+        let k = base.of_vehicle(fleet.vehicle(i));
+        let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
+        let f = I::force(&k, g);
+        let next = ld(&speeds[i + 1]);
+        let new = k.speed::<I, C>((g, g_prev), (f, f_prev), p_prev, p, next, ld(&xi[i]));
+        new.store(&mut speeds[i][h..]);
+        (p_prev, g_prev, f_prev) = (p, g, f);
+    }
+    if run.end == n {
+        let k = base.of_vehicle(fleet.vehicle(n - 1));
+        let (p, g) = (ld(&speeds[n - 1]), ld(&gaps[n - 1]));
+        let f = I::force(&k, g);
+        let new = k.speed::<I, C>((g, g_prev), (f, f_prev), p_prev, p, p_first, ld(&xi[n - 1]));
+        new.store(&mut speeds[n - 1][h..]);
+        (p_prev, g_prev, f_prev) = (p, g, f);
+    }
+    *carry = (p_prev, g_prev, f_prev);
 }
 
 /// The step loop and the kernel compiled for each x86-64 instruction set: thin
@@ -289,6 +438,7 @@ fn kernel<V: Real, I: Interaction, C: Steering>(
 mod x86 {
     use super::{
         EulerMaruyama, Interaction, Lanes, ReplicaGroup, StateRows, Steering, kernel_of, steps,
+        steps_mixed,
     };
     pub(super) use crate::simd::x86::{F64x2, F64x4, F64x8};
 
@@ -323,6 +473,31 @@ mod x86 {
     ) {
         // SAFETY: this function is compiled for AVX-512F, so this machine runs it.
         unsafe { steps::<F64x8, I, C>(g, scheme, n) }
+    }
+
+    /// [`steps_mixed`] with SSE2.
+    #[target_feature(enable = "sse2")]
+    pub(super) fn mixed_sse2<I: Interaction>(g: &mut ReplicaGroup, scheme: &EulerMaruyama, n: u64) {
+        // SAFETY: this function is compiled for SSE2, so this machine runs it.
+        unsafe { steps_mixed::<F64x2, I>(g, scheme, n) }
+    }
+
+    /// [`steps_mixed`] with AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn mixed_avx2<I: Interaction>(g: &mut ReplicaGroup, scheme: &EulerMaruyama, n: u64) {
+        // SAFETY: this function is compiled for AVX2, so this machine runs it.
+        unsafe { steps_mixed::<F64x4, I>(g, scheme, n) }
+    }
+
+    /// [`steps_mixed`] with AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn mixed_avx512<I: Interaction>(
+        g: &mut ReplicaGroup,
+        scheme: &EulerMaruyama,
+        n: u64,
+    ) {
+        // SAFETY: this function is compiled for AVX-512F, so this machine runs it.
+        unsafe { steps_mixed::<F64x8, I>(g, scheme, n) }
     }
 
     /// [`kernel_of`] with AVX2.

@@ -41,6 +41,7 @@ mod group;
 mod isa;
 mod observables;
 mod params;
+mod per_vehicle;
 mod rng;
 mod rows;
 mod simd;

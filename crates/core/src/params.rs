@@ -67,6 +67,20 @@ impl Control {
         }
     }
 
+    /// The affine part (c0, c_gap) of the control term C = c0 + c_gap Δq_n − γ p_n (see
+    /// [`Drift`]): `none` (0, 0), `open-loop` (γx, 0), `closed-loop` (−γℓ/T, γ/T), and (0, 0)
+    /// for a nonlinear V (whose kernel adds γV(Δq_n)).
+    pub(crate) fn affine(&self) -> (f64, f64) {
+        match *self {
+            Control::None => (0.0, 0.0),
+            Control::OpenLoop { gamma, speed } => (gamma * speed, 0.0),
+            Control::ClosedLoop { gamma, time_gap, vehicle_length } => {
+                (-gamma * vehicle_length / time_gap, gamma / time_gap)
+            }
+            Control::Feedback { .. } => (0.0, 0.0),
+        }
+    }
+
     /// The scenario name of the control kind: `none`, `open-loop` or `closed-loop`.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -259,14 +273,7 @@ impl Model {
 
     /// The drift coefficients of the hot loop.
     pub fn drift(&self) -> Drift {
-        let (c0, c_gap) = match self.control {
-            Control::None => (0.0, 0.0),
-            Control::OpenLoop { gamma, speed } => (gamma * speed, 0.0),
-            Control::ClosedLoop { gamma, time_gap, vehicle_length } => {
-                (-gamma * vehicle_length / time_gap, gamma / time_gap)
-            }
-            Control::Feedback { .. } => (0.0, 0.0),
-        };
+        let (c0, c_gap) = self.control.affine();
         Drift { c0, c_gap, gamma: self.gamma(), beta: self.beta, alpha2: self.alpha * self.alpha }
     }
 }

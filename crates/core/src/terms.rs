@@ -103,7 +103,44 @@ macro_rules! with_terms {
             (P::Barrier, C::Affine) => $f::<$($v,)* Barrier, Affine>($($arg),*),
             (P::Barrier, C::Bando) => $f::<$($v,)* Barrier, Bando>($($arg),*),
             (P::Barrier, C::Saturated) => $f::<$($v,)* Barrier, Saturated>($($arg),*),
+            (_, C::Mixed) => unreachable!("a mixed fleet runs the kernels of crate::per_vehicle"),
         }
     }};
 }
 pub(crate) use with_terms;
+
+/// `with_potential!(kind, f::<T…>(args…))` calls `f::<T…, I>(args…)` with the [`Interaction`]
+/// I of `kind` (a `PotentialKind`): a mixed fleet's kernels, whose steering is chosen per run.
+macro_rules! with_potential {
+    ($kind:expr, $f:ident ($($arg:expr),* $(,)?)) => {
+        $crate::terms::with_potential!($kind, $f::<>($($arg),*))
+    };
+    ($kind:expr, $f:ident :: <$($v:ty),*> ($($arg:expr),* $(,)?)) => {{
+        use $crate::euler_maruyama::PotentialKind as P;
+        use $crate::terms::{Barrier, Quadratic};
+        match $kind {
+            P::Quadratic => $f::<$($v,)* Quadratic>($($arg),*),
+            P::Barrier => $f::<$($v,)* Barrier>($($arg),*),
+        }
+    }};
+}
+pub(crate) use with_potential;
+
+/// `with_steering!(kind, f::<T…>(args…))` calls `f::<T…, C>(args…)` with the [`Steering`] C
+/// of `kind` (a `ControlKind` other than `Mixed`): one run of a mixed fleet.
+macro_rules! with_steering {
+    ($kind:expr, $f:ident ($($arg:expr),* $(,)?)) => {
+        $crate::terms::with_steering!($kind, $f::<>($($arg),*))
+    };
+    ($kind:expr, $f:ident :: <$($v:ty),*> ($($arg:expr),* $(,)?)) => {{
+        use $crate::euler_maruyama::ControlKind as C;
+        use $crate::terms::{Affine, Bando, Saturated};
+        match $kind {
+            C::Affine => $f::<$($v,)* Affine>($($arg),*),
+            C::Bando => $f::<$($v,)* Bando>($($arg),*),
+            C::Saturated => $f::<$($v,)* Saturated>($($arg),*),
+            C::Mixed => unreachable!("a run has one control kind"),
+        }
+    }};
+}
+pub(crate) use with_steering;
