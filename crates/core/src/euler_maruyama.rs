@@ -67,13 +67,20 @@ pub(crate) enum ControlKind {
 pub(crate) struct Law {
     barrier: f64,
     contact: f64,
-    pub(crate) half_max_speed: f64,
-    pub(crate) critical_gap: f64,
-    pub(crate) inv_width: f64,
-    pub(crate) bando_offset: f64,
-    pub(crate) vehicle_length: f64,
-    pub(crate) inv_time_gap: f64,
-    pub(crate) max_speed: f64,
+    half_max_speed: f64,
+    critical_gap: f64,
+    inv_width: f64,
+    bando_offset: f64,
+    vehicle_length: f64,
+    inv_time_gap: f64,
+    max_speed: f64,
+}
+
+impl Law {
+    /// The potential's parameters of `self` alone (a vehicle's steering is its own).
+    pub(crate) fn potential_only(&self) -> Law {
+        Law { barrier: self.barrier, contact: self.contact, ..Law::default() }
+    }
 }
 
 /// The kernel's kind of `control` and its function's parameters, into `law`.
@@ -130,7 +137,7 @@ impl EulerMaruyama {
     /// If `fleet` does not have the model's N vehicles.
     #[must_use]
     pub fn with_fleet(mut self, fleet: &Fleet) -> Self {
-        self.fleet = Some(Arc::new(PerVehicle::new(fleet, self.dt)));
+        self.fleet = Some(Arc::new(PerVehicle::new(fleet, &self.d, &self.law, self.dt)));
         self.kinds.1 = ControlKind::Mixed;
         self
     }
@@ -210,8 +217,14 @@ pub(crate) struct Coefs<V> {
 impl<V: Real> Coefs<V> {
     #[inline(always)]
     pub(crate) fn of(s: &EulerMaruyama) -> Self {
-        let Drift { c0, c_gap, gamma, beta, alpha2 } = s.d;
-        let l = s.law;
+        Self::of_parts(&s.d, &s.law, s.dt, s.noise)
+    }
+
+    /// The coefficients of the drift `d`, the nonlinear terms `l`, the step `dt` and the noise
+    /// σ √δt `noise`: those of one vehicle of a mixed fleet ([`crate::per_vehicle`]).
+    #[inline(always)]
+    pub(crate) fn of_parts(d: &Drift, l: &Law, dt: f64, noise: f64) -> Self {
+        let Drift { c0, c_gap, gamma, beta, alpha2 } = *d;
         Coefs {
             c0: V::splat(c0),
             c_gap: V::splat(c_gap),
@@ -219,8 +232,8 @@ impl<V: Real> Coefs<V> {
             beta: V::splat(beta),
             alpha2: V::splat(alpha2),
             two: V::splat(2.0),
-            dt: V::splat(s.dt),
-            noise: V::splat(s.noise),
+            dt: V::splat(dt),
+            noise: V::splat(noise),
             zero: V::splat(0.0),
             barrier: V::splat(l.barrier),
             contact: V::splat(l.contact),
@@ -339,10 +352,7 @@ fn step_ring_mixed<I: Interaction>(
     let mut carry = (speeds[n - 1], g_last, f_last);
     for run in fleet.runs() {
         let (g, p) = (&gaps[..], &mut speeds[..]);
-        with_steering!(
-            run.kind,
-            speed_run_scalar::<I>(&k, fleet, run, g, p, xi, &mut carry, p_first)
-        );
+        with_steering!(run.kind, speed_run_scalar::<I>(fleet, run, g, p, xi, &mut carry, p_first));
     }
     let mut m = [k.infinity; 4];
     for i in 0..n - 1 {
@@ -360,7 +370,6 @@ fn step_ring_mixed<I: Interaction>(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn speed_run_scalar<I: Interaction, C: Steering>(
-    base: &Coefs<f64>,
     fleet: &PerVehicle,
     run: &crate::per_vehicle::Run,
     gaps: &[f64],
@@ -373,14 +382,14 @@ fn speed_run_scalar<I: Interaction, C: Steering>(
     let (mut p_prev, mut g_prev, mut f_prev) = *carry;
     let inner = run.end.min(n - 1);
     for i in run.start..inner {
-        let k = base.of_vehicle(fleet.vehicle(i));
+        let k = fleet.coefs::<f64>(i);
         let (p, g) = (speeds[i], gaps[i]);
         let f = I::force(&k, g);
         speeds[i] = k.speed::<I, C>((g, g_prev), (f, f_prev), p_prev, p, speeds[i + 1], xi[i]);
         (p_prev, g_prev, f_prev) = (p, g, f);
     }
     if run.end == n {
-        let k = base.of_vehicle(fleet.vehicle(n - 1));
+        let k = fleet.coefs::<f64>(n - 1);
         let (p, g) = (speeds[n - 1], gaps[n - 1]);
         let f = I::force(&k, g);
         speeds[n - 1] = k.speed::<I, C>((g, g_prev), (f, f_prev), p_prev, p, p_first, xi[n - 1]);

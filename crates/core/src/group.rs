@@ -386,10 +386,7 @@ fn kernel_mixed<V: Real, I: Interaction>(
         let mut carry = (V::load(&speeds[n - 1][h..]), g_last, I::force(k, g_last));
         for run in fleet.runs() {
             let rows = (&mut speeds[..], &gaps[..], xi);
-            with_steering!(
-                run.kind,
-                speed_run::<V, I>(k, fleet, run, h, rows, &mut carry, p_first)
-            );
+            with_steering!(run.kind, speed_run::<V, I>(fleet, run, h, rows, &mut carry, p_first));
         }
         let new_last = V::load(&speeds[n - 1][h..]);
         gap_pass(k, h, speeds, gaps, lead, min_gap, (g_last, new_last));
@@ -401,7 +398,6 @@ fn kernel_mixed<V: Real, I: Interaction>(
 /// vehicle behind the run's first and becomes its last's; vehicle N reads `p_first`.
 #[inline(always)]
 fn speed_run<V: Real, I: Interaction, C: Steering>(
-    base: &Coefs<V>,
     fleet: &PerVehicle,
     run: &Run,
     h: usize,
@@ -413,7 +409,7 @@ fn speed_run<V: Real, I: Interaction, C: Steering>(
     let ld = |row: &Lanes| V::load(&row[h..]);
     let (mut p_prev, mut g_prev, mut f_prev) = *carry;
     for i in run.start..run.end.min(n - 1) {
-        let k = base.of_vehicle(fleet.vehicle(i));
+        let k = fleet.coefs::<V>(i);
         let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
         let f = I::force(&k, g);
         let next = ld(&speeds[i + 1]);
@@ -422,7 +418,7 @@ fn speed_run<V: Real, I: Interaction, C: Steering>(
         (p_prev, g_prev, f_prev) = (p, g, f);
     }
     if run.end == n {
-        let k = base.of_vehicle(fleet.vehicle(n - 1));
+        let k = fleet.coefs::<V>(n - 1);
         let (p, g) = (ld(&speeds[n - 1]), ld(&gaps[n - 1]));
         let f = I::force(&k, g);
         let new = k.speed::<I, C>((g, g_prev), (f, f_prev), p_prev, p, p_first, ld(&xi[n - 1]));

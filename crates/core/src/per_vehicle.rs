@@ -11,16 +11,16 @@
 
 use crate::euler_maruyama::{Coefs, ControlKind, Law, steering};
 use crate::fleet::Fleet;
+use crate::params::Drift;
 use crate::simd::Real;
 
-/// One vehicle's coefficients: those of [`Coefs`] that a vehicle owns.
+/// One vehicle's coefficients: its drift (c0_n, c_gap_n, γ_n with the shared β and α²), its
+/// speed function's and the potential's parameters, σ_n √δt.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct VehicleCoefs {
-    c0: f64,
-    c_gap: f64,
-    gamma: f64,
-    noise: f64,
+    drift: Drift,
     law: Law,
+    noise: f64,
 }
 
 /// Vehicles `start..end` (0-based, in ring order) share the control kind `kind`.
@@ -36,26 +36,28 @@ pub(crate) struct Run {
 pub(crate) struct PerVehicle {
     runs: Vec<Run>,
     rows: Vec<VehicleCoefs>,
+    dt: f64,
 }
 
 impl PerVehicle {
-    /// The coefficients of `fleet` at step `dt`: c0_n, c_gap_n and γ_n as [`crate::Model::drift`]
-    /// computes them, the function's as `EulerMaruyama::new` does, σ_n √δt.
-    pub(crate) fn new(fleet: &Fleet, dt: f64) -> Self {
+    /// The coefficients of `fleet` at step `dt` with the shared β and α² of `shared` and the
+    /// potential of `law`: c0_n, c_gap_n and γ_n as [`crate::Model::drift`] computes them, the
+    /// function's as `EulerMaruyama::new` does, σ_n √δt.
+    pub(crate) fn new(fleet: &Fleet, shared: &Drift, law: &Law, dt: f64) -> Self {
         let mut runs: Vec<Run> = Vec::new();
         let mut rows = Vec::with_capacity(fleet.len());
         for (n, v) in fleet.vehicles().iter().enumerate() {
-            let mut law = Law::default();
+            let mut law = law.potential_only();
             let kind = steering(v.control, &mut law);
             let (c0, c_gap) = v.control.affine();
-            let noise = v.sigma * dt.sqrt();
-            rows.push(VehicleCoefs { c0, c_gap, gamma: v.control.gamma(), noise, law });
+            let drift = Drift { c0, c_gap, gamma: v.control.gamma(), ..*shared };
+            rows.push(VehicleCoefs { drift, law, noise: v.sigma * dt.sqrt() });
             match runs.last_mut() {
                 Some(r) if r.kind == kind => r.end = n + 1,
                 _ => runs.push(Run { kind, start: n, end: n + 1 }),
             }
         }
-        PerVehicle { runs, rows }
+        PerVehicle { runs, rows, dt }
     }
 
     /// The runs of one control kind, in ring order, covering 0..N.
@@ -63,38 +65,17 @@ impl PerVehicle {
         &self.runs
     }
 
-    /// The coefficients of vehicle `n` (0-based).
+    /// The coefficients of vehicle `n` (0-based) as values of `V`, each broadcast across
+    /// the lanes.
     #[inline(always)]
-    pub(crate) fn vehicle(&self, n: usize) -> &VehicleCoefs {
-        &self.rows[n]
+    pub(crate) fn coefs<V: Real>(&self, n: usize) -> Coefs<V> {
+        let v = &self.rows[n];
+        Coefs::of_parts(&v.drift, &v.law, self.dt, v.noise)
     }
 
     /// N.
     pub(crate) fn len(&self) -> usize {
         self.rows.len()
-    }
-}
-
-impl<V: Real> Coefs<V> {
-    /// The coefficients of the vehicle `v`: its own broadcast across the lanes, the shared
-    /// ones (β, α², δt, the potential's) of `self`.
-    #[inline(always)]
-    pub(crate) fn of_vehicle(&self, v: &VehicleCoefs) -> Self {
-        let l = &v.law;
-        Coefs {
-            c0: V::splat(v.c0),
-            c_gap: V::splat(v.c_gap),
-            gamma: V::splat(v.gamma),
-            noise: V::splat(v.noise),
-            half_max_speed: V::splat(l.half_max_speed),
-            critical_gap: V::splat(l.critical_gap),
-            inv_width: V::splat(l.inv_width),
-            bando_offset: V::splat(l.bando_offset),
-            vehicle_length: V::splat(l.vehicle_length),
-            inv_time_gap: V::splat(l.inv_time_gap),
-            max_speed: V::splat(l.max_speed),
-            ..*self
-        }
     }
 }
 
@@ -124,15 +105,17 @@ mod tests {
     #[test]
     fn runs_cover_the_ring_by_kind() {
         let model = crate::fixtures::fig3();
-        let p = PerVehicle::new(&mixed(&model), 0.01);
+        let p = EulerMaruyama::new(&model, 0.01).with_fleet(&mixed(&model));
+        let p = p.fleet().unwrap();
         assert_eq!(p.len(), 20);
         let kinds: Vec<(ControlKind, usize, usize)> =
             p.runs().iter().map(|r| (r.kind, r.start, r.end)).collect();
         assert_eq!(kinds[0], (ControlKind::Bando, 0, 3));
         assert_eq!(kinds[1], (ControlKind::Affine, 3, 7));
         assert_eq!(kinds.last().unwrap().2, 20);
-        let homogeneous = PerVehicle::new(&Fleet::homogeneous(&model, "all"), 0.01);
-        assert_eq!(homogeneous.runs().len(), 1);
+        let homogeneous =
+            EulerMaruyama::new(&model, 0.01).with_fleet(&Fleet::homogeneous(&model, "all"));
+        assert_eq!(homogeneous.fleet().unwrap().runs().len(), 1);
     }
 
     /// A homogeneous fleet through the per-vehicle kernel gives the bits of the plain scheme.
