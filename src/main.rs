@@ -15,6 +15,8 @@ mod shard;
 mod sweep;
 mod sweep_merge;
 mod theory_cmd;
+#[allow(dead_code)] // wired into `phcf theory` once the scenario has a fleet (issue 24)
+mod theory_fleet;
 
 use fail::{Fail, bad_input};
 use phcf_output::work::{Job, output_folder};
