@@ -15,6 +15,7 @@ mod quantiles;
 mod reliability;
 mod scenarios;
 mod shards;
+mod speed_functions;
 mod statistics;
 mod stats_stability;
 mod summary;

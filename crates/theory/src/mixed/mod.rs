@@ -16,7 +16,8 @@
 //!   the limit solves B C + C Bᵀ + ΣΣᵀ = 0) and under the paper's scheme at δt (the dense
 //!   one-step map z⁺ = M z + c, its record-interval map by squaring, C ← A C Aᵀ + Q), and the
 //!   observables they give, in [`crate::Transient`] and [`crate::Stationary`];
-//! - `lyapunov.rs`: the discrete Lyapunov equation by doubling.
+//! - `lyapunov.rs`: the discrete Lyapunov equation by doubling; `hqr.rs`: eigenvalues by the
+//!   Francis iteration with exceptional shifts.
 //!
 //! # The structural zero
 //!
@@ -34,10 +35,11 @@
 //!
 //! # Cost
 //!
-//! Dense: the eigenvalues are one real Schur decomposition of order 2N − 1; the moments cost
+//! Dense: the eigenvalues are one Hessenberg reduction and QR iteration of order 2N − 1; the moments cost
 //! two products of order 2N per record time. `phcf theory` computes the dense theory up to
 //! [`DENSE_LIMIT`] vehicles (README, "Theory of a mixed ring", gives the measured times).
 
+mod hqr;
 mod linear;
 mod lyapunov;
 mod moments;

@@ -82,9 +82,16 @@ fn lift(y: &DVector<Complex<f64>>, n: usize, mean: bool) -> DVector<Complex<f64>
     z
 }
 
-/// The eigenvalues of a real square matrix, by its real Schur form.
+/// The eigenvalues of a real square matrix: its Hessenberg form by nalgebra, then the Francis
+/// iteration with exceptional shifts of `hqr.rs` (nalgebra's own real Schur form stalls on
+/// the evenly spread rings, see there); nalgebra's, bounded, should that fail.
 pub(crate) fn eigenvalues(m: DMatrix<f64>) -> Vec<Complex<f64>> {
-    let mut l: Vec<Complex<f64>> = Schur::new(m).complex_eigenvalues().iter().copied().collect();
+    let hessenberg = m.clone().hessenberg().h();
+    let mut l = super::hqr::eigenvalues(&hessenberg).unwrap_or_else(|| {
+        let schur = Schur::try_new(m, f64::EPSILON, 100_000);
+        let schur = schur.expect("no eigenvalue iteration converged on the linearisation");
+        schur.complex_eigenvalues().iter().copied().collect()
+    });
     l.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     l
 }
