@@ -215,3 +215,37 @@ fn class_weights_of_the_worst_mode() {
     assert!((total - 1.0).abs() < 1e-12);
     assert_eq!(s.eigenvalues.len(), 39);
 }
+
+/// An evenly spread ring of optimal-velocity drivers without interaction (repeated eigenvalue
+/// pairs; nalgebra's real Schur form stalls on it): the eigenvalues converge and their power
+/// sums are the traces of the powers of the reduced drift, Σλ^k = tr B_r^k (k = 1, 2, 3).
+#[test]
+fn the_eigenvalues_of_a_symmetric_ring_converge() {
+    use phcf_core::SpeedFunction;
+    let human = Control::feedback(0.6, SpeedFunction::cosine(30.0, 5.0, 35.0).unwrap()).unwrap();
+    let acc = Control::closed_loop(4.0, 8.0, 0.0).unwrap();
+    let model = Model::new(22, 230.0, 0.0, 0.0, 0.1, human).unwrap();
+    let spread = [0, 5, 11, 16];
+    let vehicles = (0..22)
+        .map(|i| match spread.contains(&i) {
+            true => Vehicle { class: 1, control: acc, sigma: 0.1 },
+            false => Vehicle { class: 0, control: human, sigma: 0.1 },
+        })
+        .collect();
+    let fleet = Fleet::new(vec!["human".into(), "acc".into()], vehicles).unwrap();
+    let ring = Ring::of(&model, &fleet, None).unwrap();
+    let b = spectrum::reduce(&ring.drift(), 22, false);
+    let l = ring.spectrum().eigenvalues;
+    assert_eq!(l.len(), 43);
+    let mut power = DMatrix::identity(43, 43);
+    for k in 1..=3 {
+        power = &power * &b;
+        let sum: nalgebra::Complex<f64> = l.iter().map(|x| x.powi(k)).sum();
+        let trace = power.trace();
+        let scale = l.iter().map(|x| x.norm().powi(k)).sum::<f64>();
+        assert!(
+            (sum.re - trace).abs() <= 1e-10 * scale && sum.im.abs() <= 1e-10 * scale,
+            "k = {k}: {sum} vs {trace}"
+        );
+    }
+}
