@@ -22,6 +22,7 @@ pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> En
         .with_trajectories(trajectories)
         .with_per_replica(per_replica)
         .with_integrator(s.integrator)
+        .with_fleet(s.fleet.clone())
 }
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the

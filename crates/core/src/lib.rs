@@ -36,6 +36,7 @@ mod exact;
 #[cfg(test)]
 mod fixtures;
 mod fleet;
+mod fleet_start;
 mod functions;
 mod group;
 mod isa;
@@ -56,6 +57,7 @@ pub use error::{ErrorKind, ParamError};
 pub use euler_maruyama::EulerMaruyama;
 pub use exact::{EXACT_LANES, ExactStep};
 pub use fleet::{Fleet, Vehicle};
+pub use fleet_start::equilibrium;
 pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::ReplicaGroup;
 pub use isa::Isa;

@@ -3,6 +3,7 @@
 //! Little-endian 64-bit words; floats as their bit patterns, so decoding gives back the
 //! accumulator bit for bit and a resumed or merged run folds exactly as an uninterrupted one.
 
+use crate::classes::ClassStats;
 use crate::estimators::Estimators;
 use crate::histogram::Histogram;
 use crate::moments::Moments;
@@ -14,6 +15,10 @@ const MAGIC: u64 = 0x5048_4346_4143_0002; // "PHCFAC", version 2 (waves, collisi
 
 /// The tag of the section of quantile sketches (after the estimators).
 const QUANTILE_SECTION: u64 = 0x5148_4346_5153_0001; // "PHCFQS", version 1
+
+/// The tag of the section of a fleet's class observables (after the quantile sketches; only
+/// when there are any, so an accumulator without a fleet has the bytes it always had).
+const CLASS_SECTION: u64 = 0x5048_4346_434C_0001; // "PHCFCL", version 1
 
 /// A byte string that is not an encoded accumulator.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -78,6 +83,13 @@ impl Reader<'_> {
             return Err(CodecError(format!("length {n} > {max}")));
         }
         Ok(n as usize)
+    }
+    fn string(&mut self) -> Result<String, CodecError> {
+        let n = self.len(1 << 16)?;
+        let (head, rest) =
+            self.0.split_at_checked(n).ok_or_else(|| CodecError("truncated".into()))?;
+        self.0 = rest;
+        String::from_utf8(head.to_vec()).map_err(|_| CodecError("a name not UTF-8".into()))
     }
     fn moments(&mut self) -> Result<Moments, CodecError> {
         Ok(Moments {
@@ -153,6 +165,18 @@ pub fn encode_accumulator(acc: &Accumulator) -> Vec<u8> {
     w.u(QUANTILE_SECTION);
     w.u(acc.quantiles.len() as u64);
     acc.quantiles.iter().for_each(|s| w.sketch(s));
+    let c = &acc.classes;
+    if c.width() > 0 {
+        w.u(CLASS_SECTION);
+        w.u(c.width() as u64);
+        for name in &c.names {
+            w.u(name.len() as u64);
+            w.0.extend_from_slice(name.as_bytes());
+        }
+        w.u(c.timeseries.len() as u64);
+        c.timeseries.iter().chain(&c.limits).for_each(|m| w.moments(m));
+        c.quantiles.iter().for_each(|s| w.sketch(s));
+    }
     w.0
 }
 
@@ -209,7 +233,19 @@ pub fn decode_accumulator(bytes: &[u8]) -> Result<(Accumulator, &[u8]), CodecErr
     }
     let n = r.len(1 << 27)?;
     let quantiles = (0..n).map(|_| r.sketch()).collect::<Result<_, _>>()?;
-    Ok((Accumulator { blocks: start..end, next, timeseries, estimators, quantiles }, r.0))
+    let mut classes = ClassStats::default();
+    if r.0.get(..8).is_some_and(|w| w == CLASS_SECTION.to_le_bytes()) {
+        r.u()?;
+        let width = r.len(1 << 20)?;
+        let names = (0..width).map(|_| r.string()).collect::<Result<Vec<_>, _>>()?;
+        let n = r.len(1 << 27)?;
+        let timeseries = (0..n).map(|_| r.moments()).collect::<Result<_, _>>()?;
+        let limits = (0..width).map(|_| r.moments()).collect::<Result<_, _>>()?;
+        let quantiles = (0..n).map(|_| r.sketch()).collect::<Result<_, _>>()?;
+        classes = ClassStats { names, timeseries, quantiles, limits };
+    }
+    let acc = Accumulator { blocks: start..end, next, timeseries, estimators, quantiles, classes };
+    Ok((acc, r.0))
 }
 
 #[cfg(test)]

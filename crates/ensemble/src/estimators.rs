@@ -9,6 +9,7 @@
 //! The collision probability counts, over all replicas, those in which some gap fell below
 //! the collision gap at some step before they stopped.
 
+use crate::classes::{ClassStats, ClassTrace};
 use crate::histogram::{Histogram, normal_cdf};
 use crate::moments::Moments;
 use phcf_core::State;
@@ -250,6 +251,8 @@ pub struct ReplicaTrace<'a> {
     wave: Vec<[f64; 4]>,
     collision: Option<f64>,
     collided: Option<f64>,
+    /// The window sums of the class observables of a fleet.
+    classes: ClassTrace,
 }
 
 impl<'a> ReplicaTrace<'a> {
@@ -269,7 +272,22 @@ impl<'a> ReplicaTrace<'a> {
             wave: vec![[0.0; 4]; p.waves.modes],
             collision: None,
             collided: None,
+            classes: ClassTrace::default(),
         }
+    }
+
+    /// Takes the class observables `values` of record `record` (summed in the window).
+    pub(crate) fn record_classes(&mut self, record: usize, values: &[f64]) {
+        if record >= self.window {
+            self.classes.record(values);
+        }
+    }
+
+    /// Pushes the replica's window averages of the class observables into `stats` (none for a
+    /// replica that diverged or collided).
+    pub(crate) fn finish_classes(&self, stats: &mut ClassStats) {
+        let counted = self.collided.is_none() && self.diverged.is_none();
+        self.classes.finish(counted, stats);
     }
 
     /// Takes the observables of record `record` (time `t`) and the replica's state then.

@@ -92,7 +92,9 @@ pub(crate) fn simulate_block_exact(
             }
             // Without rows to write, the observables of the 8 lanes come straight from y (the
             // bits of `record_replica` on the stored states; see `ExactStep::observables`).
-            let lane_obs = (record > 0 && !keep_rows).then(|| step.observables(ens.model(), &y));
+            // (A fleet's class observables come from the stored states.)
+            let direct = record > 0 && !keep_rows && ens.classes().is_none();
+            let lane_obs = direct.then(|| step.observables(ens.model(), &y));
             // And so do the Fourier modes of the wave estimator (in its window), 8 lanes at once.
             let lane_modes = lane_obs.as_ref().filter(|_| record >= window).map(|(obs, _)| {
                 let pbar = obs.map(|o| o[0]);
@@ -133,6 +135,7 @@ pub(crate) fn simulate_block_exact(
         for (lane, mut trace) in traces.into_iter().enumerate() {
             watched(ens, &watches[lane], ens.grid().steps(), &mut trace);
             step.store(&y, lane, &mut state);
+            trace.finish_classes(&mut acc.classes);
             trace.finish(&state, &mut acc.estimators);
             if keep_rows {
                 let kept = std::mem::take(&mut lane_rows[lane]);

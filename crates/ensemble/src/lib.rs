@@ -16,6 +16,7 @@
 //! shards, the least-squares fits) are library code in [`studies`].
 #![deny(missing_docs)]
 
+mod classes;
 mod codec;
 mod error;
 mod estimators;
@@ -33,6 +34,7 @@ mod runner;
 pub mod studies;
 mod tape;
 
+pub use classes::{CLASS_OBSERVABLES, ClassStats, Classes};
 pub use codec::{CodecError, decode_accumulator, encode_accumulator};
 pub use error::{EnsembleError, ErrorKind};
 pub use estimators::{

@@ -26,34 +26,50 @@ impl Predictions {
     /// theory: every theory value is `None`, [`Predictions::note`] says why, E p̄ is taken as
     /// the uniform-flow speed V(h*) (to centre the deviations of p̄) and the final-time
     /// histograms have no bins.
+    ///
+    /// A mixed fleet ([`Ensemble::mixed_fleet`]) has no circulant theory: every theory value is
+    /// `None` and E p̄ is taken as the equilibrium speed of [`phcf_core::equilibrium`]. (The
+    /// dense theory of a mixed ring is phcf-theory's part of issue 24.)
     pub fn new(ens: &Ensemble) -> Self {
+        if let Some(fleet) = ens.mixed_fleet() {
+            let v = phcf_core::equilibrium(ens.model(), fleet).map_or(f64::NAN, |(_, v)| v);
+            let note = "a mixed fleet: no circulant theory".to_string();
+            return Self::without_theory(ens, ens.initial_speed().unwrap_or(v), note);
+        }
         match Linearisation::of(ens.model()) {
             Ok(lin) => Self::linearised(ens, &lin),
-            Err(kink) => Predictions {
-                mean_speed: vec![
-                    ens.initial_speed().unwrap_or(ens.model().uniform_speed());
-                    ens.grid().records()
-                ],
-                final_mean_speed_variance: f64::NAN,
-                final_deviation_sd: f64::NAN,
-                gap_mean: ens.model().mean_gap(),
-                final_gap_sd: f64::NAN,
-                horizon: ens.grid().horizon(),
-                window_times: window_times(ens),
-                limit_mean_speed: None,
-                limit_mean_speed_variance: None,
-                limit_speed_variance: None,
-                limit_gap_variance: None,
-                growth_rate: None,
-                max_re_lambda: None,
-                stable: None,
-                continuous_kind: None,
-                scheme_kind: None,
-                note: Some(linearisation::kink_note(&kink)),
-                wave_speeds: Vec::new(),
-                wave_mode: None,
-                waves: waves(ens),
-            },
+            Err(kink) => {
+                let speed = ens.initial_speed().unwrap_or(ens.model().uniform_speed());
+                Self::without_theory(ens, speed, linearisation::kink_note(&kink))
+            }
+        }
+    }
+
+    /// The predictions without theory (every theory value `None`, `note` saying why), E p̄
+    /// taken as `speed` (to centre the deviations of p̄; the final-time histograms have no
+    /// bins).
+    fn without_theory(ens: &Ensemble, speed: f64, note: String) -> Self {
+        Predictions {
+            mean_speed: vec![speed; ens.grid().records()],
+            final_mean_speed_variance: f64::NAN,
+            final_deviation_sd: f64::NAN,
+            gap_mean: ens.model().mean_gap(),
+            final_gap_sd: f64::NAN,
+            horizon: ens.grid().horizon(),
+            window_times: window_times(ens),
+            limit_mean_speed: None,
+            limit_mean_speed_variance: None,
+            limit_speed_variance: None,
+            limit_gap_variance: None,
+            growth_rate: None,
+            max_re_lambda: None,
+            stable: None,
+            continuous_kind: None,
+            scheme_kind: None,
+            note: Some(note),
+            wave_speeds: Vec::new(),
+            wave_mode: None,
+            waves: waves(ens),
         }
     }
 

@@ -1,5 +1,6 @@
 //! The replica runner: fixed blocks of consecutive replicas on rayon, folded in replica order.
 
+use crate::classes::{ClassStats, Classes};
 use crate::error::EnsembleError;
 use crate::estimators::{Estimators, Predictions, ReplicaTrace, WaveSetup};
 use crate::moments::Moments;
@@ -7,8 +8,8 @@ use crate::pipeline::PipedGroup;
 use crate::quantiles::QuantileSketch;
 use crate::tape::{Record, Sink, Tape};
 use phcf_core::{
-    Baoab, BaoabGroup, CollisionWatch, EulerMaruyama, Integrator, Isa, LANES, Model, OBSERVABLES,
-    Observables, ReplicaGroup, ReplicaStream, State, TimeGrid,
+    Baoab, BaoabGroup, CollisionWatch, EulerMaruyama, Fleet, Integrator, Isa, LANES, Model,
+    OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, State, TimeGrid,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -58,6 +59,12 @@ pub struct Ensemble {
     /// The integrator: the paper's Euler–Maruyama scheme at δt, BAOAB, or the exact sampler
     /// (one exact step per record interval; the model must be linear, see `Integrator::check`).
     integrator: Integrator,
+    /// The classes of a mixed fleet (`[[fleet]]`; None: the homogeneous ring of the model).
+    /// A fleet that is not homogeneous runs its own laws (the paper's scheme only); every
+    /// fleet has its per-class observables ([`crate::classes`]).
+    fleet: Option<Fleet>,
+    /// The classes of the fleet whose observables are kept (None without a fleet).
+    classes: Option<Classes>,
 }
 
 impl Ensemble {
@@ -88,7 +95,32 @@ impl Ensemble {
             trajectories: 0,
             per_replica: false,
             integrator: Integrator::EulerMaruyama,
+            fleet: None,
+            classes: None,
         })
+    }
+
+    /// The same ensemble of the fleet `fleet` (of the model's N vehicles; None: the
+    /// homogeneous ring of the model).
+    #[must_use]
+    pub fn with_fleet(self, fleet: Option<Fleet>) -> Self {
+        let classes = fleet.as_ref().map(Classes::of);
+        Ensemble { fleet, classes, ..self }
+    }
+
+    /// The classes whose observables are kept (None without a fleet).
+    pub fn classes(&self) -> Option<&Classes> {
+        self.classes.as_ref()
+    }
+
+    /// The fleet (None: the homogeneous ring of the model).
+    pub fn fleet(&self) -> Option<&Fleet> {
+        self.fleet.as_ref()
+    }
+
+    /// The fleet when its vehicles differ (in control or σ): it then runs its own laws.
+    pub fn mixed_fleet(&self) -> Option<&Fleet> {
+        self.fleet.as_ref().filter(|f| !f.is_homogeneous())
     }
 
     /// The same ensemble of `model`.
@@ -224,6 +256,9 @@ impl Ensemble {
     /// # Errors
     /// If the initial speed is not finite, or the mode or amplitude are out of range.
     pub fn start(&self) -> Result<State, phcf_core::ParamError> {
+        if let Some(f) = self.mixed_fleet() {
+            return State::fleet_start(&self.model, f, self.initial_speed, self.perturbation);
+        }
         match self.perturbation {
             Some((mode, amplitude)) => {
                 State::perturbed(&self.model, self.initial_speed, mode, amplitude)
@@ -292,6 +327,8 @@ pub struct Accumulator {
     pub(crate) estimators: Estimators,
     /// Quantile sketches per record time and observable, indexed like `timeseries`.
     pub(crate) quantiles: Vec<QuantileSketch>,
+    /// The statistics of the class observables of a fleet (empty without one).
+    pub(crate) classes: ClassStats,
 }
 
 impl Accumulator {
@@ -303,7 +340,13 @@ impl Accumulator {
             timeseries: vec![Moments::default(); ens.grid.records() * NOBS],
             estimators: Estimators::new(predictions),
             quantiles: vec![QuantileSketch::default(); ens.grid.records() * NOBS],
+            classes: ClassStats::new(ens.classes().map_or(&[], Classes::names), ens.grid.records()),
         }
+    }
+
+    /// The statistics of the class observables of a fleet (width 0 without one).
+    pub fn classes(&self) -> &ClassStats {
+        &self.classes
     }
 
     /// The blocks of this run (all of them, or a shard's).
@@ -352,8 +395,11 @@ impl Accumulator {
                 a.merge(b);
             }
             self.estimators.merge(&block.estimators);
+            self.classes.merge_moments(&block.classes);
             self.next = block.blocks.end;
         }
+        let classes: Vec<&ClassStats> = blocks.iter().map(|b| &b.classes).collect();
+        self.classes.merge_sketches(&classes);
         // Each sketch folds on its own, so the sketches are spread over the current rayon
         // pool: the same bits for any number of threads.
         self.quantiles.par_iter_mut().enumerate().with_min_len(256).for_each(|(k, a)| {
@@ -503,13 +549,22 @@ pub fn simulate_block(
     let mut bufs = Buffers::new(start, ens.model.vehicles());
     let (m, c, seed) = (&ens.model, ens.collision_gap, ens.seed);
     let out = (&mut acc, &mut rows, &mut bufs);
+    // A mixed fleet has its own laws only in the paper's scheme (the scenario refuses others).
+    let mixed = ens.mixed_fleet().is_some();
+    assert!(
+        !mixed || ens.integrator == Integrator::EulerMaruyama,
+        "a mixed fleet: the paper's scheme"
+    );
     match ens.integrator {
         Integrator::Exact => {
             crate::exact::simulate_block_exact(ens, predictions, b, progress, &mut acc, &mut rows);
             return (acc, rows);
         }
         Integrator::EulerMaruyama => {
-            let scheme = EulerMaruyama::new(m, ens.grid.dt());
+            let scheme = match ens.mixed_fleet() {
+                Some(f) => EulerMaruyama::new(m, ens.grid.dt()).with_fleet(f),
+                None => EulerMaruyama::new(m, ens.grid.dt()),
+            };
             let alone = |state: &mut State, xi: &[f64]| scheme.step(state, xi);
             let group = |isa: Isa, first: u64, lanes: usize, start: &State, piped: bool| {
                 let mut g = ReplicaGroup::from_state(m, start, c, seed, first as u32, lanes);
@@ -756,7 +811,7 @@ fn replica_alone(
         }
     }
     watched(ens, &watch, step, &mut trace);
-    trace.finish(&state, &mut acc.estimators);
+    acc.finish(trace, &state);
 }
 
 /// Hands the collisions of `watch` up to step `last` (where the replica stopped) to `trace`.
@@ -855,6 +910,12 @@ pub(crate) fn record_replica(
     let modes = |w: &WaveSetup, z: &mut [[f64; 2]]| crate::fourier::modes(&w.table, p, obs[0], z);
     if !record_values(ens, record, &obs, state.is_finite(), trace, acc, modes) {
         return false;
+    }
+    if let Some(classes) = &ens.classes {
+        let mut values = Vec::with_capacity(classes.len());
+        classes.values(state, &mut values);
+        acc.classes(record, &values);
+        trace.record_classes(record, &values);
     }
     if ens.per_replica {
         rows.replicas.push(ReplicaRow { replica: r, t, values: obs });

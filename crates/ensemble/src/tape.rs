@@ -18,6 +18,8 @@ use phcf_core::State;
 pub(crate) trait Record {
     /// Pushes the observables `obs` of one replica at record `record`.
     fn observables(&mut self, record: usize, obs: &[f64; NOBS]);
+    /// Pushes the class observables `values` of one replica at record `record` (a fleet's).
+    fn classes(&mut self, record: usize, values: &[f64]);
 }
 
 /// Where a replica's trace goes once the replica is done.
@@ -33,10 +35,14 @@ impl Record for Accumulator {
             self.quantiles[record * NOBS + k].push(x);
         }
     }
+    fn classes(&mut self, record: usize, values: &[f64]) {
+        self.classes.push(record, values);
+    }
 }
 
 impl<'p> Sink<'p> for Accumulator {
     fn finish(&mut self, trace: ReplicaTrace<'p>, state: &State) {
+        trace.finish_classes(&mut self.classes);
         trace.finish(state, &mut self.estimators);
     }
 }
@@ -47,6 +53,8 @@ impl<'p> Sink<'p> for Accumulator {
 pub(crate) struct Tape<'p> {
     /// The observables pushed, with their record, in push order.
     observables: Vec<(usize, [f64; NOBS])>,
+    /// The class observables pushed, with their record, in push order.
+    classes: Vec<(usize, Vec<f64>)>,
     /// The traces handed over, with their final state, in order.
     finished: Vec<(ReplicaTrace<'p>, State)>,
 }
@@ -54,6 +62,9 @@ pub(crate) struct Tape<'p> {
 impl Record for Tape<'_> {
     fn observables(&mut self, record: usize, obs: &[f64; NOBS]) {
         self.observables.push((record, *obs));
+    }
+    fn classes(&mut self, record: usize, values: &[f64]) {
+        self.classes.push((record, values.to_vec()));
     }
 }
 
@@ -69,6 +80,9 @@ impl<'p> Tape<'p> {
     pub(crate) fn replay(self, into: &mut impl Sink<'p>) {
         for (record, obs) in &self.observables {
             into.observables(*record, obs);
+        }
+        for (record, values) in &self.classes {
+            into.classes(*record, values);
         }
         for (trace, state) in self.finished {
             into.finish(trace, &state);

@@ -9,8 +9,10 @@ use phcf_ensemble::studies::grid::Grid;
 use phcf_ensemble::{Accumulator, BlockRows, NOBS, Predictions, QUANTILES, SummaryRow, summary};
 use std::path::Path;
 
-/// `timeseries.parquet`: one row per (record time, observable).
+/// `timeseries.parquet`: one row per (record time, observable), a fleet's class observables
+/// (`mean_speed[C]`, …, [`phcf_ensemble::Classes`]) after the ring's at each record time.
 pub fn timeseries_table(acc: &Accumulator, grid: &TimeGrid) -> Table {
+    let class_names = acc.classes().names();
     let rows = grid.records() * NOBS;
     let (mut t, mut obs, mut count) = (Vec::with_capacity(rows), Vec::new(), Vec::new());
     let (mut mean, mut var, mut min, mut max) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -26,6 +28,20 @@ pub fn timeseries_table(acc: &Accumulator, grid: &TimeGrid) -> Table {
             min.push(m.min());
             max.push(m.max());
             let values = acc.quantiles_at(record, k).quantiles();
+            q.iter_mut().zip(values).for_each(|(col, v)| col.push(v));
+        }
+        // A fleet's class observables (`mean_speed[C]`, …) after the ring's (none without).
+        for (k, name) in class_names.iter().enumerate() {
+            let c = acc.classes();
+            let m = c.at(record, k);
+            t.push(grid.record_time(record));
+            obs.push(name.clone());
+            count.push(m.count());
+            mean.push(m.mean());
+            var.push(m.variance());
+            min.push(m.min());
+            max.push(m.max());
+            let values = c.quantiles_at(record, k).quantiles();
             q.iter_mut().zip(values).for_each(|(col, v)| col.push(v));
         }
     }
@@ -111,8 +127,40 @@ pub fn replicas_table(rows: &BlockRows) -> Table {
 
 /// The table of `summary.parquet`: the one code that builds it, for `phcf run`, `phcf merge`
 /// and the summary columns of `phcf sweep`'s `sweep.parquet`.
+///
+/// A fleet's classes add the rows `<observable>_limit_mean[C]` (the per-replica window average
+/// across replicas, without theory) after the ring's.
 pub fn summary_table(acc: &Accumulator, predictions: &Predictions) -> Table {
-    summary_rows_table(&summary(acc.estimators(), predictions))
+    let rows = summary(acc.estimators(), predictions);
+    let c = acc.classes();
+    if c.width() == 0 {
+        return summary_rows_table(&rows);
+    }
+    let class_rows = (0..c.width()).map(|k| {
+        let name = &c.names()[k];
+        let (obs, class) = name.split_once('[').expect("`observable[class]`");
+        let m = c.limit(k);
+        (format!("{obs}_limit_mean[{class}"), m.mean(), m.std_error())
+    });
+    let ring = rows.iter().map(|r| (r.quantity.to_string(), r.estimate, r.std_error));
+    let (mut q, mut est, mut se): (Vec<String>, Vec<f64>, Vec<f64>) = Default::default();
+    for (name, e, s) in ring.chain(class_rows) {
+        q.push(name);
+        est.push(e);
+        se.push(s);
+    }
+    let extra = c.width();
+    let theory: Vec<Option<f64>> = rows.iter().map(|r| r.theory).chain(vec![None; extra]).collect();
+    let z: Vec<Option<f64>> = rows.iter().map(|r| r.z).chain(vec![None; extra]).collect();
+    let kinds = rows.iter().map(|r| r.theory_kind.map(|k| k.name().into()));
+    let kinds: Vec<Option<String>> = kinds.chain(vec![None; extra]).collect();
+    Table::new()
+        .with("quantity", Column::Utf8(q))
+        .with("estimate", Column::F64(est))
+        .with("std_error", Column::F64(se))
+        .with("theory", Column::OptF64(theory))
+        .with("z", Column::OptF64(z))
+        .with("theory_kind", Column::OptUtf8(kinds))
 }
 
 /// Writes `timeseries.parquet`, `summary.parquet` and `histograms.parquet` of a run on `grid`

@@ -124,6 +124,18 @@ impl ScenarioError {
         self
     }
 
+    /// The same error about a key of the `[[fleet]]` class `class`: `control.<key>` and
+    /// `model.sigma` named `fleet.<class>.<key>`.
+    pub(crate) fn in_class(mut self, class: &str) -> Self {
+        let rename = |s: &str| {
+            s.replace("control.", &format!("fleet.{class}."))
+                .replace("model.sigma", &format!("fleet.{class}.sigma"))
+        };
+        self.0.key = self.0.key.as_deref().map(rename);
+        self.0.message = rename(&self.0.message);
+        self
+    }
+
     /// The same error, attributed to `origin` (the file name shown first in the message).
     pub fn in_file(mut self, origin: impl Into<String>) -> Self {
         self.0.origin = origin.into();

@@ -16,6 +16,12 @@ pub fn is_numeric_key(key: &str) -> Result<bool, String> {
     }
     // `--set` stores the text of a string key as a string, and `1` of any other key as a number.
     let value = match key.split_once('.') {
+        // `fleet.<class>.<key>`: the class the `--set` made.
+        Some(("fleet", rest)) => {
+            let (_, k) = rest.split_once('.').unwrap_or(("", rest));
+            let classes = table.get("fleet").and_then(Value::as_array);
+            classes.and_then(|c| c.first()).and_then(|c| c.get(k))
+        }
         Some((t, k)) => table.get(t).and_then(|t| t.get(k)),
         None => table.get(key),
     };

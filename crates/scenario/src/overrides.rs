@@ -85,6 +85,9 @@ pub(crate) fn apply_set(table: &mut Table, set: &str) -> Result<String, Scenario
     if text.is_empty() {
         return Err(bad(format!("the value is empty; {FORM}")));
     }
+    if let Some(typed) = crate::validate::fleet_set(table, path, text).map_err(bad)? {
+        return Ok(typed);
+    }
     let spec = match path.split_once('.') {
         None if path == "name" => the("", "name"),
         None => {
@@ -190,6 +193,9 @@ fn unset(root: &mut Table, u: &str) -> Result<(), ScenarioError> {
     let bad =
         |why: String| ScenarioError::bare(ErrorKind::BadUnset, format!("--unset `{u}`: {why}"));
     let path = u.trim();
+    if let Some(done) = crate::validate::fleet_unset(root, path) {
+        return done.map_err(bad);
+    }
     let (table, key) = match path.split_once('.') {
         None if path == "name" => ("", "name"),
         Some((t, k)) if !t.is_empty() && !k.is_empty() && !k.contains('.') => (t, k),

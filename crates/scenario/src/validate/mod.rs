@@ -8,6 +8,7 @@
 mod analysis;
 mod control;
 mod ensemble;
+mod fleet;
 mod initial;
 mod model;
 mod road;
@@ -15,10 +16,11 @@ mod time;
 
 use std::collections::BTreeSet;
 
-use phcf_core::{Control, Integrator, Model, SpeedFunction, TimeGrid};
+use phcf_core::{Control, Fleet, Integrator, Model, SpeedFunction, TimeGrid};
 use toml::{Table, Value};
 
 pub use analysis::STATIONARY_FRACTION;
+pub(crate) use fleet::{fleet_set, fleet_unset};
 pub use time::MAX_RECORD_ROWS;
 
 use crate::error::{ErrorKind, ScenarioError};
@@ -53,6 +55,10 @@ pub struct Scenario {
     /// The Fourier mode j and amplitude a of a perturbed start (`initial.mode`,
     /// `initial.amplitude`; [`phcf_core::State::perturbed`]), or `None` for the uniform start.
     pub perturbation: Option<(usize, f64)>,
+    /// The mixed fleet of `[[fleet]]` (README, "Mixed fleets"), or `None` for the homogeneous
+    /// ring of `[control]` and `model.sigma`. A fleet whose vehicles all have one control and
+    /// σ has them in [`Scenario::model`] too.
+    pub fleet: Option<Fleet>,
     /// The resolved TOML after overrides and defaults: a complete, re-loadable scenario.
     pub resolved: String,
 }
@@ -101,6 +107,7 @@ pub(crate) fn validate(
     root: &mut Table,
     typed: &BTreeSet<String>,
 ) -> Result<Scenario, ScenarioError> {
+    let taken = fleet::take(root)?;
     check_structure(root)?;
     let mut variants = Vec::new();
     for t in kinds::KIND_TABLES {
@@ -108,7 +115,16 @@ pub(crate) fn validate(
     }
     let doc = Doc { root };
     let name = name(&doc)?;
-    let model = model::model(&doc)?;
+    let mut model = model::model(&doc)?;
+    let fleet = match &taken {
+        Some(t) => Some(fleet::fleet(t, root, &model)?),
+        None => None,
+    };
+    // A homogeneous fleet is its model: the theory and every integrator apply.
+    if let Some(f) = fleet.as_ref().filter(|f| f.is_homogeneous()) {
+        model = fleet::with_vehicle(&model, &f.vehicles()[0]);
+    }
+    let mixed = fleet.as_ref().filter(|f| !f.is_homogeneous());
     let (initial_speed, perturbation) = initial::initial(&doc, &model)?;
     let times = time::times(&doc)?;
     // A window given by the file (the fixes suggest a new one if an override moves the horizon).
@@ -116,9 +132,25 @@ pub(crate) fn validate(
     let file_window = given.filter(|_| !typed.contains("analysis.stationary_from"));
     let grid = time::grid(times, typed, file_window)?;
     let scheme = time::integrator(&doc, &model)?;
+    if mixed.is_some() && scheme != Integrator::EulerMaruyama {
+        return Err(ScenarioError::range(
+            ErrorKind::Conflict,
+            "time.scheme",
+            format!("{:?}", scheme.name()),
+            "\"euler-maruyama\" for a mixed fleet (vehicles with different controls or σ)".into(),
+        ));
+    }
     let (replicas, seed) = ensemble::ensemble(&doc)?;
     let stationary_from = analysis::window(given, &grid, typed)?;
-    let collision_gap = analysis::collision_gap(&doc, &model)?;
+    let collision_gap = match mixed {
+        Some(f) if doc.get("analysis", "collision_gap").is_none() => {
+            fleet::default_collision_gap(&model, f)
+        }
+        _ => analysis::collision_gap(&doc, &model)?,
+    };
+    if let Some(t) = taken {
+        fleet::restore(root, t);
+    }
     let resolved = resolved(root, &variants, &model, stationary_from, collision_gap)?;
     Ok(Scenario {
         name,
@@ -131,6 +163,7 @@ pub(crate) fn validate(
         integrator: scheme,
         collision_gap,
         perturbation,
+        fleet,
         resolved,
     })
 }
