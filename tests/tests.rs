@@ -6,6 +6,7 @@ mod determinism;
 mod edges;
 mod exact;
 mod files;
+mod fleet;
 mod general_model;
 mod long_rings;
 mod mlmc;
