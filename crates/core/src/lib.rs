@@ -30,6 +30,8 @@
 mod baoab;
 mod baoab_group;
 mod collision;
+mod cosine;
+mod equilibrium;
 mod error;
 mod euler_maruyama;
 mod exact;
@@ -53,6 +55,7 @@ mod terms;
 pub use baoab::{Baoab, BaoabScratch};
 pub use baoab_group::BaoabGroup;
 pub use collision::CollisionWatch;
+pub use equilibrium::Equilibrium;
 pub use error::{ErrorKind, ParamError};
 pub use euler_maruyama::EulerMaruyama;
 pub use exact::{EXACT_LANES, ExactStep};
