@@ -166,9 +166,17 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
         Command::Mlmc(args) => mlmc::mlmc(args),
         Command::Theory { scenario, format } => {
             let s = scenario.load(&[])?;
-            let v = theory_cmd::theory_json(&s);
+            let mixed = s.fleet.as_ref().filter(|f| !f.is_homogeneous());
+            let v = match mixed {
+                Some(f) => {
+                    theory_fleet::fleet_json(&s.name, &s.model, f, s.grid.dt(), s.initial_speed)
+                        .map_err(|e| fail::bad_input(e.to_string()))?
+                }
+                None => theory_cmd::theory_json(&s),
+            };
             match format {
                 Format::Json => println!("{}", serde_json::to_string_pretty(&v).expect("json")),
+                Format::Table if mixed.is_some() => theory_fleet::print_fleet_table(&v),
                 Format::Table => theory_cmd::print_table(&v),
             }
             Ok(())

@@ -60,7 +60,6 @@ pub use error::{ErrorKind, ParamError};
 pub use euler_maruyama::EulerMaruyama;
 pub use exact::{EXACT_LANES, ExactStep};
 pub use fleet::{Fleet, Vehicle};
-pub use fleet_start::equilibrium;
 pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::ReplicaGroup;
 pub use isa::Isa;

@@ -28,11 +28,12 @@ impl Predictions {
     /// histograms have no bins.
     ///
     /// A mixed fleet ([`Ensemble::mixed_fleet`]) has no circulant theory: every theory value is
-    /// `None` and E p̄ is taken as the equilibrium speed of [`phcf_core::equilibrium`]. (The
+    /// `None` and E p̄ is taken as the equilibrium speed of [`phcf_core::Equilibrium`]. (The
     /// dense theory of a mixed ring is phcf-theory's part of issue 24.)
     pub fn new(ens: &Ensemble) -> Self {
         if let Some(fleet) = ens.mixed_fleet() {
-            let v = phcf_core::equilibrium(ens.model(), fleet).map_or(f64::NAN, |(_, v)| v);
+            let eq = phcf_core::Equilibrium::of(ens.model(), fleet, ens.initial_speed());
+            let v = eq.map_or(f64::NAN, |e| e.speed());
             let note = "a mixed fleet: no circulant theory".to_string();
             return Self::without_theory(ens, ens.initial_speed().unwrap_or(v), note);
         }

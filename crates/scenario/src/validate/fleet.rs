@@ -14,7 +14,7 @@
 //! j-th vehicle of a class of c vehicles at the ring fraction (j + ½)/c, ties in file order);
 //! `road.order` lists the N classes by name, vehicle 1 first.
 
-use phcf_core::{Control, Fleet, Model, Vehicle};
+use phcf_core::{Control, Fleet, Model, Potential, State, Vehicle};
 use toml::{Table, Value};
 
 use super::control;
@@ -498,4 +498,29 @@ pub(crate) fn fleet_unset(root: &mut Table, path: &str) -> Option<Result<(), Str
             None => Err(format!("the file has no key `{path}`")),
         },
     })
+}
+
+/// The start of a mixed fleet exists: its equilibrium ([`State::fleet_start`]), and under a
+/// log barrier every initial gap above the contact distance d.
+pub(super) fn start(
+    model: &Model,
+    fleet: &Fleet,
+    speed: Option<f64>,
+    perturbation: Option<(usize, f64)>,
+) -> Result<(), ScenarioError> {
+    let state =
+        State::fleet_start(model, fleet, speed, perturbation).map_err(ScenarioError::from_param)?;
+    if let Potential::LogBarrier { contact, .. } = model.potential() {
+        let min = state.gaps().iter().copied().fold(f64::INFINITY, f64::min);
+        if min <= contact {
+            let m = format!(
+                "initial.amplitude: the perturbed equilibrium of the fleet has a gap {} <= \
+                 model.contact = {}",
+                fmt_float(min),
+                fmt_float(contact)
+            );
+            return Err(bad(ErrorKind::OutOfRange, m));
+        }
+    }
+    Ok(())
 }

@@ -126,6 +126,9 @@ pub(crate) fn validate(
     }
     let mixed = fleet.as_ref().filter(|f| !f.is_homogeneous());
     let (initial_speed, perturbation) = initial::initial(&doc, &model)?;
+    if let Some(f) = mixed {
+        fleet::start(&model, f, initial_speed, perturbation)?;
+    }
     let times = time::times(&doc)?;
     // A window given by the file (the fixes suggest a new one if an override moves the horizon).
     let given = analysis::given_window(&doc)?;
