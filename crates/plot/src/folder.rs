@@ -107,6 +107,15 @@ impl Run {
     /// the linearisation for a nonlinear model; none where V has a kink at h*).
     pub(crate) fn theory(&self) -> Result<Transient, String> {
         let s = &self.scenario;
+        // A mixed fleet: the dense theory at its equilibrium (phcf_theory::mixed).
+        if let Some(f) = s.fleet.as_ref().filter(|f| !f.is_homogeneous()) {
+            use phcf_theory::mixed::{Clock, Ring};
+            let ring = Ring::of(&s.model, f, s.initial_speed).map_err(|e| e.to_string())?;
+            let start = phcf_core::State::fleet_start(&s.model, f, s.initial_speed, s.perturbation)
+                .map_err(|e| e.to_string())?;
+            let clock = Clock::EulerMaruyama { dt: s.grid.dt() };
+            return Ok(ring.transient(clock, &s.grid, start.gaps(), start.speeds()));
+        }
         let lin = phcf_theory::linearisation::Linearisation::of(&s.model)
             .map_err(|k| phcf_theory::linearisation::kink_note(&k))?;
         let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());

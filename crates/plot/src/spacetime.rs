@@ -4,7 +4,9 @@
 use crate::data::Trajectories;
 use crate::folder::Run;
 use crate::save::Draw;
-use crate::style::{Area, DrawResult, LABEL, TICK, Tx, quantile, speed_colour, tick, titled};
+use crate::style::{
+    Area, DrawResult, LABEL, TICK, Tx, class_colour, quantile, speed_colour, tick, titled,
+};
 use plotters::prelude::*;
 
 /// The trajectory of one vehicle as polylines of one colour level each: every `stride` records
@@ -90,12 +92,36 @@ impl Draw for SpaceTime<'_> {
         let records = tr.vehicles[0].len().max(2);
         let stride = records.div_ceil(550).max(1);
         let wrap = 0.5 * length;
-        for v in &tr.vehicles {
+        // A mixed fleet: the vehicles of every class but the first drawn over a wider line of
+        // their class's colour (named in the legend at the top), the speed colour inside.
+        let fleet = s.fleet.as_ref().filter(|f| f.classes().len() > 1);
+        for (n, v) in tr.vehicles.iter().enumerate() {
+            let lines = polylines(v, stride, wrap, level);
+            let class = fleet.and_then(|f| f.vehicles().get(n)).map_or(0, |x| x.class);
+            if class > 0 {
+                let under = class_colour(class).stroke_width(6);
+                chart.draw_series(
+                    lines.iter().map(|(_, pts)| PathElement::new(pts.clone(), under)),
+                )?;
+            }
             chart.draw_series(
-                polylines(v, stride, wrap, level)
-                    .into_iter()
-                    .map(|(k, pts)| PathElement::new(pts, shade(k).stroke_width(2))),
+                lines.into_iter().map(|(k, pts)| PathElement::new(pts, shade(k).stroke_width(2))),
             )?;
+        }
+        if let Some(f) = fleet {
+            let names = f.classes().iter().enumerate().skip(1);
+            let entries: Vec<(String, RGBColor)> = names
+                .filter(|(c, _)| f.members(*c).next().is_some())
+                .map(|(c, name)| (format!("class {name}"), class_colour(c)))
+                .collect();
+            for (i, (name, colour)) in entries.iter().enumerate() {
+                let (x, y) = (horizon * (0.02 + 0.2 * i as f64), length * 0.98);
+                let mark =
+                    PathElement::new(vec![(x, y), (x + horizon * 0.03, y)], colour.stroke_width(6));
+                chart.draw_series(std::iter::once(mark))?;
+                let text = Text::new(name.clone(), (x + horizon * 0.04, y), TICK.into_font());
+                chart.draw_series(std::iter::once(text))?;
+            }
         }
 
         // The colour bar.

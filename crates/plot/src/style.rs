@@ -66,6 +66,20 @@ pub(crate) const TICK: (&str, u32) = (FONT, 14);
 pub(crate) const REPLICA: RGBColor = RGBColor(31, 90, 180);
 pub(crate) const ENSEMBLE: RGBColor = RGBColor(20, 20, 20);
 pub(crate) const BAND: RGBColor = RGBColor(120, 150, 200);
+/// The classes of a mixed fleet, in the order of `[[fleet]]` (the first drawn plain).
+pub(crate) const CLASSES: [RGBColor; 6] = [
+    RGBColor(90, 90, 90),
+    RGBColor(230, 120, 0),
+    RGBColor(0, 150, 110),
+    RGBColor(170, 40, 160),
+    RGBColor(200, 170, 0),
+    RGBColor(0, 120, 200),
+];
+
+/// The colour of class `c`.
+pub(crate) fn class_colour(c: usize) -> RGBColor {
+    CLASSES[c % CLASSES.len()]
+}
 /// Every theory curve.
 pub(crate) const THEORY: RGBColor = RGBColor(210, 30, 30);
 /// The exact stability boundary.

@@ -7,8 +7,8 @@ use crate::data::Series;
 use crate::folder::Run;
 use crate::save::Draw;
 use crate::style::{
-    Area, BAND, Curve, DrawResult, ENSEMBLE, LABEL, REPLICA, Swatch, THEORY, TICK, Tx, legend_row,
-    pieces, range, tick, titled,
+    Area, BAND, Curve, DrawResult, ENSEMBLE, LABEL, REPLICA, Swatch, THEORY, TICK, Tx,
+    class_colour, legend_row, pieces, range, tick, titled,
 };
 use phcf_theory::Transient;
 use plotters::element::DashedPathElement;
@@ -63,6 +63,10 @@ impl Draw for TimeSeries<'_> {
             (Swatch::Dashed(THEORY, 2, 8, 5), "theory: expectation under the scheme".into()),
             (Swatch::Dashed(THEORY, 1, 2, 4), "theory: expectation ± 2 sd".into()),
         ]);
+        for (c, name) in self.classes() {
+            let label = format!("class {name}: 25–75 % and mean");
+            legend.push((Swatch::Band(class_colour(c).mix(0.35)), label));
+        }
         legend_row(&strip, tx, &legend)?;
         let panels = [
             Panel {
@@ -99,6 +103,57 @@ impl Draw for TimeSeries<'_> {
 }
 
 impl TimeSeries<'_> {
+    /// The classes of a mixed fleet with more than one vehicle (index, name): their bands are
+    /// drawn in the panels of the mean speed and the speed variance.
+    fn classes(&self) -> Vec<(usize, String)> {
+        let Some(f) = &self.run.scenario.fleet else { return Vec::new() };
+        if f.classes().len() < 2 {
+            return Vec::new();
+        }
+        let many = |c: &usize| f.members(*c).nth(1).is_some();
+        f.classes().iter().cloned().enumerate().filter(|(c, _)| many(c)).collect()
+    }
+
+    /// The 25–75 % band (mean ± sd without quantiles) and the mean of `observable` of each
+    /// class of [`TimeSeries::classes`], in its colour.
+    fn class_bands<DB: DrawingBackend, X, Y>(
+        &self,
+        chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+        observable: &str,
+    ) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+        X: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+        Y: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+    {
+        for (c, name) in self.classes() {
+            let rows = self.run.ensemble(&format!("{observable}[{name}]"));
+            if rows.is_empty() {
+                continue;
+            }
+            let sd = |v: f64| if v.is_finite() && v >= 0.0 { v.sqrt() } else { f64::NAN };
+            let bound = |k: usize, sign: f64| -> Vec<(f64, f64)> {
+                let y = |r: &crate::folder::EnsembleRow| match r.quantiles {
+                    Some(q) => q[k],
+                    None => r.mean + sign * sd(r.variance),
+                };
+                rows.iter().map(|r| (r.t, y(r))).collect()
+            };
+            let (lo, hi) = (bound(1, -1.0), bound(3, 1.0));
+            if lo.iter().chain(&hi).all(|r| r.0.is_finite() && r.1.is_finite()) {
+                let poly: Vec<(f64, f64)> = lo.into_iter().chain(hi.into_iter().rev()).collect();
+                let fill = class_colour(c).mix(0.3).filled();
+                chart.draw_series(std::iter::once(Polygon::new(poly, fill)))?;
+            }
+            let t: Vec<f64> = rows.iter().map(|r| r.t).collect();
+            let m: Vec<f64> = rows.iter().map(|r| r.mean).collect();
+            let style = class_colour(c).stroke_width(1);
+            chart
+                .draw_series(pieces(&t, &m).into_iter().map(|pts| PathElement::new(pts, style)))?;
+        }
+        Ok(())
+    }
+
     fn panel<DB: DrawingBackend>(&self, area: &Area<DB>, tx: Tx, p: &Panel) -> DrawResult
     where
         DB::ErrorType: 'static,
@@ -125,6 +180,13 @@ impl TimeSeries<'_> {
             (up, down)
         });
         let mut all: Vec<f64> = p.replica.to_vec();
+        if p.observable != "vehicle_speed" {
+            for (_, name) in self.classes() {
+                let rows = run.ensemble(&format!("{}[{name}]", p.observable));
+                all.extend(rows.iter().filter_map(|r| r.quantiles.map(|q| [q[1], q[3]])).flatten());
+                all.extend(rows.iter().map(|r| r.mean));
+            }
+        }
         for (lo, hi, _) in &bands {
             all.extend(lo.iter().chain(hi).map(|r| r.1));
         }
@@ -163,6 +225,9 @@ impl TimeSeries<'_> {
                 let fill = BAND.mix(*opacity).filled();
                 chart.draw_series(std::iter::once(Polygon::new(poly, fill)))?;
             }
+        }
+        if p.observable != "vehicle_speed" {
+            self.class_bands(&mut chart, p.observable)?;
         }
         let line = |t: &[f64], y: &[f64], style: ShapeStyle| {
             pieces(t, y)
