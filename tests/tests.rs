@@ -23,6 +23,7 @@ mod sweep;
 mod value_stability;
 mod weak_baoab;
 mod weak_common;
+mod weak_fleet;
 mod weak_limits;
 mod weak_order;
 mod weak_power;
