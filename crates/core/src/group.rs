@@ -1,6 +1,8 @@
 //! Several replicas advanced together by Euler–Maruyama, one per SIMD lane: the multi-replica
 //! kernel. The normals of the lanes come from `rng/lanes.rs`.
 
+use std::marker::PhantomData;
+
 use crate::collision::CollisionWatch;
 use crate::error::ParamError;
 use crate::euler_maruyama::{Coefs, EulerMaruyama};
@@ -212,7 +214,7 @@ unsafe fn steps<V: LaneDraw, I: Interaction, C: Steering>(
     steps: u64,
 ) {
     // SAFETY: the caller's contract.
-    unsafe { steps_of::<V>(g, scheme, steps, kernel::<V, I, C>) }
+    unsafe { steps_of::<V, _>(g, scheme, steps, Plain::<I, C>(PhantomData)) }
 }
 
 /// [`steps`] for a mixed fleet: the [`kernel_mixed`] of the scheme's per-vehicle coefficients.
@@ -226,33 +228,53 @@ unsafe fn steps_mixed<V: LaneDraw, I: Interaction>(
     steps: u64,
 ) {
     let fleet = scheme.fleet().expect("a mixed scheme");
-    let kern = |k: &Coefs<V>,
-                s: &mut [Lanes],
-                gaps: &mut [Lanes],
-                l: &mut Lanes,
-                m: &mut Lanes,
-                xi: &[Lanes]| { kernel_mixed::<V, I>(k, fleet, s, gaps, l, m, xi) };
     // SAFETY: the caller's contract.
-    unsafe { steps_of::<V>(g, scheme, steps, kern) }
+    unsafe { steps_of::<V, _>(g, scheme, steps, Mixed::<I>(fleet, PhantomData)) }
 }
 
-/// The step loop of [`steps`] and [`steps_mixed`] around a kernel `kern` on vectors `V`.
+/// One step's kernel on vectors `V` (a method, always inlined into the instruction set's
+/// wrapper: a closure would be compiled without its target features).
+trait StepKernel<V> {
+    fn step(&self, k: &Coefs<V>, rows: StateRows, xi: &[Lanes]);
+}
+
+/// The [`kernel`] of the terms I and C.
+struct Plain<I, C>(PhantomData<(I, C)>);
+
+impl<V: Real, I: Interaction, C: Steering> StepKernel<V> for Plain<I, C> {
+    #[inline(always)]
+    fn step(&self, k: &Coefs<V>, (speeds, gaps, lead, min_gap): StateRows, xi: &[Lanes]) {
+        kernel::<V, I, C>(k, speeds, gaps, lead, min_gap, xi)
+    }
+}
+
+/// The [`kernel_mixed`] of a fleet under the interaction I.
+struct Mixed<'a, I>(&'a PerVehicle, PhantomData<I>);
+
+impl<V: Real, I: Interaction> StepKernel<V> for Mixed<'_, I> {
+    #[inline(always)]
+    fn step(&self, k: &Coefs<V>, (speeds, gaps, lead, min_gap): StateRows, xi: &[Lanes]) {
+        kernel_mixed::<V, I>(k, self.0, speeds, gaps, lead, min_gap, xi)
+    }
+}
+
+/// The step loop of [`steps`] and [`steps_mixed`] around the kernel `kern` on vectors `V`.
 ///
 /// # Safety
 /// This machine runs the instruction set of `V`.
 #[inline(always)]
-unsafe fn steps_of<V: LaneDraw>(
+unsafe fn steps_of<V: LaneDraw, K: StepKernel<V>>(
     g: &mut ReplicaGroup,
     scheme: &EulerMaruyama,
     steps: u64,
-    kern: impl Fn(&Coefs<V>, &mut [Lanes], &mut [Lanes], &mut Lanes, &mut Lanes, &[Lanes]),
+    kern: K,
 ) {
     let k = Coefs::<V>::of(scheme);
     for _ in 0..steps {
         // SAFETY: the caller's contract.
         unsafe { V::draw(&mut g.normals, g.step) };
         let xi = g.normals.xi();
-        kern(&k, &mut g.speeds, &mut g.gaps, &mut g.lead, &mut g.min_gap, xi);
+        kern.step(&k, (&mut g.speeds, &mut g.gaps, &mut g.lead, &mut g.min_gap), xi);
         g.step += 1;
         g.watch_step();
     }
