@@ -147,11 +147,8 @@ pub(crate) fn print_fleet_table(v: &Value) {
         "verdict              {verdict}, by the eigenvalues of the dense 2N×2N linearisation ({kc})"
     );
     let w = &v["worst_eigenvalue"];
-    println!(
-        "worst eigenvalue     {} {:+} i ({kc})",
-        f(&w["re"]),
-        w["im"].as_f64().unwrap_or(f64::NAN)
-    );
+    let im = w["im"].as_f64().map_or(Value::Null, |x| json!(x.abs()));
+    println!("worst eigenvalue     {} ± {} i ({kc})", f(&w["re"]), f(&im));
     println!(
         "worst mode by class  share of its speed oscillation (per vehicle: 1 = its share of N)"
     );

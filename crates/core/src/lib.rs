@@ -38,6 +38,7 @@ mod exact;
 #[cfg(test)]
 mod fixtures;
 mod fleet;
+mod fleet_start;
 mod functions;
 mod group;
 mod isa;
