@@ -95,3 +95,20 @@ fn the_ring_experiment_is_what_its_file_says() {
     assert!((f(&w["dominant_speed"]) * 3.6 + 14.18).abs() < 0.01, "{}", w["dominant_speed"]);
     assert!((f(&w["long_wave_speed"]) + 4.293).abs() < 1e-3);
 }
+
+/// scenarios/mixed-ring.toml's table: the dense theory of the ring with k of the seed's
+/// controllers, spread, is unstable for k = 0 and 1 and stable from k = 2 on, at the values the
+/// file states.
+#[test]
+fn the_mixed_ring_is_what_its_file_says() {
+    let path = scenario("mixed-ring");
+    let want = [0.00494, 0.00019, -0.00211, -0.00399, -0.00549];
+    for (k, want) in want.iter().enumerate() {
+        let set = format!("fleet.automated.count={k}");
+        let o = phcf_ok(&["theory", path.to_str().unwrap(), "--set", &set, "--format", "json"]);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let max = v["max_re_lambda"].as_f64().unwrap();
+        assert!((max - want).abs() < 5e-6, "k = {k}: max Re λ = {max}, the file says {want}");
+        assert_eq!(v["stable"], k >= 2, "k = {k}");
+    }
+}
