@@ -23,6 +23,7 @@ pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> En
         .with_per_replica(per_replica)
         .with_integrator(s.integrator)
         .with_noise(s.noise)
+        .with_fleet(s.fleet.clone())
 }
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the

@@ -107,6 +107,15 @@ impl Run {
     /// the linearisation for a nonlinear model; none where V has a kink at h*).
     pub(crate) fn theory(&self) -> Result<Transient, String> {
         let s = &self.scenario;
+        // A mixed fleet: the dense theory at its equilibrium (phcf_theory::mixed).
+        if let Some(f) = s.fleet.as_ref().filter(|f| !f.is_homogeneous()) {
+            use phcf_theory::mixed::{Clock, Ring};
+            let ring = Ring::of(&s.model, f, s.initial_speed).map_err(|e| e.to_string())?;
+            let start = phcf_core::State::fleet_start(&s.model, f, s.initial_speed, s.perturbation)
+                .map_err(|e| e.to_string())?;
+            let clock = Clock::EulerMaruyama { dt: s.grid.dt() };
+            return Ok(ring.transient(clock, &s.grid, start.gaps(), start.speeds()));
+        }
         let lin = phcf_theory::linearisation::Linearisation::of(&s.model)
             .map_err(|k| phcf_theory::linearisation::kink_note(&k))?;
         let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
@@ -142,6 +151,14 @@ impl Run {
                 SpeedFunction::Saturated { time_gap, vehicle_length, max_speed } => format!(
                     "closed-loop control uₙ = V(Δqₙ), saturated V, γ = {gamma}, T = {time_gap}, \
                      ℓ = {vehicle_length}, v_max = {max_speed}"
+                ),
+                SpeedFunction::Tanh { v1, v2, c1, c2, l_c } => format!(
+                    "closed-loop control uₙ = V(Δqₙ), V = V1 + V2 tanh(C1 (h − l_c) − C2), \
+                     γ = {gamma}, V1 = {v1}, V2 = {v2}, C1 = {c1}, C2 = {c2}, l_c = {l_c}"
+                ),
+                SpeedFunction::Cosine { max_speed, h_st, h_go } => format!(
+                    "closed-loop control uₙ = V(Δqₙ), cosine V, γ = {gamma}, v_max = {max_speed}, \
+                     h_st = {h_st}, h_go = {h_go}"
                 ),
             },
         }

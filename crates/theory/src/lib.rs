@@ -90,6 +90,7 @@ pub mod exact;
 pub mod first_passage;
 pub mod integrator;
 pub mod linearisation;
+pub mod mixed;
 pub mod modes;
 pub mod power;
 pub mod waves;
