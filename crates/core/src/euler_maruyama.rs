@@ -27,7 +27,7 @@ use crate::terms::{Interaction, Steering, with_potential, with_steering, with_te
 /// vehicle. The model class is chosen once per call, never per vehicle.
 ///
 /// A mixed fleet ([`EulerMaruyama::with_fleet`]) has γ_n, the control's coefficients and
-/// σ_n √δt per vehicle ([`crate::per_vehicle`]): the ring in runs of one control kind, each
+/// σ_n √δt per vehicle (`per_vehicle.rs`): the ring in runs of one control kind, each
 /// run's kernel chosen once per step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EulerMaruyama {

@@ -61,7 +61,7 @@ pub struct Ensemble {
     integrator: Integrator,
     /// The classes of a mixed fleet (`[[fleet]]`; None: the homogeneous ring of the model).
     /// A fleet that is not homogeneous runs its own laws (the paper's scheme only); every
-    /// fleet has its per-class observables ([`crate::classes`]).
+    /// fleet has its per-class observables ([`Classes`]).
     fleet: Option<Fleet>,
     /// The classes of the fleet whose observables are kept (None without a fleet).
     classes: Option<Classes>,

@@ -371,8 +371,8 @@ fn class_laws(
         Some(Value::Array(_)) | None => sigma,
         Some(v) => own_sigma(v)?,
     };
-    let shared = law_of(merged.clone())?;
     if lists.is_empty() {
+        let shared = law_of(merged)?;
         return Ok(vec![(shared, scalar_sigma); count]);
     }
     (0..count)
@@ -523,4 +523,61 @@ pub(super) fn start(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spread;
+    use crate::parse;
+    use phcf_core::Control;
+
+    const CLOSED: &str = include_str!("../../../../scenarios/closed-loop.toml");
+
+    fn classes(fleet: &str, sets: &[&str]) -> Vec<usize> {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let s = parse(&format!("{CLOSED}\n{fleet}"), "t.toml", &sets).unwrap();
+        s.fleet.unwrap().vehicles().iter().map(|v| v.class).collect()
+    }
+
+    #[test]
+    fn block_spread_and_order_place_the_classes() {
+        let two = "[[fleet]]\nname = \"h\"\n[[fleet]]\nname = \"a\"\ncount = 4\ngamma = 2.0\n";
+        let block = classes(two, &[]);
+        assert_eq!(block[..16], [0; 16]);
+        assert_eq!(block[16..], [1; 4]);
+        let spread_ring = classes(two, &["road.placement=spread"]);
+        assert_eq!(spread_ring.iter().filter(|&&c| c == 1).count(), 4);
+        // Evenly: the automated vehicles 5 apart.
+        let at: Vec<usize> = (0..20).filter(|&n| spread_ring[n] == 1).collect();
+        assert!(at.windows(2).all(|w| w[1] - w[0] == 5), "{at:?}");
+        assert_eq!(spread(&[3, 1]), [0, 0, 1, 0]);
+        let order: Vec<String> =
+            (0..20).map(|n| if n % 5 == 2 { "\"a\"" } else { "\"h\"" }.into()).collect();
+        let set = format!("road.order=[{}]", order.join(","));
+        let ordered = classes(two, &[&set]);
+        assert_eq!((0..20).filter(|&n| ordered[n] == 1).collect::<Vec<_>>(), [2, 7, 12, 17]);
+    }
+
+    #[test]
+    fn a_class_switches_function_and_takes_lists() {
+        let fleet = "[[fleet]]\nname = \"h\"\nfunction = \"bando\"\nmax_speed = 2.0\n\
+                     critical_gap = 7.0\n[[fleet]]\nname = \"a\"\ncount = 2\n\
+                     function = \"linear\"\ntime_gap = [1.5, 2.0]\nvehicle_length = 4.0\n\
+                     sigma = [0.1, 0.2]\n";
+        let text = CLOSED.replace(
+            "time_gap = 1.0 # T\nvehicle_length = 5.0 # ℓ\n",
+            "function = \"bando\"\nmax_speed = 2.0\ncritical_gap = 7.0\n",
+        );
+        let s = parse(&format!("{text}\n{fleet}"), "t.toml", &[]).unwrap();
+        let f = s.fleet.unwrap();
+        assert!(!f.is_homogeneous());
+        let v = f.vehicles();
+        assert_eq!(v[18].control, Control::closed_loop(1.0, 1.5, 4.0).unwrap());
+        assert_eq!((v[18].sigma, v[19].sigma, v[0].sigma), (0.1, 0.2, 1.0));
+        assert_eq!(v[19].control, Control::closed_loop(1.0, 2.0, 4.0).unwrap());
+        assert_eq!(v[0].control.function_name(), Some("bando"));
+        // The resolved TOML loads back to the same fleet.
+        let again = parse(&s.resolved, "resolved.toml", &[]).unwrap();
+        assert_eq!(again.fleet.as_ref(), Some(&f));
+    }
 }
