@@ -167,6 +167,11 @@ fn a_mixed_fleet_is_the_same_on_every_thread_count_kernel_and_shard_split() {
     let (summary, _) = read(&one, "summary.parquet");
     let (v, se, theory, _) = quantity(&summary, "speed_variance_limit_mean[automated]");
     assert!(v > 0.0 && se > 0.0 && theory.is_none(), "{v} ± {se}");
+    // The ring's rows carry the dense theory of the mixed ring (Bando humans: linearised;
+    // unstable here, so no limits).
+    let (_, _, theory, _) = quantity(&summary, "max_re_lambda");
+    assert!(theory.is_some_and(|l| l > 0.0), "the mixed ring's theory: {theory:?}");
+    assert_eq!(theory_kind(&summary, "max_re_lambda").as_deref(), Some("linearised"));
     // The classes differ: their limit speed variances are far apart (σ 1 against 0.2).
     let (h, hse, _, _) = quantity(&summary, "speed_variance_limit_mean[human]");
     assert!((h - v) / (hse * hse + se * se).sqrt() > 10.0, "{h} ± {hse} vs {v} ± {se}");

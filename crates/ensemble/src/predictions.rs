@@ -4,6 +4,7 @@ use crate::EnsembleError;
 use crate::estimators::{Predictions, WaveSetup};
 use crate::runner::Ensemble;
 use phcf_core::Integrator;
+use phcf_theory::mixed::{Clock, Ring};
 use phcf_theory::{continuous, integrator, linearisation, linearisation::Linearisation, waves};
 
 /// |growth rate| below which the deviation process is called marginal (no theory value).
@@ -27,15 +28,22 @@ impl Predictions {
     /// the uniform-flow speed V(h*) (to centre the deviations of p̄) and the final-time
     /// histograms have no bins.
     ///
-    /// A mixed fleet ([`Ensemble::mixed_fleet`]) has no circulant theory: every theory value is
-    /// `None` and E p̄ is taken as the equilibrium speed of [`phcf_core::Equilibrium`]. (The
-    /// dense theory of a mixed ring is phcf-theory's part of issue 24.)
+    /// A mixed fleet ([`Ensemble::mixed_fleet`]) has the dense theory of its ring at its
+    /// equilibrium ([`Ring`]): the paper's scheme's moments from the run's start, its limits,
+    /// the dense verdict and max Re λ (of kind `exact`/`scheme` for linear classes,
+    /// `linearised` otherwise); no wave speeds (its modes are not Fourier modes). Where a V has
+    /// a kink at a vehicle's equilibrium gap, or there is no equilibrium, there is no theory.
     pub fn new(ens: &Ensemble) -> Self {
         if let Some(fleet) = ens.mixed_fleet() {
-            let eq = phcf_core::Equilibrium::of(ens.model(), fleet, ens.initial_speed());
-            let v = eq.map_or(f64::NAN, |e| e.speed());
-            let note = "a mixed fleet: no circulant theory".to_string();
-            return Self::without_theory(ens, ens.initial_speed().unwrap_or(v), note);
+            return match Ring::of(ens.model(), fleet, ens.initial_speed()) {
+                Ok(ring) => Self::mixed(ens, &ring),
+                Err(e) => {
+                    let eq = phcf_core::Equilibrium::of(ens.model(), fleet, ens.initial_speed());
+                    let v = eq.map_or(f64::NAN, |e| e.speed());
+                    let note = format!("a mixed fleet without theory: {e}");
+                    Self::without_theory(ens, ens.initial_speed().unwrap_or(v), note)
+                }
+            };
         }
         match Linearisation::of(ens.model()) {
             Ok(lin) => Self::linearised(ens, &lin),
@@ -84,6 +92,49 @@ impl Predictions {
     /// [`EnsembleError::ThreadPool`] if the pool cannot start.
     pub fn on_threads(ens: &Ensemble, threads: usize) -> Result<Self, EnsembleError> {
         Ok(crate::pool(threads)?.install(|| Self::new(ens)))
+    }
+
+    /// The predictions of a mixed fleet from the dense theory of its ring.
+    fn mixed(ens: &Ensemble, ring: &Ring) -> Self {
+        let grid = ens.grid();
+        let dt = grid.dt();
+        let start = ens.start().expect("the initial state is validated with the scenario");
+        let clock = Clock::EulerMaruyama { dt };
+        let tr = ring.transient(clock, grid, start.gaps(), start.speeds());
+        let st = ring.stationary(clock);
+        let spectrum = ring.spectrum();
+        let radius = ring.scheme_radius(dt);
+        let last = tr.mean_speed.len() - 1;
+        let window = ens.window_start();
+        let avg = |v: &[f64]| v[window..].iter().sum::<f64>() / (v.len() - window) as f64;
+        let rate = radius.ln() / dt;
+        let growth_rate = match (radius < 1.0, rate) {
+            (true, _) => Some(0.0),
+            (false, r) if r > MARGINAL => Some(2.0 * r),
+            _ => None,
+        };
+        Predictions {
+            mean_speed: tr.mean_speed.clone(),
+            final_mean_speed_variance: tr.mean_speed_variance[last],
+            final_deviation_sd: tr.relative_speed_variance[last].sqrt(),
+            gap_mean: ens.model().mean_gap(),
+            final_gap_sd: tr.vehicle_gap_variance[last].sqrt(),
+            horizon: grid.horizon(),
+            window_times: window_times(ens),
+            limit_mean_speed: st.mean_speed.map(|_| avg(&tr.mean_speed)),
+            limit_mean_speed_variance: st.mean_speed_variance.map(|_| avg(&tr.mean_speed_variance)),
+            limit_speed_variance: st.speed_variance.map(|_| avg(&tr.speed_variance)),
+            limit_gap_variance: st.gap_variance.map(|_| avg(&tr.gap_variance)),
+            growth_rate,
+            max_re_lambda: Some(spectrum.max_re_lambda),
+            stable: Some(spectrum.stable),
+            continuous_kind: Some(ring.continuous()),
+            scheme_kind: Some(ring.scheme()),
+            note: None,
+            wave_speeds: Vec::new(),
+            wave_mode: None,
+            waves: waves(ens),
+        }
     }
 
     fn linearised(ens: &Ensemble, lin: &Linearisation) -> Self {
