@@ -135,6 +135,7 @@ impl Predictions {
             wave_speeds: Vec::new(),
             wave_mode: None,
             waves: waves(ens),
+            gaussian_noise: ens.noise().is_gaussian(),
         }
     }
 
