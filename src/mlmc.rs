@@ -104,6 +104,12 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
     if let Some(e) = args.epsilon.iter().find(|e| !(e.is_finite() && **e > 0.0)) {
         return Err(bad_input(format!("--epsilon {e}: every ε must be finite and > 0")));
     }
+    if s.fleet.as_ref().is_some_and(|f| !f.is_homogeneous()) {
+        return Err(bad_input(
+            "fleet: phcf mlmc runs a homogeneous ring only (its levels step one control and one \
+             σ); a mixed [[fleet]] is not supported yet",
+        ));
+    }
     let h = s.grid.dt() * s.grid.record_every() as f64;
     let (t, dt0, dt0_source) =
         mlmc::time_and_dt0(&s.model, h, s.grid.horizon(), args.time, args.dt0)

@@ -105,6 +105,12 @@ fn plan(args: &RareArgs) -> Result<Plan, Fail> {
              time.scheme=euler-maruyama or baoab",
         ));
     }
+    if s.fleet.as_ref().is_some_and(|f| !f.is_homogeneous()) {
+        return Err(bad_input(
+            "fleet: phcf rare runs a homogeneous ring only (its paths and its theory assume one \
+             control and one σ); a mixed [[fleet]] is not supported yet",
+        ));
+    }
     if !s.noise.is_gaussian() {
         return Err(bad_input(format!(
             "time.noise = \"{}\": phcf rare needs \"gaussian\" (bounded discrete increments bias \

@@ -300,3 +300,26 @@ fn bad_fleets_are_refused_with_one_line() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `phcf rare` and `phcf mlmc` step one control and one σ: a mixed fleet is refused with one
+/// line naming `fleet` (exit 2, nothing written) rather than run as the ring of `[control]`.
+#[test]
+fn rare_and_mlmc_refuse_a_mixed_fleet() {
+    let dir = temp_dir("fleet-refused");
+    let mixed = scenario("mixed-ring");
+    let file = mixed.to_str().unwrap();
+    let cases: [(&str, Vec<&str>); 2] = [
+        ("rare", vec!["rare", file, "--event", "mean_speed>3", "--quiet"]),
+        ("mlmc", vec!["mlmc", file, "--quantity", "energy", "--epsilon", "0.1"]),
+    ];
+    for (tag, mut args) in cases {
+        let out = dir.join(tag);
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = phcf(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{tag}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{tag}: {err}");
+        assert!(err.contains("fleet: phcf"), "{tag}: {err}");
+        assert!(!out.exists(), "{tag}: wrote {}", out.display());
+    }
+}
