@@ -111,6 +111,12 @@ pub(crate) fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
     let s = args.scenario.load(&args.ensemble.sets())?;
     let threads = args.ensemble.common.threads()?;
     let t = args.time.unwrap_or(s.grid.horizon());
+    if s.fleet.as_ref().is_some_and(|f| !f.is_homogeneous()) {
+        return Err(bad_input(
+            "fleet: phcf convergence compares with the circulant theory of one control and one \
+             σ; a mixed [[fleet]] is not supported yet",
+        ));
+    }
     let base = crate::results::ensemble(&s, 0, false);
     check(&base, t, &args.dt).map_err(|e| bad_input(e.to_string()))?;
     let dir = args

@@ -301,15 +301,17 @@ fn bad_fleets_are_refused_with_one_line() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// `phcf rare` and `phcf mlmc` step one control and one σ: a mixed fleet is refused with one
-/// line naming `fleet` (exit 2, nothing written) rather than run as the ring of `[control]`.
+/// `phcf rare` and `phcf mlmc` step one control and one σ, and `phcf convergence` compares with
+/// the circulant theory: a mixed fleet is refused with one line naming `fleet` (exit 2, nothing
+/// written) rather than run as, or compared with, the ring of `[control]`.
 #[test]
-fn rare_and_mlmc_refuse_a_mixed_fleet() {
+fn rare_mlmc_and_convergence_refuse_a_mixed_fleet() {
     let dir = temp_dir("fleet-refused");
     let mixed = scenario("mixed-ring");
     let file = mixed.to_str().unwrap();
-    let cases: [(&str, Vec<&str>); 2] = [
+    let cases: [(&str, Vec<&str>); 3] = [
         ("rare", vec!["rare", file, "--event", "mean_speed>3", "--quiet"]),
+        ("convergence", vec!["convergence", file]),
         ("mlmc", vec!["mlmc", file, "--quantity", "energy", "--epsilon", "0.1"]),
     ];
     for (tag, mut args) in cases {
