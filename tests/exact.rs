@@ -13,7 +13,6 @@ use phcf_core::{
 use phcf_ensemble::studies::fit::{Slope, wls};
 use phcf_theory::{continuous, euler_maruyama, exact};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 /// Runs 10000 replicas of `model` under the exact sampler on `grid` and checks, at every
@@ -256,25 +255,9 @@ fn interrupted_exact_runs_resume_bit_for_bit() {
     ok(&long(&full));
     for signal in ["-INT", "-KILL"] {
         let out: PathBuf = dir.join(signal.trim_start_matches('-'));
-        let mut child = Command::new(env!("CARGO_BIN_EXE_phcf"))
-            .args(long(&out))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let checkpoint = out.join(".phcf-work").join("checkpoint.bin");
-        for _ in 0..3000 {
-            if checkpoint.exists() {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        assert!(checkpoint.exists(), "{signal}: no checkpoint was written");
-        let pid = child.id().to_string();
-        assert!(Command::new("kill").args([signal, &pid]).status().unwrap().success());
-        let _ = child.wait().unwrap();
-        let resumed = phcf(&["run", "--resume", out.to_str().unwrap(), "--quiet"]);
-        assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+        let seen = interrupt_at_checkpoint(&long(&out), &out, signal, Duration::from_secs(15));
+        assert!(seen, "{signal}: no checkpoint was written");
+        resume_ok(&out);
         for f in FILES.iter().chain(&["trajectories.parquet"]) {
             assert!(bits(&read(&full, f).0) == bits(&read(&out, f).0), "{signal}: {f} differs");
         }

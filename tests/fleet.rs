@@ -6,7 +6,7 @@
 use crate::util::*;
 use phcf_output::{Column, Table};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 /// The shipped closed-loop scenario with `fleet` appended (TOML text), written to `dir`.
@@ -198,25 +198,9 @@ fn an_interrupted_mixed_run_resumes_bit_for_bit() {
     let o = phcf(&long(&full).iter().map(String::as_str).collect::<Vec<_>>());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = dir.join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phcf"))
-        .args(long(&out))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let checkpoint = out.join(".phcf-work").join("checkpoint.bin");
-    for _ in 0..6000 {
-        if checkpoint.exists() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    assert!(checkpoint.exists(), "no checkpoint was written");
-    let pid = child.id().to_string();
-    assert!(Command::new("kill").args(["-KILL", &pid]).status().unwrap().success());
-    let _ = child.wait().unwrap();
-    let resumed = phcf(&["run", "--resume", out.to_str().unwrap(), "--quiet"]);
-    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    let seen = interrupt_at_checkpoint(&long(&out), &out, "-KILL", Duration::from_secs(30));
+    assert!(seen, "no checkpoint was written");
+    resume_ok(&out);
     for f in FILES {
         assert!(bits(&read(&full, f).0) == bits(&read(&out, f).0), "{f} differs");
     }

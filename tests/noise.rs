@@ -10,11 +10,10 @@ use phcf_core::{
     ReplicaGroup, ReplicaStream, SpeedFunction, State, TimeGrid,
 };
 use phcf_ensemble::studies::fit::ols;
-use phcf_ensemble::{Accumulator, BlockRows, Ensemble, Hooks, Predictions};
+use phcf_ensemble::Ensemble;
 use phcf_theory::integrator;
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::sync::atomic::AtomicBool;
+use std::process::Command;
 use std::time::Duration;
 
 /// [`simulate_with`] under the increments of `noise`.
@@ -37,20 +36,7 @@ fn simulate_noise(
         .with_per_replica(per_replica)
         .with_integrator(scheme)
         .with_noise(noise);
-    let pred = Predictions::new(&ens);
-    let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
-    let mut per: Vec<Vec<[f64; 6]>> =
-        vec![Vec::new(); if per_replica { grid.records() } else { 0 }];
-    let mut sink = |rows: &BlockRows| -> Result<(), String> {
-        for r in &rows.replicas {
-            let record = (r.t / grid.dt() / grid.record_every() as f64).round() as usize;
-            per[record].push(r.values);
-        }
-        Ok(())
-    };
-    let hooks = Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut sink };
-    phcf_ensemble::run(&ens, &pred, threads(), &mut acc, hooks).expect("the ensemble runs");
-    Run { acc, replicas: per }
+    simulate_ensemble(&ens)
 }
 
 /// The sample variance s² of `xs` and its distribution-free standard error
@@ -498,26 +484,9 @@ fn an_interrupted_two_point_run_resumes_bit_for_bit() {
     let full = dir.join("full");
     run_ok(&long(&full), None);
     let out = dir.join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phcf"))
-        .args(long(&out))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let checkpoint = out.join(".phcf-work").join("checkpoint.bin");
-    for _ in 0..3000 {
-        if checkpoint.exists() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let pid = child.id().to_string();
-    let killed = checkpoint.exists();
-    let _ = Command::new("kill").args(["-KILL", &pid]).status();
-    let _ = child.wait().unwrap();
+    let killed = interrupt_at_checkpoint(&long(&out), &out, "-KILL", Duration::from_secs(15));
     if killed {
-        let resumed = phcf(&["run", "--resume", out.to_str().unwrap(), "--quiet"]);
-        assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+        resume_ok(&out);
     }
     for f in FILES {
         assert!(bits(&read(&full, f).0) == bits(&read(&out, f).0), "{f} differs after resume");

@@ -4,7 +4,8 @@ use phcf_core::{Control, Model};
 use phcf_output::{Column, Table, read_table};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// The closed loop of the seed's Fig. 3 (α = 0.5, β = 1, σ = 1, γ = T = 1, ℓ = 5) on its ring
 /// of N = 20, L = 141 (the shipped `closed-loop` scenario).
@@ -171,4 +172,31 @@ impl Fnv {
             }),
         }
     }
+}
+
+/// Starts `phcf` with `args` (a run writing to `out`), waits up to `wait` for the run's first
+/// checkpoint, then sends it `signal` (`-INT`, `-KILL`) and waits for it to end. Whether the
+/// checkpoint was there when the signal went out.
+pub fn interrupt_at_checkpoint(args: &[String], out: &Path, signal: &str, wait: Duration) -> bool {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phcf"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let checkpoint = out.join(".phcf-work").join("checkpoint.bin");
+    let start = Instant::now();
+    while !checkpoint.exists() && start.elapsed() < wait {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let seen = checkpoint.exists();
+    let _ = Command::new("kill").args([signal, &child.id().to_string()]).status();
+    let _ = child.wait().unwrap();
+    seen
+}
+
+/// `phcf run --resume out --quiet`, which must succeed.
+pub fn resume_ok(out: &Path) {
+    let resumed = phcf(&["run", "--resume", out.to_str().unwrap(), "--quiet"]);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
 }

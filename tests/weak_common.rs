@@ -198,10 +198,16 @@ pub fn simulate_with(
         .with_stationary_from(grid.horizon())
         .with_per_replica(per_replica)
         .with_integrator(scheme);
-    let pred = Predictions::new(&ens);
-    let mut acc = Accumulator::new(&ens, &pred, 0..ens.blocks());
+    simulate_ensemble(&ens)
+}
+
+/// Runs `ens` on the machine's cores, keeping its per-replica observables if it keeps them.
+pub fn simulate_ensemble(ens: &Ensemble) -> Run {
+    let grid = *ens.grid();
+    let pred = Predictions::new(ens);
+    let mut acc = Accumulator::new(ens, &pred, 0..ens.blocks());
     let mut per: Vec<Vec<[f64; 6]>> =
-        vec![Vec::new(); if per_replica { grid.records() } else { 0 }];
+        vec![Vec::new(); if ens.per_replica() { grid.records() } else { 0 }];
     let mut sink = |rows: &BlockRows| -> Result<(), String> {
         for r in &rows.replicas {
             let record = (r.t / grid.dt() / grid.record_every() as f64).round() as usize;
@@ -210,7 +216,7 @@ pub fn simulate_with(
         Ok(())
     };
     let hooks = Hooks { progress: &|_| {}, cancel: &AtomicBool::new(false), rows: &mut sink };
-    phcf_ensemble::run(&ens, &pred, threads(), &mut acc, hooks).expect("the ensemble runs");
+    phcf_ensemble::run(ens, &pred, threads(), &mut acc, hooks).expect("the ensemble runs");
     assert!(acc.is_complete());
     Run { acc, replicas: per }
 }
