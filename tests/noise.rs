@@ -9,8 +9,8 @@ use phcf_core::{
     Baoab, BaoabGroup, Control, EulerMaruyama, Integrator, Isa, Model, Noise, Potential,
     ReplicaGroup, ReplicaStream, SpeedFunction, State, TimeGrid,
 };
-use phcf_ensemble::studies::fit::ols;
 use phcf_ensemble::Ensemble;
+use phcf_ensemble::studies::fit::ols;
 use phcf_theory::integrator;
 use std::path::Path;
 use std::process::Command;

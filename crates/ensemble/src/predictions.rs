@@ -5,7 +5,10 @@ use crate::estimators::{Predictions, WaveSetup};
 use crate::runner::Ensemble;
 use phcf_core::Integrator;
 use phcf_theory::mixed::{Clock, Ring};
-use phcf_theory::{continuous, integrator, linearisation, linearisation::Linearisation, waves};
+use phcf_theory::{
+    Stationary, TheoryKind, Transient, continuous, integrator, linearisation,
+    linearisation::Linearisation, waves,
+};
 
 /// |growth rate| below which the deviation process is called marginal (no theory value).
 const MARGINAL: f64 = 1e-12;
@@ -105,11 +108,30 @@ impl Predictions {
         let st = ring.stationary(clock);
         let spectrum = ring.spectrum();
         let radius = ring.scheme_radius(dt);
+        let scheme = (radius < 1.0, radius.ln() / dt);
+        let verdict = (spectrum.max_re_lambda, spectrum.stable);
+        Self::of_moments(ens, &tr, &st, scheme, verdict, (ring.continuous(), ring.scheme()))
+    }
+
+    /// The predictions from the scheme's exact moments `tr` at the record times and its limit
+    /// law `st`, its stability `scheme` (stable, growth rate of the deviations), the
+    /// continuous-time `verdict` (max Re λ, stable) and the `kinds` (continuous, scheme) of
+    /// the theory; no wave speeds.
+    fn of_moments(
+        ens: &Ensemble,
+        tr: &Transient,
+        st: &Stationary,
+        scheme: (bool, f64),
+        verdict: (f64, bool),
+        kinds: (TheoryKind, TheoryKind),
+    ) -> Self {
+        let grid = ens.grid();
         let last = tr.mean_speed.len() - 1;
         let window = ens.window_start();
+        // The expectation of a window average is the window average of the exact transient
+        // moment; past the transient it is the stationary limit itself.
         let avg = |v: &[f64]| v[window..].iter().sum::<f64>() / (v.len() - window) as f64;
-        let rate = radius.ln() / dt;
-        let growth_rate = match (radius < 1.0, rate) {
+        let growth_rate = match scheme {
             (true, _) => Some(0.0),
             (false, r) if r > MARGINAL => Some(2.0 * r),
             _ => None,
@@ -127,10 +149,10 @@ impl Predictions {
             limit_speed_variance: st.speed_variance.map(|_| avg(&tr.speed_variance)),
             limit_gap_variance: st.gap_variance.map(|_| avg(&tr.gap_variance)),
             growth_rate,
-            max_re_lambda: Some(spectrum.max_re_lambda),
-            stable: Some(spectrum.stable),
-            continuous_kind: Some(ring.continuous()),
-            scheme_kind: Some(ring.scheme()),
+            max_re_lambda: Some(verdict.0),
+            stable: Some(verdict.1),
+            continuous_kind: Some(kinds.0),
+            scheme_kind: Some(kinds.1),
             note: None,
             wave_speeds: Vec::new(),
             wave_mode: None,
@@ -149,46 +171,19 @@ impl Predictions {
         let rate = (ss.stable, ss.growth_rate);
         let scheme_kind =
             if ens.integrator() == Integrator::Exact { lin.continuous() } else { lin.integrator() };
-        let last = tr.mean_speed.len() - 1;
-        let waves = waves(ens);
+        let verdict = (exact.max_re_lambda, exact.stable);
+        let mut p = Self::of_moments(ens, &tr, &st, rate, verdict, (lin.continuous(), scheme_kind));
+        // c_j with p* replaced by the window average of E p̄(t), the road-frame speed the
+        // estimator adds (p̄ keeps its initial mean without control).
         let window = ens.window_start();
-        // The expectation of a window average is the window average of the exact transient
-        // moment; past the transient it is the stationary limit itself.
         let avg = |v: &[f64]| v[window..].iter().sum::<f64>() / (v.len() - window) as f64;
-        let growth_rate = match rate {
-            (true, _) => Some(0.0),
-            (false, r) if r > MARGINAL => Some(2.0 * r),
-            _ => None,
-        };
-        Predictions {
-            mean_speed: tr.mean_speed.clone(),
-            final_mean_speed_variance: tr.mean_speed_variance[last],
-            final_deviation_sd: tr.relative_speed_variance[last].sqrt(),
-            gap_mean: model.mean_gap(),
-            final_gap_sd: tr.vehicle_gap_variance[last].sqrt(),
-            horizon: grid.horizon(),
-            window_times: window_times(ens),
-            limit_mean_speed: st.mean_speed.map(|_| avg(&tr.mean_speed)),
-            limit_mean_speed_variance: st.mean_speed_variance.map(|_| avg(&tr.mean_speed_variance)),
-            limit_speed_variance: st.speed_variance.map(|_| avg(&tr.speed_variance)),
-            limit_gap_variance: st.gap_variance.map(|_| avg(&tr.gap_variance)),
-            growth_rate,
-            max_re_lambda: Some(exact.max_re_lambda),
-            stable: Some(exact.stable),
-            continuous_kind: Some(lin.continuous()),
-            scheme_kind: Some(scheme_kind),
-            note: None,
-            // c_j with p* replaced by the window average of E p̄(t), the road-frame speed the
-            // estimator adds (p̄ keeps its initial mean without control).
-            wave_speeds: waves::per_mode(model)
-                .iter()
-                .take(waves.modes)
-                .map(|w| w.speed - model.uniform_speed() + avg(&tr.mean_speed))
-                .collect(),
-            wave_mode: Some(waves::dominant(model).mode),
-            waves,
-            gaussian_noise: ens.noise().is_gaussian(),
-        }
+        p.wave_speeds = waves::per_mode(model)
+            .iter()
+            .take(p.waves.modes)
+            .map(|w| w.speed - model.uniform_speed() + avg(&tr.mean_speed))
+            .collect();
+        p.wave_mode = Some(waves::dominant(model).mode);
+        p
     }
 }
 
