@@ -121,12 +121,7 @@ pub(crate) fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64)
 
 /// Prints the theory as a readable table.
 pub(crate) fn print_table(v: &Value) {
-    let f = |x: &Value| match x {
-        Value::Null => "-".to_string(),
-        Value::Number(n) => phcf_output::number(n.as_f64().unwrap_or(f64::NAN), 6),
-        other => other.to_string(),
-    };
-    let s = |x: &Value| x.as_str().unwrap_or("-").to_string();
+    let (f, s) = (cell, text);
     println!(
         "scenario {} ({}{}, potential {})",
         s(&v["scenario"]),
@@ -188,13 +183,34 @@ pub(crate) fn print_table(v: &Value) {
     );
     println!("long-wave limit      V(h*) − h*V'(h*) = {} ({kc})", f(&w["long_wave_speed"]));
     println!();
-    println!(
-        "{:<26} {:>14} {:>14}",
-        format!("limit ({kc} / {ks})"),
+    let scheme =
+        format!("{} δt={}", v["scheme"]["name"].as_str().unwrap_or("scheme"), v["scheme"]["dt"]);
+    print_limits(
+        &format!("limit ({kc} / {ks})"),
         "continuous",
-        format!("{} δt={}", v["scheme"]["name"].as_str().unwrap_or("scheme"), v["scheme"]["dt"])
+        &scheme,
+        &v["limits"],
+        &v["scheme"]["limits"],
     );
-    let (c, d) = (&v["limits"], &v["scheme"]["limits"]);
+}
+
+/// A number of the JSON as the tables print it (`-` for null).
+pub(crate) fn cell(x: &Value) -> String {
+    match x {
+        Value::Null => "-".to_string(),
+        Value::Number(n) => phcf_output::number(n.as_f64().unwrap_or(f64::NAN), 6),
+        other => other.to_string(),
+    }
+}
+
+/// A string of the JSON (`-` if it is none).
+pub(crate) fn text(x: &Value) -> String {
+    x.as_str().unwrap_or("-").to_string()
+}
+
+/// The table of the limit laws: one row per observable, the columns `c` and `d` of the JSON.
+pub(crate) fn print_limits(header: &str, left: &str, right: &str, c: &Value, d: &Value) {
+    println!("{header:<26} {left:>14} {right:>14}");
     for key in [
         "mean_speed",
         "mean_speed_variance",
@@ -205,7 +221,7 @@ pub(crate) fn print_table(v: &Value) {
         "vehicle_gap_variance",
         "energy",
     ] {
-        println!("{key:<26} {:>14} {:>14}", f(&c[key]), f(&d[key]));
+        println!("{key:<26} {:>14} {:>14}", cell(&c[key]), cell(&d[key]));
     }
 }
 

@@ -3,6 +3,7 @@
 //! and the limit law (phcf_theory::mixed). Beyond phcf_theory::mixed::DENSE_LIMIT vehicles the
 //! dense theory is not computed and a note says so; the equilibrium is (it is O(N)).
 
+use crate::theory_cmd::{cell, print_limits, text};
 use phcf_core::{Fleet, Model, ParamError};
 use phcf_theory::mixed::{Clock, DENSE_LIMIT, MixedError, Ring};
 use serde_json::{Value, json};
@@ -108,12 +109,7 @@ pub(crate) fn fleet_json(
 
 /// Prints the fleet theory as a readable table.
 pub(crate) fn print_fleet_table(v: &Value) {
-    let f = |x: &Value| match x {
-        Value::Null => "-".to_string(),
-        Value::Number(n) => phcf_output::number(n.as_f64().unwrap_or(f64::NAN), 6),
-        other => other.to_string(),
-    };
-    let s = |x: &Value| x.as_str().unwrap_or("-").to_string();
+    let (f, s) = (cell, text);
     println!("scenario {} (a mixed fleet of {} vehicles)", s(&v["scenario"]), v["vehicles"]);
     let e = &v["equilibrium"];
     println!("equilibrium speed    v* = {}", f(&e["speed"]));
@@ -165,20 +161,13 @@ pub(crate) fn print_fleet_table(v: &Value) {
         f(&sc["spectral_radius"])
     );
     println!();
-    println!("{:<26} {:>14} {:>14}", format!("limit ({kc} / {ks})"), "continuous", "scheme");
-    let (c, d) = (&v["limits"], &sc["limits"]);
-    for key in [
-        "mean_speed",
-        "mean_speed_variance",
-        "speed_variance",
-        "gap_variance",
-        "vehicle_speed_variance",
-        "speed_deviation_variance",
-        "vehicle_gap_variance",
-        "energy",
-    ] {
-        println!("{key:<26} {:>14} {:>14}", f(&c[key]), f(&d[key]));
-    }
+    print_limits(
+        &format!("limit ({kc} / {ks})"),
+        "continuous",
+        "scheme",
+        &v["limits"],
+        &sc["limits"],
+    );
 }
 
 #[cfg(test)]
