@@ -91,14 +91,8 @@ pub(crate) fn cos_f64(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::ulps;
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
-
-    fn ulps(got: f64, want: f64) -> f64 {
-        if want == 0.0 {
-            return if got == 0.0 { 0.0 } else { f64::INFINITY };
-        }
-        ((got - want) / want).abs() / f64::EPSILON
-    }
 
     /// The stated bound, 2 ulp, on a dense grid of [−π, π], near the reflection points π/4,
     /// π/2, 3π/4, π and near 0; the exact values at 0 and ±π.

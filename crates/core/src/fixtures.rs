@@ -1,5 +1,6 @@
 //! What the unit tests of several modules share: the seed's models of Figs. 1–3 (the shipped
-//! scenarios `uncontrolled`, `open-loop` and `closed-loop`: N = 20, L = 141, so h* = 7.05).
+//! scenarios `uncontrolled`, `open-loop` and `closed-loop`: N = 20, L = 141, so h* = 7.05),
+//! and the ulp measure of the vectorised functions' accuracy tests.
 
 use crate::params::{Control, Model};
 
@@ -16,4 +17,13 @@ pub(crate) fn fig2() -> Model {
 /// The closed loop of the seed's Fig. 3 (α = 0.5, β = 1, σ = 1, γ = T = 1, ℓ = 5).
 pub(crate) fn fig3() -> Model {
     Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap()
+}
+
+/// The relative error of `got` against `want` in units of f64::EPSILON (∞ where `want` is 0
+/// and `got` is not).
+pub(crate) fn ulps(got: f64, want: f64) -> f64 {
+    if want == 0.0 {
+        return if got == 0.0 { 0.0 } else { f64::INFINITY };
+    }
+    ((got - want) / want).abs() / f64::EPSILON
 }

@@ -74,13 +74,7 @@ pub(crate) fn tanh_f64(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn ulps(got: f64, want: f64) -> f64 {
-        if want == 0.0 {
-            return if got == 0.0 { 0.0 } else { f64::INFINITY };
-        }
-        ((got - want) / want).abs() / f64::EPSILON
-    }
+    use crate::fixtures::ulps;
 
     /// The stated bound, 4 ulp, on a dense grid of [−30, 30], across binades down to 1e-300,
     /// at the branch point 0.625 and at the clamp 20; exact values at 0, ±∞ and NaN.
