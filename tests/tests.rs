@@ -29,6 +29,7 @@ mod value_stability;
 mod weak_baoab;
 mod weak_common;
 mod weak_fleet;
+mod weak_fleet_nonlinear;
 mod weak_limits;
 mod weak_order;
 mod weak_power;
