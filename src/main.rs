@@ -178,11 +178,15 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             let s = scenario.load(&[])?;
             let mixed = s.fleet.as_ref().filter(|f| !f.is_homogeneous());
             let v = match mixed {
-                Some(f) => {
-                    theory_fleet::fleet_json(&s.name, &s.model, f, s.grid.dt(), s.initial_speed)
-                        .map_err(|e| fail::bad_input(e.to_string()))?
-                }
-                None => theory_cmd::theory_json(&s),
+                Some(f) => phcf_output::theory_report::fleet_json(
+                    &s.name,
+                    &s.model,
+                    f,
+                    s.grid.dt(),
+                    s.initial_speed,
+                )
+                .map_err(|e| fail::bad_input(e.to_string()))?,
+                None => phcf_output::theory_report::theory_json(&s),
             };
             match format {
                 Format::Json => println!("{}", serde_json::to_string_pretty(&v).expect("json")),

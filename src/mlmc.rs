@@ -12,7 +12,6 @@
 use crate::Format;
 use crate::fail::{Fail, bad_input};
 use crate::results::metadata;
-use phcf_core::State;
 use phcf_ensemble::mlmc::{self, Estimate, Options, Problem, Quantity, TestReport};
 use phcf_output::{
     MLMC_FILE, MlmcLevel, MlmcSummary, mlmc_levels, mlmc_metadata, mlmc_rows, mlmc_summary_table,
@@ -115,11 +114,8 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
         mlmc::time_and_dt0(&s.model, h, s.grid.horizon(), args.time, args.dt0)
             .map_err(|e| bad_input(e.to_string()))?;
     let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
-    let initial = match s.perturbation {
-        Some((mode, a)) => State::perturbed(&s.model, s.initial_speed, mode, a),
-        None => State::uniform(&s.model, s.initial_speed),
-    }
-    .map_err(|e| bad_input(e.to_string()))?;
+    let initial =
+        crate::results::ensemble(&s, 0, false).start().map_err(|e| bad_input(e.to_string()))?;
     let problem = Problem::new(s.model, initial, t, dt0, s.seed, quantity)
         .map_err(|e| bad_input(e.to_string()))?;
     let opts = Options {

@@ -9,8 +9,10 @@
 use crate::Format;
 use crate::fail::{Fail, bad_input};
 use crate::results::metadata;
-use phcf_core::{Control, Integrator, Potential, State};
-use phcf_ensemble::rare::{Dynamics, Estimate, Event, Problem, RunResult, Score, Watch, run_all};
+use phcf_core::{Control, Integrator};
+use phcf_ensemble::rare::{
+    Dynamics, Estimate, Event, Problem, RunResult, Score, Watch, applies, run_all,
+};
 use phcf_output::{
     LEVELS_FILE, RARE_FILE, RareTheory, levels_table, rare_metadata, rare_summary_table,
     rare_table, write_table,
@@ -98,31 +100,8 @@ fn plan(args: &RareArgs) -> Result<Plan, Fail> {
     if args.runs < 2 {
         return Err(bad_input(format!("--runs {}: must be >= 2 (for the SE)", args.runs)));
     }
-    if s.integrator == Integrator::Exact {
-        return Err(bad_input(
-            "time.scheme = \"exact\": phcf rare watches the event at every step of a scheme, \
-             and the exact sampler has none between record times; use --set \
-             time.scheme=euler-maruyama or baoab",
-        ));
-    }
-    if s.fleet.as_ref().is_some_and(|f| !f.is_homogeneous()) {
-        return Err(bad_input(
-            "fleet: phcf rare runs a homogeneous ring only (its paths and its theory assume one \
-             control and one σ); a mixed [[fleet]] is not supported yet",
-        ));
-    }
-    if !s.noise.is_gaussian() {
-        return Err(bad_input(format!(
-            "time.noise = \"{}\": phcf rare needs \"gaussian\" (bounded discrete increments bias \
-             first passages and tails, which the weak order does not cover)",
-            s.noise.name()
-        )));
-    }
-    if s.model.sigma() <= 0.0 {
-        return Err(bad_input(
-            "model.sigma (σ) = 0: phcf rare needs noise (σ > 0); the path is deterministic",
-        ));
-    }
+    applies(&s.model, s.integrator, s.noise, s.fleet.as_ref())
+        .map_err(|e| bad_input(e.to_string()))?;
     let dt = s.grid.dt();
     let time = args.time.unwrap_or(s.grid.horizon());
     let steps = (time / dt).round();
@@ -133,36 +112,9 @@ fn plan(args: &RareArgs) -> Result<Plan, Fail> {
             "--time {time}: must be > 0 and a whole number of steps of time.dt = {dt} (< 2^32)"
         )));
     }
-    if let (Watch::MinGap, Potential::LogBarrier { contact, .. }) =
-        (event.watch, s.model.potential())
-        && event.x <= contact
-    {
-        return Err(bad_input(format!(
-            "--event {}: the log barrier keeps every gap > d = {contact} (model.contact); x \
-             must be > {contact}",
-            args.event
-        )));
-    }
-    if let (Watch::SpeedVariance, true) = (event.watch, event.x <= 0.0) {
-        return Err(bad_input(format!(
-            "--event {}: the speed variance is >= 0; x must be > 0",
-            args.event
-        )));
-    }
-    let initial = match s.perturbation {
-        Some((mode, a)) => State::perturbed(&s.model, s.initial_speed, mode, a),
-        None => State::uniform(&s.model, s.initial_speed),
-    }
-    .map_err(|e| bad_input(e.to_string()))?;
-    let x0 = event.observable(&initial);
-    if event.coordinate(&initial) > event.target() {
-        return Err(bad_input(format!(
-            "--event {}: already reached at t = 0 ({} = {x0}); x must be {} {x0}",
-            args.event,
-            event.name().split(['<', '>']).next().unwrap_or_default(),
-            if event.below { "<=" } else { ">=" }
-        )));
-    }
+    let initial =
+        crate::results::ensemble(&s, 0, false).start().map_err(|e| bad_input(e.to_string()))?;
+    event.applies(&s.model, &initial).map_err(|e| bad_input(e.to_string()))?;
     let dynamics = Dynamics::with_score(s.model, s.integrator, dt, steps as u64, event, score)
         .expect("the exact sampler is refused above");
     let problem = Problem { dynamics, initial, replicas: n as u32, kill: args.kill, seed: s.seed };

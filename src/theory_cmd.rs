@@ -4,120 +4,10 @@
 //! number is then of kind `linearised`; for the linear model the continuous-time values are
 //! `exact` and the scheme's values `scheme`. At a kink of V there is a note instead of numbers.
 
-use phcf_core::{Control, Integrator, Model};
-use phcf_scenario::Scenario;
-use phcf_theory::{
-    continuous, continuous::Criterion, integrator, linearisation, linearisation::Linearisation,
-    waves,
-};
-use serde_json::{Value, json};
+//! The JSON comes from `phcf_output::theory_report`; this file prints it as a table.
 
-/// The theory of a scenario as JSON (the `--format json` output; the table prints the same).
-pub(crate) fn theory_json(s: &Scenario) -> Value {
-    model_json(&s.name, &s.model, s.integrator, s.grid.dt())
-}
-
-/// The theory of `model` under `scheme` at step δt as JSON.
-pub(crate) fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64) -> Value {
-    let control = model.control().kind();
-    let function = model.control().function_name();
-    let potential = model.potential().name();
-    let lin = match Linearisation::of(model) {
-        Ok(lin) => lin,
-        Err(kink) => {
-            return json!({ "scenario": name, "control": control, "function": function,
-                           "potential": potential, "note": linearisation::kink_note(&kink) });
-        }
-    };
-    let m = lin.model();
-    let st = continuous::stability(m);
-    let ss = integrator::stability(scheme, m, dt);
-    let cont = continuous::stationary(m);
-    let disc = integrator::stationary(scheme, m, dt);
-    // The largest stable δt of each scheme (of the linearisation for a nonlinear model).
-    let limits_dt: serde_json::Map<String, Value> = Integrator::ALL
-        .iter()
-        .map(|&i| {
-            let limit = integrator::stability_limit(i, m);
-            (i.name().to_string(), json!(limit))
-        })
-        .collect();
-    let criterion = match st.criterion {
-        Criterion::ExactCondition => "exact closed-loop condition (Frank's criterion, every j)",
-        Criterion::Eigenvalues => "eigenvalues of the modes j >= 1",
-        Criterion::NoLinearisation => "none: V has a kink at the uniform gap",
-    };
-    let limits = |x: &phcf_theory::Stationary| {
-        json!({
-            "mean_speed": x.mean_speed,
-            "mean_speed_variance": x.mean_speed_variance,
-            "speed_variance": x.speed_variance,
-            "gap_variance": x.gap_variance,
-            "vehicle_speed_variance": x.vehicle_speed_variance,
-            "speed_deviation_variance": x.relative_speed_variance,
-            "vehicle_gap_variance": x.vehicle_gap_variance,
-            "energy": x.energy,
-        })
-    };
-    let (time_gap, vehicle_length) = match m.control() {
-        Control::ClosedLoop { time_gap, vehicle_length, .. } => {
-            (Some(time_gap), Some(vehicle_length))
-        }
-        _ => (None, None),
-    };
-    let dominant = waves::dominant(m);
-    let waves: Vec<Value> = waves::per_mode(m)
-        .iter()
-        .map(|w| {
-            json!({ "mode": w.mode, "speed": w.speed, "re_lambda": w.lambda.re,
-                         "im_lambda": w.lambda.im })
-        })
-        .collect();
-    json!({
-        "scenario": name,
-        "control": control,
-        "function": function,
-        "potential": potential,
-        "kind": { "continuous": lin.continuous().name(), "scheme": lin.integrator().name() },
-        "linearisation": {
-            "gap": lin.gap(),
-            "curvature": lin.curvature(),
-            "speed": lin.speed(),
-            "slope": lin.slope(),
-            "control": m.control().kind(),
-            "alpha": m.alpha(),
-            "time_gap": time_gap,
-            "vehicle_length": vehicle_length,
-        },
-        "stable": st.stable,
-        "criterion": criterion,
-        "margin": st.margin,
-        "worst_mode": st.worst_mode,
-        "max_re_lambda": st.max_re_lambda,
-        "sufficient_condition": st.sufficient.map(|c| json!({
-            "gamma_T_plus_2_alpha_T_squared": c.value, "holds": c.holds })),
-        "mean_speed_converges": st.mean_speed_converges,
-        "speed_variance_growth_rate": if st.stable { 0.0 } else { 2.0 * st.max_re_lambda },
-        "waves": {
-            "dominant_mode": dominant.mode,
-            "dominant_speed": dominant.speed,
-            "long_wave_speed": waves::long_wave_speed(m),
-            "modes": waves,
-        },
-        "stability_limit": limits_dt,
-        "scheme": {
-            "name": scheme.name(),
-            "dt": dt,
-            "stable": ss.stable,
-            "growth_rate_of_modes": ss.growth_rate,
-            "speed_variance_growth_rate": if ss.stable { 0.0 } else { 2.0 * ss.growth_rate },
-            "limits": limits(&disc),
-        },
-        "limits": limits(&cont),
-        "mean_speed_diffusion": if m.gamma() == 0.0 {
-            Some(m.sigma() * m.sigma() / m.vehicles() as f64) } else { None },
-    })
-}
+use phcf_core::Integrator;
+use serde_json::Value;
 
 /// Prints the theory as a readable table.
 pub(crate) fn print_table(v: &Value) {
@@ -228,7 +118,10 @@ pub(crate) fn print_limits(header: &str, left: &str, right: &str, c: &Value, d: 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use phcf_core::{Control, Model};
     use phcf_core::{Potential, SpeedFunction};
+    use phcf_output::theory_report::model_json;
+    use serde_json::json;
 
     #[test]
     fn the_linear_model_is_exact_with_the_waves_of_fig3() {

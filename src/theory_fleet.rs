@@ -3,109 +3,10 @@
 //! and the limit law (phcf_theory::mixed). Beyond phcf_theory::mixed::DENSE_LIMIT vehicles the
 //! dense theory is not computed and a note says so; the equilibrium is (it is O(N)).
 
-use crate::theory_cmd::{cell, print_limits, text};
-use phcf_core::{Fleet, Model, ParamError};
-use phcf_theory::mixed::{Clock, DENSE_LIMIT, MixedError, Ring};
-use serde_json::{Value, json};
+//! The JSON comes from `phcf_output::theory_report::fleet_json`; this file prints it.
 
-/// The theory of `fleet` on the ring of `model`, as JSON; `dt` is the paper's scheme's step,
-/// `speed` the initial speed (the speed of a fleet without any control).
-///
-/// # Errors
-/// The fleet has no uniform-speed equilibrium (the scenario's exit 2).
-pub(crate) fn fleet_json(
-    name: &str,
-    model: &Model,
-    fleet: &Fleet,
-    dt: f64,
-    speed: Option<f64>,
-) -> Result<Value, ParamError> {
-    let n = model.vehicles();
-    let eq = phcf_core::Equilibrium::of(model, fleet, speed)?;
-    let classes: Vec<Value> = fleet
-        .classes()
-        .iter()
-        .enumerate()
-        .map(|(c, class)| {
-            let members: Vec<usize> = fleet.members(c).collect();
-            let gaps: Vec<f64> = members.iter().map(|&i| eq.gaps()[i]).collect();
-            let (lo, hi) = gaps
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &g| (a.min(g), b.max(g)));
-            let first = members.first().map(|&i| fleet.vehicles()[i]);
-            json!({
-                "class": class,
-                "count": members.len(),
-                "control": first.map(|v| v.control.kind()),
-                "function": first.and_then(|v| v.control.function_name()),
-                "gap_mean": if gaps.is_empty() { None } else {
-                    Some(gaps.iter().sum::<f64>() / gaps.len() as f64) },
-                "gap_min": (!gaps.is_empty()).then_some(lo),
-                "gap_max": (!gaps.is_empty()).then_some(hi),
-            })
-        })
-        .collect();
-    let mut v = json!({
-        "scenario": name,
-        "fleet": true,
-        "vehicles": n,
-        "equilibrium": { "speed": eq.speed(), "classes": classes },
-    });
-    if n > DENSE_LIMIT {
-        v["note"] = json!(format!(
-            "the dense theory of a mixed ring is computed up to N = {DENSE_LIMIT}; this ring has \
-             N = {n}: equilibrium only"
-        ));
-        return Ok(v);
-    }
-    let ring = match Ring::of(model, fleet, speed) {
-        Ok(ring) => ring,
-        Err(MixedError::Equilibrium(e)) => return Err(e),
-        Err(kink) => {
-            v["note"] = json!(kink.to_string());
-            return Ok(v);
-        }
-    };
-    let s = ring.spectrum();
-    let limits = |x: &phcf_theory::Stationary| {
-        json!({
-            "mean_speed": x.mean_speed,
-            "mean_speed_variance": x.mean_speed_variance,
-            "speed_variance": x.speed_variance,
-            "gap_variance": x.gap_variance,
-            "vehicle_speed_variance": x.vehicle_speed_variance,
-            "speed_deviation_variance": x.relative_speed_variance,
-            "vehicle_gap_variance": x.vehicle_gap_variance,
-            "energy": x.energy,
-        })
-    };
-    let weights: Vec<Value> = s
-        .weights
-        .iter()
-        .map(|w| {
-            json!({ "class": w.class, "count": w.count, "share": w.share,
-                         "per_vehicle": w.per_vehicle })
-        })
-        .collect();
-    let radius = ring.scheme_radius(dt);
-    v["kind"] = json!({ "continuous": ring.continuous().name(), "scheme": ring.scheme().name() });
-    v["equilibrium"]["gaps"] = json!(eq.gaps());
-    v["stable"] = json!(s.stable);
-    v["marginal"] = json!(s.marginal);
-    v["max_re_lambda"] = json!(s.max_re_lambda);
-    v["worst_eigenvalue"] = json!({ "re": s.worst.re, "im": s.worst.im });
-    v["worst_mode_weights"] = json!(weights);
-    v["mean_speed_converges"] = json!(ring.controlled());
-    v["scheme"] = json!({
-        "name": "euler-maruyama",
-        "dt": dt,
-        "spectral_radius": radius,
-        "stable": radius < 1.0,
-        "limits": limits(&ring.stationary(Clock::EulerMaruyama { dt })),
-    });
-    v["limits"] = limits(&ring.stationary(Clock::Continuous));
-    Ok(v)
-}
+use crate::theory_cmd::{cell, print_limits, text};
+use serde_json::{Value, json};
 
 /// Prints the fleet theory as a readable table.
 pub(crate) fn print_fleet_table(v: &Value) {
@@ -174,6 +75,9 @@ pub(crate) fn print_fleet_table(v: &Value) {
 mod tests {
     use super::*;
     use phcf_core::{Control, SpeedFunction, Vehicle};
+    use phcf_core::{Fleet, Model};
+    use phcf_output::theory_report::fleet_json;
+    use phcf_theory::mixed::DENSE_LIMIT;
 
     /// 20 Bando humans and 2 linear controlled vehicles: the equilibrium per class, a verdict,
     /// class weights that add up to 1, limits of both clocks when stable.

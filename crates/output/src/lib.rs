@@ -55,6 +55,7 @@ pub mod sweep;
 mod table;
 #[cfg(test)]
 mod tests;
+pub mod theory_report;
 pub mod warnings;
 pub mod work;
 mod writer;

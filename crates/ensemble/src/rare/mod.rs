@@ -6,9 +6,10 @@
 //! coordinate ξ), `path.rs` (a path as its own segment on the AMS stream family, watched at
 //! every step; the branch point recomputed from the stream), `ams.rs` (one run of the
 //! generalised AMS of Bréhier et al. 2016), `runs.rs` (R runs: the estimate, its SE and
-//! confidence interval, the costs).
+//! confidence interval, the costs), `applies.rs` (which models and events a problem applies to).
 
 mod ams;
+mod applies;
 mod event;
 mod path;
 mod runs;
@@ -16,6 +17,7 @@ mod runs;
 mod tests;
 
 pub use ams::{Level, Problem, RunResult};
+pub use applies::applies;
 pub use event::{EVENTS, Event, Score, Watch};
 pub use path::Dynamics;
 pub use runs::{Estimate, Z95, run_all};
