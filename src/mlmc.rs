@@ -18,7 +18,7 @@ use phcf_output::{
     mlmc_table, write_table,
 };
 use phcf_scenario::Scenario;
-use serde_json::{Value, json};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// The name of the per-ε file.
@@ -154,27 +154,6 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
     Ok(Plan { scenario: s, problem, dt0_source, p0, opts, threads, dir })
 }
 
-fn level_json(r: &MlmcLevel) -> Value {
-    json!({
-        "epsilon": r.epsilon, "level": r.level, "dt": r.dt, "samples": r.sums.samples,
-        "mean_diff": r.sums.mean_diff(), "var_diff": r.sums.var_diff(),
-        "mean_fine": r.sums.mean_fine(), "var_fine": r.sums.var_fine(),
-        "kurtosis": r.sums.kurtosis(), "check": r.check, "cost": r.sums.cost_per_sample(),
-    })
-}
-
-fn summary_json(p: &Problem, r: &MlmcSummary) -> Value {
-    let e = r.estimate;
-    json!({
-        "quantity": p.quantity().name(), "epsilon": e.epsilon, "estimate": e.estimate,
-        "std_error": e.std_error, "theory": r.theory, "z": r.z(),
-        "theory_kind": r.theory.map(|_| "exact"), "bias": e.bias, "levels": e.finest() + 1,
-        "dt_finest": p.dt(e.finest()), "mlmc_cost": e.cost(), "std_cost": r.std_cost,
-        "saving": r.std_cost / e.cost() as f64, "alpha": e.alpha, "beta": e.beta,
-        "gamma": e.gamma, "reached_max_level": e.reached_max_level,
-    })
-}
-
 fn print_levels(rows: &[&MlmcLevel]) {
     println!(
         " {:>2} {:>12} {:>12} {:>11} {:>11} {:>9} {:>7} {:>10} {:>11}",
@@ -253,8 +232,8 @@ pub(crate) fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
                     "samples": r.samples, "alpha": r.alpha, "beta": r.beta, "gamma": r.gamma,
                     "warnings": warn,
                 })),
-                "levels": levels.iter().map(level_json).collect::<Vec<_>>(),
-                "summary": summary.iter().map(|r| summary_json(&p, r)).collect::<Vec<_>>(),
+                "levels": levels.iter().map(MlmcLevel::json).collect::<Vec<_>>(),
+                "summary": summary.iter().map(|r| r.json(&p)).collect::<Vec<_>>(),
                 "out": dir.display().to_string(),
             });
             println!("{}", serde_json::to_string_pretty(&v).expect("json"));

@@ -3,6 +3,7 @@
 
 use crate::{Column, Table};
 use phcf_ensemble::mlmc::{Estimate, LevelSums, Options, Problem, TestReport, consistency};
+use serde_json::json;
 
 /// The name of the per-level file of `phcf mlmc`.
 pub const MLMC_FILE: &str = "mlmc.parquet";
@@ -159,4 +160,33 @@ pub fn mlmc_summary_table(p: &Problem, rows: &[MlmcSummary]) -> Table {
         .with("alpha", f(&|r| r.estimate.alpha))
         .with("beta", f(&|r| r.estimate.beta))
         .with("gamma", f(&|r| r.estimate.gamma))
+}
+
+impl MlmcLevel {
+    /// The row as the JSON of `phcf mlmc --format json`.
+    pub fn json(&self) -> serde_json::Value {
+        let r = self;
+        json!({
+            "epsilon": r.epsilon, "level": r.level, "dt": r.dt, "samples": r.sums.samples,
+            "mean_diff": r.sums.mean_diff(), "var_diff": r.sums.var_diff(),
+            "mean_fine": r.sums.mean_fine(), "var_fine": r.sums.var_fine(),
+            "kurtosis": r.sums.kurtosis(), "check": r.check, "cost": r.sums.cost_per_sample(),
+        })
+    }
+}
+
+impl MlmcSummary<'_> {
+    /// The row as the JSON of `phcf mlmc --format json`.
+    pub fn json(&self, p: &Problem) -> serde_json::Value {
+        let r = self;
+        let e = r.estimate;
+        json!({
+            "quantity": p.quantity().name(), "epsilon": e.epsilon, "estimate": e.estimate,
+            "std_error": e.std_error, "theory": r.theory, "z": r.z(),
+            "theory_kind": r.theory.map(|_| "exact"), "bias": e.bias, "levels": e.finest() + 1,
+            "dt_finest": p.dt(e.finest()), "mlmc_cost": e.cost(), "std_cost": r.std_cost,
+            "saving": r.std_cost / e.cost() as f64, "alpha": e.alpha, "beta": e.beta,
+            "gamma": e.gamma, "reached_max_level": e.reached_max_level,
+        })
+    }
 }
