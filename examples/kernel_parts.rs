@@ -2,7 +2,9 @@
 //! instruction set of this machine: the normals alone (`ReplicaGroup::normals`: Philox words,
 //! the ziggurat's common case, the redone lanes), the kernel alone (`ReplicaGroup::step_with`
 //! with fixed normals), the whole step (`ReplicaGroup::advance`) and BAOAB's
-//! (`BaoabGroup::advance`, δt = 0.001), on the closed-loop ring of Fig. 3 at density
+//! (`BaoabGroup::advance`, δt = 0.001), and the normals through the whole ring's rows instead
+//! of the AVX-512F window of long rings (`whole`; the same as `normals` where no window is
+//! used), on the closed-loop ring of Fig. 3 at density
 //! L/N = 7.05 for each N given (default 20 1000).
 //!
 //! Each figure is the smallest of 15 repetitions of about 2·10⁵ vehicle-steps per lane group,
@@ -39,8 +41,8 @@ fn main() {
     let ns = if ns.is_empty() { vec![20, 1000] } else { ns };
     println!("ns per vehicle-step (thread CPU time, min of 15), one core");
     println!(
-        "{:>6} {:>9} {:>8} {:>8} {:>8} {:>8}",
-        "N", "isa", "normals", "kernel", "step", "baoab"
+        "{:>6} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "N", "isa", "normals", "kernel", "step", "baoab", "whole"
     );
     for n in ns {
         let control = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
@@ -79,6 +81,18 @@ fn main() {
                 },
                 units,
             );
+            // The AVX-512F normals through the whole ring's rows instead of a window.
+            let (mut g, mut k) = (group(), 0);
+            g.set_windowed(false);
+            let whole = min_ns(
+                || {
+                    for _ in 0..steps {
+                        black_box(g.normals(k));
+                        k += 1;
+                    }
+                },
+                units,
+            );
             let mut g = group();
             let step = min_ns(|| g.advance(&scheme, steps), units);
             let mut b = BaoabGroup::new(&model, &baoab, None, 1, 0, LANES).unwrap();
@@ -86,7 +100,7 @@ fn main() {
             let bstep = min_ns(|| b.advance(&baoab, steps), units);
             black_box((g.state(0), b.state(0)));
             println!(
-                "{n:>6} {:>9} {normals:>8.3} {kernel:>8.3} {step:>8.3} {bstep:>8.3}",
+                "{n:>6} {:>9} {normals:>8.3} {kernel:>8.3} {step:>8.3} {bstep:>8.3} {whole:>8.3}",
                 isa.name()
             );
         }

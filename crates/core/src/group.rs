@@ -186,6 +186,27 @@ impl ReplicaGroup {
         self.normals.normals(step)
     }
 
+    /// Whether the AVX-512F draw goes through a window of rows (the default on rings of 8192
+    /// vehicles and more: `WINDOW_FROM` in rng/lanes.rs) or through the whole ring's rows: the
+    /// same values either way; for the benchmarks that compare the two
+    /// (`examples/kernel_parts.rs`).
+    #[doc(hidden)]
+    pub fn set_windowed(&mut self, windowed: bool) {
+        #[cfg(target_arch = "x86_64")]
+        self.normals.set_window(windowed.then_some(crate::rng::lanes::WINDOW));
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = windowed;
+    }
+
+    /// [`Self::normals`] into `out` (`[vehicle][lane]`), without the copy where the draw can
+    /// write there directly (a long ring's windowed AVX-512F draw).
+    ///
+    /// # Panics
+    /// If `out` does not have one row per vehicle.
+    pub fn normals_into(&mut self, step: u64, out: &mut [[f64; LANES]]) {
+        self.normals.normals_into(step, out);
+    }
+
     /// Advances the state of every lane by one step of `scheme` with the normals `xi`
     /// (`[vehicle][lane]`) instead of the group's own, as [`EulerMaruyama::step`] does for one
     /// replica, and returns the smallest new gap of every lane; the streams and the collision

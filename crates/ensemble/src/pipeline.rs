@@ -20,8 +20,8 @@
 //! cost) spread over them with no barrier between steps.
 
 use phcf_core::{CollisionWatch, EulerMaruyama, LANES, ReplicaGroup};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, TryLockError};
 
 /// The tasks that draw normals ahead of the kernel during an advance (beside the kernel's own
 /// thread, which draws too when it would wait): two keep up with the kernel.
@@ -115,11 +115,10 @@ impl<'a> PipedGroup<'a> {
             let pool = || streams.lock().unwrap_or_else(|e| e.into_inner());
             // Every copy draws the same normals (they depend on the step only).
             let mut g = pool().pop().unwrap_or_else(|| template.clone());
-            // Drawn before the slot is locked: the kernel, waiting for step k, checks the slot
-            // and draws other steps meanwhile instead of blocking on the lock.
-            let xi = g.normals(k);
+            // Drawn into the slot while it is locked (no copy): the kernel, waiting for step
+            // k, finds the slot locked and draws other steps meanwhile instead of blocking.
             let mut slot = slots[(k % ring) as usize].lock().unwrap_or_else(|e| e.into_inner());
-            slot.rows.copy_from_slice(xi);
+            g.normals_into(k, &mut slot.rows);
             slot.step = k;
             drop(slot);
             pool().push(g);
@@ -138,11 +137,13 @@ impl<'a> PipedGroup<'a> {
             }
             for k in begin..end {
                 let min_gap = loop {
-                    let slot = slots[(k % ring) as usize].lock().unwrap_or_else(|e| e.into_inner());
-                    if slot.step == k {
+                    // Locked: a producer is drawing step k into it (no other step can be
+                    // claimed for this slot before step k is done).
+                    if let Some(slot) = try_lock(&slots[(k % ring) as usize])
+                        && slot.step == k
+                    {
                         break group.step_with(scheme, &slot.rows);
                     }
-                    drop(slot);
                     // Not drawn yet: draw the next unclaimed step (k itself: straight into the
                     // kernel), else wait for the producer that draws k.
                     match claim() {
@@ -158,6 +159,15 @@ impl<'a> PipedGroup<'a> {
             }
         });
         *step = end;
+    }
+}
+
+/// The slot's lock if it is free (a poisoned lock's data is still the slot's).
+fn try_lock(slot: &Mutex<Slot>) -> Option<std::sync::MutexGuard<'_, Slot>> {
+    match slot.try_lock() {
+        Ok(s) => Some(s),
+        Err(TryLockError::Poisoned(e)) => Some(e.into_inner()),
+        Err(TryLockError::WouldBlock) => None,
     }
 }
 

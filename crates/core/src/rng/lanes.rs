@@ -17,6 +17,16 @@ use crate::rows::{LANES, Lanes, Rows};
 use crate::simd::Real;
 use rand_core::{Infallible, TryRng};
 
+#[cfg(target_arch = "x86_64")]
+mod window;
+#[cfg(target_arch = "x86_64")]
+pub(crate) use window::WINDOW;
+
+/// The rings from which the AVX-512F draw goes through a [`window::Window`] of rows instead of
+/// the whole ring's rows (the same values; see `window.rs` and BENCHMARKS.md).
+#[cfg(target_arch = "x86_64")]
+pub(crate) const WINDOW_FROM: usize = 8192;
+
 /// The AVX-512F Philox computes up to this many block indices through the rounds together (2
 /// and 8 were slower, 6 the same on the machine measured: see BENCHMARKS.md).
 #[cfg(target_arch = "x86_64")]
@@ -54,6 +64,9 @@ pub(crate) struct LaneNormals {
     isa: Isa,
     /// The law of the increments.
     noise: Noise,
+    /// The window of the AVX-512F draw of a long ring ([`WINDOW_FROM`]).
+    #[cfg(target_arch = "x86_64")]
+    window: Option<Box<window::Window>>,
 }
 
 impl LaneNormals {
@@ -79,7 +92,18 @@ impl LaneNormals {
             passed: vec![0; n],
             isa: Isa::current(),
             noise: Noise::Gaussian,
+            #[cfg(target_arch = "x86_64")]
+            window: (n
+                >= std::env::var("TMPWF").ok().and_then(|v| v.parse().ok()).unwrap_or(WINDOW_FROM))
+            .then(|| Box::new(window::Window::new(window::WINDOW))),
         }
+    }
+
+    /// Draws through a window of `rows` rows (a power of two ≥ 32) with AVX-512F, or
+    /// (`None`) through the whole ring's rows: the same values either way.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn set_window(&mut self, rows: Option<usize>) {
+        self.window = rows.map(|r| Box::new(window::Window::new(r)));
     }
 
     /// Draws the increments of `noise` from now on ([`Noise::Gaussian`]: the normals).
@@ -176,6 +200,27 @@ impl LaneNormals {
             _ => unsafe { <f64 as LaneDraw>::draw(self, step) },
         }
         &self.xi
+    }
+
+    /// [`Self::normals`] into `out` (one row per vehicle): drawn there directly by the
+    /// windowed AVX-512F draw of a long ring, else copied from the group's rows.
+    ///
+    /// # Panics
+    /// If `out` does not have one row per vehicle.
+    pub(crate) fn normals_into(&mut self, step: u64, out: &mut [Lanes]) {
+        assert_eq!(out.len(), self.xi.len(), "one row of normals per vehicle");
+        #[cfg(target_arch = "x86_64")]
+        if let (Isa::Avx512, true, Some(window)) =
+            (self.isa, self.noise.is_gaussian(), self.window.as_deref_mut())
+        {
+            self.step = step;
+            let at =
+                window::Step { step, key: self.key, keys: &self.keys, replicas: self.replicas };
+            // SAFETY: `self.isa` is supported on this machine (the field's invariant), and
+            // `Isa::Avx512` guarantees AVX-512F.
+            return unsafe { window::draw_avx512(at, window, out) };
+        }
+        out.copy_from_slice(self.normals(step));
     }
 
     /// The counter words of block `b` of every lane at the current step, as 64-bit columns.
@@ -412,6 +457,11 @@ mod x86 {
                 if let Some(blocks) = n.discrete_blocks() {
                     words_avx512(n, DISCRETE_NOISE_TAG, blocks);
                     return discrete_rows_avx512(n);
+                }
+                let LaneNormals { window, xi, keys, key, replicas, .. } = n;
+                if let Some(window) = window {
+                    let at = super::window::Step { step, key: *key, keys, replicas: *replicas };
+                    return super::window::draw_avx512(at, window, xi);
                 }
                 let all = words_and_draw_avx512(n);
                 redo_avx512(n, all, REDO_GATHER_RATIO);
@@ -901,6 +951,54 @@ mod tests {
         }
         // About 1.2 % of first words fail the test; the redo path was exercised.
         assert!(slow > total / 200, "{slow} rejected words of {total}");
+    }
+
+    /// The AVX-512F draw through a window of rows gives the lanes' streams, as the whole-ring
+    /// draw does: windows from 32 rows (a lane far ahead of the others then draws alone past
+    /// the window, and the window wraps many times a step) to the default, rings below and
+    /// above a window, every lane count, steps past 2³².
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_windowed_draw_is_the_streams() {
+        if !Isa::Avx512.is_supported() {
+            eprintln!("lanes: no AVX-512F on this host, the windowed draw not checked");
+            return;
+        }
+        for (n, lanes, rows) in [
+            (1000, 8, 32),
+            (5000, 8, 32),
+            (5000, 3, 64),
+            (200, 8, 256),
+            (20_000, 8, window::WINDOW),
+            (3001, 5, 128),
+        ] {
+            let mut g = LaneNormals::new(0xfeed, 40, lanes, n);
+            g.set_isa(Isa::Avx512);
+            g.set_window(Some(rows));
+            let mut whole = LaneNormals::new(0xfeed, 40, lanes, n);
+            whole.set_isa(Isa::Avx512);
+            whole.set_window(None);
+            let mut xi = vec![0.0; n];
+            for step in (0..6).chain([1 << 32, u64::MAX - 1]) {
+                // The live lanes only: the whole-ring draw leaves the others' redo undone.
+                let rows_of = |g: &mut LaneNormals| -> Vec<Vec<u64>> {
+                    g.normals(step)
+                        .iter()
+                        .map(|r| r[..lanes].iter().map(|x| x.to_bits()).collect())
+                        .collect()
+                };
+                let got = rows_of(&mut g);
+                assert!(got == rows_of(&mut whole), "N {n}, window {rows}, step {step}");
+                for l in 0..lanes {
+                    let mut s = ReplicaStream::new(0xfeed, 40 + l as u32);
+                    s.seek(step);
+                    s.fill_step(&mut xi);
+                    let col: Vec<u64> = got.iter().map(|r| r[l]).collect();
+                    let want: Vec<u64> = xi.iter().map(|x| x.to_bits()).collect();
+                    assert!(col == want, "N {n}, window {rows}, lane {l}, step {step}");
+                }
+            }
+        }
     }
 
     /// The discrete increments of the lanes are those of `ReplicaStream::with_noise` (the
