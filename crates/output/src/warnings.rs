@@ -90,8 +90,8 @@ fn linearised_instability(
 /// (phcf-theory's `stability_limit`, of the linearisation for a nonlinear model), if any.
 pub fn step_size(s: &Scenario) -> Option<String> {
     let linear = s.model.linearised().ok()?;
-    let limit = phcf_theory::integrator::stability_limit(s.integrator, &linear)?;
     let dt = s.grid.dt();
+    let limit = phcf_theory::integrator::stability_limit_below(s.integrator, &linear, dt)?;
     (dt > limit).then(|| {
         format!(
             "time.dt = {dt} is beyond the stability limit of the {} scheme for this model \

@@ -166,36 +166,56 @@ fn checked(a: Complex<f64>, b: Complex<f64>) -> bool {
 /// unstable (or no mode is checked and γ = 0, so that there is nothing to keep);
 /// `Some(0.0)` when every δt down to the smallest positive f64 is unstable.
 pub fn stability_limit(integrator: Integrator, model: &Model) -> Option<f64> {
+    stability_limit_below(integrator, model, f64::INFINITY)
+}
+
+/// [`stability_limit`] when `dt` is beyond it (`dt > limit`), else `None`: the same scan and
+/// bisection, stopped as soon as a stable step reaches `dt` (the limit found is never below a
+/// stable step of the scan), so that a stable `dt` costs the scan up to `dt` only — the
+/// warning of a run needs no more (on a ring of 10⁵ vehicles at δt = 10⁻³: 47 steps of the
+/// scan instead of about 230, each the eigenvalues of every mode).
+pub fn stability_limit_below(integrator: Integrator, model: &Model, dt: f64) -> Option<f64> {
     if integrator == Integrator::Exact {
         return None; // exact at every step
     }
     let chars = map_modes(model.vehicles(), |j| characteristic(model, j));
     let bounded: Vec<usize> =
         (1..model.vehicles()).filter(|&j| checked(chars[j].0, chars[j].1)).collect();
-    first_failure(|dt| keeps_stable_modes(integrator, model, dt, &bounded, &chars))
+    first_failure_below(|dt| keeps_stable_modes(integrator, model, dt, &bounded, &chars), dt)
 }
 
 /// The smallest δt > 0 at which `ok` fails: a geometric scan from 10⁻⁴ by factors 1.05, then a
 /// bisection to a relative 10⁻¹⁰; when `ok` fails at 10⁻⁴ already, δt is halved until `ok`
 /// holds and the scan starts there (`Some(0.0)` if it never holds down to the smallest
 /// subnormal). `None` when `ok` holds up to 10⁴.
-pub(crate) fn first_failure(ok: impl Fn(f64) -> bool) -> Option<f64> {
+#[cfg(test)]
+fn first_failure(ok: impl Fn(f64) -> bool) -> Option<f64> {
+    first_failure_below(ok, f64::INFINITY)
+}
+
+/// [`first_failure`] when it is below `cap`, else `None`, found with the same calls of `ok` up
+/// to the first δt ≥ `cap` at which `ok` holds: the result is never below such a δt (`lo` only
+/// grows), so the search stops there.
+fn first_failure_below(ok: impl Fn(f64) -> bool, cap: f64) -> Option<f64> {
+    let below = |lo: f64| (lo < cap).then_some(lo);
     let mut lo = 1e-4;
     if !ok(lo) {
         // Stiff: halve down to a stable δt (at most ~1000 halvings to the smallest subnormal).
         loop {
             lo *= 0.5;
             if lo == 0.0 {
-                return Some(0.0);
+                return below(0.0);
             }
             if ok(lo) {
                 break;
             }
         }
     }
+    below(lo)?;
     let mut hi = lo;
     while ok(hi) {
         lo = hi;
+        below(lo)?;
         hi *= 1.05;
         if hi > 1e4 {
             return None;
@@ -206,9 +226,14 @@ pub(crate) fn first_failure(ok: impl Fn(f64) -> bool) -> Option<f64> {
         if mid <= lo || mid >= hi {
             break; // adjacent floats (subnormal δt)
         }
-        if ok(mid) { lo = mid } else { hi = mid }
+        if ok(mid) {
+            lo = mid;
+            below(lo)?;
+        } else {
+            hi = mid
+        }
     }
-    Some(lo)
+    below(lo)
 }
 
 #[cfg(test)]
@@ -245,6 +270,33 @@ mod tests {
                 assert!(!s(1.01 * limit).converges(), "{integrator:?} {m:?} above {limit}");
             }
         }
+    }
+
+    /// The limit stopped at a step is the limit when the step is beyond it, and nothing when
+    /// it is not: steps far below, just below, at, just above and far above the limit, for
+    /// both integrators, stable models, a stiff control (halving below 10⁻⁴) and a model
+    /// without a limit; `cap` = ∞ is `first_failure` itself.
+    #[test]
+    fn the_limit_stopped_at_a_step_decides_as_the_whole_limit() {
+        let stiff =
+            Model::new(6, 42.0, 0.5, 0.0, 1.0, Control::open_loop(1e5, 2.0).unwrap()).unwrap();
+        let mut ms = models(8);
+        ms.push(stiff);
+        ms.push(Model::new(6, 30.0, 0.8, 0.0, 1.0, Control::None).unwrap());
+        let mut decided = [0; 2];
+        for m in &ms {
+            for integrator in [Integrator::EulerMaruyama, Integrator::Baoab] {
+                let whole = stability_limit(integrator, m);
+                let l = whole.unwrap_or(1.0);
+                for dt in [1e-9, 1e-5, 1e-4, 0.5 * l, 0.999 * l, l, 1.001 * l, 3.0 * l, 1e5] {
+                    let want = whole.filter(|&limit| dt > limit);
+                    let got = stability_limit_below(integrator, m, dt);
+                    assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "{m:?} {dt}");
+                    decided[usize::from(want.is_some())] += 1;
+                }
+            }
+        }
+        assert!(decided[0] > 10 && decided[1] > 10, "both verdicts: {decided:?}");
     }
 
     /// `stability_limit` as it was: the same scan and bisection ([`first_failure`]) with the whole
