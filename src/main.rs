@@ -14,7 +14,6 @@ mod run;
 mod scenario_args;
 mod shard;
 mod sweep;
-mod sweep_merge;
 mod theory_cmd;
 mod theory_fleet;
 

@@ -2,7 +2,7 @@
 //! by phcf-plot; this prints what was written and maps its errors to the exit codes.
 
 use crate::fail::Fail;
-use phcf_plot::{ErrorKind, Figure, PlotError, SweepEngine};
+use phcf_plot::{ErrorKind, Figure, PlotError};
 use std::path::PathBuf;
 
 /// The arguments of `phcf plot`.
@@ -37,7 +37,7 @@ pub fn plot(args: PlotArgs) -> Result<(), Fail> {
     let out = args.out.unwrap_or_else(|| args.dir.clone());
     let (written, not_drawn) = if phcf_plot::is_sweep(&args.dir) {
         let quantity = args.quantity.as_deref().unwrap_or(phcf_plot::DEFAULT_QUANTITY);
-        (phcf_plot::stability_diagram(&args.dir, &out, quantity, SWEEP)?, Vec::new())
+        (phcf_plot::stability_diagram(&args.dir, &out, quantity)?, Vec::new())
     } else {
         let drawn = phcf_plot::run_figures(&args.dir, &out, args.replica, &args.figures)?;
         (drawn.written, drawn.not_drawn)
@@ -50,12 +50,6 @@ pub fn plot(args: PlotArgs) -> Result<(), Fail> {
     }
     Ok(())
 }
-
-/// The sweep engine's points, for the diagram's theory between the cells.
-const SWEEP: SweepEngine = SweepEngine {
-    set: |key, x| format!("{key}={}", phcf_ensemble::studies::grid::format_value(x)),
-    ensemble: |s| crate::results::ensemble(s, 0, false),
-};
 
 impl From<PlotError> for Fail {
     fn from(e: PlotError) -> Fail {

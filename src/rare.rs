@@ -9,24 +9,20 @@
 use crate::Format;
 use crate::fail::{Fail, bad_input};
 use crate::results::metadata;
-use phcf_core::{Control, Integrator};
 use phcf_ensemble::rare::{
-    Dynamics, Estimate, Event, Problem, RunResult, Score, Watch, applies, run_all,
+    DEFAULT_REPLICAS, Dynamics, Estimate, Event, Problem, RunResult, Score, TooManySteps, applies,
+    counts, run_all, steps, theory,
 };
+use phcf_output::work::study_folder;
 use phcf_output::{
-    LEVELS_FILE, RARE_FILE, RareTheory, levels_table, rare_metadata, rare_summary_table,
+    LEVELS_FILE, RARE_FILE, RareTheory, levels_table, rare_json, rare_metadata, rare_summary_table,
     rare_table, write_table,
 };
 use phcf_scenario::Scenario;
-use phcf_theory::first_passage::Ar1;
-use serde_json::json;
 use std::path::PathBuf;
 
 /// The name of the summary file.
 const SUMMARY_FILE: &str = "summary.parquet";
-
-/// The largest quadrature of the theory computed (multiplications; about a minute).
-const THEORY_BUDGET: f64 = 1e11;
 
 /// The arguments of `phcf rare`.
 #[derive(clap::Args)]
@@ -69,9 +65,6 @@ pub(crate) struct RareArgs {
     quiet: bool,
 }
 
-/// The default n.
-const DEFAULT_REPLICAS: u64 = 100;
-
 /// What was validated before any work.
 struct Plan {
     scenario: Scenario,
@@ -85,77 +78,24 @@ fn plan(args: &RareArgs) -> Result<Plan, Fail> {
     let threads = args.ensemble.common.threads()?;
     let seed: Vec<String> = args.ensemble.common.seed_set().into_iter().collect();
     let s = args.overrides.load(&args.scenario, &seed)?;
-    let event = Event::parse(&args.event).map_err(|e| bad_input(e.to_string()))?;
-    let score = Score::parse(&args.score).map_err(|e| bad_input(e.to_string()))?;
+    let bad = |e: phcf_ensemble::EnsembleError| bad_input(e.to_string());
+    let event = Event::parse(&args.event).map_err(bad)?;
+    let score = Score::parse(&args.score).map_err(bad)?;
     let n = args.ensemble.replicas.unwrap_or(DEFAULT_REPLICAS);
-    if !(2..=u64::from(u32::MAX)).contains(&n) {
-        return Err(bad_input(format!("--replicas {n}: n must be from 2 to 2^32 - 1")));
-    }
-    if args.kill < 1 || u64::from(args.kill) >= n {
-        return Err(bad_input(format!(
-            "--kill {}: k must be >= 1 and < n = --replicas {n}",
-            args.kill
-        )));
-    }
-    if args.runs < 2 {
-        return Err(bad_input(format!("--runs {}: must be >= 2 (for the SE)", args.runs)));
-    }
-    applies(&s.model, s.integrator, s.noise, s.fleet.as_ref())
-        .map_err(|e| bad_input(e.to_string()))?;
+    let replicas = counts(n, args.kill, args.runs).map_err(bad)?;
+    applies(&s.model, s.integrator, s.noise, s.fleet.as_ref()).map_err(bad)?;
     let dt = s.grid.dt();
     let time = args.time.unwrap_or(s.grid.horizon());
-    let steps = (time / dt).round();
-    if !(time.is_finite() && time > 0.0 && (1.0..4.0e9).contains(&steps))
-        || (steps * dt - time).abs() > 1e-9 * time
-    {
-        return Err(bad_input(format!(
-            "--time {time}: must be > 0 and a whole number of steps of time.dt = {dt} (< 2^32)"
-        )));
-    }
+    let steps = steps(time, dt).map_err(bad)?;
     let initial =
         crate::results::ensemble(&s, 0, false).start().map_err(|e| bad_input(e.to_string()))?;
-    event.applies(&s.model, &initial).map_err(|e| bad_input(e.to_string()))?;
-    let dynamics = Dynamics::with_score(s.model, s.integrator, dt, steps as u64, event, score)
+    event.applies(&s.model, &initial).map_err(bad)?;
+    let dynamics = Dynamics::with_score(s.model, s.integrator, dt, steps, event, score)
         .expect("the exact sampler is refused above");
-    let problem = Problem { dynamics, initial, replicas: n as u32, kill: args.kill, seed: s.seed };
-    let dir = args
-        .ensemble
-        .common
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-rare", s.name)));
-    if dir.is_file() {
-        return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
-    }
-    if dir.join(phcf_output::schema::TIMESERIES_FILE).exists() {
-        return Err(bad_input(format!(
-            "--out {}: holds the result of `phcf run` (its summary.parquet would be replaced); \
-             choose another folder",
-            dir.display()
-        )));
-    }
+    let problem = Problem { dynamics, initial, replicas, kill: args.kill, seed: s.seed };
+    let name = format!("{}-rare", s.name);
+    let dir = study_folder(args.ensemble.common.out.clone(), &name, true)?;
     Ok(Plan { scenario: s, problem, time, threads, dir })
-}
-
-/// The theory of the event, where phcf-theory has it: the first passage of the mean speed's
-/// exact AR(1) walk under the scheme (Euler–Maruyama with an affine control; BAOAB without
-/// control, where p̄ is the same random walk), by quadrature.
-fn theory(s: &Scenario, p: &Problem) -> Option<RareTheory> {
-    let e = p.dynamics.event();
-    let affine_baoab = matches!(s.model.control(), Control::None);
-    if e.watch != Watch::MeanSpeed || (s.integrator == Integrator::Baoab && !affine_baoab) {
-        return None;
-    }
-    let walk = Ar1::of_scheme(&s.model, s.grid.dt())?;
-    let walk = if e.below { Ar1 { b: -walk.b, ..walk } } else { walk };
-    let start = e.coordinate(&p.initial);
-    let steps = p.dynamics.steps();
-    if walk.exceedance_cost(start, e.target(), steps) > THEORY_BUDGET {
-        eprintln!("note: the theory's quadrature is skipped (too many steps: K = {steps})");
-        return None;
-    }
-    let value = walk.exceedance(start, e.target(), steps).probability;
-    Some(RareTheory { value, kind: "scheme" })
 }
 
 /// Runs `phcf rare`.
@@ -170,8 +110,12 @@ pub(crate) fn rare(args: RareArgs) -> Result<(), Fail> {
     bar.finish_and_clear();
     let n = s.model.vehicles();
     let est = Estimate::of(&results, n, p.dynamics.steps());
-    let th = phcf_ensemble::mlmc::with_threads(threads, || theory(&s, &p))
-        .map_err(|e| Fail::Run(e.to_string()))?;
+    let th = phcf_ensemble::mlmc::with_threads(threads, || theory(&p, s.integrator, s.grid.dt()))
+        .map_err(|e| Fail::Run(e.to_string()))?
+        .unwrap_or_else(|TooManySteps(steps)| {
+            eprintln!("note: the theory's quadrature is skipped (too many steps: K = {steps})");
+            None
+        });
     let mut meta = metadata(&s, "0/1");
     rare_metadata(&mut meta, &p, time, args.runs);
     std::fs::create_dir_all(&dir).map_err(|e| Fail::Io(format!("{}: {e}", dir.display())))?;
@@ -191,21 +135,7 @@ pub(crate) fn rare(args: RareArgs) -> Result<(), Fail> {
     let z = th.map(|t| (est.estimate - t.value) / est.std_error);
     match args.format {
         Format::Json => {
-            let v = json!({
-                "scenario": s.name, "event": p.dynamics.event().name(), "time": time,
-                "seed": s.seed, "score": p.dynamics.score().name(), "replicas": p.replicas, "kill": p.kill, "runs": est.runs,
-                "estimate": est.estimate, "std_error": est.std_error,
-                "relative_error": est.relative_error, "ci_low": est.ci_low,
-                "ci_high": est.ci_high, "mean_iterations": est.mean_iterations,
-                "extinct_runs": est.extinct, "cost": est.cost, "replay_cost": est.replay_cost,
-                "plain_mc_cost": est.plain_mc_cost, "theory": th.map(|t| t.value), "z": z,
-                "theory_kind": th.map(|t| t.kind), "cost_unit": "vehicle-steps",
-                "runs_detail": results.iter().map(|r| json!({
-                    "run": r.run, "estimate": r.estimate, "iterations": r.iterations(),
-                    "cost": r.steps * n as u64,
-                })).collect::<Vec<_>>(),
-                "out": dir.display().to_string(),
-            });
+            let v = rare_json(&s.name, &p, time, &est, th, &results, &dir);
             println!("{}", serde_json::to_string_pretty(&v).expect("json"));
         }
         Format::Table => print_report(&s, &p, time, &est, th, z, &dir),

@@ -1,30 +1,14 @@
 //! The results of a run, shared by `phcf run` and `phcf merge`: the ensemble and metadata of a
-//! scenario, the three result files and the tables on stdout.
+//! scenario (phcf-output's) and the tables on stdout.
 
 use crate::explain;
 use phcf_core::OBSERVABLES;
 use phcf_ensemble::{Accumulator, Ensemble, Predictions, summary};
 use phcf_output::number;
-use phcf_scenario::Scenario;
 use phcf_theory::TheoryKind;
 use std::path::Path;
 
-pub(crate) use phcf_output::run_metadata as metadata;
-
-/// The ensemble of a scenario.
-pub(crate) fn ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensemble {
-    Ensemble::new(s.model, s.grid, s.seed, s.replicas)
-        .expect("the scenario validates ensemble.replicas >= 1")
-        .with_initial_speed(s.initial_speed)
-        .with_perturbation(s.perturbation)
-        .with_collision_gap(s.collision_gap)
-        .with_stationary_from(s.stationary_from)
-        .with_trajectories(trajectories)
-        .with_per_replica(per_replica)
-        .with_integrator(s.integrator)
-        .with_noise(s.noise)
-        .with_fleet(s.fleet.clone())
-}
+pub(crate) use phcf_output::{run_ensemble as ensemble, run_metadata as metadata};
 
 /// The tables on stdout: the final-time ensemble mean ± SE of each observable, then the
 /// estimates beside theory; a warning line on stderr for each |z| > 4 and for divergence.

@@ -5,14 +5,9 @@
 //! shards in replica order, exactly as a single run does, so its files are bit-identical.
 
 use crate::fail::{Fail, bad_input};
-use crate::results::ensemble;
-use phcf_output::merge::{RUN_SAME, RunShard, differs, write_merged_run};
-use phcf_output::work::{Job, output_folder};
-use phcf_scenario::{self as scenario, Scenario};
 use std::path::{Path, PathBuf};
 
 pub(crate) use phcf_ensemble::studies::shard::Shard;
-use phcf_ensemble::studies::shard::{Gap, cover};
 
 /// Parses `--shard`: `I/N` (0 ≤ I < N) or `slurm` (SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN of
 /// SLURM_ARRAY_TASK_COUNT).
@@ -47,63 +42,19 @@ pub(crate) fn parse(text: &str) -> Result<Shard, Fail> {
     }
 }
 
-/// `phcf merge DIR… --out OUT`: checks the shards and writes the merged result.
+/// `phcf merge DIR… --out OUT`: the shards of a run or, if any folder holds a sweep, of a
+/// sweep, checked and merged by phcf-output.
 pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
     if dirs.is_empty() {
         return Err(bad_input("phcf merge: give the shard folders to merge"));
     }
     if dirs.iter().any(|d| d.join(phcf_output::sweep::SWEEP_FILE).is_file()) {
-        return crate::sweep_merge::merge(dirs, out, force);
+        let m = phcf_output::merge_sweeps(dirs, out, force)?;
+        let (n, cells, dir) = (m.shards, m.items, m.dir.display());
+        println!("merged {n} sweep shards ({cells} cells) into {dir}");
+    } else {
+        let m = phcf_output::merge_runs(dirs, out, force)?;
+        println!("merged {} shards ({} replicas) into {}", m.shards, m.items, m.dir.display());
     }
-    let out_dir = output_folder(Some(out.to_path_buf()), "", Job::Run, force)?;
-    let mut parts: Vec<RunShard> = Vec::new();
-    for dir in dirs {
-        let part = RunShard::read(dir)?;
-        if let Some(key) =
-            parts.first().and_then(|p0: &RunShard| differs(&p0.meta, &part.meta, &RUN_SAME))
-        {
-            return Err(bad_input(format!(
-                "phcf merge: {} has another {key} than {}",
-                dir.display(),
-                parts[0].dir.display()
-            )));
-        }
-        parts.push(part);
-    }
-    let (d0, meta) = (&parts[0].dir, &parts[0].meta);
-    let text = meta.get("phcf.scenario").cloned().unwrap_or_default();
-    let origin = format!("{}: phcf.scenario", d0.display());
-    let s: Scenario = scenario::parse(&text, &origin, &[]).map_err(|e| bad_input(e.to_string()))?;
-    let ens = ensemble(&s, 0, false);
-    // Every block exactly once, named by shard.
-    let held: Vec<Vec<u64>> =
-        parts.iter().map(|p| p.blocks.iter().map(|b| b.blocks().start).collect()).collect();
-    let replicas = |r: std::ops::Range<u64>| {
-        format!(
-            "replicas {}..{}",
-            ens.block_replicas(r.start).start,
-            ens.block_replicas(r.end - 1).end
-        )
-    };
-    cover(ens.blocks(), &held).map_err(|gap| match gap {
-        Gap::Past { part, item } => bad_input(format!(
-            "phcf merge: {} holds block {item}, past the run",
-            parts[part].dir.display()
-        )),
-        Gap::Twice { first, second, item } => bad_input(format!(
-            "phcf merge: {} and {} both hold block {item} ({}): overlapping shards",
-            parts[first].dir.display(),
-            parts[second].dir.display(),
-            replicas(item..item + 1)
-        )),
-        Gap::Missing(r) => bad_input(format!(
-            "phcf merge: no shard holds blocks {}..{} ({}): a shard is missing",
-            r.start,
-            r.end,
-            replicas(r.clone())
-        )),
-    })?;
-    write_merged_run(&parts, &s, &ens, &out_dir)?;
-    println!("merged {} shards ({} replicas) into {}", parts.len(), s.replicas, out_dir.display());
     Ok(())
 }

@@ -41,6 +41,7 @@ mod atomic;
 mod convert;
 mod error;
 pub mod merge;
+mod merge_shards;
 mod metadata;
 mod mlmc;
 mod number;
@@ -48,6 +49,7 @@ mod rare;
 mod reader;
 mod results;
 pub mod row_files;
+mod run_ensemble;
 mod run_metadata;
 pub mod schema;
 mod segments;
@@ -62,6 +64,7 @@ mod writer;
 
 pub use atomic::atomic_write;
 pub use error::{ErrorKind, OutputError};
+pub use merge_shards::{Merged, merge_runs, merge_sweeps};
 pub use metadata::{KEY_REPLICAS, KEY_SCENARIO, KEY_SEED, KEY_SHARD, KEY_VERSION, Metadata};
 pub use mlmc::{
     MLMC_FILE, MlmcLevel, MlmcSummary, mlmc_levels, mlmc_metadata, mlmc_rows, mlmc_summary_table,
@@ -69,7 +72,8 @@ pub use mlmc::{
 };
 pub use number::number;
 pub use rare::{
-    LEVELS_FILE, RARE_FILE, RareTheory, levels_table, rare_metadata, rare_summary_table, rare_table,
+    LEVELS_FILE, RARE_FILE, RareTheory, levels_table, rare_json, rare_metadata, rare_summary_table,
+    rare_table,
 };
 pub use reader::{read_metadata, read_table};
 pub use results::{
@@ -77,6 +81,7 @@ pub use results::{
     replicas_table, summary_rows_table, summary_table, timeseries_table, trajectories_table,
     trajectory_rows_table, write_results,
 };
+pub use run_ensemble::run_ensemble;
 pub use run_metadata::{EXACT_NOTE, KEY_SCHEME, KEY_SCHEME_NOTE, run_metadata};
 pub use segments::{Batches, PIECE, SegmentWriter};
 pub use table::{Column, ColumnType, Table};

@@ -2,7 +2,7 @@
 //! order, as a single run folds them) and the shards of a sweep (every cell once, concatenated
 //! in cell order one batch per cell, as a single sweep writes them), so the merged files are
 //! bit-identical to one run or one sweep. The checks that name a missing or doubled block or
-//! cell are the caller's (with [`phcf_ensemble::studies::shard::cover`]).
+//! cell, and the whole command, are [`crate::merge_runs`] and [`crate::merge_sweeps`].
 
 use crate::error::OutputError;
 use crate::sweep::{CELLS_DIR, CELLS_FILE, SWEEP_FILE, publish_sweep};

@@ -1,9 +1,13 @@
 //! The tables of `phcf rare`: `rare.parquet` (one row per AMS run), `levels.parquet` (one row
 //! per run and iteration: the level sequence, long format so that Polars filters and groups
-//! it directly) and its `summary.parquet` (one row: the estimate of the R runs beside theory).
+//! it directly) and its `summary.parquet` (one row: the estimate of the R runs beside theory),
+//! and the JSON printed with `--format json`.
 
 use crate::{Column, Metadata, Table};
+pub use phcf_ensemble::rare::RareTheory;
 use phcf_ensemble::rare::{Estimate, Problem, RunResult};
+use serde_json::json;
+use std::path::Path;
 
 /// The name of the per-run file of `phcf rare`.
 pub const RARE_FILE: &str = "rare.parquet";
@@ -42,15 +46,6 @@ pub fn levels_table(results: &[RunResult]) -> Table {
         .with("iteration", Column::U32(rows().map(|(_, (q, _))| q as u32 + 1).collect()))
         .with("level", Column::F64(rows().map(|(_, (_, l))| l.level).collect()))
         .with("killed", Column::U32(rows().map(|(_, (_, l))| l.killed).collect()))
-}
-
-/// The theory of a rare event, where phcf-theory has it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RareTheory {
-    /// The probability.
-    pub value: f64,
-    /// Its kind (`scheme`: the exact law of the scheme's walk, by quadrature).
-    pub kind: &'static str,
 }
 
 /// The table of `phcf rare`'s `summary.parquet`, one row: `quantity` (`probability`),
@@ -116,4 +111,35 @@ pub fn rare_metadata(meta: &mut Metadata, p: &Problem, time: f64, runs: u32) {
         ),
     ];
     meta.extra.extend(extra.map(|(k, v)| (k.to_string(), v)));
+}
+
+/// The JSON of `phcf rare --format json`: the problem, the estimate of the R runs beside the
+/// theory `theory` and its z, the costs (in vehicle-steps), each run's estimate, iterations
+/// and cost, and the output folder `out`.
+pub fn rare_json(
+    name: &str,
+    p: &Problem,
+    time: f64,
+    est: &Estimate,
+    theory: Option<RareTheory>,
+    results: &[RunResult],
+    out: &Path,
+) -> serde_json::Value {
+    let (th, n) = (theory, p.dynamics.model().vehicles());
+    let z = th.map(|t| (est.estimate - t.value) / est.std_error);
+    json!({
+        "scenario": name, "event": p.dynamics.event().name(), "time": time,
+        "seed": p.seed, "score": p.dynamics.score().name(), "replicas": p.replicas, "kill": p.kill, "runs": est.runs,
+        "estimate": est.estimate, "std_error": est.std_error,
+        "relative_error": est.relative_error, "ci_low": est.ci_low,
+        "ci_high": est.ci_high, "mean_iterations": est.mean_iterations,
+        "extinct_runs": est.extinct, "cost": est.cost, "replay_cost": est.replay_cost,
+        "plain_mc_cost": est.plain_mc_cost, "theory": th.map(|t| t.value), "z": z,
+        "theory_kind": th.map(|t| t.kind), "cost_unit": "vehicle-steps",
+        "runs_detail": results.iter().map(|r| json!({
+            "run": r.run, "estimate": r.estimate, "iterations": r.iterations(),
+            "cost": r.steps * n as u64,
+        })).collect::<Vec<_>>(),
+        "out": out.display().to_string(),
+    })
 }

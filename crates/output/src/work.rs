@@ -56,6 +56,30 @@ pub fn folder(out: Option<PathBuf>, default_name: &str) -> PathBuf {
     out.unwrap_or_else(|| Path::new("runs").join(default_name))
 }
 
+/// The folder of a study (`phcf convergence`, `mlmc`, `rare`): `out`, or else
+/// `runs/<default_name>` ([`folder`]). A path that is a file is refused, and, for a study that
+/// writes a `summary.parquet` of its own (`summary`), so is a folder holding the result of
+/// `phcf run`, whose summary it would replace.
+pub fn study_folder(
+    out: Option<PathBuf>,
+    default_name: &str,
+    summary: bool,
+) -> Result<PathBuf, OutputError> {
+    let dir = folder(out, default_name);
+    if dir.is_file() {
+        let d = dir.display();
+        return Err(OutputError::refused(format!("--out {d}: is a file, not a folder")));
+    }
+    if summary && dir.join(schema::TIMESERIES_FILE).exists() {
+        return Err(OutputError::refused(format!(
+            "--out {}: holds the result of `phcf run` (its summary.parquet would be replaced); \
+             choose another folder",
+            dir.display()
+        )));
+    }
+    Ok(dir)
+}
+
 /// The folder the results go to ([`folder`]), checked before any work: an existing result is
 /// never overwritten without `force`, and a path that is a file is refused.
 pub fn output_folder(

@@ -6,7 +6,7 @@
 use crate::error::{PlotError, bad_input};
 use crate::save::{Draw, save};
 use crate::style::{Area, DrawResult, Swatch, Tx, legend_row, register_fonts, titled};
-use crate::sweep::{Sweep, SweepEngine};
+use crate::sweep::Sweep;
 use crate::zero_line::{lin, zero_line};
 use phcf_output::schema::SWEEP_FILE;
 use plotters::coord::types::RangedCoordf64;
@@ -27,16 +27,15 @@ pub fn is_sweep(dir: &Path) -> bool {
 /// `summary.parquet`, e.g. [`DEFAULT_QUANTITY`](crate::DEFAULT_QUANTITY)) into the folder
 /// `out` (created if needed); returns the paths written, `stability.png` then `.svg`.
 ///
-/// The sweep must have one or two swept keys; `engine` gives the scenario and the theory at
-/// the points between the cells. A folder that cannot give the diagram is an
+/// The sweep must have one or two swept keys; the scenario and the theory at the points
+/// between the cells are those `phcf sweep` would run there. A folder that cannot give the diagram is an
 /// [`ErrorKind::BadInput`](crate::ErrorKind::BadInput) error, with nothing written.
 pub fn stability_diagram(
     dir: &Path,
     out: &Path,
     quantity: &str,
-    engine: SweepEngine,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    let sweep = Sweep::read(dir, quantity, engine)?;
+    let sweep = Sweep::read(dir, quantity)?;
     if !(1..=2).contains(&sweep.keys.len()) {
         return Err(bad_input(format!(
             "{}: the diagram needs one or two swept keys; this sweep has {} ({})",

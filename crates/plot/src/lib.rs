@@ -60,4 +60,4 @@ mod zero_line;
 pub use diagram::{STABILITY_SIZE, is_sweep, stability_diagram};
 pub use error::{ErrorKind, PlotError};
 pub use run::{Drawn, Figure, run_figures};
-pub use sweep::{DEFAULT_QUANTITY, SweepEngine};
+pub use sweep::DEFAULT_QUANTITY;

@@ -4,9 +4,10 @@
 //! sufficient condition, the quantity's theory as `summary.parquet` computes it).
 
 use crate::error::{PlotError, bad_input};
-use phcf_ensemble::{Ensemble, Estimators, Predictions, summary};
+use phcf_ensemble::studies::grid::format_value;
+use phcf_ensemble::{Estimators, Predictions, summary};
 use phcf_output::schema::SWEEP_FILE;
-use phcf_output::{Column, Table, read_table};
+use phcf_output::{Column, Table, read_table, run_ensemble};
 use phcf_scenario::{self as scenario, Scenario};
 use std::path::Path;
 
@@ -29,19 +30,6 @@ pub(crate) struct Sweep {
     text: String,
     pub(crate) base: Scenario,
     pub(crate) quantity: String,
-    engine: SweepEngine,
-}
-
-/// What the stability diagram needs from the sweep engine, which `phcf sweep` holds: how a
-/// swept key's value is written as a `--set`, and the ensemble a cell's scenario runs.
-#[derive(Clone, Copy, Debug)]
-pub struct SweepEngine {
-    /// The `--set` text giving the swept `key` the value `x`, as `phcf sweep` sets it
-    /// (`table.key=value`).
-    pub set: fn(key: &str, x: f64) -> String,
-    /// The ensemble of a scenario (no trajectories, no per-replica file), whose predictions
-    /// give the theory of a quantity as `summary.parquet` computes it.
-    pub ensemble: fn(&Scenario) -> Ensemble,
 }
 
 fn column<'a>(t: &'a Table, name: &str) -> Result<&'a Column, PlotError> {
@@ -50,11 +38,7 @@ fn column<'a>(t: &'a Table, name: &str) -> Result<&'a Column, PlotError> {
 }
 
 impl Sweep {
-    pub(crate) fn read(
-        dir: &Path,
-        quantity: &str,
-        engine: SweepEngine,
-    ) -> Result<Sweep, PlotError> {
+    pub(crate) fn read(dir: &Path, quantity: &str) -> Result<Sweep, PlotError> {
         let path = dir.join(SWEEP_FILE);
         let (t, meta) =
             read_table(&path).map_err(|e| bad_input(format!("{}: {e}", path.display())))?;
@@ -109,13 +93,13 @@ impl Sweep {
                 stable,
             });
         }
-        Ok(Sweep { keys, cells, text, base, quantity: quantity.to_string(), engine })
+        Ok(Sweep { keys, cells, text, base, quantity: quantity.to_string() })
     }
 
-    /// The scenario at `point` (the swept keys set), if it is valid.
+    /// The scenario at `point` (the swept keys set as `phcf sweep` sets them), if it is valid.
     pub(crate) fn at(&self, point: &[f64]) -> Option<Scenario> {
-        let sets: Vec<String> =
-            self.keys.iter().zip(point).map(|(k, x)| (self.engine.set)(k, *x)).collect();
+        let set = |(k, x): (&String, &f64)| format!("{k}={}", format_value(*x));
+        let sets: Vec<String> = self.keys.iter().zip(point).map(set).collect();
         scenario::parse(&self.text, "", &sets).ok()
     }
 
@@ -135,7 +119,7 @@ impl Sweep {
     /// The theory of the quantity at `point`, as summary.parquet computes it.
     pub(crate) fn theory(&self, point: &[f64]) -> Option<f64> {
         let s = self.at(point)?;
-        let ens = (self.engine.ensemble)(&s);
+        let ens = run_ensemble(&s, 0, false);
         let p = Predictions::new(&ens);
         summary(&Estimators::new(&p), &p).into_iter().find(|r| r.quantity == self.quantity)?.theory
     }
@@ -214,10 +198,6 @@ mod tests {
             text: text.to_string(),
             base,
             quantity: DEFAULT_QUANTITY.to_string(),
-            engine: SweepEngine {
-                set: |k, x| format!("{k}={x}"),
-                ensemble: |_| unreachable!("the labels need no ensemble"),
-            },
         }
     }
 

@@ -1,6 +1,6 @@
 //! Whether a rare-event problem applies to a model (`phcf rare`'s bad input): a scheme with
-//! steps to watch, Gaussian increments, noise, one control and one σ; and whether an event can
-//! happen from the initial state.
+//! steps to watch, Gaussian increments, noise, one control and one σ; whether an event can
+//! happen from the initial state; and the counts n, k, R and the steps K that make a problem.
 
 use super::event::{Event, Watch};
 use crate::error::EnsembleError;
@@ -83,4 +83,43 @@ impl Event {
         }
         Ok(())
     }
+}
+
+/// n, the AMS replicas of a run when `--replicas` is not given.
+pub const DEFAULT_REPLICAS: u64 = 100;
+
+/// Whether n = `replicas`, k = `kill` and R = `runs` make a problem: 2 ≤ n < 2³², 1 ≤ k < n
+/// and R ≥ 2 (for the standard error); n as a `u32`.
+///
+/// # Errors
+/// [`EnsembleError::Invalid`] naming the flag.
+pub fn counts(replicas: u64, kill: u32, runs: u32) -> Result<u32, EnsembleError> {
+    let n = replicas;
+    if !(2..=u64::from(u32::MAX)).contains(&n) {
+        return Err(invalid(format!("--replicas {n}: n must be from 2 to 2^32 - 1")));
+    }
+    if kill < 1 || u64::from(kill) >= n {
+        return Err(invalid(format!("--kill {kill}: k must be >= 1 and < n = --replicas {n}")));
+    }
+    if runs < 2 {
+        return Err(invalid(format!("--runs {runs}: must be >= 2 (for the SE)")));
+    }
+    Ok(n as u32)
+}
+
+/// K = T/δt, the steps of a path to `time` at the step `dt`: T > 0 a whole number of steps
+/// (to 10⁻⁹ relative), 1 ≤ K < 4·10⁹.
+///
+/// # Errors
+/// [`EnsembleError::Invalid`] naming `--time`.
+pub fn steps(time: f64, dt: f64) -> Result<u64, EnsembleError> {
+    let steps = (time / dt).round();
+    if !(time.is_finite() && time > 0.0 && (1.0..4.0e9).contains(&steps))
+        || (steps * dt - time).abs() > 1e-9 * time
+    {
+        return Err(invalid(format!(
+            "--time {time}: must be > 0 and a whole number of steps of time.dt = {dt} (< 2^32)"
+        )));
+    }
+    Ok(steps as u64)
 }

@@ -6,7 +6,8 @@
 //! coordinate ξ), `path.rs` (a path as its own segment on the AMS stream family, watched at
 //! every step; the branch point recomputed from the stream), `ams.rs` (one run of the
 //! generalised AMS of Bréhier et al. 2016), `runs.rs` (R runs: the estimate, its SE and
-//! confidence interval, the costs), `applies.rs` (which models and events a problem applies to).
+//! confidence interval, the costs), `applies.rs` (which models, events and counts a problem applies to), `theory.rs`
+//! (the theory beside it, where phcf-theory has one).
 
 mod ams;
 mod applies;
@@ -15,9 +16,11 @@ mod path;
 mod runs;
 #[cfg(test)]
 mod tests;
+mod theory;
 
 pub use ams::{Level, Problem, RunResult};
-pub use applies::applies;
+pub use applies::{DEFAULT_REPLICAS, applies, counts, steps};
 pub use event::{EVENTS, Event, Score, Watch};
 pub use path::Dynamics;
 pub use runs::{Estimate, Z95, run_all};
+pub use theory::{RareTheory, THEORY_BUDGET, TooManySteps, theory};
