@@ -15,15 +15,13 @@
 //! `.order_scheme_se`, `.order_mc`, `.order_mc_se` and `.order_scheme_weighted`.
 
 use crate::fail::{Fail, bad_input};
-use phcf_core::Integrator;
 use phcf_ensemble::studies::convergence::{
-    Fit, MIN_ERROR_SE, Row, check, exact_orders, fits, measure, metadata, sort_rows, step_grid,
-    versus_exact,
+    Fit, MIN_ERROR_SE, Progress, Row, Study, check, exact_orders, metadata, study, versus_exact,
 };
-use phcf_output::{Metadata, convergence_table, write_table};
+use phcf_output::work::study_folder;
+use phcf_output::{Metadata, convergence_table, run_metadata, write_table};
 use phcf_scenario::Scenario;
 use std::io::IsTerminal;
-use std::path::PathBuf;
 
 /// The name of the output file.
 const CONVERGENCE_FILE: &str = "convergence.parquet";
@@ -119,57 +117,30 @@ pub(crate) fn convergence(args: ConvergenceArgs) -> Result<(), Fail> {
     }
     let base = crate::results::ensemble(&s, 0, false);
     check(&base, t, &args.dt).map_err(|e| bad_input(e.to_string()))?;
-    let dir = args
-        .ensemble
-        .common
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-convergence", s.name)));
-    if dir.is_file() {
-        return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
-    }
-    let measure = |dt: f64, seed: u64, integrator: Integrator| {
-        let grid = step_grid(dt, t).map_err(|e| bad_input(e.to_string()))?;
-        measure(&base, grid, seed, threads, integrator).map_err(|e| Fail::Run(e.to_string()))
-    };
-    let mut rows = Vec::new();
+    let name = format!("{}-convergence", s.name);
+    let dir = study_folder(args.ensemble.common.out.clone(), &name, false)?;
     let tty = std::io::stderr().is_terminal();
-    for (i, &dt) in args.dt.iter().enumerate() {
-        if tty {
+    let mut progress = |p: Progress| match p {
+        Progress::Step(dt) if tty => {
             eprintln!("δt = {dt}: {} replicas × {} steps …", s.replicas, (t / dt).round());
         }
-        let pair = measure(dt, s.seed + i as u64, s.integrator)?;
-        if pair[0].count < s.replicas {
-            eprintln!(
-                "warning: δt = {dt}: {} of {} replicas diverged before T = {t}; the estimates \
-                 use the others",
-                s.replicas - pair[0].count,
-                s.replicas
-            );
-        }
-        rows.extend(pair);
-    }
-    sort_rows(&mut rows);
-    let fits = fits(&rows);
-    let reference = if args.reference == "exact" {
-        if tty {
+        Progress::Measured(dt, pair) if pair[0].count < s.replicas => eprintln!(
+            "warning: δt = {dt}: {} of {} replicas diverged before T = {t}; the estimates use \
+             the others",
+            s.replicas - pair[0].count,
+            s.replicas
+        ),
+        Progress::Exact if tty => {
             eprintln!("exact sampler: {} replicas, one exact step to T = {t} …", s.replicas);
         }
-        let finest = args.dt.iter().copied().fold(f64::INFINITY, f64::min);
-        let seed = s.seed + args.dt.len() as u64;
-        Some(measure(finest, seed, Integrator::Exact)?)
-    } else {
-        None
+        _ => {}
     };
+    let exact = args.reference == "exact";
+    let Study { rows, fits, exact: reference } =
+        study(&base, t, &args.dt, threads, exact, &mut progress)
+            .map_err(|e| Fail::Run(e.to_string()))?;
     let extra = metadata(&rows, &fits, reference.as_ref(), &args.reference, t, &args.dt);
-    let meta = Metadata {
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        scenario: s.resolved.clone(),
-        seed: s.seed,
-        replicas: s.replicas,
-        shard: "0/1".to_string(),
-        extra,
-    };
+    let meta = Metadata { extra, ..run_metadata(&s, "0/1") };
     std::fs::create_dir_all(&dir)
         .map_err(|e| bad_input(format!("--out {}: cannot create it: {e}", dir.display())))?;
     let path = dir.join(CONVERGENCE_FILE);

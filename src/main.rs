@@ -18,7 +18,7 @@ mod theory_cmd;
 mod theory_fleet;
 
 use fail::{Fail, bad_input};
-use phcf_output::work::{Job, output_folder};
+use phcf_output::work::{Finished, Job, output_folder};
 use phcf_scenario as scenario;
 
 /// Monte-Carlo ensembles of the stochastic port-Hamiltonian car-following model.
@@ -145,10 +145,14 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 let shard = shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::parse)?;
                 let scenario = overrides.load(&path, &sets)?;
                 let dir = phcf_output::work::folder(ensemble.common.out, &scenario.name);
-                if partial
-                    && !force
-                    && run::shard_done(&scenario, &dir, trajectories, per_replica, &shard)
-                {
+                // A requeued array task whose shard is finished succeeds without touching it.
+                let done = || Finished::shard(&scenario, trajectories, per_replica, &shard);
+                if partial && !force && done().is_in(&dir) {
+                    eprintln!(
+                        "phcf: --out {}: already holds the finished result of this run (shard \
+                         {shard}, the same scenario, seed, replicas and options): nothing to do",
+                        dir.display()
+                    );
                     return Ok(());
                 }
                 let dir = output_folder(Some(dir), "", Job::Run, force)?;

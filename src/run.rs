@@ -4,13 +4,13 @@ use crate::fail::{Fail, bad_input};
 use crate::results::{ensemble, metadata, report};
 use crate::shard::Shard;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use phcf_ensemble::{Accumulator, Ensemble, Predictions};
+use phcf_ensemble::{Accumulator, Predictions};
 use phcf_output::warnings;
-use phcf_output::work::{self, Finished, Saver, Work};
+use phcf_output::work::{self, Finished, Options, Saver, Work};
 use phcf_output::{row_files, schema};
 use phcf_scenario::Scenario;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -55,41 +55,6 @@ pub(crate) fn progress_bar(total: u64, quiet: bool, template: &str) -> ProgressB
     bar
 }
 
-/// The options of a run of `ens`, as its work folder and a finished shard keep them.
-fn options(ens: &Ensemble, shard: &Shard, partial: bool) -> work::Options {
-    work::Options {
-        trajectories: ens.trajectories(),
-        per_replica: ens.per_replica(),
-        shard: shard.to_string(),
-        partial,
-        version: env!("CARGO_PKG_VERSION").to_string(),
-    }
-}
-
-/// True, after one line on stderr, when `dir` already holds the finished result of this very
-/// shard (`--shard` given): the same resolved scenario, seed, replicas, shard, output flags
-/// and version, recorded in its [`work::SHARD_FILE`]. A requeued array task then succeeds
-/// without touching the folder; any other finished result is left to the usual refusal.
-pub(crate) fn shard_done(
-    s: &Scenario,
-    dir: &Path,
-    trajectories: u64,
-    per_replica: bool,
-    shard: &Shard,
-) -> bool {
-    let ens = ensemble(s, trajectories, per_replica);
-    let run = Finished { scenario: s.resolved.clone(), options: options(&ens, shard, true) };
-    let done = run.is_in(dir);
-    if done {
-        eprintln!(
-            "phcf: --out {}: already holds the finished result of this run (shard {shard}, the \
-             same scenario, seed, replicas and options): nothing to do",
-            dir.display()
-        );
-    }
-    done
-}
-
 /// Runs the scenario (or resumes it) and writes the output folder.
 pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     let s = &args.scenario;
@@ -125,7 +90,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
             acc = saved;
         }
     } else {
-        work.create(&s.resolved, &options(&ens, &args.shard, args.partial))?;
+        work.create(&s.resolved, &Options::of(&ens, &args.shard, args.partial))?;
     }
     for w in warns {
         eprintln!("warning: {w}");
@@ -177,7 +142,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     }
     if args.partial {
         work.gather_blocks(&out.join(work::PARTIAL_FILE))?;
-        let options = options(&ens, &args.shard, true);
+        let options = Options::of(&ens, &args.shard, true);
         Finished { scenario: s.resolved.clone(), options }.write(&out)?;
     }
     phcf_output::write_results(&acc, ens.grid(), &predictions, &out, &meta)?;

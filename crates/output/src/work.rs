@@ -9,11 +9,14 @@
 
 use crate::error::OutputError;
 use crate::row_files::{self, TrajectoryParts};
+use crate::run_ensemble;
 use crate::{Metadata, Table, atomic_write, schema};
 use phcf_ensemble::studies::cell_checkpoint::encode_cell_checkpoint;
+use phcf_ensemble::studies::shard::Shard;
 use phcf_ensemble::{
-    Accumulator, BlockRows, CodecError, Observer, decode_accumulator, encode_accumulator,
+    Accumulator, BlockRows, CodecError, Ensemble, Observer, decode_accumulator, encode_accumulator,
 };
+use phcf_scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -145,7 +148,29 @@ pub struct Finished {
     pub options: Options,
 }
 
+impl Options {
+    /// The options of a run of `ens` as the part `shard` of it (the whole run as "0/1"),
+    /// keeping the block states for a merge when `partial`, by this version of phcf.
+    pub fn of(ens: &Ensemble, shard: &Shard, partial: bool) -> Options {
+        Options {
+            trajectories: ens.trajectories(),
+            per_replica: ens.per_replica(),
+            shard: shard.to_string(),
+            partial,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+}
+
 impl Finished {
+    /// The run of `s` as the part `shard` of it with its block states kept (what `--shard`
+    /// writes), keeping the trajectories of replicas 0..`trajectories` and, with
+    /// `per_replica`, every replica's rows.
+    pub fn shard(s: &Scenario, trajectories: u64, per_replica: bool, shard: &Shard) -> Finished {
+        let ens = run_ensemble(s, trajectories, per_replica);
+        Finished { scenario: s.resolved.clone(), options: Options::of(&ens, shard, true) }
+    }
+
     /// True when `dir` holds the finished result of exactly this run and no run in progress:
     /// every file the run writes and a [`SHARD_FILE`] equal to `self`. A folder finished by
     /// a phcf that wrote no [`SHARD_FILE`], or whose file cannot be read, is not recognised.

@@ -361,6 +361,63 @@ pub fn measure(
     ])
 }
 
+/// What [`study`] reports as it goes, for a caller's progress lines and warnings.
+#[derive(Debug, Clone, Copy)]
+pub enum Progress<'a> {
+    /// The step δt is about to be measured.
+    Step(f64),
+    /// The step δt was measured: its two rows.
+    Measured(f64, &'a [Row; 2]),
+    /// The exact sampler is about to be measured.
+    Exact,
+}
+
+/// The rows of a whole study, their fits, and the exact sampler's rows (with `--reference
+/// exact`).
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// Every step's rows in table order ([`sort_rows`]).
+    pub rows: Vec<Row>,
+    /// The fits of each quantity ([`fits`]).
+    pub fits: Vec<Fit>,
+    /// The exact sampler's rows at T.
+    pub exact: Option<[Row; 2]>,
+}
+
+/// The study of `base` (checked by [`check`]) to the time `t`: step i of `dts` (0-based, in
+/// the order given) is measured under the ensemble's integrator with the seed `base.seed() + i`,
+/// so the steps' estimates are independent as the weighted fit assumes; with `exact`, the
+/// exact sampler too, at the finest step with the seed after the last step's. `progress` is
+/// told of each step before and after it is measured, and of the exact sampler before.
+pub fn study(
+    base: &Ensemble,
+    t: f64,
+    dts: &[f64],
+    threads: usize,
+    exact: bool,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Study, EnsembleError> {
+    let mut rows = Vec::new();
+    for (i, &dt) in dts.iter().enumerate() {
+        progress(Progress::Step(dt));
+        let seed = base.seed() + i as u64;
+        let pair = measure(base, step_grid(dt, t)?, seed, threads, base.integrator())?;
+        progress(Progress::Measured(dt, &pair));
+        rows.extend(pair);
+    }
+    sort_rows(&mut rows);
+    let fits = fits(&rows);
+    let exact = if exact {
+        progress(Progress::Exact);
+        let finest = dts.iter().copied().fold(f64::INFINITY, f64::min);
+        let seed = base.seed() + dts.len() as u64;
+        Some(measure(base, step_grid(finest, t)?, seed, threads, Integrator::Exact)?)
+    } else {
+        None
+    };
+    Ok(Study { rows, fits, exact })
+}
+
 /// The difference of a step's estimate to the exact sampler's, estimate − exact, and its
 /// standard error √(SE² + SE_exact²) (independent seeds).
 pub fn versus_exact(row: &Row, exact: &Row) -> (f64, f64) {
