@@ -4,6 +4,7 @@
 
 use crate::fail::{Fail, bad_input};
 use std::path::PathBuf;
+use std::time::Duration;
 
 /// `--seed`, `--out`, `--threads`.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -51,4 +52,14 @@ impl EnsembleArgs {
         let replicas = self.replicas.map(|r| format!("ensemble.replicas={r}"));
         replicas.into_iter().chain(self.common.seed_set()).collect()
     }
+}
+
+/// `--checkpoint-every SECONDS` (of `run` and `sweep`) as a duration: a number of seconds > 0.
+pub(crate) fn checkpoint_every(seconds: f64) -> Result<Duration, Fail> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(bad_input(format!(
+            "--checkpoint-every {seconds}: must be a number of seconds > 0"
+        )));
+    }
+    Ok(Duration::from_secs_f64(seconds))
 }

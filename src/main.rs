@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 mod args;
 mod convergence;
-mod explain;
 mod fail;
 mod mlmc;
 mod plot;
@@ -17,9 +16,8 @@ mod sweep;
 mod theory_cmd;
 mod theory_fleet;
 
-use fail::{Fail, bad_input};
+use fail::Fail;
 use phcf_output::work::{Finished, Job, output_folder};
-use phcf_scenario as scenario;
 
 /// Monte-Carlo ensembles of the stochastic port-Hamiltonian car-following model.
 #[derive(Parser)]
@@ -115,17 +113,9 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             force,
         } => {
             let threads = ensemble.common.threads()?;
-            if !(checkpoint_every.is_finite() && checkpoint_every > 0.0) {
-                return Err(bad_input(format!(
-                    "--checkpoint-every {checkpoint_every}: must be a number of seconds > 0"
-                )));
-            }
+            let checkpoint_every = args::checkpoint_every(checkpoint_every)?;
             let args = if let Some(dir) = resume {
-                let w = phcf_output::work::Work::of(&dir);
-                let (text, opts) = w.load()?;
-                let origin = format!("{}", w.path.join("run.toml").display());
-                let scenario =
-                    scenario::parse(&text, &origin, &[]).map_err(|e| bad_input(e.to_string()))?;
+                let (scenario, opts) = phcf_output::work::Work::of(&dir).load_scenario()?;
                 run::RunArgs {
                     scenario,
                     dir,
@@ -179,21 +169,11 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
         Command::Rare(args) => rare::rare(args),
         Command::Theory { scenario, format } => {
             let s = scenario.load(&[])?;
-            let mixed = s.fleet.as_ref().filter(|f| !f.is_homogeneous());
-            let v = match mixed {
-                Some(f) => phcf_output::theory_report::fleet_json(
-                    &s.name,
-                    &s.model,
-                    f,
-                    s.grid.dt(),
-                    s.initial_speed,
-                )
-                .map_err(|e| fail::bad_input(e.to_string()))?,
-                None => phcf_output::theory_report::theory_json(&s),
-            };
+            let (v, mixed) = phcf_output::theory_report::theory_json(&s)
+                .map_err(|e| fail::bad_input(e.to_string()))?;
             match format {
                 Format::Json => println!("{}", serde_json::to_string_pretty(&v).expect("json")),
-                Format::Table if mixed.is_some() => theory_fleet::print_fleet_table(&v),
+                Format::Table if mixed => theory_fleet::print_fleet_table(&v),
                 Format::Table => theory_cmd::print_table(&v),
             }
             Ok(())

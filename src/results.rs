@@ -1,10 +1,9 @@
 //! The results of a run, shared by `phcf run` and `phcf merge`: the ensemble and metadata of a
 //! scenario (phcf-output's) and the tables on stdout.
 
-use crate::explain;
 use phcf_core::OBSERVABLES;
 use phcf_ensemble::{Accumulator, Ensemble, Predictions, summary};
-use phcf_output::number;
+use phcf_output::{explain, number};
 use phcf_theory::TheoryKind;
 use std::path::Path;
 

@@ -31,8 +31,8 @@ pub(crate) struct RunArgs {
     pub(crate) shard: Shard,
     /// Keep every block's state in `partial.bin` for `phcf merge` (with `--shard`).
     pub(crate) partial: bool,
-    /// Seconds between checkpoints.
-    pub(crate) checkpoint_every: f64,
+    /// The time between checkpoints.
+    pub(crate) checkpoint_every: Duration,
     /// Continue the interrupted run in `dir`.
     pub(crate) resume: bool,
     /// No progress bar, no tables.
@@ -104,8 +104,7 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Fail> {
     bar.set_position(done.min(total));
     bar.reset_eta();
     let progress = |n: u64| bar.inc(n);
-    let every = Duration::from_secs_f64(args.checkpoint_every);
-    let mut saver = Saver::run(&work, args.partial, every);
+    let mut saver = Saver::run(&work, args.partial, args.checkpoint_every);
     let result = phcf_ensemble::run_observed(
         &ens,
         &predictions,

@@ -22,13 +22,11 @@ use crate::results::ensemble;
 use crate::shard::{self, Shard};
 use phcf_ensemble::studies::grid::{Grid, format_value};
 use phcf_ensemble::{Accumulator, Predictions};
-use phcf_output::sweep::{Plan, SWEEP_FILE, SweepWork};
+use phcf_output::sweep::{Plan, SweepWork, cell_lines};
 use phcf_output::work::{Job, Saver, output_folder};
-use phcf_output::{Column, read_table};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
 /// The arguments of `phcf sweep`.
 #[derive(clap::Args)]
@@ -75,19 +73,10 @@ pub(crate) struct SweepArgs {
 /// Set by SIGINT or SIGTERM: the sweep stops after the blocks in flight.
 static CANCEL: AtomicBool = AtomicBool::new(false);
 
-fn io(path: &Path, e: impl std::fmt::Display) -> Fail {
-    Fail::Io(format!("{}: {e}", path.display()))
-}
-
 /// `phcf sweep`: parses and validates everything, then runs (or resumes) the sweep.
 pub(crate) fn sweep(args: SweepArgs) -> Result<(), Fail> {
     let threads = args.ensemble.common.threads()?;
-    if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
-        return Err(bad_input(format!(
-            "--checkpoint-every {}: must be a number of seconds > 0",
-            args.checkpoint_every
-        )));
-    }
+    let every = crate::args::checkpoint_every(args.checkpoint_every)?;
     let (plan, dir, resume) = if let Some(dir) = args.resume {
         let plan = SweepWork::of(&dir).load()?;
         (plan, dir, true)
@@ -125,13 +114,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<(), Fail> {
     let cells =
         shard::parse(&plan.shard)?.cells(grid.cells()).map_err(|e| bad_input(e.to_string()))?;
     // Every cell of the grid (not only this shard's) is validated before anything runs.
-    let mut total = 0;
-    for c in 0..grid.cells() {
-        let s = plan.cell(&grid, base.seed, c)?;
-        if cells.contains(&c) {
-            total += s.replicas;
-        }
-    }
+    let total = plan.replicas(&grid, base.seed, cells.clone())?;
     let work = SweepWork::of(&dir);
     if !resume {
         work.create(&plan)?;
@@ -141,7 +124,6 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<(), Fail> {
     let template = "{bar:40} cells {msg}  {pos}/{len} replicas  elapsed {elapsed}  ETA {eta}";
     let bar = crate::run::progress_bar(total, args.quiet, template);
     let ckpt = work.checkpoint_path();
-    let every = Duration::from_secs_f64(args.checkpoint_every);
     let mut done = 0;
     for c in cells.clone() {
         let s = plan.cell(&grid, base.seed, c)?;
@@ -215,17 +197,7 @@ fn report(dir: &Path, grid: &Grid, cells: Range<u32>) -> Result<(), Fail> {
         println!("{} cells (see sweep.parquet)\n\nwrote {}", cells.len(), dir.display());
         return Ok(());
     }
-    let path = dir.join(SWEEP_FILE);
-    let (t, _) = read_table(&path).map_err(|e| io(&path, e))?;
-    let (
-        Some(Column::U32(cell)),
-        Some(Column::Utf8(q)),
-        Some(Column::F64(est)),
-        Some(Column::F64(se)),
-    ) = (t.column("cell"), t.column("quantity"), t.column("estimate"), t.column("std_error"))
-    else {
-        return Ok(());
-    };
+    let Some(lines) = cell_lines(dir, grid, cells)? else { return Ok(()) };
     let keys: Vec<&str> = grid.axes.iter().map(|a| a.key.as_str()).collect();
     println!(
         "{:>6}  {}  {:>8}  {:>26}",
@@ -234,18 +206,13 @@ fn report(dir: &Path, grid: &Grid, cells: Range<u32>) -> Result<(), Fail> {
         "stable",
         "growth rate of V ± SE"
     );
-    for c in cells {
-        let find = |name: &str| (0..q.len()).find(|&i| cell[i] == c && q[i] == name);
-        let point: Vec<String> = grid
-            .point(c)
-            .iter()
-            .zip(&keys)
+    for l in lines {
+        let point: Vec<String> = (l.point.iter().zip(&keys))
             .map(|(x, k)| format!("{:>w$}", format_value(*x), w = k.len()))
             .collect();
-        let stable = find("stable").map_or("-", |i| if est[i] == 1.0 { "yes" } else { "no" });
-        let rate = find("speed_variance_growth_rate")
-            .map_or("-".to_string(), |i| format!("{:.4e} ± {:.2e}", est[i], se[i]));
-        println!("{c:>6}  {}  {stable:>8}  {rate:>26}", point.join("  "));
+        let stable = l.stable.map_or("-", |s| if s { "yes" } else { "no" });
+        let rate = l.rate.map_or("-".to_string(), |(e, se)| format!("{e:.4e} ± {se:.2e}"));
+        println!("{:>6}  {}  {stable:>8}  {rate:>26}", l.cell, point.join("  "));
     }
     println!("\nwrote {}", dir.display());
     Ok(())

@@ -40,6 +40,7 @@
 mod atomic;
 mod convert;
 mod error;
+pub mod explain;
 pub mod merge;
 mod merge_shards;
 mod metadata;

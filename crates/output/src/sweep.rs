@@ -9,7 +9,9 @@
 
 use crate::error::OutputError;
 use crate::work::{WORK, fresh_dir, publish};
-use crate::{Metadata, Table, TableWriter, atomic_write, read_table, run_metadata, write_table};
+use crate::{
+    Column, Metadata, Table, TableWriter, atomic_write, read_table, run_metadata, write_table,
+};
 use phcf_ensemble::studies::cell_checkpoint::decode_cell_checkpoint;
 use phcf_ensemble::studies::grid::{Grid, cell_seed};
 use phcf_ensemble::{Accumulator, Ensemble, Predictions};
@@ -96,6 +98,24 @@ impl Plan {
         })
     }
 
+    /// The replicas of the cells `cells` (a shard's), once every cell of the grid is validated:
+    /// an error names the first invalid cell and its key.
+    pub fn replicas(
+        &self,
+        grid: &Grid,
+        base_seed: u64,
+        cells: Range<u32>,
+    ) -> Result<u64, OutputError> {
+        let mut total = 0;
+        for c in 0..grid.cells() {
+            let s = self.cell(grid, base_seed, c)?;
+            if cells.contains(&c) {
+                total += s.replicas;
+            }
+        }
+        Ok(total)
+    }
+
     /// The metadata of the sweep's files: as every phcf file (the scenario `base` with the
     /// sweep's `--set`s but no grid key), plus the grid, the number of cells and the streams.
     pub fn metadata(&self, base: &Scenario, cells: u32) -> Metadata {
@@ -107,6 +127,49 @@ impl Plan {
         meta.extra.insert(KEY_STREAMS.into(), streams.into());
         meta
     }
+}
+
+/// A cell of a finished sweep as its report shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellLine {
+    /// The cell.
+    pub cell: u32,
+    /// Its point, one value per axis.
+    pub point: Vec<f64>,
+    /// The theory's verdict (the `stable` row), if the cell has one.
+    pub stable: Option<bool>,
+    /// The growth rate of V and its SE (the `speed_variance_growth_rate` row), if any.
+    pub rate: Option<(f64, f64)>,
+}
+
+/// The cells `cells` of the finished sweep in `dir` (its `sweep.parquet`) on `grid`; `None`
+/// when the file has not the columns `cell`, `quantity`, `estimate`, `std_error`.
+pub fn cell_lines(
+    dir: &Path,
+    grid: &Grid,
+    cells: Range<u32>,
+) -> Result<Option<Vec<CellLine>>, OutputError> {
+    let path = dir.join(SWEEP_FILE);
+    let (t, _) = read_table(&path).map_err(|e| io(&path, e))?;
+    let (
+        Some(Column::U32(cell)),
+        Some(Column::Utf8(q)),
+        Some(Column::F64(est)),
+        Some(Column::F64(se)),
+    ) = (t.column("cell"), t.column("quantity"), t.column("estimate"), t.column("std_error"))
+    else {
+        return Ok(None);
+    };
+    let lines = cells.map(|c| {
+        let find = |name: &str| (0..q.len()).find(|&i| cell[i] == c && q[i] == name);
+        CellLine {
+            cell: c,
+            point: grid.point(c),
+            stable: find("stable").map(|i| est[i] == 1.0),
+            rate: find("speed_variance_growth_rate").map(|i| (est[i], se[i])),
+        }
+    });
+    Ok(Some(lines.collect()))
 }
 
 /// The work folder of a sweep, `dir/.phcf-work`.

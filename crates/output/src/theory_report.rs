@@ -15,9 +15,16 @@ use phcf_theory::{
 };
 use serde_json::{Value, json};
 
-/// The theory of a scenario as JSON (the `--format json` output; the table prints the same).
-pub fn theory_json(s: &Scenario) -> Value {
-    model_json(&s.name, &s.model, s.integrator, s.grid.dt())
+/// The theory of a scenario as JSON (the `--format json` output; the table prints the same):
+/// [`fleet_json`] for a mixed fleet (then `true`), else [`model_json`] of its ring.
+///
+/// # Errors
+/// The mixed fleet has no uniform-speed equilibrium (the scenario's exit 2).
+pub fn theory_json(s: &Scenario) -> Result<(Value, bool), ParamError> {
+    match s.fleet.as_ref().filter(|f| !f.is_homogeneous()) {
+        Some(f) => Ok((fleet_json(&s.name, &s.model, f, s.grid.dt(), s.initial_speed)?, true)),
+        None => Ok((model_json(&s.name, &s.model, s.integrator, s.grid.dt()), false)),
+    }
 }
 
 /// The theory of `model` under `scheme` at step δt as JSON.

@@ -243,6 +243,16 @@ impl Work {
         })
     }
 
+    /// The scenario and options of an interrupted run ([`Work::load`], the scenario parsed
+    /// again from its resolved text).
+    pub fn load_scenario(&self) -> Result<(Scenario, Options), OutputError> {
+        let (text, opts) = self.load()?;
+        let origin = format!("{}", self.path.join("run.toml").display());
+        let scenario = phcf_scenario::parse(&text, &origin, &[])
+            .map_err(|e| OutputError::refused(e.to_string()))?;
+        Ok((scenario, opts))
+    }
+
     /// The scenario text and options of an interrupted run.
     pub fn load(&self) -> Result<(String, Options), OutputError> {
         let read = |name: &str| {

@@ -1,5 +1,6 @@
-//! What the columns of the final tables on stdout mean: one line per group of quantities,
-//! printed under each table every time (README, "The tables on stdout", says why not a flag).
+//! What the columns of `phcf run`'s final tables on stdout mean: one line per group of
+//! quantities, which the binary prints under each table every time (README, "The tables on
+//! stdout", says why not a flag).
 
 use phcf_core::Integrator;
 use phcf_ensemble::Ensemble;
