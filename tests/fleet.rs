@@ -61,14 +61,7 @@ const FILES: [&str; 4] =
 fn ring_rows(t: &Table, col: &str) -> Table {
     let Some(Column::Utf8(names)) = t.column(col) else { return t.clone() };
     let keep: Vec<usize> = (0..names.len()).filter(|&i| !names[i].contains('[')).collect();
-    let pick = |c: &Column| match c {
-        Column::F64(v) => Column::F64(keep.iter().map(|&i| v[i]).collect()),
-        Column::OptF64(v) => Column::OptF64(keep.iter().map(|&i| v[i]).collect()),
-        Column::U64(v) => Column::U64(keep.iter().map(|&i| v[i]).collect()),
-        Column::U32(v) => Column::U32(keep.iter().map(|&i| v[i]).collect()),
-        Column::Utf8(v) => Column::Utf8(keep.iter().map(|&i| v[i].clone()).collect()),
-        Column::OptUtf8(v) => Column::OptUtf8(keep.iter().map(|&i| v[i].clone()).collect()),
-    };
+    let pick = |c: &Column| c.select(keep.iter().copied());
     Table { columns: t.columns.iter().map(|(n, c)| (n.clone(), pick(c))).collect() }
 }
 

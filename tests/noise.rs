@@ -9,7 +9,6 @@ use phcf_core::{
     Baoab, BaoabGroup, Control, EulerMaruyama, Integrator, Isa, Model, Noise, Potential,
     ReplicaGroup, ReplicaStream, SpeedFunction, State, TimeGrid,
 };
-use phcf_ensemble::Ensemble;
 use phcf_ensemble::studies::fit::ols;
 use phcf_theory::integrator;
 use std::path::Path;
@@ -28,15 +27,8 @@ fn simulate_noise(
     replicas: u64,
     per_replica: bool,
 ) -> Run {
-    let ens = Ensemble::new(model, grid, seed, replicas)
-        .unwrap()
-        .with_initial_speed(p0)
-        .with_collision_gap(model.default_collision_gap())
-        .with_stationary_from(grid.horizon())
-        .with_per_replica(per_replica)
-        .with_integrator(scheme)
-        .with_noise(noise);
-    simulate_ensemble(&ens)
+    let ens = test_ensemble(scheme, model, grid, p0, seed, replicas, per_replica);
+    simulate_ensemble(&ens.with_noise(noise))
 }
 
 /// The sample variance s² of `xs` and its distribution-free standard error
@@ -372,35 +364,8 @@ fn groups_under_discrete_noise_are_the_replicas_alone() {
 
 /// The arguments of a small two-point run of Fig. 3's closed loop into `out`.
 fn run_args(out: &Path, scheme: &str, extra: &[&str]) -> Vec<String> {
-    let sc = scenario("closed-loop");
-    let mut a: Vec<String> = [
-        "run",
-        sc.to_str().unwrap(),
-        "--replicas",
-        "300",
-        "--seed",
-        "13",
-        "--set",
-        "time.noise=two-point",
-        "--set",
-        &format!("time.scheme={scheme}"),
-        "--set",
-        "time.dt=0.05",
-        "--set",
-        "time.horizon=10",
-        "--set",
-        "time.record_every=0.5",
-        "--set",
-        "analysis.stationary_from=5",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    a.extend(extra.iter().map(|s| s.to_string()));
-    a
+    let scheme = format!("time.scheme={scheme}");
+    small_run_args(out, "13", &["time.noise=two-point", &scheme], extra)
 }
 
 fn run_ok(args: &[String], kernel: Option<&str>) {
@@ -438,13 +403,10 @@ fn two_point_runs_are_bit_identical_across_threads_shards_and_kernels() {
         for i in 0..3 {
             let out = dir.join(format!("{scheme}-shard-{i}"));
             run_ok(&run_args(&out, scheme, &["--shard", &format!("{i}/3")]), None);
-            shards.push(out.to_str().unwrap().to_string());
+            shards.push(out);
         }
         let merged = dir.join(format!("{scheme}-merged"));
-        let mut m = vec!["merge".to_string()];
-        m.extend(shards);
-        m.extend(["--out".to_string(), merged.to_str().unwrap().to_string()]);
-        run_ok(&m, None);
+        merge_ok(&shards, &merged);
         for (f, b) in FILES.iter().zip(&base) {
             assert!(*b == bits(&read(&one, f).0), "{scheme} {f}: 1 thread differs from 2");
             assert!(*b == bits(&read(&merged, f).0), "{scheme} {f}: 3 shards merged differ");

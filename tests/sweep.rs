@@ -6,7 +6,7 @@
 use crate::util::*;
 use phcf_output::{Column, Table};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 /// The small closed loop every check below sweeps (2 blocks of replicas per cell).
@@ -175,12 +175,7 @@ fn independent_cells_run_with_the_documented_derived_seeds() {
 /// Starts a sweep, waits until it has finished a cell and checkpointed another, sends
 /// `signal`, returns the exit code; then resumes it.
 fn interrupt_and_resume(out: &Path, signal: &str, args: &[String]) -> i32 {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phcf"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_quiet(args);
     let work = out.join(".phcf-work");
     let (cell, checkpoint) =
         (work.join("cells").join("00000001.sweep.parquet"), work.join("checkpoint.bin"));

@@ -4,7 +4,7 @@ use phcf_core::{Control, Model};
 use phcf_output::{Column, Table, read_table};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// The closed loop of the seed's Fig. 3 (α = 0.5, β = 1, σ = 1, γ = T = 1, ℓ = 5) on its ring
@@ -42,6 +42,31 @@ pub fn phcf_ok(args: &[&str]) -> Output {
     let out = phcf(args);
     assert!(out.status.success(), "phcf {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
     out
+}
+
+/// The arguments of a small run of Fig. 3's closed loop into `out`: 300 replicas of the seed
+/// `seed`, the `sets` (`table.key=value`), then δt = 0.05 to T = 10 recorded every 0.5 with the
+/// window from 5, quiet, and the `extra` flags last.
+pub fn small_run_args(out: &Path, seed: &str, sets: &[&str], extra: &[&str]) -> Vec<String> {
+    let sc = scenario("closed-loop");
+    let mut a: Vec<String> = ["run", sc.to_str().unwrap(), "--replicas", "300", "--seed", seed]
+        .map(String::from)
+        .to_vec();
+    let grid = ["time.dt=0.05", "time.horizon=10", "time.record_every=0.5"];
+    for set in sets.iter().chain(&grid).chain(&["analysis.stationary_from=5"]) {
+        a.extend(["--set".to_string(), set.to_string()]);
+    }
+    a.extend(["--quiet", "--out", out.to_str().unwrap()].map(String::from));
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+/// `phcf merge` of the shard folders `shards` into `out`, which must succeed.
+pub fn merge_ok(shards: &[PathBuf], out: &Path) {
+    let mut m = vec!["merge"];
+    m.extend(shards.iter().map(|p| p.to_str().unwrap()));
+    m.extend(["--out", out.to_str().unwrap()]);
+    phcf_ok(&m);
 }
 
 /// Reads a Parquet file of a run folder.
@@ -174,16 +199,17 @@ impl Fnv {
     }
 }
 
+/// Starts `phcf` with `args` in the background, its stdout and stderr discarded.
+pub fn spawn_quiet(args: &[String]) -> Child {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_phcf"));
+    c.args(args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("phcf starts")
+}
+
 /// Starts `phcf` with `args` (a run writing to `out`), waits up to `wait` for the run's first
 /// checkpoint, then sends it `signal` (`-INT`, `-KILL`) and waits for it to end. Whether the
 /// checkpoint was there when the signal went out.
 pub fn interrupt_at_checkpoint(args: &[String], out: &Path, signal: &str, wait: Duration) -> bool {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phcf"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_quiet(args);
     let checkpoint = out.join(".phcf-work").join("checkpoint.bin");
     let start = Instant::now();
     while !checkpoint.exists() && start.elapsed() < wait {

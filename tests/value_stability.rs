@@ -45,14 +45,7 @@ fn pinned_rows(t: &Table) -> Table {
     let keep: Vec<usize> = (0..q.len()).filter(|&i| QUANTITIES.contains(&q[i].as_str())).collect();
     let kept: Vec<&str> = keep.iter().map(|&i| q[i].as_str()).collect();
     assert_eq!(kept, QUANTITIES, "the pinned summary rows, in order");
-    let pick = |c: &Column| match c {
-        Column::F64(v) => Column::F64(keep.iter().map(|&i| v[i]).collect()),
-        Column::OptF64(v) => Column::OptF64(keep.iter().map(|&i| v[i]).collect()),
-        Column::U64(v) => Column::U64(keep.iter().map(|&i| v[i]).collect()),
-        Column::U32(v) => Column::U32(keep.iter().map(|&i| v[i]).collect()),
-        Column::Utf8(v) => Column::Utf8(keep.iter().map(|&i| v[i].clone()).collect()),
-        Column::OptUtf8(v) => Column::OptUtf8(keep.iter().map(|&i| v[i].clone()).collect()),
-    };
+    let pick = |c: &Column| c.select(keep.iter().copied());
     Table { columns: t.columns.iter().map(|(n, c)| (n.clone(), pick(c))).collect() }
 }
 

@@ -313,34 +313,8 @@ fn unknown_scheme_is_refused_and_a_large_step_warns() {
 #[test]
 fn baoab_runs_are_bit_identical_across_threads_and_shards() {
     let dir = temp_dir("baoab-shards");
-    let sc = scenario("closed-loop");
-    let args = |out: &std::path::Path, extra: &[&str]| -> Vec<String> {
-        let mut a: Vec<String> = [
-            "run",
-            sc.to_str().unwrap(),
-            "--replicas",
-            "300",
-            "--seed",
-            "11",
-            "--set",
-            "time.scheme=baoab",
-            "--set",
-            "time.dt=0.05",
-            "--set",
-            "time.horizon=10",
-            "--set",
-            "time.record_every=0.5",
-            "--set",
-            "analysis.stationary_from=5",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        a.extend(extra.iter().map(|s| s.to_string()));
-        a
+    let args = |out: &std::path::Path, extra: &[&str]| {
+        small_run_args(out, "11", &["time.scheme=baoab"], extra)
     };
     let run = |out: &std::path::Path, extra: &[&str]| {
         let a = args(out, extra);
@@ -357,10 +331,7 @@ fn baoab_runs_are_bit_identical_across_threads_and_shards() {
         shards.push(out);
     }
     let merged = dir.join("merged");
-    let mut m = vec!["merge".to_string()];
-    m.extend(shards.iter().map(|p| p.to_str().unwrap().to_string()));
-    m.extend(["--out".to_string(), merged.to_str().unwrap().to_string()]);
-    phcf_ok(&m.iter().map(String::as_str).collect::<Vec<_>>());
+    merge_ok(&shards, &merged);
     for f in ["timeseries.parquet", "summary.parquet", "histograms.parquet"] {
         let base = bits(&read(&single, f).0);
         assert!(base == bits(&read(&one, f).0), "{f}: 1 thread differs from 2");

@@ -191,14 +191,27 @@ pub fn simulate_with(
     replicas: u64,
     per_replica: bool,
 ) -> Run {
-    let ens = Ensemble::new(model, grid, seed, replicas)
+    simulate_ensemble(&test_ensemble(scheme, model, grid, p0, seed, replicas, per_replica))
+}
+
+/// The ensemble of [`simulate_with`]: the collision gap the model's default, the window at
+/// the horizon.
+pub fn test_ensemble(
+    scheme: Integrator,
+    model: Model,
+    grid: TimeGrid,
+    p0: Option<f64>,
+    seed: u64,
+    replicas: u64,
+    per_replica: bool,
+) -> Ensemble {
+    Ensemble::new(model, grid, seed, replicas)
         .unwrap()
         .with_initial_speed(p0)
         .with_collision_gap(model.default_collision_gap())
         .with_stationary_from(grid.horizon())
         .with_per_replica(per_replica)
-        .with_integrator(scheme);
-    simulate_ensemble(&ens)
+        .with_integrator(scheme)
 }
 
 /// Runs `ens` on the machine's cores, keeping its per-replica observables if it keeps them.

@@ -455,12 +455,7 @@ pub(crate) mod tests {
 
     impl Reference {
         fn gap(&self, n: usize) -> f64 {
-            let big_n = self.q.len();
-            if n + 1 < big_n {
-                self.q[n + 1] - self.q[n]
-            } else {
-                self.model.length() + self.q[0] - self.q[n]
-            }
+            crate::fixtures::line_gap(&self.q, self.model.length(), n)
         }
         fn dp(&self, n: usize) -> f64 {
             self.p[(n + 1) % self.p.len()] - self.p[n]

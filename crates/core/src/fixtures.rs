@@ -1,6 +1,7 @@
 //! What the unit tests of several modules share: the seed's models of Figs. 1–3 (the shipped
 //! scenarios `uncontrolled`, `open-loop` and `closed-loop`: N = 20, L = 141, so h* = 7.05),
-//! and the ulp measure of the vectorised functions' accuracy tests.
+//! the gap of the slow references' positions on the real line, and the ulp measure of the
+//! vectorised functions' accuracy tests.
 
 use crate::params::{Control, Model};
 
@@ -26,4 +27,11 @@ pub(crate) fn ulps(got: f64, want: f64) -> f64 {
         return if got == 0.0 { 0.0 } else { f64::INFINITY };
     }
     ((got - want) / want).abs() / f64::EPSILON
+}
+
+/// The gap of vehicle n of the positions `q` on the real line around a ring of length
+/// `length`: q_{n+1} − q_n, and for the last vehicle the +L wrap L + q_0 − q_{N−1} (the slow
+/// references of the integrators' tests).
+pub(crate) fn line_gap(q: &[f64], length: f64, n: usize) -> f64 {
+    if n + 1 < q.len() { q[n + 1] - q[n] } else { length + q[0] - q[n] }
 }

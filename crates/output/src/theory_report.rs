@@ -27,6 +27,20 @@ pub fn theory_json(s: &Scenario) -> Result<(Value, bool), ParamError> {
     }
 }
 
+/// The limit law `x` as JSON: one number per observable, by the names the tables print.
+fn limits(x: &phcf_theory::Stationary) -> Value {
+    json!({
+        "mean_speed": x.mean_speed,
+        "mean_speed_variance": x.mean_speed_variance,
+        "speed_variance": x.speed_variance,
+        "gap_variance": x.gap_variance,
+        "vehicle_speed_variance": x.vehicle_speed_variance,
+        "speed_deviation_variance": x.relative_speed_variance,
+        "vehicle_gap_variance": x.vehicle_gap_variance,
+        "energy": x.energy,
+    })
+}
+
 /// The theory of `model` under `scheme` at step δt as JSON.
 pub fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64) -> Value {
     let control = model.control().kind();
@@ -56,18 +70,6 @@ pub fn model_json(name: &str, model: &Model, scheme: Integrator, dt: f64) -> Val
         Criterion::ExactCondition => "exact closed-loop condition (Frank's criterion, every j)",
         Criterion::Eigenvalues => "eigenvalues of the modes j >= 1",
         Criterion::NoLinearisation => "none: V has a kink at the uniform gap",
-    };
-    let limits = |x: &phcf_theory::Stationary| {
-        json!({
-            "mean_speed": x.mean_speed,
-            "mean_speed_variance": x.mean_speed_variance,
-            "speed_variance": x.speed_variance,
-            "gap_variance": x.gap_variance,
-            "vehicle_speed_variance": x.vehicle_speed_variance,
-            "speed_deviation_variance": x.relative_speed_variance,
-            "vehicle_gap_variance": x.vehicle_gap_variance,
-            "energy": x.energy,
-        })
     };
     let (time_gap, vehicle_length) = match m.control() {
         Control::ClosedLoop { time_gap, vehicle_length, .. } => {
@@ -188,18 +190,6 @@ pub fn fleet_json(
         }
     };
     let s = ring.spectrum();
-    let limits = |x: &phcf_theory::Stationary| {
-        json!({
-            "mean_speed": x.mean_speed,
-            "mean_speed_variance": x.mean_speed_variance,
-            "speed_variance": x.speed_variance,
-            "gap_variance": x.gap_variance,
-            "vehicle_speed_variance": x.vehicle_speed_variance,
-            "speed_deviation_variance": x.relative_speed_variance,
-            "vehicle_gap_variance": x.vehicle_gap_variance,
-            "energy": x.energy,
-        })
-    };
     let weights: Vec<Value> = s
         .weights
         .iter()
