@@ -26,7 +26,8 @@ use std::time::Duration;
 /// scheme's O(δt) bias at that step would fail it.
 fn check_exact(model: Model, p0: Option<f64>, grid: TimeGrid, seed: u64) {
     let replicas = 10_000u64;
-    let run = simulate_with(Integrator::Exact, model, grid, p0, seed, replicas, true);
+    let run =
+        simulate_ensemble(&test_ensemble(Integrator::Exact, model, grid, p0, seed, replicas, true));
     let start = p0.unwrap_or(model.uniform_speed());
     let times: Vec<f64> = (0..grid.records()).map(|i| grid.record_time(i)).collect();
     let ct = continuous::transient(&model, &times, start);
@@ -90,7 +91,7 @@ fn exact_sampler_closed_loop_unstable_has_the_continuous_law() {
 fn exact_streams_are_a_pure_function_of_seed_replica_and_record() {
     let model = fig3();
     let grid = TimeGrid::new(0.01, 200.0, 0.1).unwrap();
-    let run = simulate_with(Integrator::Exact, model, grid, None, 17, 75, true);
+    let run = simulate_ensemble(&test_ensemble(Integrator::Exact, model, grid, None, 17, 75, true));
     let step = exact::kernel(&model, grid.record_time(1));
     for r in [0u32, 7, 8, 63, 64, 74] {
         let mut stream = ReplicaStream::new(17, r);
@@ -127,15 +128,16 @@ fn the_schemes_weak_error_against_the_exact_sampler_is_order_one() {
     let model = fig3();
     let (t, replicas) = (2.0, 100_000u64);
     let v = obs("speed_variance");
-    let exact = simulate_with(
+    let grid = TimeGrid::new(0.025, t, t).unwrap();
+    let exact = simulate_ensemble(&test_ensemble(
         Integrator::Exact,
         model,
-        TimeGrid::new(0.025, t, t).unwrap(),
+        grid,
         None,
         163,
         replicas,
         false,
-    );
+    ));
     let ex = exact.acc.at(1, v);
     let cont = continuous::transient(&model, &[t], model.uniform_speed()).speed_variance[0];
     let z = z_crit(ALPHA, 4);

@@ -9,25 +9,15 @@ use phcf_core::{
     Baoab, BaoabGroup, Control, EulerMaruyama, Integrator, Isa, Model, Noise, Potential,
     ReplicaGroup, ReplicaStream, SpeedFunction, State, TimeGrid,
 };
+use phcf_ensemble::Ensemble;
 use phcf_ensemble::studies::fit::ols;
 use phcf_theory::integrator;
 use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
-/// [`simulate_with`] under the increments of `noise`.
-#[allow(clippy::too_many_arguments)]
-fn simulate_noise(
-    scheme: Integrator,
-    noise: Noise,
-    model: Model,
-    grid: TimeGrid,
-    p0: Option<f64>,
-    seed: u64,
-    replicas: u64,
-    per_replica: bool,
-) -> Run {
-    let ens = test_ensemble(scheme, model, grid, p0, seed, replicas, per_replica);
+/// Runs `ens` (a [`test_ensemble`]) under the increments of `noise`.
+fn simulate_noise(ens: Ensemble, noise: Noise) -> Run {
     simulate_ensemble(&ens.with_noise(noise))
 }
 
@@ -76,7 +66,8 @@ fn check_linear_moments(noise: Noise, seed: u64) {
         {
             let grid = TimeGrid::new(0.1, 10.0, 0.2).unwrap();
             let seed = seed + 2 * c as u64 + s as u64;
-            let run = simulate_noise(scheme, noise, model, grid, p0, seed, replicas, true);
+            let run =
+                simulate_noise(test_ensemble(scheme, model, grid, p0, seed, replicas, true), noise);
             let start = p0.unwrap_or(model.uniform_speed());
             let tr = integrator::transient(scheme, &model, &grid, start);
             let ot = integrator::transient(other, &model, &grid, start);
@@ -235,8 +226,10 @@ fn baoab_with_two_point_noise_drops_to_order_one() {
         for (i, &h) in dts.iter().enumerate() {
             let grid = TimeGrid::new(h, t, t).unwrap();
             let seed = 2800 + 10 * i as u64 + u64::from(noise == Noise::ThreePoint);
-            let run =
-                simulate_noise(Integrator::Baoab, noise, model, grid, None, seed, 1_000_000, true);
+            let run = simulate_noise(
+                test_ensemble(Integrator::Baoab, model, grid, None, seed, 1_000_000, true),
+                noise,
+            );
             let fourth: Vec<f64> =
                 run.values(1, "mean_speed").iter().map(|p| (p - x).powi(4)).collect();
             let (est, se) = mean_se(&fourth);
@@ -296,14 +289,8 @@ fn nonlinear_models_under_two_point_noise_match_the_gaussian_run() {
             .map(|noise| {
                 let seed = 2900 + c as u64;
                 simulate_noise(
-                    Integrator::EulerMaruyama,
+                    test_ensemble(Integrator::EulerMaruyama, model, grid, None, seed, 4000, true),
                     noise,
-                    model,
-                    grid,
-                    None,
-                    seed,
-                    4000,
-                    true,
                 )
             })
             .collect();

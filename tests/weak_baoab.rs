@@ -26,7 +26,8 @@ use phcf_theory::{baoab, continuous, euler_maruyama};
 fn check_baoab(model: Model, p0: Option<f64>, seed: u64, dt: f64) {
     let grid = TimeGrid::new(dt, 100.0 * dt, 2.0 * dt).unwrap();
     let replicas = 10_000u64;
-    let run = simulate_with(Integrator::Baoab, model, grid, p0, seed, replicas, false);
+    let ens = test_ensemble(Integrator::Baoab, model, grid, p0, seed, replicas, false);
+    let run = simulate_ensemble(&ens);
     let start = p0.unwrap_or(model.uniform_speed());
     let tr = baoab::transient(&model, &grid, start);
     let em = euler_maruyama::transient(&model, &grid, start);

@@ -178,24 +178,13 @@ pub fn simulate(
     replicas: u64,
     per_replica: bool,
 ) -> Run {
-    simulate_with(Integrator::EulerMaruyama, model, grid, p0, seed, replicas, per_replica)
+    let ens =
+        test_ensemble(Integrator::EulerMaruyama, model, grid, p0, seed, replicas, per_replica);
+    simulate_ensemble(&ens)
 }
 
-/// [`simulate`] with the integrator `scheme`.
-pub fn simulate_with(
-    scheme: Integrator,
-    model: Model,
-    grid: TimeGrid,
-    p0: Option<f64>,
-    seed: u64,
-    replicas: u64,
-    per_replica: bool,
-) -> Run {
-    simulate_ensemble(&test_ensemble(scheme, model, grid, p0, seed, replicas, per_replica))
-}
-
-/// The ensemble of [`simulate_with`]: the collision gap the model's default, the window at
-/// the horizon.
+/// The ensemble of [`simulate`] under the integrator `scheme` (run it with
+/// [`simulate_ensemble`]): the collision gap the model's default, the window at the horizon.
 pub fn test_ensemble(
     scheme: Integrator,
     model: Model,
