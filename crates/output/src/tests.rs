@@ -381,3 +381,25 @@ fn the_design_schemas_are_distinct_and_cover_their_columns() {
     assert_eq!(schema::TRAJECTORIES[2], ("vehicle", ColumnType::U32));
     assert_eq!(schema::SUMMARY[3], ("theory", ColumnType::OptF64));
 }
+
+/// A study's folder: `runs/<name>` by default; a file refused; a run's result refused only by
+/// a study that writes its own summary.parquet; each refusal names `--out`.
+#[test]
+fn a_study_folder_refuses_a_file_and_a_runs_summary() {
+    use crate::work::study_folder;
+    let dir = TestDir::new("study-folder");
+    assert_eq!(study_folder(None, "x-rare", true).unwrap(), std::path::Path::new("runs/x-rare"));
+    let file = dir.0.join("file");
+    fs::write(&file, b"").unwrap();
+    for summary in [false, true] {
+        let e = study_folder(Some(file.clone()), "", summary).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::Refused);
+        assert!(e.to_string().ends_with("is a file, not a folder"), "{e}");
+    }
+    let run = dir.0.join("run");
+    fs::create_dir_all(&run).unwrap();
+    fs::write(run.join(schema::TIMESERIES_FILE), b"").unwrap();
+    assert_eq!(study_folder(Some(run.clone()), "", false).unwrap(), run);
+    let e = study_folder(Some(run.clone()), "", true).unwrap_err();
+    assert!(e.to_string().starts_with(&format!("--out {}: holds the result", run.display())));
+}

@@ -87,3 +87,45 @@ fn a_run_is_a_function_of_seed_and_run() {
     assert!(a.levels.windows(2).all(|w| w[0].level < w[1].level), "levels increase");
     assert!(a.levels.iter().all(|l| l.killed >= 2), "K_q >= k");
 }
+
+/// The counts and steps of a problem: the bounds of n, k, R and K, each refusal naming its flag.
+#[test]
+fn counts_and_steps_take_their_ranges() {
+    assert_eq!(counts(DEFAULT_REPLICAS, 1, 2), Ok(100));
+    assert_eq!(counts(2, 1, 2), Ok(2));
+    for (n, k, r, flag) in [
+        (1, 1, 2, "--replicas 1"),
+        (1 << 32, 1, 2, "--replicas 4294967296"),
+        (10, 0, 2, "--kill 0"),
+        (10, 10, 2, "--kill 10"),
+        (10, 1, 1, "--runs 1"),
+    ] {
+        let e = counts(n, k, r).unwrap_err().to_string();
+        assert!(e.starts_with(flag), "{n} {k} {r}: {e}");
+    }
+    assert_eq!(steps(1.0, 0.01), Ok(100));
+    assert_eq!(steps(0.3, 0.1), Ok(3));
+    for t in [0.0, -1.0, 0.015, f64::NAN, f64::INFINITY, 1e9] {
+        assert!(steps(t, 0.01).unwrap_err().to_string().starts_with("--time "), "{t}");
+    }
+}
+
+/// The theory is the mean speed's under Euler–Maruyama or uncontrolled BAOAB only, and a
+/// probability in (0, 1) where it exists.
+#[test]
+fn the_theory_is_the_mean_speeds_of_the_affine_walks() {
+    let m = open_loop();
+    let problem = |integrator, event: &str| {
+        let e = Event::parse(event).unwrap();
+        let dynamics = Dynamics::new(m, integrator, 0.01, 100, e).unwrap();
+        let initial = State::uniform(&m, None).unwrap();
+        Problem { dynamics, initial, replicas: 10, kill: 1, seed: 3 }
+    };
+    let em = problem(Integrator::EulerMaruyama, "mean_speed>2.5");
+    let t = theory(&em, Integrator::EulerMaruyama, 0.01).unwrap().unwrap();
+    assert!(t.value > 0.0 && t.value < 1.0 && t.kind == "scheme", "{t:?}");
+    let gap = problem(Integrator::EulerMaruyama, "min_gap<5");
+    assert_eq!(theory(&gap, Integrator::EulerMaruyama, 0.01), Ok(None));
+    let controlled_baoab = problem(Integrator::Baoab, "mean_speed>2.5");
+    assert_eq!(theory(&controlled_baoab, Integrator::Baoab, 0.01), Ok(None));
+}
