@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 mod args;
 mod convergence;
-mod explain;
 mod fail;
 mod mlmc;
 mod plot;
@@ -14,13 +13,11 @@ mod run;
 mod scenario_args;
 mod shard;
 mod sweep;
-mod sweep_merge;
 mod theory_cmd;
 mod theory_fleet;
 
-use fail::{Fail, bad_input};
-use phcf_output::work::{Job, output_folder};
-use phcf_scenario as scenario;
+use fail::Fail;
+use phcf_output::work::{Finished, Job, output_folder};
 
 /// Monte-Carlo ensembles of the stochastic port-Hamiltonian car-following model.
 #[derive(Parser)]
@@ -116,17 +113,9 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
             force,
         } => {
             let threads = ensemble.common.threads()?;
-            if !(checkpoint_every.is_finite() && checkpoint_every > 0.0) {
-                return Err(bad_input(format!(
-                    "--checkpoint-every {checkpoint_every}: must be a number of seconds > 0"
-                )));
-            }
+            let checkpoint_every = args::checkpoint_every(checkpoint_every)?;
             let args = if let Some(dir) = resume {
-                let w = phcf_output::work::Work::of(&dir);
-                let (text, opts) = w.load()?;
-                let origin = format!("{}", w.path.join("run.toml").display());
-                let scenario =
-                    scenario::parse(&text, &origin, &[]).map_err(|e| bad_input(e.to_string()))?;
+                let (scenario, opts) = phcf_output::work::Work::of(&dir).load_scenario()?;
                 run::RunArgs {
                     scenario,
                     dir,
@@ -146,10 +135,14 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
                 let shard = shard.as_deref().map_or(Ok(shard::Shard::WHOLE), shard::parse)?;
                 let scenario = overrides.load(&path, &sets)?;
                 let dir = phcf_output::work::folder(ensemble.common.out, &scenario.name);
-                if partial
-                    && !force
-                    && run::shard_done(&scenario, &dir, trajectories, per_replica, &shard)
-                {
+                // A requeued array task whose shard is finished succeeds without touching it.
+                let done = || Finished::shard(&scenario, trajectories, per_replica, &shard);
+                if partial && !force && done().is_in(&dir) {
+                    eprintln!(
+                        "phcf: --out {}: already holds the finished result of this run (shard \
+                         {shard}, the same scenario, seed, replicas and options): nothing to do",
+                        dir.display()
+                    );
                     return Ok(());
                 }
                 let dir = output_folder(Some(dir), "", Job::Run, force)?;
@@ -176,21 +169,11 @@ fn main_inner(cli: Cli) -> Result<(), Fail> {
         Command::Rare(args) => rare::rare(args),
         Command::Theory { scenario, format } => {
             let s = scenario.load(&[])?;
-            let mixed = s.fleet.as_ref().filter(|f| !f.is_homogeneous());
-            let v = match mixed {
-                Some(f) => phcf_output::theory_report::fleet_json(
-                    &s.name,
-                    &s.model,
-                    f,
-                    s.grid.dt(),
-                    s.initial_speed,
-                )
-                .map_err(|e| fail::bad_input(e.to_string()))?,
-                None => phcf_output::theory_report::theory_json(&s),
-            };
+            let (v, mixed) = phcf_output::theory_report::theory_json(&s)
+                .map_err(|e| fail::bad_input(e.to_string()))?;
             match format {
                 Format::Json => println!("{}", serde_json::to_string_pretty(&v).expect("json")),
-                Format::Table if mixed.is_some() => theory_fleet::print_fleet_table(&v),
+                Format::Table if mixed => theory_fleet::print_fleet_table(&v),
                 Format::Table => theory_cmd::print_table(&v),
             }
             Ok(())

@@ -16,27 +16,9 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
-/// [`simulate_with`] under the increments of `noise`.
-#[allow(clippy::too_many_arguments)]
-fn simulate_noise(
-    scheme: Integrator,
-    noise: Noise,
-    model: Model,
-    grid: TimeGrid,
-    p0: Option<f64>,
-    seed: u64,
-    replicas: u64,
-    per_replica: bool,
-) -> Run {
-    let ens = Ensemble::new(model, grid, seed, replicas)
-        .unwrap()
-        .with_initial_speed(p0)
-        .with_collision_gap(model.default_collision_gap())
-        .with_stationary_from(grid.horizon())
-        .with_per_replica(per_replica)
-        .with_integrator(scheme)
-        .with_noise(noise);
-    simulate_ensemble(&ens)
+/// Runs `ens` (a [`test_ensemble`]) under the increments of `noise`.
+fn simulate_noise(ens: Ensemble, noise: Noise) -> Run {
+    simulate_ensemble(&ens.with_noise(noise))
 }
 
 /// The sample variance s² of `xs` and its distribution-free standard error
@@ -84,7 +66,8 @@ fn check_linear_moments(noise: Noise, seed: u64) {
         {
             let grid = TimeGrid::new(0.1, 10.0, 0.2).unwrap();
             let seed = seed + 2 * c as u64 + s as u64;
-            let run = simulate_noise(scheme, noise, model, grid, p0, seed, replicas, true);
+            let run =
+                simulate_noise(test_ensemble(scheme, model, grid, p0, seed, replicas, true), noise);
             let start = p0.unwrap_or(model.uniform_speed());
             let tr = integrator::transient(scheme, &model, &grid, start);
             let ot = integrator::transient(other, &model, &grid, start);
@@ -243,8 +226,10 @@ fn baoab_with_two_point_noise_drops_to_order_one() {
         for (i, &h) in dts.iter().enumerate() {
             let grid = TimeGrid::new(h, t, t).unwrap();
             let seed = 2800 + 10 * i as u64 + u64::from(noise == Noise::ThreePoint);
-            let run =
-                simulate_noise(Integrator::Baoab, noise, model, grid, None, seed, 1_000_000, true);
+            let run = simulate_noise(
+                test_ensemble(Integrator::Baoab, model, grid, None, seed, 1_000_000, true),
+                noise,
+            );
             let fourth: Vec<f64> =
                 run.values(1, "mean_speed").iter().map(|p| (p - x).powi(4)).collect();
             let (est, se) = mean_se(&fourth);
@@ -304,14 +289,8 @@ fn nonlinear_models_under_two_point_noise_match_the_gaussian_run() {
             .map(|noise| {
                 let seed = 2900 + c as u64;
                 simulate_noise(
-                    Integrator::EulerMaruyama,
+                    test_ensemble(Integrator::EulerMaruyama, model, grid, None, seed, 4000, true),
                     noise,
-                    model,
-                    grid,
-                    None,
-                    seed,
-                    4000,
-                    true,
                 )
             })
             .collect();
@@ -372,35 +351,8 @@ fn groups_under_discrete_noise_are_the_replicas_alone() {
 
 /// The arguments of a small two-point run of Fig. 3's closed loop into `out`.
 fn run_args(out: &Path, scheme: &str, extra: &[&str]) -> Vec<String> {
-    let sc = scenario("closed-loop");
-    let mut a: Vec<String> = [
-        "run",
-        sc.to_str().unwrap(),
-        "--replicas",
-        "300",
-        "--seed",
-        "13",
-        "--set",
-        "time.noise=two-point",
-        "--set",
-        &format!("time.scheme={scheme}"),
-        "--set",
-        "time.dt=0.05",
-        "--set",
-        "time.horizon=10",
-        "--set",
-        "time.record_every=0.5",
-        "--set",
-        "analysis.stationary_from=5",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    a.extend(extra.iter().map(|s| s.to_string()));
-    a
+    let scheme = format!("time.scheme={scheme}");
+    small_run_args(out, "13", &["time.noise=two-point", &scheme], extra)
 }
 
 fn run_ok(args: &[String], kernel: Option<&str>) {
@@ -438,13 +390,10 @@ fn two_point_runs_are_bit_identical_across_threads_shards_and_kernels() {
         for i in 0..3 {
             let out = dir.join(format!("{scheme}-shard-{i}"));
             run_ok(&run_args(&out, scheme, &["--shard", &format!("{i}/3")]), None);
-            shards.push(out.to_str().unwrap().to_string());
+            shards.push(out);
         }
         let merged = dir.join(format!("{scheme}-merged"));
-        let mut m = vec!["merge".to_string()];
-        m.extend(shards);
-        m.extend(["--out".to_string(), merged.to_str().unwrap().to_string()]);
-        run_ok(&m, None);
+        merge_ok(&shards, &merged);
         for (f, b) in FILES.iter().zip(&base) {
             assert!(*b == bits(&read(&one, f).0), "{scheme} {f}: 1 thread differs from 2");
             assert!(*b == bits(&read(&merged, f).0), "{scheme} {f}: 3 shards merged differ");

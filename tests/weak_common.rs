@@ -178,11 +178,14 @@ pub fn simulate(
     replicas: u64,
     per_replica: bool,
 ) -> Run {
-    simulate_with(Integrator::EulerMaruyama, model, grid, p0, seed, replicas, per_replica)
+    let ens =
+        test_ensemble(Integrator::EulerMaruyama, model, grid, p0, seed, replicas, per_replica);
+    simulate_ensemble(&ens)
 }
 
-/// [`simulate`] with the integrator `scheme`.
-pub fn simulate_with(
+/// The ensemble of [`simulate`] under the integrator `scheme` (run it with
+/// [`simulate_ensemble`]): the collision gap the model's default, the window at the horizon.
+pub fn test_ensemble(
     scheme: Integrator,
     model: Model,
     grid: TimeGrid,
@@ -190,15 +193,14 @@ pub fn simulate_with(
     seed: u64,
     replicas: u64,
     per_replica: bool,
-) -> Run {
-    let ens = Ensemble::new(model, grid, seed, replicas)
+) -> Ensemble {
+    Ensemble::new(model, grid, seed, replicas)
         .unwrap()
         .with_initial_speed(p0)
         .with_collision_gap(model.default_collision_gap())
         .with_stationary_from(grid.horizon())
         .with_per_replica(per_replica)
-        .with_integrator(scheme);
-    simulate_ensemble(&ens)
+        .with_integrator(scheme)
 }
 
 /// Runs `ens` on the machine's cores, keeping its per-replica observables if it keeps them.

@@ -9,11 +9,14 @@
 
 use crate::error::OutputError;
 use crate::row_files::{self, TrajectoryParts};
+use crate::run_ensemble;
 use crate::{Metadata, Table, atomic_write, schema};
 use phcf_ensemble::studies::cell_checkpoint::encode_cell_checkpoint;
+use phcf_ensemble::studies::shard::Shard;
 use phcf_ensemble::{
-    Accumulator, BlockRows, CodecError, Observer, decode_accumulator, encode_accumulator,
+    Accumulator, BlockRows, CodecError, Ensemble, Observer, decode_accumulator, encode_accumulator,
 };
+use phcf_scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -54,6 +57,30 @@ pub enum Job {
 /// The folder the results go to: `out`, or else `runs/<default_name>`.
 pub fn folder(out: Option<PathBuf>, default_name: &str) -> PathBuf {
     out.unwrap_or_else(|| Path::new("runs").join(default_name))
+}
+
+/// The folder of a study (`phcf convergence`, `mlmc`, `rare`): `out`, or else
+/// `runs/<default_name>` ([`folder`]). A path that is a file is refused, and, for a study that
+/// writes a `summary.parquet` of its own (`summary`), so is a folder holding the result of
+/// `phcf run`, whose summary it would replace.
+pub fn study_folder(
+    out: Option<PathBuf>,
+    default_name: &str,
+    summary: bool,
+) -> Result<PathBuf, OutputError> {
+    let dir = folder(out, default_name);
+    if dir.is_file() {
+        let d = dir.display();
+        return Err(OutputError::refused(format!("--out {d}: is a file, not a folder")));
+    }
+    if summary && dir.join(schema::TIMESERIES_FILE).exists() {
+        return Err(OutputError::refused(format!(
+            "--out {}: holds the result of `phcf run` (its summary.parquet would be replaced); \
+             choose another folder",
+            dir.display()
+        )));
+    }
+    Ok(dir)
 }
 
 /// The folder the results go to ([`folder`]), checked before any work: an existing result is
@@ -121,7 +148,29 @@ pub struct Finished {
     pub options: Options,
 }
 
+impl Options {
+    /// The options of a run of `ens` as the part `shard` of it (the whole run as "0/1"),
+    /// keeping the block states for a merge when `partial`, by this version of phcf.
+    pub fn of(ens: &Ensemble, shard: &Shard, partial: bool) -> Options {
+        Options {
+            trajectories: ens.trajectories(),
+            per_replica: ens.per_replica(),
+            shard: shard.to_string(),
+            partial,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+}
+
 impl Finished {
+    /// The run of `s` as the part `shard` of it with its block states kept (what `--shard`
+    /// writes), keeping the trajectories of replicas 0..`trajectories` and, with
+    /// `per_replica`, every replica's rows.
+    pub fn shard(s: &Scenario, trajectories: u64, per_replica: bool, shard: &Shard) -> Finished {
+        let ens = run_ensemble(s, trajectories, per_replica);
+        Finished { scenario: s.resolved.clone(), options: Options::of(&ens, shard, true) }
+    }
+
     /// True when `dir` holds the finished result of exactly this run and no run in progress:
     /// every file the run writes and a [`SHARD_FILE`] equal to `self`. A folder finished by
     /// a phcf that wrote no [`SHARD_FILE`], or whose file cannot be read, is not recognised.
@@ -192,6 +241,16 @@ impl Work {
         atomic_write(&path, bytes).map_err(|e| {
             OutputError::refused(format!("--out {}: cannot write: {e}", self.dir.display()))
         })
+    }
+
+    /// The scenario and options of an interrupted run ([`Work::load`], the scenario parsed
+    /// again from its resolved text).
+    pub fn load_scenario(&self) -> Result<(Scenario, Options), OutputError> {
+        let (text, opts) = self.load()?;
+        let origin = format!("{}", self.path.join("run.toml").display());
+        let scenario = phcf_scenario::parse(&text, &origin, &[])
+            .map_err(|e| OutputError::refused(e.to_string()))?;
+        Ok((scenario, opts))
     }
 
     /// The scenario text and options of an interrupted run.
