@@ -90,15 +90,6 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
     let threads = args.common.threads()?;
     let seed: Vec<String> = args.common.seed_set().into_iter().collect();
     let s = args.overrides.load(&args.scenario, &seed)?;
-    if !s.noise.is_gaussian() {
-        // The coarse path sums two fine increments: the next level's law only when Gaussian.
-        return Err(bad_input(format!(
-            "time.noise = \"{}\": phcf mlmc needs \"gaussian\" (a coarse step takes the sum of \
-             two fine increments, of the coarser level's law only for Gaussian increments, so \
-             the levels would not telescope)",
-            s.noise.name()
-        )));
-    }
     let quantity = Quantity::parse(&args.quantity).map_err(|e| bad_input(e.to_string()))?;
     if let Some(e) = args.epsilon.iter().find(|e| !(e.is_finite() && **e > 0.0)) {
         return Err(bad_input(format!("--epsilon {e}: every ε must be finite and > 0")));
@@ -116,8 +107,11 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
     let p0 = s.initial_speed.unwrap_or(s.model.uniform_speed());
     let initial =
         crate::results::ensemble(&s, 0, false).start().map_err(|e| bad_input(e.to_string()))?;
+    // Under a discrete time.noise the coarse paths take the coupled increments of
+    // phcf_core::coarse (exactly the fine law), so the levels telescope (issue 26).
     let problem = Problem::new(s.model, initial, t, dt0, s.seed, quantity)
-        .map_err(|e| bad_input(e.to_string()))?;
+        .map_err(|e| bad_input(e.to_string()))?
+        .with_noise(s.noise);
     let opts = Options {
         initial_samples: args.initial_samples,
         max_level: args.max_level,

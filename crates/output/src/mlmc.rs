@@ -64,6 +64,12 @@ pub fn mlmc_metadata(
         ("phcf.mlmc.streams", "mlmc-level (Philox4x32-10, derived key per level)".to_string()),
     ];
     meta.extra.extend(extra.map(|(k, v)| (k.to_string(), v)));
+    // A discrete time.noise (also in the resolved scenario, `phcf.scenario`) and its coupling;
+    // nothing is added under the Gaussian noise, whose files keep their bytes.
+    if !p.noise().is_gaussian() {
+        meta.extra.insert("phcf.mlmc.noise".into(), p.noise().name().to_string());
+        meta.extra.insert("phcf.mlmc.coupling".into(), COUPLING_NOTE.to_string());
+    }
     if let Some(r) = test {
         meta.extra.insert("phcf.mlmc.test.alpha".into(), r.alpha.to_string());
         meta.extra.insert("phcf.mlmc.test.beta".into(), r.beta.to_string());
@@ -71,6 +77,12 @@ pub fn mlmc_metadata(
         meta.extra.insert("phcf.mlmc.test.samples".into(), r.samples.to_string());
     }
 }
+
+/// `phcf.mlmc.coupling` under a discrete noise: how the coarse path is driven.
+pub const COUPLING_NOTE: &str = "coarse step k takes a function of the fine pair (2k, 2k+1) \
+    with exactly the fine law (phcf_core::coarse: two-point the first of the pair, three-point \
+    the quantile coupling of the two words), so the levels telescope exactly; the paths do not \
+    converge as dt -> 0 (beta = 0), so MLMC saves nothing over plain Monte Carlo";
 
 /// One row of `mlmc.parquet`: a level of the convergence test (no ε) or of the adaptive run
 /// at ε.
@@ -180,13 +192,18 @@ impl MlmcSummary<'_> {
     pub fn json(&self, p: &Problem) -> serde_json::Value {
         let r = self;
         let e = r.estimate;
-        json!({
+        let mut v = json!({
             "quantity": p.quantity().name(), "epsilon": e.epsilon, "estimate": e.estimate,
             "std_error": e.std_error, "theory": r.theory, "z": r.z(),
             "theory_kind": r.theory.map(|_| "exact"), "bias": e.bias, "levels": e.finest() + 1,
             "dt_finest": p.dt(e.finest()), "mlmc_cost": e.cost(), "std_cost": r.std_cost,
             "saving": r.std_cost / e.cost() as f64, "alpha": e.alpha, "beta": e.beta,
             "gamma": e.gamma, "reached_max_level": e.reached_max_level,
-        })
+        });
+        // Under a discrete noise only (the Gaussian rows keep their keys).
+        if !p.noise().is_gaussian() {
+            v["noise"] = json!(p.noise().name());
+        }
+        v
     }
 }

@@ -90,6 +90,24 @@ pub(crate) fn of_block(noise: Noise, w: [u64; 2], j: usize, c: f64) -> f64 {
     }
 }
 
+/// The three-point increment of the 32-bit word `u` (+c below m, −c in [m, 2m), 0 above),
+/// the value [`fill`] gives the vehicle that reads `u`.
+pub fn three_point_of_word(u: u32) -> f64 {
+    three_point(u, three_point_magnitude())
+}
+
+/// The 32-bit words u of the three-point increments of (replica, step) under `seed`, one per
+/// vehicle (the module's contract: word x_{n mod 4} of block ⌊n/4⌋), so that
+/// [`three_point_of_word`] of `out[n]` is vehicle n's three-point increment: what the MLMC
+/// coarse path needs beyond the increments (`super::coarse`).
+pub fn three_point_words(seed: u64, replica: u32, step: u64, out: &mut [u32]) {
+    let key = [seed as u32, (seed >> 32) as u32];
+    for (b, chunk) in out.chunks_mut(4).enumerate() {
+        let x = philox4x32_10([b as u32, step as u32, DISCRETE_NOISE_TAG, replica], key);
+        chunk.copy_from_slice(&x[..chunk.len()]);
+    }
+}
+
 /// The increments of (replica, step) under `key` into `out`, one per vehicle: the contract
 /// computed block by block (the scalar reference of every faster path).
 pub(crate) fn fill(noise: Noise, key: [u32; 2], replica: u32, step: u64, out: &mut [f64]) {
@@ -156,6 +174,19 @@ mod tests {
         let c = three_point_magnitude();
         for j in 4..7 {
             assert_eq!(out[j].to_bits(), three_point(x[j - 4], c).to_bits(), "vehicle {j}");
+        }
+    }
+
+    /// The words of [`three_point_words`] map to the increments [`fill`] draws.
+    #[test]
+    fn three_point_words_are_the_words_of_fill() {
+        let seed = 9u64 << 32 | 7;
+        for n in [1, 4, 7, 21] {
+            let (mut u, mut want) = (vec![0; n], vec![0.0; n]);
+            three_point_words(seed, 3, 5, &mut u);
+            fill(Noise::ThreePoint, [7, 9], 3, 5, &mut want);
+            let got: Vec<u64> = u.iter().map(|&u| three_point_of_word(u).to_bits()).collect();
+            assert_eq!(got, want.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), "n = {n}");
         }
     }
 

@@ -2,9 +2,10 @@
 //! normals (rand_distr's ziggurat with its common case inlined, `ziggurat.rs`), the stream of
 //! one replica (`stream.rs`), the streams of a group of replicas drawn one SIMD lane per
 //! replica (`lanes.rs`), and every stream family's key, counter layout and tag with its
-//! value-stability statement ([`families`]), and the discrete increments of `time.noise`
-//! ([`discrete`]).
+//! value-stability statement ([`families`]), the discrete increments of `time.noise`
+//! ([`discrete`]) and the coarse increments of MLMC under them ([`coarse`]).
 
+pub mod coarse;
 pub mod discrete;
 pub mod families;
 pub(crate) mod lanes;

@@ -153,6 +153,7 @@ pub fn mlmc(p: &Problem, epsilon: f64, opts: &Options) -> Result<Estimate, Ensem
         }
         for (l, &d) in dn.iter().enumerate() {
             if d > 0 {
+                check_steps(p, l as u32)?;
                 let from = sums[l].samples;
                 let s = sample_level(p, l as u32, from..from + d);
                 if s.non_finite > 0 {
@@ -209,6 +210,21 @@ fn remaining_bias(ml: &[f64], alpha: f64) -> f64 {
     let big_l = ml.len() - 1;
     let m = (0..3.min(big_l + 1)).map(|i| ml[big_l - i] * 2f64.powf(-alpha * i as f64));
     m.fold(0.0, f64::max) / (2f64.powf(alpha) - 1.0)
+}
+
+/// The discrete increments count the time step in 32 bits (`phcf_core::discrete`'s contract:
+/// k < 2³²), so under a discrete noise a level of 2³² fine steps or more is refused (the
+/// Gaussian streams count in 64 bits).
+fn check_steps(p: &Problem, level: u32) -> Result<(), EnsembleError> {
+    if p.noise().is_gaussian() || p.steps(level) < 1 << 32 {
+        return Ok(());
+    }
+    Err(EnsembleError::Invalid(format!(
+        "level {level} would take {} steps: under time.noise = \"{}\" a level takes fewer \
+         than 2^32 (lower --max-level or --levels)",
+        p.steps(level),
+        p.noise().name()
+    )))
 }
 
 fn diverged(p: &Problem, level: u32) -> EnsembleError {
@@ -329,6 +345,7 @@ pub fn mlmc_test(
     }
     let mut rows: Vec<TestLevel> = Vec::new();
     for l in 0..=levels {
+        check_steps(p, l)?;
         let sums = sample_level(p, l, 0..samples);
         if sums.non_finite > 0 {
             return Err(diverged(p, l));

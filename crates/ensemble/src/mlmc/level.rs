@@ -26,7 +26,13 @@ pub struct Coupled {
 /// Sample `sample` of level `level`: the fine path at δt_l = δt_0/2^l with the normals ξ^k of
 /// its [`LevelStream`], and (l ≥ 1) the coarse path at δt_{l−1} driven by (ξ^{2k} + ξ^{2k+1})/√2,
 /// both by the paper's scheme ([`EulerMaruyama::step`]) from the problem's initial state.
+/// Under a discrete [`Problem::noise`] the fine path takes the discrete increments of the
+/// level's stream and the coarse path their coupling of [`phcf_core::coarse`] instead
+/// (`mlmc/discrete.rs`).
 pub fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
+    if !p.noise().is_gaussian() {
+        return super::discrete::coupled_sample(p, level, sample);
+    }
     let model = p.model();
     let n = model.vehicles();
     let mut stream = LevelStream::new(p.seed(), level, sample as u32);
@@ -185,8 +191,9 @@ fn one_by_one(p: &Problem, level: u32, samples: Range<u64>) -> LevelSums {
 }
 
 /// The samples of one block of level 0 from the uniform start at speed p0, [`LANES`] at a
-/// time in a [`ReplicaGroup`] under the level seed: every lane is bit-identical to the sample
-/// run alone (the group's contract; checked by a test here), so this only changes the speed.
+/// time in a [`ReplicaGroup`] under the level seed, drawing the problem's noise: every lane is
+/// bit-identical to the sample run alone (the group's contract, under every noise; checked by
+/// a test here), so this only changes the speed.
 fn level0_groups(p: &Problem, p0: f64, samples: Range<u64>) -> LevelSums {
     let model = p.model();
     let scheme = EulerMaruyama::new(model, p.dt(0));
@@ -199,7 +206,8 @@ fn level0_groups(p: &Problem, p0: f64, samples: Range<u64>) -> LevelSums {
     while first < samples.end {
         let lanes = ((samples.end - first) as usize).min(LANES);
         let mut group = ReplicaGroup::new(model, Some(p0), seed, first as u32, lanes)
-            .expect("the initial speed is that of a valid state");
+            .expect("the initial speed is that of a valid state")
+            .with_noise(p.noise());
         group.advance(&scheme, steps);
         for lane in 0..lanes {
             group.state_into(lane, &mut state);
@@ -217,19 +225,21 @@ mod tests {
     use crate::mlmc::Quantity;
     use phcf_core::{Control, Model, State};
 
-    /// Level 0 in groups is bit-identical to the samples one by one (uniform start), and a
-    /// perturbed start takes the one-by-one path.
+    /// Level 0 in groups is bit-identical to the samples one by one (uniform start), under
+    /// every noise, and a perturbed start takes the one-by-one path.
     #[test]
     fn level_zero_groups_are_the_samples_one_by_one() {
         let c = Control::closed_loop(1.0, 1.0, 5.0).unwrap();
         let m = Model::new(20, 141.0, 0.5, 1.0, 1.0, c).unwrap();
         let q = Quantity::parse("energy").unwrap();
         let u = State::uniform(&m, Some(1.5)).unwrap();
-        let p = Problem::new(m, u, 2.0, 0.05, 11, q).unwrap();
-        assert_eq!(p.uniform_start(), Some(1.5));
-        for range in [0..64, 3..50, 7..8] {
-            let want = one_by_one(&p, 0, range.clone());
-            assert_eq!(level0_groups(&p, 1.5, range.clone()), want, "{range:?}");
+        for noise in phcf_core::Noise::ALL {
+            let p = Problem::new(m, u.clone(), 2.0, 0.05, 11, q).unwrap().with_noise(noise);
+            assert_eq!(p.uniform_start(), Some(1.5));
+            for range in [0..64, 3..50, 7..8] {
+                let want = one_by_one(&p, 0, range.clone());
+                assert_eq!(level0_groups(&p, 1.5, range.clone()), want, "{noise:?} {range:?}");
+            }
         }
         let wave = State::perturbed(&m, None, 1, 0.5).unwrap();
         assert_eq!(Problem::new(m, wave, 2.0, 0.05, 11, q).unwrap().uniform_start(), None);

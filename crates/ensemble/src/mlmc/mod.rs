@@ -30,6 +30,7 @@
 //! ```
 
 mod adaptive;
+mod discrete;
 mod level;
 mod problem;
 mod stream;

@@ -1,7 +1,7 @@
 //! What an MLMC estimate is of: a quantity P of the state at time T, the step δt_0 of level 0.
 
 use crate::error::EnsembleError;
-use phcf_core::{Model, OBSERVABLES, Observables, State, TimeGrid};
+use phcf_core::{Model, Noise, OBSERVABLES, Observables, State, TimeGrid};
 use phcf_theory::{Transient, continuous, euler_maruyama};
 
 /// The quantity P = φ(X_T) whose mean is estimated: a recorded observable, or its square.
@@ -102,6 +102,8 @@ pub struct Problem {
     quantity: Quantity,
     /// Some(p0) when the initial state is the uniform start at speed p0.
     uniform: Option<f64>,
+    /// The law of the increments (`time.noise`).
+    noise: Noise,
 }
 
 impl Problem {
@@ -127,7 +129,22 @@ impl Problem {
         assert_eq!(initial.vehicles(), model.vehicles(), "initial state of another model");
         let p0 = initial.speeds()[0];
         let uniform = State::uniform(&model, Some(p0)).ok().filter(|u| *u == initial).map(|_| p0);
-        Ok(Problem { model, initial, horizon, dt0, steps0, seed, quantity, uniform })
+        let noise = Noise::Gaussian;
+        Ok(Problem { model, initial, horizon, dt0, steps0, seed, quantity, uniform, noise })
+    }
+
+    /// The problem under the increments of `noise` (`time.noise`; [`Problem::new`] is
+    /// Gaussian): the fine path of sample s of level l draws what `phcf run` draws for replica
+    /// s under the level seed, and the coarse path the coupled increments of
+    /// [`phcf_core::coarse`] (see [`super::coupled_sample`]).
+    pub fn with_noise(mut self, noise: Noise) -> Self {
+        self.noise = noise;
+        self
+    }
+
+    /// The law of the increments.
+    pub fn noise(&self) -> Noise {
+        self.noise
     }
 
     /// The model.

@@ -1,6 +1,6 @@
 //! The counter-based streams of the MLMC levels: one per (seed, level, sample).
 
-use phcf_core::ReplicaStream;
+use phcf_core::{Noise, ReplicaStream};
 pub use phcf_core::{LEVEL_TAG, level_seed};
 
 /// The normals of the fine path of one MLMC sample, step by step.
@@ -18,6 +18,14 @@ impl LevelStream {
     /// The stream of sample `sample` of level `level` under `seed`, at fine step 0.
     pub fn new(seed: u64, level: u32, sample: u32) -> Self {
         LevelStream(ReplicaStream::new(level_seed(seed, level), sample))
+    }
+
+    /// The stream of sample `sample` of level `level` under `seed` drawing the increments of
+    /// `noise` ([`ReplicaStream::with_noise`] under the level seed; [`Self::new`] for the
+    /// Gaussian): under a discrete noise its step k is the **fine** step k of the level, as for
+    /// the normals, and the coarse path takes the coupled increments of [`phcf_core::coarse`].
+    pub fn with_noise(seed: u64, level: u32, sample: u32, noise: Noise) -> Self {
+        LevelStream(ReplicaStream::with_noise(level_seed(seed, level), sample, noise))
     }
 
     /// Fills `out` with the normals of the current fine step and moves to the next one.

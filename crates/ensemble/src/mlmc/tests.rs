@@ -195,3 +195,190 @@ fn cost_grows_like_epsilon_to_the_minus_two() {
         assert!(band.contains(&ratio), "{what} = {ratio} (costs {c1}, {c2}, {c4})");
     }
 }
+
+// ---- Under a discrete noise (`time.noise`, issue 26) ----
+
+use phcf_core::Noise;
+
+const DISCRETE: [Noise; 2] = [Noise::TwoPoint, Noise::ThreePoint];
+
+/// A sample under a discrete noise is the scheme on the level's discrete stream: the fine path
+/// on [`phcf_core::ReplicaStream::with_noise`] under the level seed (what `phcf run` draws for
+/// that replica under that seed), the coarse path at δt_{l−1} on the coupled increments of
+/// [`phcf_core::coarse`] of each fine pair (two-point: the first; three-point: of the words).
+#[test]
+fn discrete_coupled_sample_is_the_scheme_on_the_level_stream() {
+    use phcf_core::{EulerMaruyama, Observables, ReplicaStream, coarse, discrete};
+    for noise in DISCRETE {
+        let p = problem(open(), 0.4, 0.1, "energy").with_noise(noise);
+        let m = *p.model();
+        let energy = |x: &State| Observables::of(&m, x).energy;
+        for level in [0, 1, 2] {
+            let seed = level_seed(2026, level);
+            let mut s = ReplicaStream::with_noise(seed, 9, noise);
+            let mut x = p.initial().clone();
+            let mut xi = vec![0.0; 20];
+            for _ in 0..p.steps(level) {
+                s.fill_step(&mut xi);
+                EulerMaruyama::new(&m, p.dt(level)).step(&mut x, &xi);
+            }
+            let c = coupled_sample(&p, level, 9);
+            assert_eq!(c.fine.to_bits(), energy(&x).to_bits(), "{noise:?} level {level}");
+            if level == 0 {
+                assert_eq!((c.coarse, c.cost), (0.0, 80));
+                continue;
+            }
+            let mut y = p.initial().clone();
+            let (mut a, mut b, mut z) = (vec![0.0; 20], vec![0.0; 20], vec![0.0; 20]);
+            let (mut u1, mut u2) = (vec![0u32; 20], vec![0u32; 20]);
+            let mut s = ReplicaStream::with_noise(seed, 9, noise);
+            for k in 0..p.steps(level) / 2 {
+                s.fill_step(&mut a);
+                s.fill_step(&mut b);
+                discrete::three_point_words(seed, 9, 2 * k, &mut u1);
+                discrete::three_point_words(seed, 9, 2 * k + 1, &mut u2);
+                for n in 0..20 {
+                    z[n] = match noise {
+                        Noise::TwoPoint => a[n],
+                        _ => coarse::coarse_three_point(
+                            u1[n],
+                            u2[n],
+                            discrete::three_point_magnitude(),
+                        ),
+                    };
+                }
+                EulerMaruyama::new(&m, p.dt(level - 1)).step(&mut y, &z);
+            }
+            assert_eq!(c.coarse.to_bits(), energy(&y).to_bits(), "{noise:?} level {level}");
+            let steps = p.steps(level);
+            assert_eq!(c.cost, 20 * (steps + steps / 2));
+        }
+    }
+}
+
+/// Under a discrete noise the level sums and the adaptive estimate do not depend on the
+/// thread count, and differ from the Gaussian run and from each other.
+#[test]
+fn discrete_noise_is_bit_identical_for_any_thread_count() {
+    let mut estimates = Vec::new();
+    for noise in Noise::ALL {
+        let p = problem(closed(), 1.0, 0.1, "speed_variance").with_noise(noise);
+        let one = with_threads(1, || sample_level(&p, 2, 5..300)).unwrap();
+        let three = with_threads(3, || sample_level(&p, 2, 5..300)).unwrap();
+        assert_eq!(one, three, "{noise:?}");
+        let a = with_threads(1, || mlmc(&p, 0.02, &Options::default())).unwrap().unwrap();
+        let b = with_threads(2, || mlmc(&p, 0.02, &Options::default())).unwrap().unwrap();
+        assert_eq!(a, b, "{noise:?}");
+        estimates.push(a.estimate);
+    }
+    assert!(estimates[0] != estimates[1] && estimates[1] != estimates[2], "{estimates:?}");
+}
+
+/// The levels telescope under a discrete noise on the linear model: the recursion of the
+/// scheme sees the first two moments of the increments only, so E\[P_l\] for a quadratic P is
+/// the scheme's exact moment at δt_l whatever the law, and the mean correction of level l is
+/// exact(δt_l) − exact(δt_{l−1}) iff the coarse path has the scheme's law at δt_{l−1} in mean
+/// and covariance. 2 noises × 4 levels × 2 statistics × 2 quantities = 32 checks at
+/// |z| < 4.7 (P(|Z| > 4.7) = 2.6·10⁻⁶): false-alarm probability ≤ 8.3·10⁻⁵ (normal
+/// approximation, N = 4000). (This cannot tell the exact coupling from the sum of the pair,
+/// which has the same two moments: `discrete_levels_telescope_on_a_nonlinear_model` can.)
+#[test]
+fn discrete_level_means_are_the_exact_scheme_moments() {
+    let n = 4000;
+    for noise in DISCRETE {
+        for q in ["speed_variance", "mean_speed^2"] {
+            let p = problem(closed(), 1.0, 0.1, q).with_noise(noise);
+            let exact =
+                |l: u32| p.quantity().scheme_theory(p.model(), p.dt(l), 1.0, 2.05).unwrap();
+            for l in 0..4 {
+                let s = with_threads(2, || sample_level(&p, l, 0..n)).unwrap();
+                let se = |v: f64| (v / n as f64).sqrt();
+                let z = (s.mean_fine() - exact(l)) / se(s.var_fine());
+                assert!(z.abs() < 4.7, "{noise:?} {q} level {l}: fine mean z = {z}");
+                let diff = if l == 0 { exact(0) } else { exact(l) - exact(l - 1) };
+                let z = (s.mean_diff() - diff) / se(s.var_diff());
+                assert!(z.abs() < 4.7, "{noise:?} {q} level {l}: correction z = {z}");
+            }
+        }
+    }
+}
+
+/// The coarse value of sample `sample` of level `level` with the pair's **sum** as the coarse
+/// increment, (ξ^{2k} + ξ^{2k+1})/√2, under a discrete noise: the wrong coupling (test only),
+/// whose coarse path is not of level l − 1's law.
+fn summed_coarse(p: &Problem, level: u32, sample: u64) -> f64 {
+    use phcf_core::{EulerMaruyama, Observables};
+    let m = *p.model();
+    let n = m.vehicles();
+    let mut s = LevelStream::with_noise(p.seed(), level, sample as u32, p.noise());
+    let mut y = p.initial().clone();
+    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+    let scheme = EulerMaruyama::new(&m, p.dt(level - 1));
+    for _ in 0..p.steps(level) / 2 {
+        s.fill_step(&mut a);
+        s.fill_step(&mut b);
+        for (a, b) in a.iter_mut().zip(&b) {
+            *a = (*a + b) * std::f64::consts::FRAC_1_SQRT_2;
+        }
+        scheme.step(&mut y, &a);
+    }
+    p.quantity().of(&Observables::of(&m, &y))
+}
+
+/// The mean and the variance of `f(i)` over i = 0..n, on 2 threads (an order-free sum in
+/// blocks, as the level sums).
+fn mean_var(n: u64, f: impl Fn(u64) -> f64 + Sync) -> (f64, f64) {
+    use rayon::prelude::*;
+    let sums = with_threads(2, || {
+        (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let x = f(i);
+                (x, x * x)
+            })
+            .collect::<Vec<_>>()
+    })
+    .unwrap();
+    let (s1, s2) = sums.iter().fold((0.0, 0.0), |(a, b), (x, x2)| (a + x, b + x2));
+    let mean = s1 / n as f64;
+    (mean, (s2 / n as f64 - mean * mean) * n as f64 / (n as f64 - 1.0))
+}
+
+#[test]
+#[ignore]
+fn explore_telescoping() {
+    use phcf_core::{Potential, SpeedFunction};
+    let bando = |sigma: f64, n: usize| {
+        let f = SpeedFunction::bando(2.0, 7.0, 1.5).unwrap();
+        Model::new(n, 9.0 * n as f64, 0.0, 0.3, sigma, Control::feedback(0.8, f).unwrap()).unwrap()
+    };
+    let barrier = |sigma: f64| {
+        Model::new(20, 141.0, 0.5, 1.0, sigma, Control::closed_loop(1.0, 1.0, 5.0).unwrap())
+            .unwrap()
+            .with_potential(Potential::log_barrier(0.5, 5.0).unwrap())
+            .unwrap()
+    };
+    let cases: Vec<(&str, Model, &str, f64, f64)> = vec![
+        ("bando10 s0.5", bando(0.5, 10), "speed_variance", 5.0, 0.2),
+        ("bando10 s1.0", bando(1.0, 10), "speed_variance", 5.0, 0.2),
+        ("bando3 s1.0 V^2", bando(1.0, 3), "speed_variance^2", 5.0, 0.2),
+        ("bando10 s1.0 mean", bando(1.0, 10), "mean_speed", 5.0, 0.2),
+        ("barrier s0.5 min_gap", barrier(0.5), "min_gap", 2.0, 0.1),
+        ("barrier s1.0 sv", barrier(1.0), "speed_variance", 2.0, 0.1),
+        ("closed V^2", closed(), "speed_variance^2", 1.0, 0.1),
+    ];
+    let n = 20_000;
+    for (name, m, q, t, dt0) in cases {
+        let p = problem(m, t, dt0, q).with_noise(Noise::TwoPoint);
+        let (mf, vf) = mean_var(n, |i| coupled_sample(&p, 0, i).fine);
+        let (mc, vc) = mean_var(n, |i| coupled_sample(&p, 1, i).coarse);
+        let (ms, vs) = mean_var(n, |i| summed_coarse(&p, 1, i));
+        let se = |a: f64, b: f64| ((a + b) / n as f64).sqrt();
+        eprintln!(
+            "{name}: fine0 {mf:.5} coupled {mc:.5} summed {ms:.5}: z coupled {:.2}, z summed {:.2} (se {:.2e})",
+            (mc - mf) / se(vf, vc),
+            (ms - mf) / se(vf, vs),
+            se(vf, vs)
+        );
+    }
+}
