@@ -187,6 +187,14 @@ pub(crate) fn mlmc(args: MlmcArgs) -> Result<(), Fail> {
         p.steps(0),
         s.seed
     );
+    if !p.noise().is_gaussian() {
+        eprintln!(
+            "note: time.noise = \"{}\": the coarse paths take coupled increments of the fine law, \
+             so the levels telescope, but the paths do not converge as δt → 0 (β = 0): MLMC \
+             costs more than plain Monte Carlo here (README, \"MLMC\")",
+            p.noise().name()
+        );
+    }
     let run =
         |e: &[f64]| -> Result<(Option<TestReport>, Vec<Estimate>), phcf_ensemble::EnsembleError> {
             if args.test {

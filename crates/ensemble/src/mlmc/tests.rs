@@ -344,41 +344,115 @@ fn mean_var(n: u64, f: impl Fn(u64) -> f64 + Sync) -> (f64, f64) {
     (mean, (s2 / n as f64 - mean * mean) * n as f64 / (n as f64 - 1.0))
 }
 
+/// The telescoping identity itself on a nonlinear model and a non-quadratic quantity, where
+/// the law of the coarse increments matters beyond two moments: E\[P_{l−1}\] on the coarse
+/// path of level l equals E\[P_{l−1}\] on the fine path of level l − 1.
+///
+/// Case: Bando's optimal-velocity loop of `tests/noise.rs` (V(h) = tanh-shaped, v_max = 2,
+/// h_c = 7, w = 1.5, γ = 0.8, β = 0.3) on a ring of 3 vehicles (L = 27), σ = 1, T = 5,
+/// δt_0 = 0.2, P = V(T)², quartic in the speeds, so its mean sees the fourth moment of the
+/// increments. Statistic: the two means are of independent samples (different level seeds),
+/// N = 10⁵ each, z = difference / √(s_c²/N + s_f²/N); 2 noises × levels 1, 2 = 4 checks at
+/// α = 10⁻⁴ in total: |z| < Φ⁻¹(1 − α/8) = 4.21.
+///
+/// Negative control (the test can fail): the sum of the pair as the coarse increment
+/// ([`summed_coarse`]), two-point, level 1, is rejected at the same 4.21. Its coarse
+/// increment (ξ₁ + ξ₂)/√2 has E ξ⁴ = 2 against the two-point law's 1, so its coarse path has
+/// another weak error (of order δt_0); measured when this test was written: a bias of 0.0146
+/// = 11 SE at N = 2·10⁵, so ≈ 7.9 SE at N = 10⁵. (Three-point has no such control: the sum
+/// of two three-point increments over √2 has E ξ⁴ = 3 like the three-point law, so its
+/// mismatch starts at the sixth moment, at order δt², below any affordable SE.)
 #[test]
-#[ignore]
-fn explore_telescoping() {
-    use phcf_core::{Potential, SpeedFunction};
-    let bando = |sigma: f64, n: usize| {
-        let f = SpeedFunction::bando(2.0, 7.0, 1.5).unwrap();
-        Model::new(n, 9.0 * n as f64, 0.0, 0.3, sigma, Control::feedback(0.8, f).unwrap()).unwrap()
-    };
-    let barrier = |sigma: f64| {
-        Model::new(20, 141.0, 0.5, 1.0, sigma, Control::closed_loop(1.0, 1.0, 5.0).unwrap())
-            .unwrap()
-            .with_potential(Potential::log_barrier(0.5, 5.0).unwrap())
-            .unwrap()
-    };
-    let cases: Vec<(&str, Model, &str, f64, f64)> = vec![
-        ("bando10 s0.5", bando(0.5, 10), "speed_variance", 5.0, 0.2),
-        ("bando10 s1.0", bando(1.0, 10), "speed_variance", 5.0, 0.2),
-        ("bando3 s1.0 V^2", bando(1.0, 3), "speed_variance^2", 5.0, 0.2),
-        ("bando10 s1.0 mean", bando(1.0, 10), "mean_speed", 5.0, 0.2),
-        ("barrier s0.5 min_gap", barrier(0.5), "min_gap", 2.0, 0.1),
-        ("barrier s1.0 sv", barrier(1.0), "speed_variance", 2.0, 0.1),
-        ("closed V^2", closed(), "speed_variance^2", 1.0, 0.1),
-    ];
-    let n = 20_000;
-    for (name, m, q, t, dt0) in cases {
-        let p = problem(m, t, dt0, q).with_noise(Noise::TwoPoint);
-        let (mf, vf) = mean_var(n, |i| coupled_sample(&p, 0, i).fine);
-        let (mc, vc) = mean_var(n, |i| coupled_sample(&p, 1, i).coarse);
-        let (ms, vs) = mean_var(n, |i| summed_coarse(&p, 1, i));
-        let se = |a: f64, b: f64| ((a + b) / n as f64).sqrt();
-        eprintln!(
-            "{name}: fine0 {mf:.5} coupled {mc:.5} summed {ms:.5}: z coupled {:.2}, z summed {:.2} (se {:.2e})",
-            (mc - mf) / se(vf, vc),
-            (ms - mf) / se(vf, vs),
-            se(vf, vs)
-        );
+fn discrete_levels_telescope_on_a_nonlinear_model() {
+    use phcf_core::SpeedFunction;
+    let z = 4.21;
+    let f = SpeedFunction::bando(2.0, 7.0, 1.5).unwrap();
+    let m = Model::new(3, 27.0, 0.0, 0.3, 1.0, Control::feedback(0.8, f).unwrap()).unwrap();
+    let n = 100_000u64;
+    let se = |a: f64, b: f64| ((a + b) / n as f64).sqrt();
+    for noise in DISCRETE {
+        let p = problem(m, 5.0, 0.2, "speed_variance^2").with_noise(noise);
+        for level in [1, 2] {
+            let (mf, vf) = mean_var(n, |i| coupled_sample(&p, level - 1, i).fine);
+            let (mc, vc) = mean_var(n, |i| coupled_sample(&p, level, i).coarse);
+            let zc = (mc - mf) / se(vf, vc);
+            eprintln!("{noise:?} level {level}: coarse {mc:.5} vs fine {mf:.5}: z = {zc:.2}");
+            assert!(zc.abs() < z, "{noise:?} level {level}: z = {zc}");
+            if noise == Noise::TwoPoint && level == 1 {
+                let (ms, vs) = mean_var(n, |i| summed_coarse(&p, level, i));
+                let zs = (ms - mf) / se(vf, vs);
+                eprintln!("  summed coupling: {ms:.5}: z = {zs:.2}");
+                assert!(zs.abs() > z, "the summed coupling is not rejected: z = {zs}");
+            }
+        }
+    }
+}
+
+/// V_l does not decay under a discrete noise (β = 0, `phcf_core::coarse`), where the
+/// Gaussian's β is 2 (`variance_decays_at_strong_order_one`): `mlmc_test` on the closed loop,
+/// E\[V(T)\], T = 1, levels 0..=6, N = 4000, fits β over levels 3..=6. Its SE from the data:
+/// each log₂ V_l has SE √((κ_l − 1)/N)/ln 2 (κ_l the level's kurtosis), combined with the
+/// least-squares weights of the slope; |β| < 5 SE (false alarm 5.7·10⁻⁷ per fit, normal
+/// approximation), and β = 1 (what a coupling with V_l = O(δt_l) would give) lies outside.
+#[test]
+fn discrete_noise_variance_does_not_decay() {
+    for noise in DISCRETE {
+        let p = problem(closed(), 1.0, 0.1, "speed_variance").with_noise(noise);
+        let r = with_threads(2, || mlmc_test(&p, 4000, 6, &[], &Options::default()));
+        let r = r.unwrap().unwrap();
+        let levels = &r.levels[3..];
+        let xbar = levels.iter().map(|l| l.level as f64).sum::<f64>() / levels.len() as f64;
+        let sxx: f64 = levels.iter().map(|l| (l.level as f64 - xbar).powi(2)).sum();
+        let var: f64 = levels
+            .iter()
+            .map(|l| {
+                let se = ((l.sums.kurtosis() - 1.0) / 4000.0).sqrt() / std::f64::consts::LN_2;
+                ((l.level as f64 - xbar) / sxx).powi(2) * se * se
+            })
+            .sum();
+        let se = var.sqrt();
+        eprintln!("{noise:?}: β = {:.4} ± {se:.4}, V_6 = {:.3e}", r.beta, r.levels[6].sums.var_diff());
+        assert!(r.beta.abs() < 5.0 * se, "{noise:?}: β = {} ± {se}", r.beta);
+        assert!(1.0 - r.beta > 5.0 * se, "{noise:?}: β = {} ± {se}", r.beta);
+        for l in &r.levels {
+            assert!(l.check < 4.565 / 3.0, "{noise:?}: consistency check {} at level {}", l.check, l.level);
+        }
+    }
+}
+
+/// The MLMC estimate under a discrete noise against the exact values, as
+/// `estimate_is_within_three_epsilon_of_the_continuous_theory` does for the Gaussian: the
+/// linear model's scheme has the Gaussian run's mean and covariance under either law, so
+/// E\[P_L\] of a quadratic P is phcf-theory's scheme moment at δt_L and the continuous-time
+/// value is its limit. E\[V(T)\] and E\[p̄(T)²\] of the closed loop, T = 1, ε = 0.01 and 0.02,
+/// both noises: |estimate − E\[P_L\]|/se < 4.6 (8 cases at 4.2·10⁻⁶), |b| ≤ ε/√2 (Giles' bias
+/// estimate) and |estimate − E\[P\]| ≤ kε with k = (z + 1)/√2, z = Φ⁻¹(1 − 10⁻⁵/2) = 4.42
+/// (8 cases at 10⁻⁵): α ≤ 1.2·10⁻⁴ in all.
+#[test]
+fn discrete_estimate_is_within_its_rmse_of_the_theory() {
+    let k = (4.42 + 1.0) / 2f64.sqrt();
+    for noise in DISCRETE {
+        for (q, eps) in [("speed_variance", 0.01), ("mean_speed^2", 0.02)] {
+            let m = closed();
+            let p = problem(m, 1.0, 0.1, q).with_noise(noise);
+            let e = with_threads(2, || mlmc(&p, eps, &Options::default())).unwrap().unwrap();
+            let theory = p.quantity().theory(&m, 1.0, 2.05).unwrap();
+            let finest = p.quantity().scheme_theory(&m, p.dt(e.finest()), 1.0, 2.05).unwrap();
+            let case = format!("{noise:?} {q} at ε = {eps}");
+            assert!(!e.reached_max_level, "{case}: reached the finest level");
+            let b = (finest - theory).abs();
+            assert!(b <= eps / 2f64.sqrt(), "{case}: bias {b} at level {}", e.finest());
+            let z = (e.estimate - finest) / e.std_error;
+            assert!(z.abs() < Z46, "{case}: z = {z} against the scheme at δt_L");
+            let err = (e.estimate - theory).abs();
+            eprintln!(
+                "{case}: |error| = {:.2} ε, z = {z:.2}, |b| = {:.2} ε, L = {}, β = {:.2}",
+                err / eps,
+                b / eps,
+                e.finest(),
+                e.beta
+            );
+            assert!(err <= k * eps, "{case}: |{} − {theory}| = {err} > {k} ε", e.estimate);
+        }
     }
 }
