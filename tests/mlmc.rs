@@ -269,3 +269,101 @@ fn mlmc_on_bando_agrees_with_a_plain_run_at_its_finest_step() {
     assert!(diff.abs() <= tolerance, "mlmc {est} ± {se_mlmc} vs run {mean} ± {se_run}");
     assert!(corrections.abs() > tolerance, "no power: Σ corrections {corrections} ≤ {tolerance}");
 }
+
+/// Issue 26: `phcf mlmc` under `time.noise = "two-point"` and `"three-point"` on the shipped
+/// closed loop (E[V(T)], T = 1, ε = 0.01, with `--test` on levels 0..=4, 2000 samples each).
+///
+/// - It runs, says on stderr that β = 0, and records the noise: `phcf.mlmc.noise`,
+///   `phcf.mlmc.coupling`, the resolved scenario (`phcf.scenario`) and the JSON summary's
+///   `noise`; bit-identical files for 1 and 2 threads.
+/// - The estimate against the exact values, as the Gaussian tests of
+///   `crates/ensemble/src/mlmc/tests.rs` do: the linear model's scheme has the Gaussian mean and
+///   covariance under either law, so E[P_L] is phcf-theory's scheme moment at δt_L
+///   (`Quantity::scheme_theory`); |estimate − E[P_L]|/SE < 4.6 (2 cases at 4.2·10⁻⁶), and
+///   |estimate − E[P]| ≤ kε against the continuous theory, k = (z + 1)/√2, z = 4.42 (2 cases at
+///   10⁻⁵), after Giles' bias estimate kept |E[P_L] − E[P]| ≤ ε/√2 (asserted with the exact b).
+/// - The fitted β of the convergence test (levels 2..=4): each log₂ V_l has SE
+///   √((κ − 1)/N)/ln 2 ≈ 0.05 (κ ≈ 3.6, N = 2000), the slope over 3 levels √(1/2) of that,
+///   ≈ 0.036; |β| < 0.18 (5 SE, false alarm 5.7·10⁻⁷ per fit) and not near 1.
+#[test]
+fn mlmc_under_discrete_noise_runs_and_is_thread_independent() {
+    use phcf_core::{Control, Model};
+    use phcf_ensemble::mlmc::Quantity;
+    let dir = temp_dir("mlmc-noise");
+    let closed = scenario("closed-loop");
+    let model =
+        Model::new(20, 141.0, 0.5, 1.0, 1.0, Control::closed_loop(1.0, 1.0, 5.0).unwrap()).unwrap();
+    let q = Quantity::parse("speed_variance").unwrap();
+    let eps = 0.01;
+    let k = (4.42 + 1.0) / 2f64.sqrt();
+    for noise in ["two-point", "three-point"] {
+        let mut reference = None;
+        for threads in ["1", "2"] {
+            let out = dir.join(format!("{noise}-{threads}"));
+            let set = format!("time.noise={noise}");
+            let o = mlmc(
+                &[
+                    closed.to_str().unwrap(),
+                    "--quantity",
+                    "speed_variance",
+                    "--time",
+                    "1",
+                    "--epsilon",
+                    "0.01",
+                    "--test",
+                    "--levels",
+                    "4",
+                    "--samples",
+                    "2000",
+                    "--set",
+                    &set,
+                    "--threads",
+                    threads,
+                    "--format",
+                    "json",
+                ],
+                &out,
+            );
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(o.status.success(), "{noise}: {err}");
+            assert!(err.contains(&format!("note: time.noise = \"{noise}\"")), "{err}");
+            let (levels, meta) = read(&out, "mlmc.parquet");
+            let (summary, smeta) = read(&out, "summary.parquet");
+            for m in [&meta, &smeta] {
+                assert_eq!(m.get("phcf.mlmc.noise").map(String::as_str), Some(noise));
+                assert!(m.contains_key("phcf.mlmc.coupling"));
+                let sc = m.get("phcf.scenario").expect("phcf.scenario");
+                assert!(sc.contains(&format!("noise = \"{noise}\"")), "{sc}");
+            }
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+            assert_eq!(v["summary"][0]["noise"].as_str(), Some(noise));
+            let files = (bits(&levels), bits(&summary));
+            match &reference {
+                None => reference = Some(files),
+                Some(r) => assert!(r == &files, "{noise}: {threads} threads differ from 1"),
+            }
+            if threads == "2" {
+                continue;
+            }
+            let s = &v["summary"][0];
+            let field = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("summary.{k}: {s}"));
+            let (est, se, dt_finest) = (field("estimate"), field("std_error"), field("dt_finest"));
+            let theory = field("theory");
+            assert_eq!(s["reached_max_level"].as_bool(), Some(false));
+            let finest = q.scheme_theory(&model, dt_finest, 1.0, 2.05).unwrap();
+            let b = (finest - theory).abs();
+            let z = (est - finest) / se;
+            let beta = v["test"]["beta"].as_f64().unwrap();
+            eprintln!(
+                "{noise}: estimate {est:.5} ± {se:.1e}, E[P_L] {finest:.5} (δt_L = {dt_finest}), \
+                 theory {theory:.5}: z = {z:.2}, |error| = {:.2} ε, |b| = {:.2} ε; test β = {beta:.3}",
+                (est - theory).abs() / eps,
+                b / eps
+            );
+            assert!(z.abs() < 4.6, "{noise}: z = {z} against the scheme at δt_L");
+            assert!(b <= eps / 2f64.sqrt(), "{noise}: bias {b} at δt_L = {dt_finest}");
+            assert!((est - theory).abs() <= k * eps, "{noise}: |{est} − {theory}| > {k} ε");
+            assert!(beta.abs() < 0.18, "{noise}: β = {beta}");
+        }
+    }
+}

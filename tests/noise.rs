@@ -494,8 +494,11 @@ fn an_interrupted_two_point_run_resumes_bit_for_bit() {
     assert!(killed, "no checkpoint was written before the run ended");
 }
 
-/// The refusals: a non-Gaussian noise with the exact sampler, an unknown noise, and MLMC
-/// under a discrete noise: exit 2, one line naming time.noise, nothing written.
+/// The refusals: a non-Gaussian noise with the exact sampler and an unknown noise: exit 2, one
+/// line naming time.noise, nothing written. MLMC under a discrete noise, refused before
+/// issue 26, now runs (its coarse paths take the coupled increments of `phcf_core::coarse`;
+/// the numerics in `tests/mlmc.rs` and `crates/ensemble/src/mlmc/tests.rs`), with one note on
+/// stderr saying that β = 0.
 #[test]
 fn discrete_noise_refusals() {
     let dir = temp_dir("noise-refused");
@@ -526,13 +529,19 @@ fn discrete_noise_refusals() {
         "time.noise=three-point",
         "--quantity",
         "energy",
+        "--time",
+        "1",
         "--epsilon",
         "0.1",
         "--out",
         out.to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("time.noise") && err.lines().count() == 1, "{err}");
-    assert!(!out.exists());
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let note: Vec<&str> = err.lines().filter(|l| l.starts_with("note: time.noise")).collect();
+    assert!(
+        note.len() == 1 && note[0].contains("three-point") && note[0].contains("β = 0"),
+        "{err}"
+    );
+    assert!(out.join("mlmc.parquet").exists() && out.join("summary.parquet").exists());
 }

@@ -151,8 +151,7 @@ mod tests {
         let m = THREE_POINT_THRESHOLD;
         let c = three_point_magnitude();
         let check = |u1: u32, u2: u32| {
-            let want = match coarse_three_point_sign(u64::from(u1), u64::from(u2), u64::from(m))
-            {
+            let want = match coarse_three_point_sign(u64::from(u1), u64::from(u2), u64::from(m)) {
                 1 => c,
                 -1 => -c,
                 _ => 0.0,

@@ -15,7 +15,7 @@
 //! | the exact sampler | the seed | `[i, 2m + h, EXACT_STREAM_TAG, r]` | w2 = [`EXACT_STREAM_TAG`] |
 //! | the discrete increments (`time.noise` two-point, three-point) | the seed | `[b, k, DISCRETE_NOISE_TAG, r]`, k < 2³² the time step | w2 = [`crate::discrete::DISCRETE_NOISE_TAG`] |
 //! | MLMC level keys | the seed | `[l, 0, 0, LEVEL_TAG]` (one block per level) | w3 = [`LEVEL_TAG`] |
-//! | MLMC samples | [`level_seed`]`(seed, l)` | the scheme's, r = the sample, k = the fine step | the key |
+//! | MLMC samples | [`level_seed`]`(seed, l)` | the scheme's (or, under a discrete noise, the discrete increments'), r = the sample, k = the fine step | the key |
 //! | sweep cell seeds | the sweep's seed | `[c, 0, 0, CELL_SEED_WORD]` (one block per cell) | w3 = [`CELL_SEED_WORD`] |
 //! | AMS run keys (`phcf rare`) | the seed | `[run, 0, 0, RARE_TAG]` (one block per run: two keys) | w3 = [`RARE_TAG`] |
 //! | AMS paths | [`rare_keys`]`(seed, run).0` | `[i, k, q, j]`: iteration q, replica j, time step k | the key |
@@ -99,6 +99,11 @@ pub fn exact_stream_step(record_step: u64, half: u64) -> u64 {
 ///   (ξ^{2k}_n + ξ^{2k+1}_n)/√2 of each vehicle n: the sum of the two fine Brownian increments
 ///   σ√δt_l (ξ^{2k} + ξ^{2k+1}) = σ√δt_{l−1} (ξ^{2k} + ξ^{2k+1})/√2, so both paths see the same
 ///   Brownian path (this is the coupling, not a separate stream).
+/// - Under a discrete `time.noise` the fine step k of sample s is the discrete family's step k
+///   of replica s under the level seed (what the scheme's run draws for that replica under that
+///   seed), and the coarse step k takes the coupled increment of the fine pair (2k, 2k + 1) of
+///   [`crate::coarse`] (two-point: the first; three-point: a function of the two 32-bit
+///   words), which has exactly the fine law. Again no separate stream.
 pub const LEVEL_TAG: u32 = 0x4d4c_4d43;
 
 /// The seed of the streams of level `level` under `seed` (see [`LEVEL_TAG`]).

@@ -9,8 +9,18 @@
 //! cost C_l ∝ 2^l, γ = 1): the RMSE ε then costs O(ε⁻²) vehicle-steps instead of the O(ε⁻³) of
 //! plain Monte Carlo with a first-order scheme.
 //!
+//! Under a discrete noise ([`Problem::with_noise`], `time.noise` two-point or three-point) the
+//! fine path takes the discrete increments of the level's stream and the coarse path a coupled
+//! increment of each fine pair with exactly the fine law ([`phcf_core::coarse`]), so the levels
+//! still telescope exactly; but no such coupling keeps the paths together, V_l tends to a
+//! constant (β = 0 < γ) and the cost is O(ε⁻³), more than plain Monte Carlo's. Giles'
+//! algorithm stays correct for β = 0 (it never assumes β > γ: the samples come from the
+//! measured V_l, the new level's first guess V_L/2^β with β ≥ ½ is corrected by the next
+//! pass), but its bias estimate then rests on corrections as noisy as the estimate itself.
+//!
 //! - [`LevelStream`]: the stream family of the levels (documented contract).
-//! - [`coupled_sample`], [`sample_level`], [`LevelSums`]: the coupled level estimator.
+//! - [`coupled_sample`], [`sample_level`], [`LevelSums`]: the coupled level estimator (under a
+//!   discrete noise, `discrete.rs`).
 //! - [`mlmc`]: Giles' adaptive algorithm; [`mlmc_test`]: his convergence and complexity tests.
 //! - [`Problem`], [`Quantity`], [`default_dt0`]: what is estimated, and the step of level 0.
 //!

@@ -1,14 +1,16 @@
 //! The counter-based streams of the MLMC levels: one per (seed, level, sample).
 
-use phcf_core::{Noise, ReplicaStream};
 pub use phcf_core::{LEVEL_TAG, level_seed};
+use phcf_core::{Noise, ReplicaStream};
 
 /// The normals of the fine path of one MLMC sample, step by step.
 ///
 /// # Stream contract (value-stable: changing it is a breaking change)
 /// Sample `s` of level `l` under `seed` is the scheme's stream of replica `s` under the level
 /// seed [`level_seed`]`(seed, l)`, its step k the **fine** step k of the level; the coarse
-/// path sums pairs of fine normals. The family's key, counter layout and tag are written, with
+/// path sums pairs of fine normals. Under a discrete noise ([`Self::with_noise`]) the stream
+/// is that replica's discrete increments under the level seed, and the coarse path takes the
+/// coupled increment of each pair ([`phcf_core::coarse`]). The family's key, counter layout and tag are written, with
 /// the rest of the contract, at [`LEVEL_TAG`] (phcf-core's `families`, beside every other
 /// stream family).
 #[derive(Debug, Clone)]

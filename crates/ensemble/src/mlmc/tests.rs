@@ -288,8 +288,7 @@ fn discrete_level_means_are_the_exact_scheme_moments() {
     for noise in DISCRETE {
         for q in ["speed_variance", "mean_speed^2"] {
             let p = problem(closed(), 1.0, 0.1, q).with_noise(noise);
-            let exact =
-                |l: u32| p.quantity().scheme_theory(p.model(), p.dt(l), 1.0, 2.05).unwrap();
+            let exact = |l: u32| p.quantity().scheme_theory(p.model(), p.dt(l), 1.0, 2.05).unwrap();
             for l in 0..4 {
                 let s = with_threads(2, || sample_level(&p, l, 0..n)).unwrap();
                 let se = |v: f64| (v / n as f64).sqrt();
@@ -411,11 +410,20 @@ fn discrete_noise_variance_does_not_decay() {
             })
             .sum();
         let se = var.sqrt();
-        eprintln!("{noise:?}: β = {:.4} ± {se:.4}, V_6 = {:.3e}", r.beta, r.levels[6].sums.var_diff());
+        eprintln!(
+            "{noise:?}: β = {:.4} ± {se:.4}, V_6 = {:.3e}",
+            r.beta,
+            r.levels[6].sums.var_diff()
+        );
         assert!(r.beta.abs() < 5.0 * se, "{noise:?}: β = {} ± {se}", r.beta);
         assert!(1.0 - r.beta > 5.0 * se, "{noise:?}: β = {} ± {se}", r.beta);
         for l in &r.levels {
-            assert!(l.check < 4.565 / 3.0, "{noise:?}: consistency check {} at level {}", l.check, l.level);
+            assert!(
+                l.check < 4.565 / 3.0,
+                "{noise:?}: consistency check {} at level {}",
+                l.check,
+                l.level
+            );
         }
     }
 }
