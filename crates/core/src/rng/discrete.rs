@@ -91,7 +91,7 @@ pub(crate) fn of_block(noise: Noise, w: [u64; 2], j: usize, c: f64) -> f64 {
 }
 
 /// The three-point increment of the 32-bit word `u` (+c below m, −c in [m, 2m), 0 above),
-/// the value [`fill`] gives the vehicle that reads `u`.
+/// the value the scheme draws for the vehicle that reads `u` (the module's contract).
 pub fn three_point_of_word(u: u32) -> f64 {
     three_point(u, three_point_magnitude())
 }
