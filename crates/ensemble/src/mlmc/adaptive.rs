@@ -215,7 +215,7 @@ fn remaining_bias(ml: &[f64], alpha: f64) -> f64 {
 /// The discrete increments count the time step in 32 bits (`phcf_core::discrete`'s contract:
 /// k < 2³²), so under a discrete noise a level of 2³² fine steps or more is refused (the
 /// Gaussian streams count in 64 bits).
-fn check_steps(p: &Problem, level: u32) -> Result<(), EnsembleError> {
+pub(super) fn check_steps(p: &Problem, level: u32) -> Result<(), EnsembleError> {
     if p.noise().is_gaussian() || p.steps(level) < 1 << 32 {
         return Ok(());
     }

@@ -464,3 +464,19 @@ fn discrete_estimate_is_within_its_rmse_of_the_theory() {
         }
     }
 }
+
+/// The discrete increments count steps in 32 bits: under a discrete noise a level of 2³² fine
+/// steps is refused before it is sampled (δt_0 = 2⁻¹², T = 1: level 20 has 2³² steps), one
+/// step fewer is not, and the Gaussian streams take it.
+#[test]
+fn discrete_levels_stay_below_two_to_the_32_steps() {
+    let p = problem(closed(), 1.0, 1.0 / 4096.0, "energy");
+    assert_eq!(p.steps(20), 1 << 32);
+    assert!(super::adaptive::check_steps(&p, 20).is_ok());
+    for noise in DISCRETE {
+        let p = p.clone().with_noise(noise);
+        assert!(super::adaptive::check_steps(&p, 19).is_ok());
+        let e = super::adaptive::check_steps(&p, 20).unwrap_err().to_string();
+        assert!(e.contains("level 20") && e.contains(noise.name()), "{e}");
+    }
+}
