@@ -25,6 +25,7 @@ mod stats_stability;
 mod streamed_rows;
 mod summary;
 mod sweep;
+mod transient_method;
 mod value_stability;
 mod weak_baoab;
 mod weak_common;

@@ -64,7 +64,7 @@ pub use functions::{Kink, Potential, SpeedFunction};
 pub use group::ReplicaGroup;
 pub use isa::Isa;
 pub use observables::{OBSERVABLES, Observables};
-pub use params::{Control, Drift, Integrator, Model, Noise, TimeGrid};
+pub use params::{Control, Drift, Integrator, Model, Noise, TimeGrid, TransientMethod};
 pub use rng::{
     CELL_SEED_WORD, EXACT_STREAM_TAG, LEVEL_TAG, ReplicaStream, cell_seed, coarse, discrete,
     exact_stream_step, families, level_seed, philox4x32_10, philox4x32_10_lanes,

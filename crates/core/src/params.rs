@@ -324,6 +324,37 @@ impl Integrator {
     }
 }
 
+/// How the theory computes a scheme's exact transient moments between record times
+/// (`analysis.transient`).
+///
+/// The mean and covariance of the linear model's scheme follow P_j⁺ = M_j P_j M_j* + Q_j for
+/// each Fourier mode j (seed, section 3). Step by step that is O(N/2) per step, as many
+/// operations per step as one replica's simulation on a long ring; from record to record with
+/// the S-step maps M_j^S and Q_j^(S) = Σ_{i<S} M_j^i Q_j M_j^{i*} (S steps a record) it is
+/// O(N/2) per record after O(N/2 · S) once. The two are the same moments up to the rounding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum TransientMethod {
+    /// `stepwise`: the recursion step after step. The default, value-stable.
+    #[default]
+    Stepwise,
+    /// `per-record`: one jump of S steps per record with M^S and Q^(S) (their own rounding:
+    /// relative differences of order S·10⁻¹⁶ from `stepwise`).
+    PerRecord,
+}
+
+impl TransientMethod {
+    /// Every method, in the order of the scenario's allowed values.
+    pub const ALL: [TransientMethod; 2] = [TransientMethod::Stepwise, TransientMethod::PerRecord];
+
+    /// The scenario name of the method.
+    pub fn name(&self) -> &'static str {
+        match self {
+            TransientMethod::Stepwise => "stepwise",
+            TransientMethod::PerRecord => "per-record",
+        }
+    }
+}
+
 /// The law of the increments ξ of the schemes (scenario key `time.noise`): the Brownian
 /// increment of a step is σ√δt ξ (Euler–Maruyama) or S ξ (BAOAB's O step).
 ///

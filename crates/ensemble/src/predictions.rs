@@ -165,7 +165,7 @@ impl Predictions {
         let (model, grid) = (lin.model(), ens.grid());
         let p0 = ens.initial_speed().unwrap_or(model.uniform_speed());
         let exact = continuous::stability(model);
-        let tr = integrator::transient(ens.integrator(), model, grid, p0);
+        let tr = integrator::transient_by(ens.integrator(), model, grid, p0, ens.transient());
         let st = integrator::stationary(ens.integrator(), model, grid.dt());
         let ss = integrator::stability(ens.integrator(), model, grid.dt());
         let rate = (ss.stable, ss.growth_rate);

@@ -10,7 +10,7 @@ use crate::tape::{Record, Sink, Tape};
 use crate::trajectories::{SharedSink, Trajectories, TrajectorySink};
 use phcf_core::{
     Baoab, BaoabGroup, CollisionWatch, EulerMaruyama, Fleet, Integrator, Isa, LANES, Model, Noise,
-    OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, State, TimeGrid,
+    OBSERVABLES, Observables, ReplicaGroup, ReplicaStream, State, TimeGrid, TransientMethod,
 };
 use rayon::prelude::*;
 use std::ops::Range;
@@ -64,6 +64,8 @@ pub struct Ensemble {
     integrator: Integrator,
     /// The law of the scheme's increments (`time.noise`; Gaussian under the exact sampler).
     noise: Noise,
+    /// How the theory computes the scheme's transient moments (`analysis.transient`).
+    transient: TransientMethod,
     /// The classes of a mixed fleet (`[[fleet]]`; None: the homogeneous ring of the model).
     /// A fleet that is not homogeneous runs its own laws (the paper's scheme only); every
     /// fleet has its per-class observables ([`Classes`]).
@@ -102,6 +104,7 @@ impl Ensemble {
             trajectory_sink: None,
             integrator: Integrator::EulerMaruyama,
             noise: Noise::Gaussian,
+            transient: TransientMethod::Stepwise,
             fleet: None,
             classes: None,
         })
@@ -213,6 +216,18 @@ impl Ensemble {
     /// The law of the scheme's increments.
     pub fn noise(&self) -> Noise {
         self.noise
+    }
+
+    /// The ensemble with its theory's transient moments computed by `method`
+    /// (`analysis.transient`; the simulation does not change).
+    #[must_use]
+    pub fn with_transient(self, method: TransientMethod) -> Self {
+        Ensemble { transient: method, ..self }
+    }
+
+    /// How the theory computes the scheme's transient moments.
+    pub fn transient(&self) -> TransientMethod {
+        self.transient
     }
 
     /// The model.

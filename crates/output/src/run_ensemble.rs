@@ -1,6 +1,6 @@
 //! The ensemble a scenario runs: its model, time grid, seed and replicas with every option the
 //! scenario resolves (the start, the perturbation, the collision gap, the stationary window,
-//! the integrator, the noise, the fleet). The one place it is built, for `phcf run` and its
+//! the integrator, the noise, the theory's transient method, the fleet). The one place it is built, for `phcf run` and its
 //! merge, the sweep's cells, the studies and the stability diagram's theory.
 
 use phcf_ensemble::Ensemble;
@@ -19,5 +19,6 @@ pub fn run_ensemble(s: &Scenario, trajectories: u64, per_replica: bool) -> Ensem
         .with_per_replica(per_replica)
         .with_integrator(s.integrator)
         .with_noise(s.noise)
+        .with_transient(s.transient)
         .with_fleet(s.fleet.clone())
 }

@@ -135,7 +135,7 @@ pub(crate) const NAME_RULE: &str =
 
 /// Every key of the format, in the order of the format (the messages list a table's keys in
 /// this order).
-pub(crate) static KEYS: [Key; 38] = [
+pub(crate) static KEYS: [Key; 39] = [
     Key {
         table: "",
         key: "name",
@@ -500,6 +500,21 @@ pub(crate) static KEYS: [Key; 38] = [
         absent: Derived("0.4 × time.horizon"),
         takes: Every,
         meaning: "the start of the window for limit estimates",
+    },
+    Key {
+        table: "analysis",
+        key: "transient",
+        symbol: "",
+        domain: Names(&[
+            name("stepwise", "the moment recursion step by step (value-stable)"),
+            name(
+                "per-record",
+                "one jump of S steps per record with each mode's S-step map (faster on long rings; its own rounding)",
+            ),
+        ]),
+        absent: Value("stepwise"),
+        takes: Every,
+        meaning: "how the theory computes the scheme's exact transient moments",
     },
     Key {
         table: "analysis",

@@ -14,7 +14,7 @@ use crate::transient::Transient;
 use crate::{baoab, continuous, euler_maruyama, exact};
 use euler_maruyama::{kappa_of, radius_of};
 use nalgebra::Complex;
-use phcf_core::{Integrator, Model, TimeGrid};
+use phcf_core::{Integrator, Model, TimeGrid, TransientMethod};
 
 /// The stability of an integrator at step δt: the spectral radius of its one-step map on every
 /// Fourier mode ([`euler_maruyama::stability`], [`baoab::stability`], or that of the exact
@@ -81,6 +81,30 @@ pub fn transient(integrator: Integrator, model: &Model, grid: &TimeGrid, p0: f64
         Integrator::Exact => {
             let times: Vec<f64> = (0..grid.records()).map(|i| grid.record_time(i)).collect();
             continuous::transient(model, &times, p0)
+        }
+    }
+}
+
+/// [`transient`] computed by `method` (`analysis.transient`): step by step (the default, the
+/// same as [`transient`]) or from record to record with each mode's S-step map, the same
+/// moments with their own rounding. The exact sampler has no steps: `method` changes nothing.
+pub fn transient_by(
+    integrator: Integrator,
+    model: &Model,
+    grid: &TimeGrid,
+    p0: f64,
+    method: TransientMethod,
+) -> Transient {
+    use crate::transient::at_records_per_record;
+    match (integrator, method) {
+        (_, TransientMethod::Stepwise) | (Integrator::Exact, _) => {
+            transient(integrator, model, grid, p0)
+        }
+        (Integrator::EulerMaruyama, TransientMethod::PerRecord) => {
+            at_records_per_record(model, grid, euler_maruyama::recursion(model, grid.dt(), p0))
+        }
+        (Integrator::Baoab, TransientMethod::PerRecord) => {
+            at_records_per_record(model, grid, baoab::recursion(model, grid.dt(), p0))
         }
     }
 }

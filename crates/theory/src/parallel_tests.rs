@@ -112,3 +112,44 @@ fn continuous_transients_are_bit_identical_on_any_threads_and_windows() {
         }
     }
 }
+
+/// `analysis.transient = "per-record"`: the same moments as the step-by-step recursion up to
+/// the rounding (every value within a relative 10⁻¹⁰, the modes and E p̄ of a stable and an
+/// unstable model over 70 steps; the rounding of S-step products is of order S·10⁻¹⁶), for both
+/// integrators, records every 1, 7 and 35 steps, small and long rings; the same bits on 1 and 3
+/// threads; and the exact sampler unchanged (it has no steps).
+#[test]
+fn the_per_record_transient_is_the_stepwise_one_up_to_rounding() {
+    use crate::integrator::{transient, transient_by};
+    use phcf_core::{Integrator, TransientMethod};
+    let close = |a: &Transient, b: &Transient, what: &str| {
+        let (a, b) = (bits(a), bits(b));
+        for (col, (x, y)) in a.iter().zip(&b).enumerate() {
+            for (k, (x, y)) in x.iter().zip(y).enumerate() {
+                let (x, y) = (f64::from_bits(*x), f64::from_bits(*y));
+                let tol = 1e-10 * x.abs().max(y.abs()) + 1e-300;
+                assert!((x - y).abs() <= tol, "{what}: column {col}, record {k}: {x} against {y}");
+            }
+        }
+    };
+    for n in [5, 20, 1000] {
+        for m in models(n) {
+            for g in grids() {
+                let p0 = m.uniform_speed();
+                for i in [Integrator::EulerMaruyama, Integrator::Baoab] {
+                    let what = format!("{i:?}, N = {n}, {m:?}, every {}", g.record_every());
+                    let step = transient(i, &m, &g, p0);
+                    let jumped = transient_by(i, &m, &g, p0, TransientMethod::PerRecord);
+                    close(&step, &jumped, &what);
+                    let on3 =
+                        pool(3).install(|| transient_by(i, &m, &g, p0, TransientMethod::PerRecord));
+                    assert_eq!(bits(&on3), bits(&jumped), "{what}: 3 threads");
+                    let default = transient_by(i, &m, &g, p0, TransientMethod::Stepwise);
+                    assert_eq!(bits(&default), bits(&step), "{what}: stepwise is the default");
+                }
+                let exact = transient_by(Integrator::Exact, &m, &g, p0, TransientMethod::PerRecord);
+                assert_eq!(bits(&exact), bits(&transient(Integrator::Exact, &m, &g, p0)));
+            }
+        }
+    }
+}

@@ -214,8 +214,44 @@ pub(crate) fn at_records_sequential(
 pub(crate) fn at_records_windowed(
     model: &Model,
     grid: &TimeGrid,
+    r: Recursion<'_>,
+    max_window: usize,
+) -> Transient {
+    windowed(model, grid, r, max_window, None)
+}
+
+/// The moments at every record time of `grid` as [`at_records`], each mode jumping from record
+/// to record with its S-step map (S = `grid.record_every()`, [`jump`]) instead of stepping S
+/// times (`analysis.transient = "per-record"`): O(N/2 · (S + records)) operations instead of
+/// O(N/2 · S · records), with their own rounding. E p̄ and Var p̄ still step (O(1) a step).
+/// On the threads of the current pool; the same bits for any thread count.
+pub(crate) fn at_records_per_record(model: &Model, grid: &TimeGrid, r: Recursion<'_>) -> Transient {
+    let every = grid.record_every();
+    let jumps: Vec<(ModeMatrix, ModeMatrix)> =
+        r.maps.par_iter().map(|mq| jump(mq, every)).collect();
+    windowed(model, grid, r, window(model.vehicles()), Some(&jumps))
+}
+
+/// The S-step map of one mode: P after S steps of P⁺ = M P M* + Q is M^S P M^S* + Q^(S),
+/// with M^S = M·M⋯M and Q^(S) = Σ_{i<S} M^i Q M^{i*}, accumulated by the recursion itself from
+/// P = 0 (so Q^(S) is the mode's covariance S steps after a deterministic start).
+pub(crate) fn jump((m, q): &(ModeMatrix, ModeMatrix), steps: u64) -> (ModeMatrix, ModeMatrix) {
+    let (mut power, mut cov) = (ModeMatrix::identity(), ModeMatrix::zeros());
+    for _ in 0..steps {
+        power = m * power;
+        step_mode(&mut cov, &(*m, *q));
+    }
+    (power, cov)
+}
+
+/// [`at_records_windowed`], or with `jumps` each mode's one jump per record
+/// ([`at_records_per_record`]).
+fn windowed(
+    model: &Model,
+    grid: &TimeGrid,
     mut r: Recursion<'_>,
     max_window: usize,
+    jumps: Option<&[(ModeMatrix, ModeMatrix)]>,
 ) -> Transient {
     let n = model.vehicles();
     let every = grid.record_every();
@@ -227,10 +263,20 @@ pub(crate) fn at_records_windowed(
         let snaps = {
             let (maps, cov) = r.modes();
             Snapshots::advance(cov, w, |j, cov, _, out| {
-                let maps = &maps[j..j + cov.len()];
-                for _ in 0..every {
-                    for (p, mq) in cov.iter_mut().zip(maps) {
-                        step_mode(p, mq);
+                match jumps {
+                    None => {
+                        let maps = &maps[j..j + cov.len()];
+                        for _ in 0..every {
+                            for (p, mq) in cov.iter_mut().zip(maps) {
+                                step_mode(p, mq);
+                            }
+                        }
+                    }
+                    Some(jumps) => {
+                        let jumps = &jumps[j..j + cov.len()];
+                        for (p, mq) in cov.iter_mut().zip(jumps) {
+                            step_mode(p, mq);
+                        }
                     }
                 }
                 out.copy_from_slice(cov);

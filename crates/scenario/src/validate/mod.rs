@@ -16,7 +16,9 @@ mod time;
 
 use std::collections::BTreeSet;
 
-use phcf_core::{Control, Fleet, Integrator, Model, Noise, SpeedFunction, TimeGrid};
+use phcf_core::{
+    Control, Fleet, Integrator, Model, Noise, SpeedFunction, TimeGrid, TransientMethod,
+};
 use toml::{Table, Value};
 
 pub use analysis::STATIONARY_FRACTION;
@@ -51,6 +53,9 @@ pub struct Scenario {
     pub integrator: Integrator,
     /// The law of the increments (`time.noise`, default Gaussian; Gaussian under `"exact"`).
     pub noise: Noise,
+    /// How the theory computes the scheme's transient moments (`analysis.transient`, default
+    /// step by step).
+    pub transient: TransientMethod,
     /// The gap below which two vehicles have collided (`analysis.collision_gap`; default
     /// [`Model::default_collision_gap`]).
     pub collision_gap: f64,
@@ -138,6 +143,7 @@ pub(crate) fn validate(
     let grid = time::grid(times, typed, file_window)?;
     let scheme = time::integrator(&doc, &model)?;
     let noise = time::noise(&doc, scheme)?;
+    let transient = analysis::transient(&doc)?;
     if mixed.is_some() && scheme != Integrator::EulerMaruyama {
         return Err(ScenarioError::range(
             ErrorKind::Conflict,
@@ -168,6 +174,7 @@ pub(crate) fn validate(
         stationary_from,
         integrator: scheme,
         noise,
+        transient,
         collision_gap,
         perturbation,
         fleet,
