@@ -160,20 +160,33 @@ fn estimate_is_within_three_epsilon_of_the_continuous_theory() {
     for (m, name) in [(open(), "open"), (closed(), "closed")] {
         for (q, eps) in [("speed_variance", 0.0025), ("mean_speed^2", 0.005)] {
             let p = problem(m, 1.0, 0.1, q);
-            let e = with_threads(2, || mlmc(&p, eps, &Options::default())).unwrap().unwrap();
-            let theory = p.quantity().theory(&m, 1.0, 2.05).unwrap();
-            let finest = p.quantity().scheme_theory(&m, p.dt(e.finest()), 1.0, 2.05).unwrap();
-            let case = format!("{name} {q} at ε = {eps}");
-            assert!(!e.reached_max_level, "{case}: reached the finest level");
-            let b = (finest - theory).abs();
-            assert!(b <= eps / 2f64.sqrt(), "{case}: bias {b} at level {}", e.finest());
-            let z = (e.estimate - finest) / e.std_error;
-            assert!(z.abs() < Z46, "{case}: z = {z} against the scheme at δt_L");
-            let err = (e.estimate - theory).abs();
-            eprintln!("{case}: |error| = {:.2} ε, z = {z:.2}, |b| = {:.2} ε", err / eps, b / eps);
-            assert!(err <= k * eps, "{case}: |{} − {theory}| = {err} > {k} ε", e.estimate);
+            check_against_theory(&p, &m, eps, k, &format!("{name} {q} at ε = {eps}"));
         }
     }
+}
+
+/// The checks of `estimate_is_within_three_epsilon_of_the_continuous_theory` on one case: the
+/// MLMC estimate of `p` (the linear `m`, T = 1, p0 = 2.05) at `eps` on 2 threads, not at the
+/// finest level, Giles' bias |b| ≤ ε/√2, |estimate − E\[P_L\]|/se < 4.6 and |estimate − E\[P\]|
+/// ≤ kε.
+fn check_against_theory(p: &Problem, m: &Model, eps: f64, k: f64, case: &str) {
+    let e = with_threads(2, || mlmc(p, eps, &Options::default())).unwrap().unwrap();
+    let theory = p.quantity().theory(m, 1.0, 2.05).unwrap();
+    let finest = p.quantity().scheme_theory(m, p.dt(e.finest()), 1.0, 2.05).unwrap();
+    assert!(!e.reached_max_level, "{case}: reached the finest level");
+    let b = (finest - theory).abs();
+    assert!(b <= eps / 2f64.sqrt(), "{case}: bias {b} at level {}", e.finest());
+    let z = (e.estimate - finest) / e.std_error;
+    assert!(z.abs() < Z46, "{case}: z = {z} against the scheme at δt_L");
+    let err = (e.estimate - theory).abs();
+    eprintln!(
+        "{case}: |error| = {:.2} ε, z = {z:.2}, |b| = {:.2} ε, L = {}, β = {:.2}",
+        err / eps,
+        b / eps,
+        e.finest(),
+        e.beta
+    );
+    assert!(err <= k * eps, "{case}: |{} − {theory}| = {err} > {k} ε", e.estimate);
 }
 
 /// The cost grows like ε⁻², not ε⁻³: over ε, 2ε, 4ε (E\[p̄(T)²\] of the closed loop, ε = 0.0025,
@@ -443,24 +456,7 @@ fn discrete_estimate_is_within_its_rmse_of_the_theory() {
         for (q, eps) in [("speed_variance", 0.01), ("mean_speed^2", 0.02)] {
             let m = closed();
             let p = problem(m, 1.0, 0.1, q).with_noise(noise);
-            let e = with_threads(2, || mlmc(&p, eps, &Options::default())).unwrap().unwrap();
-            let theory = p.quantity().theory(&m, 1.0, 2.05).unwrap();
-            let finest = p.quantity().scheme_theory(&m, p.dt(e.finest()), 1.0, 2.05).unwrap();
-            let case = format!("{noise:?} {q} at ε = {eps}");
-            assert!(!e.reached_max_level, "{case}: reached the finest level");
-            let b = (finest - theory).abs();
-            assert!(b <= eps / 2f64.sqrt(), "{case}: bias {b} at level {}", e.finest());
-            let z = (e.estimate - finest) / e.std_error;
-            assert!(z.abs() < Z46, "{case}: z = {z} against the scheme at δt_L");
-            let err = (e.estimate - theory).abs();
-            eprintln!(
-                "{case}: |error| = {:.2} ε, z = {z:.2}, |b| = {:.2} ε, L = {}, β = {:.2}",
-                err / eps,
-                b / eps,
-                e.finest(),
-                e.beta
-            );
-            assert!(err <= k * eps, "{case}: |{} − {theory}| = {err} > {k} ε", e.estimate);
+            check_against_theory(&p, &m, eps, k, &format!("{noise:?} {q} at ε = {eps}"));
         }
     }
 }
