@@ -54,18 +54,6 @@ pub struct BaoabGroup {
 impl BaoabGroup {
     lane_group_accessors!();
 
-    /// The group drawing the increments of `noise` ([`crate::Noise`]) at every step from now
-    /// on: those of [`crate::ReplicaStream::with_noise`] for each lane's replica.
-    pub fn with_noise(mut self, noise: crate::Noise) -> Self {
-        self.normals.set_noise(noise);
-        self
-    }
-
-    /// The law of the group's increments.
-    pub fn noise(&self) -> crate::Noise {
-        self.normals.noise()
-    }
-
     /// Replicas `first .. first + lanes` of `seed` (1 ≤ `lanes` ≤ [`LANES`]) at the uniform
     /// start of [`State::uniform`] with `initial_speed`, at step 0, for the scheme `baoab` of
     /// `model`, computed with [`Isa::current`].

@@ -136,6 +136,18 @@ macro_rules! lane_group_accessors {
             self.state_into(lane, &mut s);
             s
         }
+
+        /// The group drawing the increments of `noise` ([`crate::Noise`]) at every step from
+        /// now on: those of [`crate::ReplicaStream::with_noise`] for each lane's replica.
+        pub fn with_noise(mut self, noise: $crate::Noise) -> Self {
+            self.normals.set_noise(noise);
+            self
+        }
+
+        /// The law of the group's increments.
+        pub fn noise(&self) -> $crate::Noise {
+            self.normals.noise()
+        }
     };
 }
 pub(crate) use lane_group_accessors;
