@@ -323,8 +323,15 @@ fn kernel_of<V: Real>(
 
 /// One step of the scheme across lanes, `V::WIDTH` lanes at a time, from the normals `xi`:
 /// the two passes of `step_ring` in the scheme (the speeds from the old state, then the gaps
-/// from the new speeds), with the same operations lane by lane, for the terms I and C of the
-/// model class; the smallest new gap of every lane into `min_gap`.
+/// from the new speeds) fused into one sweep of the ring, with the same operations lane by
+/// lane, for the terms I and C of the model class; the smallest new gap of every lane into
+/// `min_gap`.
+///
+/// The sweep computes the new speed of vehicle i and then the new gap i − 1, whose inputs
+/// (the old gap i − 1, the new speeds i − 1 and i) are all known by then: each value is the
+/// one [`gap_pass`] computes after the speed pass, the gaps enter the four running minima in
+/// the same order (gap j into minimum j mod 4), and a long ring's rows are read once a step
+/// instead of twice (its state does not fit in the caches).
 #[inline(always)]
 fn kernel<V: Real, I: Interaction, C: Steering>(
     k: &Coefs<V>,
@@ -335,34 +342,74 @@ fn kernel<V: Real, I: Interaction, C: Steering>(
     xi: &[Lanes],
 ) {
     let n = speeds.len();
+    debug_assert!(n >= 2, "a ring of {n} vehicles");
     let (gaps, xi) = (&mut gaps[..n], &xi[..n]);
     for h in (0..LANES).step_by(V::WIDTH) {
         let ld = |row: &Lanes| V::load(&row[h..]);
         let st = |row: &mut Lanes, v: V| v.store(&mut row[h..]);
         let p_first = ld(&speeds[0]);
-        let mut p_prev = ld(&speeds[n - 1]);
         let g_last = ld(&gaps[n - 1]);
         let f_last = I::force(k, g_last);
-        let (mut g_prev, mut f_prev) = (g_last, f_last);
-        for i in 0..n - 1 {
-            let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
-            let f = I::force(k, g);
-            let new = k.speed::<I, C>(
-                (g, g_prev),
-                (f, f_prev),
-                p_prev,
-                p,
-                ld(&speeds[i + 1]),
-                ld(&xi[i]),
-            );
-            st(&mut speeds[i], new);
-            (p_prev, g_prev, f_prev) = (p, g, f);
+        // Vehicle 0: its new speed, no gap yet.
+        let (g0, f0) = (ld(&gaps[0]), I::force(k, ld(&gaps[0])));
+        let new_first = k.speed::<I, C>(
+            (g0, g_last),
+            (f0, f_last),
+            ld(&speeds[n - 1]),
+            p_first,
+            ld(&speeds[1]),
+            ld(&xi[0]),
+        );
+        st(&mut speeds[0], new_first);
+        // The old speed, gap and force of vehicle i − 1, and its new speed.
+        let (mut p_prev, mut g_prev, mut f_prev, mut q_prev) = (p_first, g0, f0, new_first);
+        let mut m = [k.infinity; 4];
+        // Vehicle i's new speed, then gap i − 1 into the running minimum `$m` (a macro, not a
+        // closure: a closure would not be compiled for the caller's instruction set).
+        macro_rules! vehicle {
+            ($i:expr, $m:expr) => {{
+                let i = $i;
+                let (p, g) = (ld(&speeds[i]), ld(&gaps[i]));
+                let f = I::force(k, g);
+                let new = k.speed::<I, C>(
+                    (g, g_prev),
+                    (f, f_prev),
+                    p_prev,
+                    p,
+                    ld(&speeds[i + 1]),
+                    ld(&xi[i]),
+                );
+                st(&mut speeds[i], new);
+                let gap = k.gap(g_prev, q_prev, new);
+                st(&mut gaps[i - 1], gap);
+                $m = $m.min(gap);
+                (p_prev, g_prev, f_prev, q_prev) = (p, g, f, new);
+            }};
         }
+        let mut i = 1;
+        while i + 4 < n {
+            vehicle!(i, m[0]);
+            vehicle!(i + 1, m[1]);
+            vehicle!(i + 2, m[2]);
+            vehicle!(i + 3, m[3]);
+            i += 4;
+        }
+        for i in i..n - 1 {
+            vehicle!(i, m[(i - 1) % 4]);
+        }
+        // Vehicle N (its leader is vehicle 1), then the gaps N − 1 and N.
         let p = ld(&speeds[n - 1]);
         let new_last =
             k.speed::<I, C>((g_last, g_prev), (f_last, f_prev), p_prev, p, p_first, ld(&xi[n - 1]));
         st(&mut speeds[n - 1], new_last);
-        gap_pass(k, h, speeds, gaps, lead, min_gap, (g_last, new_last));
+        let gap = k.gap(g_prev, q_prev, new_last);
+        st(&mut gaps[n - 2], gap);
+        m[(n - 2) % 4] = m[(n - 2) % 4].min(gap);
+        let gap = k.gap(g_last, new_last, new_first);
+        st(&mut gaps[n - 1], gap);
+        m[(n - 1) % 4] = m[(n - 1) % 4].min(gap);
+        Coefs::min4(m).store(&mut min_gap[h..]);
+        (ld(lead) + k.dt * new_first).store(&mut lead[h..]);
     }
 }
 
