@@ -362,14 +362,7 @@ fn step_ring<I: Interaction, C: Steering>(
         xi[n - 1],
     );
     speeds[n - 1] = last;
-    let mut m = [k.infinity; 4];
-    for i in 0..n - 1 {
-        gaps[i] = k.gap(gaps[i], speeds[i], speeds[i + 1]);
-        m[i % 4] = Real::min(m[i % 4], gaps[i]);
-    }
-    gaps[n - 1] = k.gap(gaps[n - 1], speeds[n - 1], speeds[0]);
-    m[(n - 1) % 4] = Real::min(m[(n - 1) % 4], gaps[n - 1]);
-    (k.dt * speeds[0], Coefs::min4(m))
+    gap_pass(&k, gaps, speeds)
 }
 
 /// [`step_ring`] for a mixed fleet: the speeds run by run ([`PerVehicle`]'s runs of one
@@ -394,6 +387,14 @@ fn step_ring_mixed<I: Interaction>(
         let (g, p) = (&gaps[..], &mut speeds[..]);
         with_steering!(run.kind, speed_run_scalar::<I>(fleet, run, g, p, xi, &mut carry, p_first));
     }
+    gap_pass(&k, gaps, speeds)
+}
+
+/// The gaps of a step from its new speeds (gap N reads p⁺_1) and their smallest, in four
+/// running minima (gap i into minimum i mod 4); returns δt p⁺_1 and that minimum.
+#[inline(always)]
+fn gap_pass(k: &Coefs<f64>, gaps: &mut [f64], speeds: &[f64]) -> (f64, f64) {
+    let n = speeds.len();
     let mut m = [k.infinity; 4];
     for i in 0..n - 1 {
         gaps[i] = k.gap(gaps[i], speeds[i], speeds[i + 1]);
