@@ -376,6 +376,16 @@ fn redo_rows(xi: &mut [Lanes], passed: &[u8], mut src: LaneWords, from: usize) {
     }
 }
 
+/// The mask of the lanes l whose next event row `at[l]` is row `j`.
+#[inline(always)]
+fn lanes_at(at: &[usize; LANES], j: usize) -> u8 {
+    let mut event = 0;
+    for (l, &a) in at.iter().enumerate() {
+        event |= u8::from(a == j) << l;
+    }
+    event
+}
+
 /// The first j with bit `lane` of `passed[j]` clear (`passed.len()` if none), eight rows per
 /// test.
 #[inline(always)]
@@ -405,7 +415,7 @@ mod x86 {
     use super::super::ziggurat;
     use super::{
         DISCRETE_NOISE_TAG, LANES, LaneDraw, LaneNormals, LaneWords, Lanes, Noise, PHILOX_PASS,
-        REDO_GATHER_RATIO, first_rejected, redo_rows,
+        REDO_GATHER_RATIO, first_rejected, lanes_at, redo_rows,
     };
     pub(super) use crate::simd::x86::{F64x2, F64x4, F64x8};
     use std::arch::x86_64::*;
@@ -778,10 +788,7 @@ mod x86 {
                 break;
             }
             // Row j: the lanes at a rejected word (or past N − 1) draw, the others gather.
-            let mut event = 0u8;
-            for (l, &a) in at.iter().enumerate() {
-                event |= u8::from(a == j) << l;
-            }
+            let event = lanes_at(&at, j);
             let idx = _mm512_add_epi64(off, _mm512_set1_epi64(8 * j as i64));
             // SAFETY: the lanes not in `event` have j + d_l < N; row j is in `xi`.
             unsafe {

@@ -19,7 +19,7 @@
 use super::super::philox::x86::{rounds_of_step_avx512, words_avx512 as pack_avx512};
 use super::super::philox::{block_words, fill_bytes, philox4x32_10};
 use super::super::ziggurat;
-use super::{LANES, Lanes, PHILOX_PASS, first_rejected};
+use super::{LANES, Lanes, PHILOX_PASS, first_rejected, lanes_at};
 use crate::rows::Rows;
 use rand_core::{Infallible, TryRng};
 use std::arch::x86_64::*;
@@ -205,10 +205,7 @@ pub(super) fn draw_avx512(g: Step<'_>, window: &mut Window, out: &mut [Lanes]) {
         if j == n {
             break;
         }
-        let mut event = 0u8;
-        for (l, &a) in at.iter().enumerate() {
-            event |= u8::from(a == j) << l;
-        }
+        let event = lanes_at(&at, j);
         // A lane at the end of the window: move the window on, as far as the slowest lane
         // allows (the rows it drops are below every lane's p).
         if (0..LANES).any(|l| event >> l & 1 == 1 && j + d[l] >= held.1) {
