@@ -351,7 +351,8 @@ fn kernel<V: Real, I: Interaction, C: Steering>(
         let g_last = ld(&gaps[n - 1]);
         let f_last = I::force(k, g_last);
         // Vehicle 0: its new speed, no gap yet.
-        let (g0, f0) = (ld(&gaps[0]), I::force(k, ld(&gaps[0])));
+        let g0 = ld(&gaps[0]);
+        let f0 = I::force(k, g0);
         let new_first = k.speed::<I, C>(
             (g0, g_last),
             (f0, f_last),

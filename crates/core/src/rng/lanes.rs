@@ -93,9 +93,7 @@ impl LaneNormals {
             isa: Isa::current(),
             noise: Noise::Gaussian,
             #[cfg(target_arch = "x86_64")]
-            window: (n
-                >= std::env::var("TMPWF").ok().and_then(|v| v.parse().ok()).unwrap_or(WINDOW_FROM))
-            .then(|| Box::new(window::Window::new(window::WINDOW))),
+            window: (n >= WINDOW_FROM).then(|| Box::new(window::Window::new(window::WINDOW))),
         }
     }
 
@@ -213,7 +211,6 @@ impl LaneNormals {
         if let (Isa::Avx512, true, Some(window)) =
             (self.isa, self.noise.is_gaussian(), self.window.as_deref_mut())
         {
-            self.step = step;
             let at =
                 window::Step { step, key: self.key, keys: &self.keys, replicas: self.replicas };
             // SAFETY: `self.isa` is supported on this machine (the field's invariant), and

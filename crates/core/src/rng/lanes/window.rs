@@ -210,7 +210,10 @@ pub(super) fn draw_avx512(g: Step<'_>, window: &mut Window, out: &mut [Lanes]) {
         // allows (the rows it drops are below every lane's p).
         if (0..LANES).any(|l| event >> l & 1 == 1 && j + d[l] >= held.1) {
             let slowest = j + d.iter().copied().min().unwrap_or(0);
-            let to = (held.1 + REFILL).min((slowest + w) / PASS_ROWS * PASS_ROWS);
+            // No row past the last one a lane can read with its d so far (words beyond come
+            // from the lane's own blocks).
+            let last = (n + d.iter().copied().max().unwrap_or(0)).next_multiple_of(PASS_ROWS);
+            let to = (held.1 + REFILL).min((slowest + w) / PASS_ROWS * PASS_ROWS).min(last);
             if to > held.1 {
                 fill(window, (held.1, to), at_step, g.keys);
                 held = (to - w, to);
