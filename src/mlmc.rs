@@ -13,6 +13,7 @@ use crate::Format;
 use crate::fail::{Fail, bad_input};
 use crate::results::metadata;
 use phcf_ensemble::mlmc::{self, Estimate, Options, Problem, Quantity, TestReport};
+use phcf_output::work::study_folder;
 use phcf_output::{
     MLMC_FILE, MlmcLevel, MlmcSummary, mlmc_levels, mlmc_metadata, mlmc_rows, mlmc_summary_table,
     mlmc_table, write_table,
@@ -130,21 +131,7 @@ fn plan(args: &MlmcArgs) -> Result<Plan, Fail> {
             )));
         }
     }
-    let dir = args
-        .common
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-mlmc", s.name)));
-    if dir.is_file() {
-        return Err(bad_input(format!("--out {}: is a file, not a folder", dir.display())));
-    }
-    if dir.join(phcf_output::schema::TIMESERIES_FILE).exists() {
-        return Err(bad_input(format!(
-            "--out {}: holds the result of `phcf run` (its summary.parquet would be replaced); \
-             choose another folder",
-            dir.display()
-        )));
-    }
+    let dir = study_folder(args.common.out.clone(), &format!("{}-mlmc", s.name), true)?;
     Ok(Plan { scenario: s, problem, dt0_source, p0, opts, threads, dir })
 }
 

@@ -110,7 +110,7 @@ pub(crate) fn rare(args: RareArgs) -> Result<(), Fail> {
     bar.finish_and_clear();
     let n = s.model.vehicles();
     let est = Estimate::of(&results, n, p.dynamics.steps());
-    let th = phcf_ensemble::mlmc::with_threads(threads, || theory(&p, s.integrator, s.grid.dt()))
+    let th = phcf_ensemble::mlmc::with_threads(threads, || theory(&p))
         .map_err(|e| Fail::Run(e.to_string()))?
         .unwrap_or_else(|TooManySteps(steps)| {
             eprintln!("note: the theory's quadrature is skipped (too many steps: K = {steps})");
@@ -132,7 +132,7 @@ pub(crate) fn rare(args: RareArgs) -> Result<(), Fail> {
              diverged (non-finite state); each keeps the score it had"
         );
     }
-    let z = th.map(|t| (est.estimate - t.value) / est.std_error);
+    let z = th.map(|t| t.z(&est));
     match args.format {
         Format::Json => {
             let v = rare_json(&s.name, &p, time, &est, th, &results, &dir);

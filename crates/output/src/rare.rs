@@ -58,7 +58,7 @@ pub fn rare_summary_table(
     e: &Estimate,
     theory: Option<RareTheory>,
 ) -> Table {
-    let z = theory.map(|t| (e.estimate - t.value) / e.std_error);
+    let z = theory.map(|t| t.z(e));
     let one = |x: f64| Column::F64(vec![x]);
     Table::new()
         .with("quantity", Column::Utf8(vec!["probability".into()]))
@@ -126,7 +126,7 @@ pub fn rare_json(
     out: &Path,
 ) -> serde_json::Value {
     let (th, n) = (theory, p.dynamics.model().vehicles());
-    let z = th.map(|t| (est.estimate - t.value) / est.std_error);
+    let z = th.map(|t| t.z(est));
     json!({
         "scenario": name, "event": p.dynamics.event().name(), "time": time,
         "seed": p.seed, "score": p.dynamics.score().name(), "replicas": p.replicas, "kill": p.kill, "runs": est.runs,

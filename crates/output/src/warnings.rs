@@ -92,14 +92,12 @@ pub fn step_size(s: &Scenario) -> Option<String> {
     let linear = s.model.linearised().ok()?;
     let dt = s.grid.dt();
     let limit = phcf_theory::integrator::stability_limit_below(s.integrator, &linear, dt)?;
-    (dt > limit).then(|| {
-        format!(
-            "time.dt = {dt} is beyond the stability limit of the {} scheme for this model \
-             ({}): modes that decay in continuous time grow in the simulation",
-            s.integrator.name(),
-            limit_text(limit)
-        )
-    })
+    Some(format!(
+        "time.dt = {dt} is beyond the stability limit of the {} scheme for this model ({}): \
+         modes that decay in continuous time grow in the simulation",
+        s.integrator.name(),
+        limit_text(limit)
+    ))
 }
 
 /// The largest stable step as printed: "δt < 2.000000" (6 decimals) down to 10⁻⁴, scientific

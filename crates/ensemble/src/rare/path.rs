@@ -96,6 +96,14 @@ impl Dynamics {
         Some(Dynamics { model, scheme, event, score, steps, contact })
     }
 
+    /// The integrator and its step δt.
+    pub fn integrator(&self) -> (Integrator, f64) {
+        match &self.scheme {
+            Scheme::EulerMaruyama(s) => (Integrator::EulerMaruyama, s.dt()),
+            Scheme::Baoab(s) => (Integrator::Baoab, s.dt()),
+        }
+    }
+
     /// The event.
     pub fn event(&self) -> &Event {
         &self.event

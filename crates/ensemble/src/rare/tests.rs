@@ -122,10 +122,10 @@ fn the_theory_is_the_mean_speeds_of_the_affine_walks() {
         Problem { dynamics, initial, replicas: 10, kill: 1, seed: 3 }
     };
     let em = problem(Integrator::EulerMaruyama, "mean_speed>2.5");
-    let t = theory(&em, Integrator::EulerMaruyama, 0.01).unwrap().unwrap();
+    let t = theory(&em).unwrap().unwrap();
     assert!(t.value > 0.0 && t.value < 1.0 && t.kind == "scheme", "{t:?}");
     let gap = problem(Integrator::EulerMaruyama, "min_gap<5");
-    assert_eq!(theory(&gap, Integrator::EulerMaruyama, 0.01), Ok(None));
+    assert_eq!(theory(&gap), Ok(None));
     let controlled_baoab = problem(Integrator::Baoab, "mean_speed>2.5");
-    assert_eq!(theory(&controlled_baoab, Integrator::Baoab, 0.01), Ok(None));
+    assert_eq!(theory(&controlled_baoab), Ok(None));
 }

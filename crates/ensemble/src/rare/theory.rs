@@ -3,7 +3,7 @@
 //! (`phcf_theory::first_passage`), by quadrature. The walk is that of Euler–Maruyama with an
 //! affine control, and of BAOAB without control, where p̄ is the same random walk.
 
-use super::{Problem, Watch};
+use super::{Estimate, Problem, Watch};
 use phcf_core::{Control, Integrator};
 use phcf_theory::first_passage::Ar1;
 
@@ -19,19 +19,23 @@ pub struct RareTheory {
     pub kind: &'static str,
 }
 
+impl RareTheory {
+    /// The z of an estimate against this theory: (p̂ − p) / SE.
+    pub fn z(&self, e: &Estimate) -> f64 {
+        (e.estimate - self.value) / e.std_error
+    }
+}
+
 /// The quadrature would cost more than [`THEORY_BUDGET`]: K, the steps of a path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TooManySteps(pub u64);
 
-/// The theory of the event of `p` under `integrator` at the step `dt` (those of its
-/// dynamics): `Ok(None)` where phcf-theory has none (another event than the mean speed's, or
-/// BAOAB with a control), [`TooManySteps`] where the quadrature is too long.
-pub fn theory(
-    p: &Problem,
-    integrator: Integrator,
-    dt: f64,
-) -> Result<Option<RareTheory>, TooManySteps> {
+/// The theory of the event of `p` under the integrator and step of its dynamics: `Ok(None)`
+/// where phcf-theory has none (another event than the mean speed's, or BAOAB with a control),
+/// [`TooManySteps`] where the quadrature is too long.
+pub fn theory(p: &Problem) -> Result<Option<RareTheory>, TooManySteps> {
     let (e, model) = (p.dynamics.event(), p.dynamics.model());
+    let (integrator, dt) = p.dynamics.integrator();
     let affine_baoab = matches!(model.control(), Control::None);
     if e.watch != Watch::MeanSpeed || (integrator == Integrator::Baoab && !affine_baoab) {
         return Ok(None);
