@@ -236,15 +236,18 @@ fn first_failure_below(ok: impl Fn(f64) -> bool, cap: f64) -> Option<f64> {
         }
     }
     below(lo)?;
-    let mut hi = lo;
-    while ok(hi) {
-        lo = hi;
-        below(lo)?;
-        hi *= 1.05;
+    // `ok(lo)` holds here: scan up from it.
+    let mut hi = loop {
+        let hi = lo * 1.05;
         if hi > 1e4 {
             return None;
         }
-    }
+        if !ok(hi) {
+            break hi;
+        }
+        lo = hi;
+        below(lo)?;
+    };
     while hi - lo > 1e-10 * lo {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {

@@ -139,13 +139,15 @@ fn the_per_record_transient_is_the_stepwise_one_up_to_rounding() {
                 for i in [Integrator::EulerMaruyama, Integrator::Baoab] {
                     let what = format!("{i:?}, N = {n}, {m:?}, every {}", g.record_every());
                     let step = transient(i, &m, &g, p0);
-                    let jumped = transient_by(i, &m, &g, p0, TransientMethod::PerRecord);
+                    let jumped =
+                        pool(1).install(|| transient_by(i, &m, &g, p0, TransientMethod::PerRecord));
                     close(&step, &jumped, &what);
                     let on3 =
                         pool(3).install(|| transient_by(i, &m, &g, p0, TransientMethod::PerRecord));
                     assert_eq!(bits(&on3), bits(&jumped), "{what}: 3 threads");
-                    let default = transient_by(i, &m, &g, p0, TransientMethod::Stepwise);
-                    assert_eq!(bits(&default), bits(&step), "{what}: stepwise is the default");
+                    // The scenario's default method keeps today's bits.
+                    let default = transient_by(i, &m, &g, p0, TransientMethod::default());
+                    assert_eq!(bits(&default), bits(&step), "{what}: the default is stepwise");
                 }
                 let exact = transient_by(Integrator::Exact, &m, &g, p0, TransientMethod::PerRecord);
                 assert_eq!(bits(&exact), bits(&transient(Integrator::Exact, &m, &g, p0)));

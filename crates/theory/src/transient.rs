@@ -5,7 +5,7 @@
 
 use crate::modes::ModeMatrix;
 use crate::moments::Moments;
-use crate::parallel::{Snapshots, parallel, window};
+use crate::parallel::{Snapshots, map_modes, parallel, window};
 use phcf_core::{Model, TimeGrid};
 use rayon::prelude::*;
 
@@ -227,19 +227,18 @@ pub(crate) fn at_records_windowed(
 /// On the threads of the current pool; the same bits for any thread count.
 pub(crate) fn at_records_per_record(model: &Model, grid: &TimeGrid, r: Recursion<'_>) -> Transient {
     let every = grid.record_every();
-    let jumps: Vec<(ModeMatrix, ModeMatrix)> =
-        r.maps.par_iter().map(|mq| jump(mq, every)).collect();
+    let jumps = map_modes(r.maps.len(), |j| jump(&r.maps[j], every));
     windowed(model, grid, r, window(model.vehicles()), Some(&jumps))
 }
 
 /// The S-step map of one mode: P after S steps of P⁺ = M P M* + Q is M^S P M^S* + Q^(S),
 /// with M^S = M·M⋯M and Q^(S) = Σ_{i<S} M^i Q M^{i*}, accumulated by the recursion itself from
 /// P = 0 (so Q^(S) is the mode's covariance S steps after a deterministic start).
-pub(crate) fn jump((m, q): &(ModeMatrix, ModeMatrix), steps: u64) -> (ModeMatrix, ModeMatrix) {
+pub(crate) fn jump(mq: &(ModeMatrix, ModeMatrix), steps: u64) -> (ModeMatrix, ModeMatrix) {
     let (mut power, mut cov) = (ModeMatrix::identity(), ModeMatrix::zeros());
     for _ in 0..steps {
-        power = m * power;
-        step_mode(&mut cov, &(*m, *q));
+        power = mq.0 * power;
+        step_mode(&mut cov, mq);
     }
     (power, cov)
 }
@@ -262,21 +261,13 @@ fn windowed(
         let w = max_window.max(1).min(grid.records() - record);
         let snaps = {
             let (maps, cov) = r.modes();
+            // A record is S steps of each mode's map, or one of its S-step map.
+            let (maps, steps) = jumps.map_or((maps, every), |j| (j, 1));
             Snapshots::advance(cov, w, |j, cov, _, out| {
-                match jumps {
-                    None => {
-                        let maps = &maps[j..j + cov.len()];
-                        for _ in 0..every {
-                            for (p, mq) in cov.iter_mut().zip(maps) {
-                                step_mode(p, mq);
-                            }
-                        }
-                    }
-                    Some(jumps) => {
-                        let jumps = &jumps[j..j + cov.len()];
-                        for (p, mq) in cov.iter_mut().zip(jumps) {
-                            step_mode(p, mq);
-                        }
+                let maps = &maps[j..j + cov.len()];
+                for _ in 0..steps {
+                    for (p, mq) in cov.iter_mut().zip(maps) {
+                        step_mode(p, mq);
                     }
                 }
                 out.copy_from_slice(cov);
