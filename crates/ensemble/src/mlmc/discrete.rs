@@ -11,20 +11,18 @@
 
 use super::level::Coupled;
 use super::problem::Problem;
-use super::stream::{LevelStream, level_seed};
-use phcf_core::{EulerMaruyama, Noise, Observables, coarse, discrete};
+#[cfg(doc)]
+use super::stream::LevelStream;
+use super::stream::level_seed;
+use phcf_core::{EulerMaruyama, Observables, coarse, discrete};
 
-/// Sample `sample` of level `level` under the problem's discrete noise: the fine path at
-/// δt_l with the increments ξ^k of [`LevelStream::with_noise`] (what `phcf run` draws for
-/// replica `sample` under the level seed), and (l ≥ 1) the coarse path at δt_{l−1} with
-/// ζ^k = [`coarse::coarse_two_point`]`(ξ^{2k}, ξ^{2k+1})` = ξ^{2k} (two-point) or
-/// [`coarse::coarse_three_point`]`(u^{2k}, u^{2k+1})` of the fine words (three-point).
-///
-/// # Panics
-/// For the Gaussian noise ([`super::coupled_sample`] runs it).
-pub(crate) fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
-    let noise = p.noise();
-    assert!(!noise.is_gaussian(), "the Gaussian noise sums its normals");
+/// Sample `sample` of level `level` ≥ 1 under the three-point noise: the fine path at δt_l
+/// with the increments ξ^k of the fine words u^k of [`LevelStream::with_noise`] (what
+/// `phcf run` draws for replica `sample` under the level seed), and the coarse path at
+/// δt_{l−1} with ζ^k = [`coarse::coarse_three_point`]`(u^{2k}, u^{2k+1})`. (The two-point
+/// noise takes ζ^k = ξ^{2k}: `level::paired`.)
+pub(crate) fn coupled_three_point(p: &Problem, level: u32, sample: u64) -> Coupled {
+    assert!(level > 0, "level 0 has no coarse path");
     let model = p.model();
     let n = model.vehicles();
     let fine_scheme = EulerMaruyama::new(model, p.dt(level));
@@ -32,33 +30,6 @@ pub(crate) fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
     let quantity = |s: &phcf_core::State| p.quantity().of(&Observables::of(model, s));
     let steps = p.steps(level);
     let (mut xi, mut xi2, mut zeta) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    if level == 0 || noise == Noise::TwoPoint {
-        let mut stream = LevelStream::with_noise(p.seed(), level, sample as u32, noise);
-        if level == 0 {
-            for _ in 0..steps {
-                stream.fill_step(&mut xi);
-                fine_scheme.step(&mut fine, &xi);
-            }
-            return Coupled { fine: quantity(&fine), coarse: 0.0, cost: n as u64 * steps };
-        }
-        let coarse_scheme = EulerMaruyama::new(model, p.dt(level - 1));
-        let mut coarse_state = p.initial().clone();
-        for _ in 0..steps / 2 {
-            stream.fill_step(&mut xi);
-            fine_scheme.step(&mut fine, &xi);
-            stream.fill_step(&mut xi2);
-            fine_scheme.step(&mut fine, &xi2);
-            for ((z, a), b) in zeta.iter_mut().zip(&xi).zip(&xi2) {
-                *z = coarse::coarse_two_point(*a, *b);
-            }
-            coarse_scheme.step(&mut coarse_state, &zeta);
-        }
-        return Coupled {
-            fine: quantity(&fine),
-            coarse: quantity(&coarse_state),
-            cost: n as u64 * (steps + steps / 2),
-        };
-    }
     // Three-point, l ≥ 1: the words of both fine steps, their increments and the coarse one.
     let seed = level_seed(p.seed(), level);
     let c = discrete::three_point_magnitude();

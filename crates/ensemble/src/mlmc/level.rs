@@ -2,8 +2,9 @@
 
 use super::problem::Problem;
 use super::stream::{LevelStream, level_seed};
-use phcf_core::{EulerMaruyama, LANES, Observables, ReplicaGroup};
+use phcf_core::{EulerMaruyama, LANES, Noise, Observables, ReplicaGroup, coarse};
 use rayon::prelude::*;
+use std::f64::consts::FRAC_1_SQRT_2;
 use std::ops::Range;
 
 /// Samples per block. Part of the determinism contract: a call of [`sample_level`] cuts its
@@ -30,12 +31,28 @@ pub struct Coupled {
 /// level's stream and the coarse path their coupling of [`phcf_core::coarse`] instead
 /// (`mlmc/discrete.rs`).
 pub fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
-    if !p.noise().is_gaussian() {
-        return super::discrete::coupled_sample(p, level, sample);
+    match p.noise() {
+        Noise::Gaussian => paired(p, level, sample, |a, b| (a + b) * FRAC_1_SQRT_2),
+        // ζ^k = ξ^{2k}, the first of the pair.
+        Noise::TwoPoint => paired(p, level, sample, coarse::coarse_two_point),
+        // The coarse increments come from the fine words (level 0 has no coarse path).
+        Noise::ThreePoint if level > 0 => super::discrete::coupled_three_point(p, level, sample),
+        Noise::ThreePoint => paired(p, level, sample, |_, _| unreachable!("level 0")),
     }
+}
+
+/// Sample `sample` of level `level` on the increments ξ^k of the level's stream under the
+/// problem's noise: the fine path on each of them, the coarse path (l ≥ 1) on
+/// `coarse(ξ^{2k}, ξ^{2k+1})` of each pair.
+pub(super) fn paired(
+    p: &Problem,
+    level: u32,
+    sample: u64,
+    coarse: impl Fn(f64, f64) -> f64,
+) -> Coupled {
     let model = p.model();
     let n = model.vehicles();
-    let mut stream = LevelStream::new(p.seed(), level, sample as u32);
+    let mut stream = LevelStream::with_noise(p.seed(), level, sample as u32, p.noise());
     let fine_scheme = EulerMaruyama::new(model, p.dt(level));
     let mut fine = p.initial().clone();
     let mut xi = vec![0.0; n];
@@ -49,7 +66,7 @@ pub fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
         return Coupled { fine: f, coarse: 0.0, cost: n as u64 * steps };
     }
     let coarse_scheme = EulerMaruyama::new(model, p.dt(level - 1));
-    let mut coarse = p.initial().clone();
+    let mut coarse_state = p.initial().clone();
     let mut xi2 = vec![0.0; n];
     let mut xc = vec![0.0; n];
     for _ in 0..steps / 2 {
@@ -57,14 +74,14 @@ pub fn coupled_sample(p: &Problem, level: u32, sample: u64) -> Coupled {
         fine_scheme.step(&mut fine, &xi);
         stream.fill_step(&mut xi2);
         fine_scheme.step(&mut fine, &xi2);
-        for ((c, a), b) in xc.iter_mut().zip(&xi).zip(&xi2) {
-            *c = (a + b) * std::f64::consts::FRAC_1_SQRT_2;
+        for ((c, &a), &b) in xc.iter_mut().zip(&xi).zip(&xi2) {
+            *c = coarse(a, b);
         }
-        coarse_scheme.step(&mut coarse, &xc);
+        coarse_scheme.step(&mut coarse_state, &xc);
     }
     Coupled {
         fine: p.quantity().of(&Observables::of(model, &fine)),
-        coarse: p.quantity().of(&Observables::of(model, &coarse)),
+        coarse: p.quantity().of(&Observables::of(model, &coarse_state)),
         cost: n as u64 * (steps + steps / 2),
     }
 }

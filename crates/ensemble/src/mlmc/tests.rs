@@ -319,22 +319,7 @@ fn discrete_level_means_are_the_exact_scheme_moments() {
 /// increment, (ξ^{2k} + ξ^{2k+1})/√2, under a discrete noise: the wrong coupling (test only),
 /// whose coarse path is not of level l − 1's law.
 fn summed_coarse(p: &Problem, level: u32, sample: u64) -> f64 {
-    use phcf_core::{EulerMaruyama, Observables};
-    let m = *p.model();
-    let n = m.vehicles();
-    let mut s = LevelStream::with_noise(p.seed(), level, sample as u32, p.noise());
-    let mut y = p.initial().clone();
-    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
-    let scheme = EulerMaruyama::new(&m, p.dt(level - 1));
-    for _ in 0..p.steps(level) / 2 {
-        s.fill_step(&mut a);
-        s.fill_step(&mut b);
-        for (a, b) in a.iter_mut().zip(&b) {
-            *a = (*a + b) * std::f64::consts::FRAC_1_SQRT_2;
-        }
-        scheme.step(&mut y, &a);
-    }
-    p.quantity().of(&Observables::of(&m, &y))
+    super::level::paired(p, level, sample, |a, b| (a + b) * std::f64::consts::FRAC_1_SQRT_2).coarse
 }
 
 /// The mean and the variance of `f(i)` over i = 0..n, on 2 threads (an order-free sum in
@@ -406,6 +391,9 @@ fn discrete_levels_telescope_on_a_nonlinear_model() {
 /// each log₂ V_l has SE √((κ_l − 1)/N)/ln 2 (κ_l the level's kurtosis), combined with the
 /// least-squares weights of the slope; |β| < 5 SE (false alarm 5.7·10⁻⁷ per fit, normal
 /// approximation), and β = 1 (what a coupling with V_l = O(δt_l) would give) lies outside.
+/// Giles' consistency check as in `variance_decays_at_strong_order_one`: c_l < z/3 with
+/// z = 4.565, P(|Z| > z) = 5.0·10⁻⁶ per level, over levels 1..=6 × 2 noises: 6.0·10⁻⁵ (level 0
+/// has no check).
 #[test]
 fn discrete_noise_variance_does_not_decay() {
     for noise in DISCRETE {
@@ -446,9 +434,9 @@ fn discrete_noise_variance_does_not_decay() {
 /// linear model's scheme has the Gaussian run's mean and covariance under either law, so
 /// E\[P_L\] of a quadratic P is phcf-theory's scheme moment at δt_L and the continuous-time
 /// value is its limit. E\[V(T)\] and E\[p̄(T)²\] of the closed loop, T = 1, ε = 0.01 and 0.02,
-/// both noises: |estimate − E\[P_L\]|/se < 4.6 (8 cases at 4.2·10⁻⁶), |b| ≤ ε/√2 (Giles' bias
+/// both noises: |estimate − E\[P_L\]|/se < 4.6 (4 cases at 4.2·10⁻⁶), |b| ≤ ε/√2 (Giles' bias
 /// estimate) and |estimate − E\[P\]| ≤ kε with k = (z + 1)/√2, z = Φ⁻¹(1 − 10⁻⁵/2) = 4.42
-/// (8 cases at 10⁻⁵): α ≤ 1.2·10⁻⁴ in all.
+/// (4 cases at 10⁻⁵): α ≤ 5.7·10⁻⁵ in all.
 #[test]
 fn discrete_estimate_is_within_its_rmse_of_the_theory() {
     let k = (4.42 + 1.0) / 2f64.sqrt();
