@@ -218,10 +218,7 @@ fn exact_runs_are_identical_for_threads_and_shards() {
         shards.push(out);
     }
     let merged = dir.join("merged");
-    let mut args = vec!["merge".to_string()];
-    args.extend(shards.iter().map(|p| p.to_str().unwrap().to_string()));
-    args.extend(["--out".to_string(), merged.to_str().unwrap().to_string()]);
-    ok(&args);
+    merge_ok(&shards, &merged);
     assert!(files(&merged) == want, "3 shards merged differ from the single run");
     // The scheme's run of the same scenario is another stream family: different values.
     let em = dir.join("em");

@@ -141,10 +141,7 @@ fn a_mixed_fleet_is_the_same_on_every_thread_count_kernel_and_shard_split() {
         ok(&file, s, &["--shard", &format!("{i}/2")]);
     }
     let merged = dir.join("merged");
-    let mut args = vec!["merge"];
-    args.extend(shards.iter().map(|s| s.to_str().unwrap()));
-    args.extend(["--out", merged.to_str().unwrap()]);
-    phcf_ok(&args);
+    merge_ok(&shards, &merged);
     for f in ["timeseries.parquet", "summary.parquet", "histograms.parquet"] {
         assert!(bits(&read(&one, f).0) == bits(&read(&merged, f).0), "merged {f} differs");
     }
