@@ -45,9 +45,6 @@ pub(crate) fn parse(text: &str) -> Result<Shard, Fail> {
 /// `phcf merge DIR… --out OUT`: the shards of a run or, if any folder holds a sweep, of a
 /// sweep, checked and merged by phcf-output.
 pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(), Fail> {
-    if dirs.is_empty() {
-        return Err(bad_input("phcf merge: give the shard folders to merge"));
-    }
     if dirs.iter().any(|d| d.join(phcf_output::sweep::SWEEP_FILE).is_file()) {
         let m = phcf_output::merge_sweeps(dirs, out, force)?;
         let (n, cells, dir) = (m.shards, m.items, m.dir.display());

@@ -53,10 +53,19 @@ fn gap_refusal(
     })
 }
 
+/// A merge of no folder is refused.
+fn some_shards(dirs: &[PathBuf]) -> Result<(), OutputError> {
+    if dirs.is_empty() {
+        return Err(OutputError::refused("phcf merge: give the shard folders to merge"));
+    }
+    Ok(())
+}
+
 /// Merges the run shard folders `dirs` into `out` (refused if it holds a result, unless
 /// `force`): every shard with the same [`RUN_SAME`] metadata, every block of the run exactly
 /// once; the result is bit-identical to a single run.
 pub fn merge_runs(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Merged, OutputError> {
+    some_shards(dirs)?;
     let out_dir = output_folder(Some(out.to_path_buf()), "", Job::Run, force)?;
     let mut parts: Vec<RunShard> = Vec::new();
     for dir in dirs {
@@ -99,6 +108,7 @@ pub fn merge_runs(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Merged, O
 /// `force`): every shard with the same [`SWEEP_SAME`] metadata, every cell of the grid exactly
 /// once; the result is bit-identical to a single sweep.
 pub fn merge_sweeps(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Merged, OutputError> {
+    some_shards(dirs)?;
     let out_dir = output_folder(Some(out.to_path_buf()), "", Job::SweepMerge, force)?;
     let mut parts: Vec<SweepShard> = Vec::new();
     for dir in dirs {
